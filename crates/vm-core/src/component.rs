@@ -1,0 +1,403 @@
+//! Components: lumped springs, dampers and inertances acting on coordinates.
+//!
+//! Sign convention (VMRobotControl's): a component computes the operational-space force F that
+//! *resists* +z (a spring returns K z, a damper C ż); the generalized force it applies is −JᵀF.
+//! Storages report stored energy, dissipations report dissipated power Fᵀż ≥ 0, inertances add
+//! JᵀmJ to the mass matrix and report kinetic energy.
+
+use crate::math::{Mat3, Vec3};
+
+/// A stiffness or damping coefficient: scalar (any coordinate length), or diagonal / full 3×3
+/// (3-D coordinates only; a full matrix must be symmetric positive semi-definite).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Gain {
+    /// k·I.
+    Scalar(f64),
+    /// diag(k₁, k₂, k₃).
+    Diagonal(Vec3),
+    /// A symmetric 3×3 matrix.
+    Matrix(Mat3),
+}
+
+impl From<f64> for Gain {
+    fn from(k: f64) -> Self {
+        Gain::Scalar(k)
+    }
+}
+
+impl Gain {
+    /// Number of parameter slots the gain occupies.
+    pub(crate) fn slots(&self) -> usize {
+        match self {
+            Gain::Scalar(_) => 1,
+            Gain::Diagonal(_) => 3,
+            Gain::Matrix(_) => 9,
+        }
+    }
+
+    pub(crate) fn layout(&self) -> GainLayout {
+        match self {
+            Gain::Scalar(_) => GainLayout::Scalar,
+            Gain::Diagonal(_) => GainLayout::Diagonal,
+            Gain::Matrix(_) => GainLayout::Matrix,
+        }
+    }
+
+    /// Writes the gain into `slots` (row-major for a matrix).
+    pub(crate) fn write(&self, slots: &mut [f64]) {
+        match self {
+            Gain::Scalar(k) => slots[0] = *k,
+            Gain::Diagonal(d) => slots[..3].copy_from_slice(d.as_slice()),
+            Gain::Matrix(m) => {
+                for r in 0..3 {
+                    for c in 0..3 {
+                        slots[3 * r + c] = m[(r, c)];
+                    }
+                }
+            }
+        }
+    }
+
+    /// Converts to the given layout (a scalar widens to diagonal or matrix, a diagonal to a
+    /// matrix); `None` if it would narrow.
+    pub(crate) fn to_layout(self, layout: GainLayout) -> Option<Gain> {
+        match (self, layout) {
+            (g @ Gain::Scalar(_), GainLayout::Scalar) => Some(g),
+            (Gain::Scalar(k), GainLayout::Diagonal) => Some(Gain::Diagonal(Vec3::repeat(k))),
+            (Gain::Scalar(k), GainLayout::Matrix) => Some(Gain::Matrix(Mat3::identity() * k)),
+            (g @ Gain::Diagonal(_), GainLayout::Diagonal) => Some(g),
+            (Gain::Diagonal(d), GainLayout::Matrix) => Some(Gain::Matrix(Mat3::from_diagonal(&d))),
+            (g @ Gain::Matrix(_), GainLayout::Matrix) => Some(g),
+            _ => None,
+        }
+    }
+
+    /// Checks that the gain is finite and positive semi-definite.
+    pub(crate) fn check_psd(&self) -> Result<(), String> {
+        match self {
+            Gain::Scalar(k) if k.is_finite() && *k >= 0.0 => Ok(()),
+            Gain::Scalar(k) => Err(format!("must be finite and ≥ 0, got {k}")),
+            Gain::Diagonal(d) if d.iter().all(|v| v.is_finite() && *v >= 0.0) => Ok(()),
+            Gain::Diagonal(d) => Err(format!("diagonal must be finite and ≥ 0, got {:?}", d.as_slice())),
+            Gain::Matrix(m) => {
+                if !m.iter().all(|v| v.is_finite()) {
+                    return Err("matrix must be finite".into());
+                }
+                if (m - m.transpose()).norm() > 1e-9 * (1.0 + m.norm()) {
+                    return Err("matrix must be symmetric".into());
+                }
+                let min = m.symmetric_eigenvalues().min();
+                if min < -1e-12 * (1.0 + m.norm()) {
+                    return Err(format!("matrix must be positive semi-definite (smallest eigenvalue {min})"));
+                }
+                Ok(())
+            }
+        }
+    }
+}
+
+/// How a gain is stored in the parameter array.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum GainLayout {
+    /// One slot.
+    Scalar,
+    /// Three slots.
+    Diagonal,
+    /// Nine slots, row-major.
+    Matrix,
+}
+
+/// A component, as declared in a [`crate::Mechanism`] or [`crate::System`].
+#[derive(Clone, Debug)]
+pub enum Component {
+    /// F = K z, E = ½ zᵀKz.
+    LinearSpring {
+        /// Coordinate name.
+        coord: String,
+        /// Stiffness (N/m or N·m/rad).
+        stiffness: Gain,
+    },
+    /// Force-saturating spring: F = kβ tanh(‖z‖/β) ẑ, E = kβ² log cosh(‖z‖/β).
+    TanhSpring {
+        /// Coordinate name.
+        coord: String,
+        /// Small-displacement stiffness k (N/m).
+        stiffness: f64,
+        /// Saturation width β (m); the force saturates at kβ.
+        width: f64,
+    },
+    /// F = k ‖z‖ exp(−‖z‖²/2σ²) ẑ; negative k repels. E is zero at the rest state (z = 0 when
+    /// attracting, ‖z‖ → ∞ when repelling).
+    GaussianSpring {
+        /// k (N/m), negative for a repulsive bump.
+        stiffness: f64,
+        /// Coordinate name.
+        coord: String,
+        /// σ (m): the force magnitude peaks at ‖z‖ = σ.
+        width: f64,
+    },
+    /// Elementwise one-sided spring: F = k·max(z, 0), or k·min(z, 0) when `flipped`.
+    ReluSpring {
+        /// Coordinate name.
+        coord: String,
+        /// k ≥ 0 (0 switches it off).
+        stiffness: f64,
+        /// Acts on negative z instead of positive z.
+        flipped: bool,
+    },
+    /// F = m g (constant): cancels a [`Component::PointMass`]'s weight exactly. E = m gᵀz.
+    GravityCompensator {
+        /// Coordinate name (3-D, the mass's coordinate).
+        coord: String,
+        /// Mass (kg).
+        mass: f64,
+    },
+    /// F = C ż.
+    LinearDamper {
+        /// Coordinate name.
+        coord: String,
+        /// Damping (N·s/m or N·m·s/rad).
+        damping: Gain,
+    },
+    /// Smooth Coulomb friction: F = F_max tanh(‖ż‖/β) ż/‖ż‖.
+    TanhDamper {
+        /// Coordinate name.
+        coord: String,
+        /// F_max (N).
+        max_force: f64,
+        /// β (m/s).
+        width: f64,
+    },
+    /// Position-gated damper: F = c·s(z)·ż with s = clamp((z − lower)/(upper − lower), 0, 1)
+    /// elementwise (1 − s when `flipped`); `diodic` keeps only F > 0 (F < 0 when flipped).
+    RectifiedDamper {
+        /// Coordinate name.
+        coord: String,
+        /// c (N·s/m).
+        damping: f64,
+        /// Ramp start.
+        lower: f64,
+        /// Ramp end (> lower).
+        upper: f64,
+        /// Full damping below `lower`, none above `upper`.
+        flipped: bool,
+        /// One-directional.
+        diodic: bool,
+    },
+    /// Damping that fades with distance: F = C exp(−α‖z‖) ż (the thesis fork's addition).
+    ExponentialDamper {
+        /// Coordinate name.
+        coord: String,
+        /// C (N·s/m).
+        damping: Gain,
+        /// α (1/m) ≥ 0.
+        decay: f64,
+    },
+    /// A point mass on a 3-D coordinate: M += m JᵀJ, F = m(α − g), E = ½m‖ż‖² − m gᵀz.
+    PointMass {
+        /// Coordinate name.
+        coord: String,
+        /// Mass (kg) > 0.
+        mass: f64,
+    },
+    /// Rotational inertia on a [`crate::Coordinate::FrameAngularVelocity`]: M += Jωᵀ I_w Jω,
+    /// F = I_w ω̇ + ω × (I_w ω), E = ½ ωᵀ I_w ω, with I_w = R I Rᵀ.
+    Inertia {
+        /// Coordinate name (a frame angular velocity).
+        coord: String,
+        /// Inertia about the centre of mass in the frame's axes (kg·m²), symmetric PSD.
+        inertia: Mat3,
+    },
+    /// A massless-weight inertance: M += m JᵀJ, F = m α, E = ½m‖ż‖² (no gravity).
+    LinearInerter {
+        /// Coordinate name.
+        coord: String,
+        /// Inertance (kg) > 0.
+        inertance: f64,
+    },
+}
+
+impl Component {
+    /// [`Component::LinearSpring`].
+    pub fn linear_spring(coord: impl Into<String>, stiffness: impl Into<Gain>) -> Self {
+        Component::LinearSpring {
+            coord: coord.into(),
+            stiffness: stiffness.into(),
+        }
+    }
+    /// [`Component::LinearDamper`].
+    pub fn linear_damper(coord: impl Into<String>, damping: impl Into<Gain>) -> Self {
+        Component::LinearDamper {
+            coord: coord.into(),
+            damping: damping.into(),
+        }
+    }
+    /// [`Component::TanhSpring`].
+    pub fn tanh_spring(coord: impl Into<String>, stiffness: f64, width: f64) -> Self {
+        Component::TanhSpring {
+            coord: coord.into(),
+            stiffness,
+            width,
+        }
+    }
+    /// [`Component::GaussianSpring`] from its peak force (N, negative repels) and width σ (m),
+    /// as the thesis parameterises it: k = max_force·√e / σ.
+    pub fn gaussian_spring(coord: impl Into<String>, max_force: f64, width: f64) -> Self {
+        Component::GaussianSpring {
+            coord: coord.into(),
+            stiffness: max_force * 0.5f64.exp() / width,
+            width,
+        }
+    }
+    /// [`Component::ReluSpring`].
+    pub fn relu_spring(coord: impl Into<String>, stiffness: f64, flipped: bool) -> Self {
+        Component::ReluSpring {
+            coord: coord.into(),
+            stiffness,
+            flipped,
+        }
+    }
+    /// [`Component::GravityCompensator`].
+    pub fn gravity_compensator(coord: impl Into<String>, mass: f64) -> Self {
+        Component::GravityCompensator { coord: coord.into(), mass }
+    }
+    /// [`Component::TanhDamper`].
+    pub fn tanh_damper(coord: impl Into<String>, max_force: f64, width: f64) -> Self {
+        Component::TanhDamper {
+            coord: coord.into(),
+            max_force,
+            width,
+        }
+    }
+    /// [`Component::RectifiedDamper`].
+    pub fn rectified_damper(coord: impl Into<String>, damping: f64, bounds: (f64, f64), flipped: bool, diodic: bool) -> Self {
+        Component::RectifiedDamper {
+            coord: coord.into(),
+            damping,
+            lower: bounds.0,
+            upper: bounds.1,
+            flipped,
+            diodic,
+        }
+    }
+    /// [`Component::ExponentialDamper`].
+    pub fn exponential_damper(coord: impl Into<String>, damping: impl Into<Gain>, decay: f64) -> Self {
+        Component::ExponentialDamper {
+            coord: coord.into(),
+            damping: damping.into(),
+            decay,
+        }
+    }
+    /// [`Component::PointMass`].
+    pub fn point_mass(coord: impl Into<String>, mass: f64) -> Self {
+        Component::PointMass { coord: coord.into(), mass }
+    }
+    /// [`Component::Inertia`].
+    pub fn inertia(coord: impl Into<String>, inertia: Mat3) -> Self {
+        Component::Inertia {
+            coord: coord.into(),
+            inertia,
+        }
+    }
+    /// [`Component::LinearInerter`].
+    pub fn linear_inerter(coord: impl Into<String>, inertance: f64) -> Self {
+        Component::LinearInerter {
+            coord: coord.into(),
+            inertance,
+        }
+    }
+
+    /// The coordinate the component acts on.
+    pub fn coord(&self) -> &str {
+        match self {
+            Component::LinearSpring { coord, .. }
+            | Component::TanhSpring { coord, .. }
+            | Component::GaussianSpring { coord, .. }
+            | Component::ReluSpring { coord, .. }
+            | Component::GravityCompensator { coord, .. }
+            | Component::LinearDamper { coord, .. }
+            | Component::TanhDamper { coord, .. }
+            | Component::RectifiedDamper { coord, .. }
+            | Component::ExponentialDamper { coord, .. }
+            | Component::PointMass { coord, .. }
+            | Component::Inertia { coord, .. }
+            | Component::LinearInerter { coord, .. } => coord,
+        }
+    }
+
+    pub(crate) fn set_coord(&mut self, name: String) {
+        match self {
+            Component::LinearSpring { coord, .. }
+            | Component::TanhSpring { coord, .. }
+            | Component::GaussianSpring { coord, .. }
+            | Component::ReluSpring { coord, .. }
+            | Component::GravityCompensator { coord, .. }
+            | Component::LinearDamper { coord, .. }
+            | Component::TanhDamper { coord, .. }
+            | Component::RectifiedDamper { coord, .. }
+            | Component::ExponentialDamper { coord, .. }
+            | Component::PointMass { coord, .. }
+            | Component::Inertia { coord, .. }
+            | Component::LinearInerter { coord, .. } => *coord = name,
+        }
+    }
+
+    /// Whether the component contributes to the mass matrix.
+    pub fn is_inertance(&self) -> bool {
+        matches!(
+            self,
+            Component::PointMass { .. } | Component::Inertia { .. } | Component::LinearInerter { .. }
+        )
+    }
+}
+
+/// A compiled component kind; parameters live in `Data::params` from `ComponentInfo::param`.
+#[derive(Clone, Copy, Debug)]
+pub(crate) enum ComponentKind {
+    /// params: gain.
+    LinearSpring { gain: GainLayout },
+    /// params: k, β.
+    TanhSpring,
+    /// params: k, σ.
+    GaussianSpring,
+    /// params: k.
+    ReluSpring { flipped: bool },
+    /// params: m.
+    GravityCompensator,
+    /// params: gain.
+    LinearDamper { gain: GainLayout },
+    /// params: F_max, β.
+    TanhDamper,
+    /// params: c, lower, upper.
+    RectifiedDamper { flipped: bool, diodic: bool },
+    /// params: gain, α.
+    ExponentialDamper { gain: GainLayout },
+    /// params: m.
+    PointMass,
+    /// params: 9 (body inertia, row-major).
+    Inertia { frame: usize },
+    /// params: m.
+    LinearInerter,
+}
+
+/// Which part of a system an item belongs to.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Side {
+    /// The robot model (its state is measured).
+    Robot,
+    /// The virtual mechanism (its state is integrated).
+    Virtual,
+    /// System level (couples robot and virtual mechanism).
+    System,
+}
+
+#[derive(Clone, Debug)]
+pub(crate) struct ComponentInfo {
+    pub name: String,
+    pub side: Side,
+    pub coord: usize,
+    pub param: usize,
+    pub kind: ComponentKind,
+    /// Range into `Model::mass_scatter` (inertances only).
+    pub mass_scatter: (usize, usize),
+}

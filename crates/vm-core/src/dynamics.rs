@@ -1,0 +1,320 @@
+//! Forces, mass matrix and forward dynamics of the virtual mechanism.
+
+use crate::component::{ComponentInfo, ComponentKind, GainLayout};
+use crate::coordinate::MAX_COORDINATE_LEN;
+use crate::data::{Data, Energy};
+use crate::error::{Error, Result};
+use crate::integrator::MassSolver;
+use crate::kinematics::{forward_kinematics, update_active_coordinates};
+use crate::math::{Mat3, Vec3};
+use crate::model::{is_inertance, Model};
+use crate::sparse::{dense_cholesky, dense_cholesky_solve};
+
+/// Kinematics, coordinates, forces, mass matrix and the virtual accelerations q̈ᵛ = M⁻¹ f at
+/// the current state. Robot components are not evaluated (they are the plant).
+pub fn forward_dynamics(model: &Model, data: &mut Data) -> Result<()> {
+    forward_kinematics(model, data);
+    update_active_coordinates(model, data);
+    generalized_forces(model, data);
+    mass_matrix(model, data);
+    solve_accelerations(model, data)
+}
+
+/// `data.tau = −Σ JᵀF` over the virtual and system components, and the energies.
+/// Coordinates must be current.
+pub fn generalized_forces(model: &Model, data: &mut Data) {
+    data.tau.fill(0.0);
+    let mut energy = Energy::default();
+    let mut force = [0.0; MAX_COORDINATE_LEN];
+    for &ci in &model.active_components {
+        let info = &model.components[ci];
+        component_force(model, data, info, &mut force, &mut energy);
+        let c = &model.coords[info.coord];
+        let cols = &model.col_index[c.cols.0..c.cols.1];
+        let n = cols.len();
+        for (k, &d) in cols.iter().enumerate() {
+            let mut sum = 0.0;
+            for (r, f) in force[..c.len].iter().enumerate() {
+                sum += data.jac[c.jac + r * n + k] * f;
+            }
+            data.tau[d] -= sum;
+        }
+    }
+    data.energy = energy;
+}
+
+#[inline]
+fn gain_times(layout: GainLayout, p: &[f64], x: &[f64], out: &mut [f64]) {
+    match layout {
+        GainLayout::Scalar => {
+            for (o, v) in out.iter_mut().zip(x) {
+                *o = p[0] * v;
+            }
+        }
+        GainLayout::Diagonal => {
+            for i in 0..3 {
+                out[i] = p[i] * x[i];
+            }
+        }
+        GainLayout::Matrix => {
+            for r in 0..3 {
+                out[r] = p[3 * r] * x[0] + p[3 * r + 1] * x[1] + p[3 * r + 2] * x[2];
+            }
+        }
+    }
+}
+
+#[inline]
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+/// log(cosh(x)) without overflow.
+#[inline]
+fn log_cosh(x: f64) -> f64 {
+    let a = x.abs();
+    a + (-2.0 * a).exp().ln_1p() - std::f64::consts::LN_2
+}
+
+fn vec3(s: &[f64]) -> Vec3 {
+    Vec3::new(s[0], s[1], s[2])
+}
+
+/// Operational-space force of one component (written to `force[..len]`), adding its stored
+/// energy, kinetic energy and dissipated power to `energy`.
+fn component_force(model: &Model, data: &Data, info: &ComponentInfo, force: &mut [f64; MAX_COORDINATE_LEN], energy: &mut Energy) {
+    let c = &model.coords[info.coord];
+    let len = c.len;
+    let z = &data.z[c.z..c.z + len];
+    let zd = &data.zd[c.z..c.z + len];
+    let za = &data.za[c.z..c.z + len];
+    let p = &data.params[info.param..];
+    let f = &mut force[..len];
+    let g = model.gravity;
+    match info.kind {
+        ComponentKind::LinearSpring { gain } => {
+            gain_times(gain, p, z, f);
+            energy.potential += 0.5 * dot(z, f);
+        }
+        ComponentKind::TanhSpring => {
+            let (k, beta) = (p[0], p[1]);
+            let e = dot(z, z).sqrt();
+            let scale = if e > 1e-300 { k * beta * (e / beta).tanh() / e } else { k };
+            for (fi, zi) in f.iter_mut().zip(z) {
+                *fi = scale * zi;
+            }
+            energy.potential += k * beta * beta * log_cosh(e / beta);
+        }
+        ComponentKind::GaussianSpring => {
+            let (k, sigma) = (p[0], p[1]);
+            let gauss = (-dot(z, z) / (2.0 * sigma * sigma)).exp();
+            for (fi, zi) in f.iter_mut().zip(z) {
+                *fi = k * gauss * zi;
+            }
+            energy.potential += if k >= 0.0 {
+                k * sigma * sigma * (1.0 - gauss)
+            } else {
+                -k * sigma * sigma * gauss
+            };
+        }
+        ComponentKind::ReluSpring { flipped } => {
+            let k = p[0];
+            let mut e2 = 0.0;
+            for (fi, zi) in f.iter_mut().zip(z) {
+                let e = if flipped { zi.min(0.0) } else { zi.max(0.0) };
+                *fi = k * e;
+                e2 += e * e;
+            }
+            energy.potential += 0.5 * k * e2;
+        }
+        ComponentKind::GravityCompensator => {
+            let m = p[0];
+            f.copy_from_slice((m * g).as_slice());
+            energy.potential += m * g.dot(&vec3(z));
+        }
+        ComponentKind::LinearDamper { gain } => {
+            gain_times(gain, p, zd, f);
+            energy.dissipated_power += dot(zd, f);
+        }
+        ComponentKind::TanhDamper => {
+            let (max_force, beta) = (p[0], p[1]);
+            let s = dot(zd, zd).sqrt();
+            let scale = if s > 1e-300 {
+                max_force * (s / beta).tanh() / s
+            } else {
+                max_force / beta
+            };
+            for (fi, v) in f.iter_mut().zip(zd) {
+                *fi = scale * v;
+            }
+            energy.dissipated_power += scale * s * s;
+        }
+        ComponentKind::RectifiedDamper { flipped, diodic } => {
+            let (damping, lower, upper) = (p[0], p[1], p[2]);
+            for i in 0..len {
+                let mut s = ((z[i] - lower) / (upper - lower)).clamp(0.0, 1.0);
+                if flipped {
+                    s = 1.0 - s;
+                }
+                let mut fi = damping * s * zd[i];
+                if diodic {
+                    fi = if flipped { fi.min(0.0) } else { fi.max(0.0) };
+                }
+                f[i] = fi;
+            }
+            energy.dissipated_power += dot(zd, f);
+        }
+        ComponentKind::ExponentialDamper { gain } => {
+            let decay = p[gain_slots(gain)];
+            let fade = (-decay * dot(z, z).sqrt()).exp();
+            gain_times(gain, p, zd, f);
+            for fi in f.iter_mut() {
+                *fi *= fade;
+            }
+            energy.dissipated_power += dot(zd, f);
+        }
+        ComponentKind::PointMass => {
+            let m = p[0];
+            for i in 0..3 {
+                f[i] = m * (za[i] - g[i]);
+            }
+            energy.kinetic += 0.5 * m * dot(zd, zd);
+            energy.potential -= m * g.dot(&vec3(z));
+        }
+        ComponentKind::Inertia { frame } => {
+            let inertia_world = world_inertia(&data.rot[frame], p);
+            let w = vec3(zd);
+            let iw = inertia_world * w;
+            let torque = inertia_world * vec3(za) + w.cross(&iw);
+            f.copy_from_slice(torque.as_slice());
+            energy.kinetic += 0.5 * w.dot(&iw);
+        }
+        ComponentKind::LinearInerter => {
+            let m = p[0];
+            for (fi, a) in f.iter_mut().zip(za) {
+                *fi = m * a;
+            }
+            energy.kinetic += 0.5 * m * dot(zd, zd);
+        }
+    }
+}
+
+fn gain_slots(layout: GainLayout) -> usize {
+    match layout {
+        GainLayout::Scalar => 1,
+        GainLayout::Diagonal => 3,
+        GainLayout::Matrix => 9,
+    }
+}
+
+#[inline]
+fn world_inertia(rotation: &Mat3, p: &[f64]) -> Mat3 {
+    let body = Mat3::new(p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], p[8]);
+    rotation * body * rotation.transpose()
+}
+
+/// Assembles the virtual mass matrix Σ JᵀmJ (+ Jωᵀ I_w Jω) into the sparse value array.
+/// Coordinates must be current.
+pub fn mass_matrix(model: &Model, data: &mut Data) {
+    data.mass_values.fill(0.0);
+    for &ci in &model.active_components {
+        let info = &model.components[ci];
+        if !is_inertance(&info.kind) {
+            continue;
+        }
+        let c = &model.coords[info.coord];
+        let n = c.ncols();
+        let jac = &data.jac[c.jac..c.jac + c.len * n];
+        let scatter = &model.mass_scatter[info.mass_scatter.0..info.mass_scatter.1];
+        let mut idx = 0;
+        match info.kind {
+            ComponentKind::Inertia { frame } => {
+                let inertia = world_inertia(&data.rot[frame], &data.params[info.param..]);
+                for a in 0..n {
+                    let ja = Vec3::new(jac[a], jac[n + a], jac[2 * n + a]);
+                    let ija = inertia * ja;
+                    for b in a..n {
+                        let v = ija.x * jac[b] + ija.y * jac[n + b] + ija.z * jac[2 * n + b];
+                        data.mass_values[scatter[idx]] += v;
+                        idx += 1;
+                    }
+                }
+            }
+            _ => {
+                let m = data.params[info.param];
+                for a in 0..n {
+                    for b in a..n {
+                        let mut v = 0.0;
+                        for r in 0..c.len {
+                            v += jac[r * n + a] * jac[r * n + b];
+                        }
+                        data.mass_values[scatter[idx]] += m * v;
+                        idx += 1;
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// Writes the virtual mass matrix, densely (row-major nv × nv, virtual-local q order), into
+/// `out`. For inspection and for the dense reference solver.
+pub fn dense_mass_matrix(model: &Model, data: &Data, out: &mut [f64]) {
+    let nv = model.n_virtual_dof;
+    out[..nv * nv].fill(0.0);
+    let s = &model.mass.symbolic;
+    for col in 0..nv {
+        for p in s.col_ptr[col]..s.col_ptr[col + 1] {
+            let (i, j) = (model.mass.perm[s.row_index[p]], model.mass.perm[col]);
+            out[i * nv + j] = data.mass_values[p];
+            out[j * nv + i] = data.mass_values[p];
+        }
+    }
+}
+
+/// Solves M q̈ᵛ = τᵛ with the configured solver. Mass matrix and forces must be current.
+pub fn solve_accelerations(model: &Model, data: &mut Data) -> Result<()> {
+    let nr = model.n_robot_dof;
+    let nv = model.n_virtual_dof;
+    match model.settings.solver {
+        MassSolver::Sparse => {
+            let sym = &model.mass.symbolic;
+            sym.factor(&data.mass_values, &mut data.ldl)
+                .map_err(|k| singular(model, model.mass.perm[k]))?;
+            for k in 0..nv {
+                data.rhs[k] = data.tau[nr + model.mass.perm[k]];
+            }
+            sym.solve(&data.ldl, &mut data.rhs);
+            for k in 0..nv {
+                data.qdd[model.mass.perm[k]] = data.rhs[k];
+            }
+        }
+        MassSolver::Dense => {
+            let mut dense = std::mem::take(&mut data.dense);
+            dense_mass_matrix(model, data, &mut dense);
+            let result = dense_cholesky(&mut dense, nv);
+            if let Err(d) = result {
+                data.dense = dense;
+                return Err(singular(model, d));
+            }
+            data.qdd.copy_from_slice(&data.tau[nr..]);
+            dense_cholesky_solve(&dense, nv, &mut data.qdd);
+            data.dense = dense;
+        }
+    }
+    if let Some(d) = data.qdd.iter().position(|a| !a.is_finite()) {
+        return Err(Error::NonFinite {
+            what: format!("acceleration of joint '{}'", model.joints[model.dof_joint[nr + d]].name),
+        });
+    }
+    Ok(())
+}
+
+fn singular(model: &Model, local_dof: usize) -> Error {
+    Error::SingularMassMatrix {
+        message: format!(
+            "pivot of joint '{}' is not positive",
+            model.joints[model.dof_joint[model.n_robot_dof + local_dof]].name
+        ),
+    }
+}

@@ -1,0 +1,173 @@
+//! Time integration of the virtual mechanism, and the real-time control step.
+
+use crate::data::Data;
+use crate::dynamics::forward_dynamics;
+use crate::error::{Error, Result};
+use crate::model::Model;
+
+/// How the virtual mechanism's state is advanced over one sub-step.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Integrator {
+    /// Exactly as the thesis code (`control_step!`): q += q̇·dt with the old velocity, then
+    /// q̇ += q̈·dt. First order, not symplectic; kept for faithful reproduction.
+    ExplicitEuler,
+    /// Semi-implicit (symplectic) Euler: q̇ += q̈·dt, then q += q̇·dt. Same cost, bounded energy
+    /// error for conservative systems. The default.
+    #[default]
+    SemiImplicitEuler,
+    /// Classical fourth-order Runge–Kutta (four dynamics evaluations), for offline accuracy.
+    Rk4,
+}
+
+/// Which factorisation solves M q̈ = f.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum MassSolver {
+    /// Sparse LDLᵀ exploiting the tree structure (no fill-in). The default.
+    #[default]
+    Sparse,
+    /// Dense Cholesky, the reference.
+    Dense,
+}
+
+/// Integration settings of a compiled model.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Settings {
+    /// The integrator.
+    pub integrator: Integrator,
+    /// Sub-step length (s). The thesis ran 10 sub-steps per 8 ms tick: 0.8 ms.
+    pub dt: f64,
+    /// Sub-steps per [`control_step`].
+    pub substeps: usize,
+    /// Mass-matrix solver.
+    pub solver: MassSolver,
+}
+
+impl Default for Settings {
+    fn default() -> Self {
+        Settings {
+            integrator: Integrator::default(),
+            dt: 0.008 / 10.0,
+            substeps: 10,
+            solver: MassSolver::default(),
+        }
+    }
+}
+
+impl Settings {
+    pub(crate) fn validate(&self) -> Result<()> {
+        if !(self.dt.is_finite() && self.dt > 0.0) {
+            return Err(Error::invalid("settings.dt", format!("must be finite and > 0, got {}", self.dt)));
+        }
+        if self.substeps == 0 {
+            return Err(Error::invalid("settings.substeps", "must be ≥ 1"));
+        }
+        Ok(())
+    }
+}
+
+/// Advances the virtual mechanism by one sub-step of `model.settings().dt` with the configured
+/// integrator; the robot state is held. Afterwards `data` holds the new state, while kinematics,
+/// coordinates and energies still describe the state at the start of the step.
+pub fn step(model: &Model, data: &mut Data) -> Result<()> {
+    let dt = model.settings.dt;
+    let nr = model.n_robot_dof;
+    let nv = model.n_virtual_dof;
+    match model.settings.integrator {
+        Integrator::ExplicitEuler => {
+            forward_dynamics(model, data)?;
+            for i in 0..nv {
+                data.q[nr + i] += data.qd[nr + i] * dt;
+                data.qd[nr + i] += data.qdd[i] * dt;
+            }
+        }
+        Integrator::SemiImplicitEuler => {
+            forward_dynamics(model, data)?;
+            for i in 0..nv {
+                data.qd[nr + i] += data.qdd[i] * dt;
+                data.q[nr + i] += data.qd[nr + i] * dt;
+            }
+        }
+        Integrator::Rk4 => rk4(model, data, dt)?,
+    }
+    data.time += dt;
+    Ok(())
+}
+
+fn rk4(model: &Model, data: &mut Data, dt: f64) -> Result<()> {
+    let nr = model.n_robot_dof;
+    let nv = model.n_virtual_dof;
+    data.scratch_q.copy_from_slice(&data.q[nr..]);
+    data.scratch_qd.copy_from_slice(&data.qd[nr..]);
+    let fractions = [0.0, 0.5, 0.5, 1.0];
+    for stage in 0..4 {
+        if stage > 0 {
+            let h = fractions[stage] * dt;
+            for i in 0..nv {
+                data.q[nr + i] = data.scratch_q[i] + h * data.stage_q[stage - 1][i];
+                data.qd[nr + i] = data.scratch_qd[i] + h * data.stage_qd[stage - 1][i];
+            }
+        }
+        forward_dynamics(model, data)?;
+        data.stage_q[stage].copy_from_slice(&data.qd[nr..]);
+        data.stage_qd[stage].copy_from_slice(&data.qdd);
+    }
+    // Leave kinematics at the first stage's state, as the Euler schemes do.
+    for i in 0..nv {
+        let dq = data.stage_q[0][i] + 2.0 * data.stage_q[1][i] + 2.0 * data.stage_q[2][i] + data.stage_q[3][i];
+        let dqd = data.stage_qd[0][i] + 2.0 * data.stage_qd[1][i] + 2.0 * data.stage_qd[2][i] + data.stage_qd[3][i];
+        data.q[nr + i] = data.scratch_q[i] + dt / 6.0 * dq;
+        data.qd[nr + i] = data.scratch_qd[i] + dt / 6.0 * dqd;
+    }
+    Ok(())
+}
+
+/// Sets the measured robot state (lengths must be `n_robot_dof`, values finite).
+pub fn set_robot_state(model: &Model, data: &mut Data, q_robot: &[f64], qd_robot: &[f64]) -> Result<()> {
+    let nr = model.n_robot_dof;
+    if q_robot.len() != nr || qd_robot.len() != nr {
+        return Err(Error::invalid(
+            "robot state",
+            format!(
+                "expected {nr} positions and velocities, got {} and {}",
+                q_robot.len(),
+                qd_robot.len()
+            ),
+        ));
+    }
+    if let Some(i) = q_robot.iter().chain(qd_robot).position(|v| !v.is_finite()) {
+        return Err(Error::NonFinite {
+            what: format!("measured state of joint '{}'", model.joints[model.dof_joint[i % nr.max(1)]].name),
+        });
+    }
+    data.q[..nr].copy_from_slice(q_robot);
+    data.qd[..nr].copy_from_slice(qd_robot);
+    Ok(())
+}
+
+/// One control tick: takes the measured robot state at time `t` (s), advances the virtual
+/// mechanism by `settings.substeps` sub-steps of `settings.dt` from t, and returns the
+/// generalized forces the coupling applies to the robot (N·m per robot dof). Allocation-free.
+pub fn control_step<'a>(model: &Model, data: &'a mut Data, t: f64, q_robot: &[f64], qd_robot: &[f64]) -> Result<&'a [f64]> {
+    control_step_with(model, data, t, q_robot, qd_robot, |_, _| {})
+}
+
+/// [`control_step`] with a hook called before every sub-step with the sub-step's start time,
+/// where a controller updates its schedules through run-time handles (the thesis' `f_control`).
+pub fn control_step_with<'a>(
+    model: &Model,
+    data: &'a mut Data,
+    t: f64,
+    q_robot: &[f64],
+    qd_robot: &[f64],
+    mut before_substep: impl FnMut(&mut Data, f64),
+) -> Result<&'a [f64]> {
+    set_robot_state(model, data, q_robot, qd_robot)?;
+    data.time = t;
+    for j in 0..model.settings.substeps {
+        let t_sub = t + j as f64 * model.settings.dt;
+        before_substep(data, t_sub);
+        data.time = t_sub;
+        step(model, data)?;
+    }
+    Ok(&data.tau[..model.n_robot_dof])
+}

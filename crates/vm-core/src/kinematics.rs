@@ -1,0 +1,251 @@
+//! Forward kinematics of the frame trees and evaluation of the coordinate DAG.
+
+use crate::coordinate::{CoordOp, NORM_EPSILON};
+use crate::data::Data;
+use crate::math::{axis_angle, Mat3, Vec3};
+use crate::model::{JointOp, Model};
+use crate::shape::signed_distance_world;
+
+/// Frame poses, twists and velocity-product accelerations (world frame, at each frame's
+/// origin), and each dof's world motion axis, from `data.q` and `data.qd`.
+pub fn forward_kinematics(model: &Model, data: &mut Data) {
+    for &j in &model.walk {
+        let joint = &model.joints[j];
+        let (p, c) = (joint.parent, joint.child);
+        let rp = data.rot[p];
+        let op = data.pos[p];
+        let wp = data.omega[p];
+        let r_joint = rp * joint.origin.rotation;
+        let o_joint = op + rp * joint.origin.translation;
+        let zero = Vec3::zeros();
+        let (rc, oc, w_rel, v_rel, a_rel) = match (&joint.op, joint.dof) {
+            (JointOp::Revolute { axis }, Some(d)) => {
+                let aw = r_joint * axis;
+                data.dof_ang[d] = aw;
+                data.dof_lin[d] = o_joint.cross(&aw);
+                (r_joint * axis_angle(axis, data.q[d]), o_joint, aw * data.qd[d], zero, zero)
+            }
+            (JointOp::Prismatic { axis }, Some(d)) => {
+                let aw = r_joint * axis;
+                data.dof_ang[d] = zero;
+                data.dof_lin[d] = aw;
+                (r_joint, o_joint + aw * data.q[d], zero, aw * data.qd[d], zero)
+            }
+            (JointOp::Rail { spline, scaling }, Some(d)) => {
+                let (position, first, second) = spline.evaluate(data.q[d] / scaling);
+                let tangent = r_joint * first / *scaling;
+                data.dof_ang[d] = zero;
+                data.dof_lin[d] = tangent;
+                let qd = data.qd[d];
+                let a_rel = r_joint * second * (qd * qd / (scaling * scaling));
+                (r_joint, o_joint + r_joint * position, zero, tangent * qd, a_rel)
+            }
+            _ => (r_joint, o_joint, zero, zero, zero),
+        };
+        let delta = oc - op;
+        let wdp = data.omega_dot[p];
+        data.rot[c] = rc;
+        data.pos[c] = oc;
+        data.omega[c] = wp + w_rel;
+        data.vel[c] = data.vel[p] + wp.cross(&delta) + v_rel;
+        data.omega_dot[c] = wdp + wp.cross(&w_rel);
+        data.acc[c] = data.acc[p] + wdp.cross(&delta) + wp.cross(&wp.cross(&delta)) + 2.0 * wp.cross(&v_rel) + a_rel;
+    }
+}
+
+/// Evaluates the coordinates the controller needs (the active ones).
+pub fn update_active_coordinates(model: &Model, data: &mut Data) {
+    evaluate_coordinates(model, data, 0..model.n_active_coords);
+}
+
+/// Kinematics plus every coordinate (also those no component uses): for inspection.
+pub fn update_all(model: &Model, data: &mut Data) {
+    forward_kinematics(model, data);
+    evaluate_coordinates(model, data, 0..model.coords.len());
+}
+
+/// Writes z, ż, α and J of coordinates `range` (in evaluation order; inputs must be current).
+pub(crate) fn evaluate_coordinates(model: &Model, data: &mut Data, range: std::ops::Range<usize>) {
+    let Data {
+        q,
+        qd,
+        rot,
+        pos,
+        omega,
+        vel,
+        omega_dot,
+        acc,
+        dof_ang,
+        dof_lin,
+        z,
+        zd,
+        za,
+        jac,
+        params,
+        shapes,
+        ..
+    } = data;
+    let col_map = &model.col_map;
+    for c in &model.coords[range] {
+        let cols = &model.col_index[c.cols.0..c.cols.1];
+        let n = cols.len();
+        let (o, jo) = (c.z, c.jac);
+        let write3 = |buf: &mut [f64], v: &Vec3| buf[o..o + 3].copy_from_slice(v.as_slice());
+        match c.op {
+            CoordOp::FrameOrigin { frame } | CoordOp::FramePoint { frame, .. } => {
+                let delta = match c.op {
+                    CoordOp::FramePoint { point, .. } => rot[frame] * point,
+                    _ => Vec3::zeros(),
+                };
+                let w = omega[frame];
+                let x = pos[frame] + delta;
+                write3(z, &x);
+                write3(zd, &(vel[frame] + w.cross(&delta)));
+                write3(za, &(acc[frame] + omega_dot[frame].cross(&delta) + w.cross(&w.cross(&delta))));
+                for (k, &d) in cols.iter().enumerate() {
+                    let col = dof_ang[d].cross(&x) + dof_lin[d];
+                    jac[jo + k] = col.x;
+                    jac[jo + n + k] = col.y;
+                    jac[jo + 2 * n + k] = col.z;
+                }
+            }
+            CoordOp::FrameAngularVelocity { frame } => {
+                write3(z, &Vec3::zeros());
+                write3(zd, &omega[frame]);
+                write3(za, &omega_dot[frame]);
+                for (k, &d) in cols.iter().enumerate() {
+                    let col = dof_ang[d];
+                    jac[jo + k] = col.x;
+                    jac[jo + n + k] = col.y;
+                    jac[jo + 2 * n + k] = col.z;
+                }
+            }
+            CoordOp::JointSubspace { dof } => {
+                z[o] = q[dof];
+                zd[o] = qd[dof];
+                za[o] = 0.0;
+                jac[jo] = 1.0;
+            }
+            CoordOp::Constant { param } => {
+                z[o..o + c.len].copy_from_slice(&params[param..param + c.len]);
+                zd[o..o + c.len].fill(0.0);
+                za[o..o + c.len].fill(0.0);
+            }
+            CoordOp::Difference { a, b, map_a, map_b } | CoordOp::Sum { a, b, map_a, map_b } => {
+                let sign = if matches!(c.op, CoordOp::Sum { .. }) { 1.0 } else { -1.0 };
+                let (ca, cb) = (&model.coords[a], &model.coords[b]);
+                for r in 0..c.len {
+                    z[o + r] = z[ca.z + r] + sign * z[cb.z + r];
+                    zd[o + r] = zd[ca.z + r] + sign * zd[cb.z + r];
+                    za[o + r] = za[ca.z + r] + sign * za[cb.z + r];
+                }
+                jac[jo..jo + c.len * n].fill(0.0);
+                let (na, nb) = (ca.ncols(), cb.ncols());
+                for r in 0..c.len {
+                    for k in 0..na {
+                        jac[jo + r * n + col_map[map_a + k]] += jac[ca.jac + r * na + k];
+                    }
+                    for k in 0..nb {
+                        jac[jo + r * n + col_map[map_b + k]] += sign * jac[cb.jac + r * nb + k];
+                    }
+                }
+            }
+            CoordOp::Stack { a, b, map_a, map_b } => {
+                let (ca, cb) = (&model.coords[a], &model.coords[b]);
+                jac[jo..jo + c.len * n].fill(0.0);
+                for (part, map, row0) in [(ca, map_a, 0), (cb, map_b, ca.len)] {
+                    let np = part.ncols();
+                    for r in 0..part.len {
+                        z[o + row0 + r] = z[part.z + r];
+                        zd[o + row0 + r] = zd[part.z + r];
+                        za[o + row0 + r] = za[part.z + r];
+                        for k in 0..np {
+                            jac[jo + (row0 + r) * n + col_map[map + k]] = jac[part.jac + r * np + k];
+                        }
+                    }
+                }
+            }
+            CoordOp::Slice { source, indices } => {
+                let s = &model.coords[source];
+                for (r, &i) in model.slice_indices[indices..indices + c.len].iter().enumerate() {
+                    z[o + r] = z[s.z + i];
+                    zd[o + r] = zd[s.z + i];
+                    za[o + r] = za[s.z + i];
+                    jac.copy_within(s.jac + i * n..s.jac + (i + 1) * n, jo + r * n);
+                }
+            }
+            CoordOp::Norm { source } => {
+                let s = &model.coords[source];
+                let (mut zz, mut z_zd, mut zd_zd, mut z_za) = (0.0, 0.0, 0.0, 0.0);
+                for r in 0..s.len {
+                    zz += z[s.z + r] * z[s.z + r];
+                    z_zd += z[s.z + r] * zd[s.z + r];
+                    zd_zd += zd[s.z + r] * zd[s.z + r];
+                    z_za += z[s.z + r] * za[s.z + r];
+                }
+                let norm = (zz + NORM_EPSILON * NORM_EPSILON).sqrt();
+                let velocity = z_zd / norm;
+                z[o] = norm;
+                zd[o] = velocity;
+                za[o] = (z_za + zd_zd - velocity * velocity) / norm;
+                for k in 0..n {
+                    let mut sum = 0.0;
+                    for r in 0..s.len {
+                        sum += z[s.z + r] * jac[s.jac + r * n + k];
+                    }
+                    jac[jo + k] = sum / norm;
+                }
+            }
+            CoordOp::Rotated {
+                source,
+                frame,
+                map_source,
+                map_frame,
+            } => {
+                let s = &model.coords[source];
+                let rt: Mat3 = rot[frame].transpose();
+                let w = omega[frame];
+                let zw = Vec3::new(z[s.z], z[s.z + 1], z[s.z + 2]);
+                let zdw = Vec3::new(zd[s.z], zd[s.z + 1], zd[s.z + 2]);
+                let zaw = Vec3::new(za[s.z], za[s.z + 1], za[s.z + 2]);
+                write3(z, &(rt * zw));
+                write3(zd, &(rt * (zdw - w.cross(&zw))));
+                write3(
+                    za,
+                    &(rt * (zaw - 2.0 * w.cross(&zdw) + w.cross(&w.cross(&zw)) - omega_dot[frame].cross(&zw))),
+                );
+                jac[jo..jo + 3 * n].fill(0.0);
+                let ns = s.ncols();
+                for k in 0..ns {
+                    let col = rt * Vec3::new(jac[s.jac + k], jac[s.jac + ns + k], jac[s.jac + 2 * ns + k]);
+                    let m = col_map[map_source + k];
+                    jac[jo + m] += col.x;
+                    jac[jo + n + m] += col.y;
+                    jac[jo + 2 * n + m] += col.z;
+                }
+                let (fa, fb) = model.frames[frame].support;
+                for (k, &d) in model.support[fa..fb].iter().enumerate() {
+                    let col = rt * zw.cross(&dof_ang[d]);
+                    let m = col_map[map_frame + k];
+                    jac[jo + m] += col.x;
+                    jac[jo + n + m] += col.y;
+                    jac[jo + 2 * n + m] += col.z;
+                }
+            }
+            CoordOp::ShapeDistance { point, shape } => {
+                let p = &model.coords[point];
+                let x = Vec3::new(z[p.z], z[p.z + 1], z[p.z + 2]);
+                let xd = Vec3::new(zd[p.z], zd[p.z + 1], zd[p.z + 2]);
+                let xa = Vec3::new(za[p.z], za[p.z + 1], za[p.z + 2]);
+                let (d, normal, hessian, rotation) = signed_distance_world(&shapes[shape], &model.hulls, &x);
+                let xd_local = rotation.transpose() * xd;
+                z[o] = d;
+                zd[o] = normal.dot(&xd);
+                za[o] = normal.dot(&xa) + xd_local.dot(&(hessian * xd_local));
+                for k in 0..n {
+                    jac[jo + k] = normal.x * jac[p.jac + k] + normal.y * jac[p.jac + n + k] + normal.z * jac[p.jac + 2 * n + k];
+                }
+            }
+        }
+    }
+}

@@ -1,0 +1,70 @@
+//! # vm-core: a zero-allocation virtual-mechanism solver
+//!
+//! Virtual model control builds a controller out of a simulated mechanism — rails, sliding
+//! contact points, object models — coupled to a robot by springs and dampers. This crate is the
+//! solver: rigid-body trees (possibly from URDF), a DAG of differentiable coordinates, lumped
+//! components, and a real-time step that allocates nothing.
+//!
+//! The design follows the model/data split of MuJoCo and Pinocchio:
+//! 1. **Build** a [`Mechanism`] (string-keyed frames, joints, coordinates, components) for the
+//!    robot and one for the virtual mechanism, and couple them in a [`System`].
+//! 2. **Compile** it once into an immutable [`Model`]: names become indices, Jacobian patterns
+//!    and buffer offsets are fixed, the sparse mass-matrix factorisation is analysed.
+//! 3. **Run** functions of `(&Model, &mut Data)`: [`forward_dynamics`], [`step`],
+//!    [`control_step`]. A [`Data`] holds every buffer; after [`Data::new`] nothing allocates.
+//!
+//! Semantics mirror VMRobotControl.jl (the framework the thesis used), with its known bugs fixed;
+//! see `shared/design/vm-framework.md`. Units are SI throughout.
+//!
+//! ```
+//! use vm_core::*;
+//! // A 1-DoF pendulum: a 1 kg point mass 0.5 m from a revolute joint.
+//! let mut vm = Mechanism::new("pendulum", "world");
+//! vm.add_frame("link");
+//! vm.add_joint("hinge", Joint::new("world", "link", JointKind::revolute(Vec3::x())));
+//! vm.add_coordinate("bob", Coordinate::frame_point("link", Vec3::new(0.0, 0.0, -0.5)));
+//! vm.add_component("bob mass", Component::point_mass("bob", 1.0));
+//! let model = System::virtual_only("demo", vm).compile().unwrap();
+//! let mut data = Data::new(&model);
+//! data.q_mut()[0] = 0.1;
+//! for _ in 0..100 {
+//!     step(&model, &mut data).unwrap();
+//! }
+//! assert!(data.q()[0] < 0.1);
+//! ```
+#![warn(missing_docs)]
+
+pub mod component;
+pub mod coordinate;
+pub mod data;
+pub mod dynamics;
+pub mod error;
+pub mod handle;
+pub mod integrator;
+pub mod joint;
+pub mod kinematics;
+pub mod math;
+pub mod mechanism;
+pub mod model;
+pub mod shape;
+pub mod sparse;
+pub mod spline;
+pub mod system;
+pub mod urdf;
+
+pub use component::{Component, Gain, GainLayout, Side};
+pub use coordinate::{Coordinate, MAX_COORDINATE_LEN, NORM_EPSILON};
+pub use data::{Data, Energy};
+pub use dynamics::{dense_mass_matrix, forward_dynamics, generalized_forces, mass_matrix, solve_accelerations};
+pub use error::{Error, Result};
+pub use handle::{ConstantHandle, GainHandle, ShapeHandle};
+pub use integrator::{control_step, control_step_with, set_robot_state, step, Integrator, MassSolver, Settings};
+pub use joint::{Joint, JointKind, JointLimits};
+pub use kinematics::{forward_kinematics, update_active_coordinates, update_all};
+pub use math::{Mat3, Pose, Vec3};
+pub use mechanism::Mechanism;
+pub use model::Model;
+pub use shape::{Shape, ShapeSize};
+pub use spline::CubicSpline;
+pub use system::{robot, virtual_mechanism, System, ROBOT_PREFIX, VIRTUAL_PREFIX};
+pub use urdf::{read_urdf_file, read_urdf_str, resolve_package_uri, PackageDirs, UrdfRobot};

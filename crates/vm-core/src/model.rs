@@ -1,0 +1,1100 @@
+//! Compilation of a [`System`] into an immutable [`Model`]: every name resolved to an index,
+//! every Jacobian pattern and buffer offset fixed, the mass matrix's sparsity analysed.
+
+use std::collections::{BTreeSet, HashMap};
+
+use crate::component::{Component, ComponentInfo, ComponentKind, Gain, Side};
+use crate::coordinate::{CoordInfo, CoordOp, Coordinate, MAX_COORDINATE_LEN};
+use crate::error::{Error, Result};
+use crate::integrator::Settings;
+use crate::joint::{JointKind, JointLimits};
+use crate::math::{Pose, Vec3};
+use crate::shape::{compile_shape, HullGeometry, ShapeState};
+use crate::sparse::SparseLdlSymbolic;
+use crate::spline::CubicSpline;
+use crate::system::{System, ROBOT_PREFIX, VIRTUAL_PREFIX};
+
+/// A compiled joint motion (axes normalised).
+#[derive(Clone, Debug)]
+pub(crate) enum JointOp {
+    Rigid,
+    Revolute { axis: Vec3 },
+    Prismatic { axis: Vec3 },
+    Rail { spline: CubicSpline, scaling: f64 },
+}
+
+#[derive(Clone, Debug)]
+pub(crate) struct FrameInfo {
+    pub name: String,
+    pub side: Side,
+    /// The joint whose child this frame is (None for the two roots).
+    pub parent_joint: Option<usize>,
+    /// Range into `Model::support`: the global dofs that move this frame, ascending.
+    pub support: (usize, usize),
+}
+
+#[derive(Clone, Debug)]
+pub(crate) struct JointInfo {
+    pub name: String,
+    pub parent: usize,
+    pub child: usize,
+    pub origin: Pose,
+    pub op: JointOp,
+    /// Global dof index (robot dofs first, then virtual).
+    pub dof: Option<usize>,
+    pub limits: Option<JointLimits>,
+}
+
+/// Sparsity structure of the virtual mass matrix.
+#[derive(Clone, Debug)]
+pub(crate) struct MassStructure {
+    /// Elimination position → virtual-local dof.
+    pub perm: Vec<usize>,
+    pub symbolic: SparseLdlSymbolic,
+}
+
+/// An immutable, compiled virtual-mechanism system: the plan every algorithm runs on. Create
+/// the matching workspace with [`crate::Data::new`].
+#[derive(Clone, Debug)]
+pub struct Model {
+    /// Unique per compile: handles and workspaces carry it so that they cannot be mixed up.
+    pub(crate) id: u64,
+    pub(crate) name: String,
+    pub(crate) gravity: Vec3,
+    pub(crate) settings: Settings,
+    pub(crate) frames: Vec<FrameInfo>,
+    pub(crate) joints: Vec<JointInfo>,
+    /// Joint indices, every parent frame before its children.
+    pub(crate) walk: Vec<usize>,
+    pub(crate) n_robot_dof: usize,
+    pub(crate) n_virtual_dof: usize,
+    /// Joint of each global dof.
+    pub(crate) dof_joint: Vec<usize>,
+    pub(crate) support: Vec<usize>,
+    pub(crate) coords: Vec<CoordInfo>,
+    /// Coordinates `0..n_active_coords` are needed by the controller and evaluated every step.
+    pub(crate) n_active_coords: usize,
+    pub(crate) col_index: Vec<usize>,
+    pub(crate) col_map: Vec<usize>,
+    pub(crate) slice_indices: Vec<usize>,
+    pub(crate) z_len: usize,
+    pub(crate) jac_len: usize,
+    pub(crate) components: Vec<ComponentInfo>,
+    /// Indices of the virtual and system components (those the step evaluates).
+    pub(crate) active_components: Vec<usize>,
+    pub(crate) default_params: Vec<f64>,
+    pub(crate) default_shapes: Vec<ShapeState>,
+    pub(crate) hulls: Vec<HullGeometry>,
+    pub(crate) mass: MassStructure,
+    pub(crate) mass_scatter: Vec<usize>,
+    pub(crate) frame_ids: HashMap<String, usize>,
+    pub(crate) joint_ids: HashMap<String, usize>,
+    pub(crate) coord_ids: HashMap<String, usize>,
+    pub(crate) component_ids: HashMap<String, usize>,
+}
+
+impl System {
+    /// Compiles with default [`Settings`].
+    pub fn compile(&self) -> Result<Model> {
+        self.compile_with(Settings::default())
+    }
+
+    /// Compiles the system; the first problem found is returned, naming the item.
+    pub fn compile_with(&self, settings: Settings) -> Result<Model> {
+        settings.validate()?;
+        Compiler::default().run(self, settings)
+    }
+}
+
+#[derive(Default)]
+struct Compiler {
+    frames: Vec<FrameInfo>,
+    joints: Vec<JointInfo>,
+    walk: Vec<usize>,
+    frame_ids: HashMap<String, usize>,
+    joint_ids: HashMap<String, usize>,
+    dof_joint: Vec<usize>,
+    support: Vec<usize>,
+}
+
+fn prefix(side: Side) -> &'static str {
+    match side {
+        Side::Robot => ROBOT_PREFIX,
+        Side::Virtual => VIRTUAL_PREFIX,
+        Side::System => "",
+    }
+}
+
+/// Resolves a reference made from `side` to a full name.
+fn full_name(side: Side, name: &str) -> String {
+    match side {
+        Side::System => name.to_owned(),
+        _ => format!("{}{}", prefix(side), name),
+    }
+}
+
+fn describe(kind: &str, name: &str) -> String {
+    format!("{kind} '{name}'")
+}
+
+impl Compiler {
+    fn run(mut self, system: &System, settings: Settings) -> Result<Model> {
+        self.add_tree(Side::Robot, &system.robot)?;
+        self.add_tree(Side::Virtual, &system.virtual_mechanism)?;
+        // Degrees of freedom: robot joints first, then virtual ones, each in insertion order.
+        let mut n_dof = [0usize; 2];
+        for (j, joint) in self.joints.iter_mut().enumerate() {
+            if !matches!(joint.op, JointOp::Rigid) {
+                let side = self.frames[joint.child].side;
+                joint.dof = Some(self.dof_joint.len());
+                self.dof_joint.push(j);
+                n_dof[(side == Side::Virtual) as usize] += 1;
+            }
+        }
+        let (n_robot_dof, n_virtual_dof) = (n_dof[0], n_dof[1]);
+        self.compute_supports();
+
+        // Coordinates of all three parts, resolved to full names.
+        let mut declared: Vec<(String, Side, &Coordinate)> = Vec::new();
+        for (side, list) in [
+            (Side::Robot, &system.robot.coordinates),
+            (Side::Virtual, &system.virtual_mechanism.coordinates),
+            (Side::System, &system.coordinates),
+        ] {
+            for (name, c) in list {
+                declared.push((full_name(side, name), side, c));
+            }
+        }
+        let mut declared_ids: HashMap<String, usize> = HashMap::new();
+        for (i, (name, _, _)) in declared.iter().enumerate() {
+            if declared_ids.insert(name.clone(), i).is_some() {
+                return Err(Error::Duplicate {
+                    kind: "coordinate",
+                    name: name.clone(),
+                });
+            }
+        }
+        // Input edges, resolved.
+        let mut inputs: Vec<Vec<usize>> = Vec::with_capacity(declared.len());
+        for (name, side, c) in &declared {
+            let mut edges = Vec::new();
+            for input in c.inputs() {
+                let full = full_name(*side, input);
+                match declared_ids.get(&full) {
+                    Some(&i) => edges.push(i),
+                    None => {
+                        return Err(Error::unknown(
+                            describe("coordinate", name),
+                            "coordinate",
+                            &full,
+                            declared.iter().map(|d| d.0.as_str()),
+                        ))
+                    }
+                }
+            }
+            inputs.push(edges);
+        }
+        let order = topological_order(&declared, &inputs)?;
+
+        // Components, resolved.
+        let mut comps: Vec<(String, Side, Component, usize)> = Vec::new();
+        let mut component_ids = HashMap::new();
+        for (side, list) in [
+            (Side::Robot, &system.robot.components),
+            (Side::Virtual, &system.virtual_mechanism.components),
+            (Side::System, &system.components),
+        ] {
+            for (name, c) in list {
+                let full = full_name(side, name);
+                let coord_full = full_name(side, c.coord());
+                let Some(&coord) = declared_ids.get(&coord_full) else {
+                    return Err(Error::unknown(
+                        describe("component", &full),
+                        "coordinate",
+                        &coord_full,
+                        declared.iter().map(|d| d.0.as_str()),
+                    ));
+                };
+                if component_ids.insert(full.clone(), comps.len()).is_some() {
+                    return Err(Error::Duplicate {
+                        kind: "component",
+                        name: full,
+                    });
+                }
+                let mut c = c.clone();
+                c.set_coord(coord_full);
+                comps.push((full, side, c, coord));
+            }
+        }
+
+        // Active coordinates: everything a virtual or system component depends on.
+        let mut active = vec![false; declared.len()];
+        let mut stack: Vec<usize> = comps.iter().filter(|c| c.1 != Side::Robot).map(|c| c.3).collect();
+        while let Some(i) = stack.pop() {
+            if !active[i] {
+                active[i] = true;
+                stack.extend(inputs[i].iter().copied());
+            }
+        }
+        let mut eval_order: Vec<usize> = order.iter().copied().filter(|&i| active[i]).collect();
+        let n_active_coords = eval_order.len();
+        eval_order.extend(order.iter().copied().filter(|&i| !active[i]));
+        let mut new_index = vec![0usize; declared.len()];
+        for (k, &i) in eval_order.iter().enumerate() {
+            new_index[i] = k;
+        }
+
+        // Lay out coordinates in evaluation order.
+        let mut layout = Layout::default();
+        let mut coords: Vec<CoordInfo> = Vec::with_capacity(declared.len());
+        for &i in &eval_order {
+            let (name, side, c) = &declared[i];
+            let info = self.compile_coordinate(name, *side, c, &inputs[i], &new_index, &coords, &mut layout)?;
+            coords.push(info);
+        }
+
+        // Components: validate, lay out parameters.
+        let mut components = Vec::with_capacity(comps.len());
+        for (name, side, c, coord) in &comps {
+            components.push(compile_component(name, *side, c, new_index[*coord], &coords, &mut layout.params)?);
+        }
+        let active_components: Vec<usize> = (0..components.len()).filter(|&i| components[i].side != Side::Robot).collect();
+
+        let (mass, mass_scatter) = self.mass_structure(
+            n_robot_dof,
+            n_virtual_dof,
+            &coords,
+            &mut components,
+            &active_components,
+            &layout.col_index,
+        )?;
+
+        let coord_ids = coords.iter().enumerate().map(|(i, c)| (c.name.clone(), i)).collect();
+        let component_ids = components.iter().enumerate().map(|(i, c)| (c.name.clone(), i)).collect();
+        static NEXT_ID: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(1);
+        Ok(Model {
+            id: NEXT_ID.fetch_add(1, std::sync::atomic::Ordering::Relaxed),
+            name: system.name.clone(),
+            gravity: system.gravity,
+            settings,
+            frames: self.frames,
+            joints: self.joints,
+            walk: self.walk,
+            n_robot_dof,
+            n_virtual_dof,
+            dof_joint: self.dof_joint,
+            support: self.support,
+            coords,
+            n_active_coords,
+            col_index: layout.col_index,
+            col_map: layout.col_map,
+            slice_indices: layout.slice_indices,
+            z_len: layout.z_len,
+            jac_len: layout.jac_len,
+            components,
+            active_components,
+            default_params: layout.params,
+            default_shapes: layout.shapes,
+            hulls: layout.hulls,
+            mass,
+            mass_scatter,
+            frame_ids: self.frame_ids,
+            joint_ids: self.joint_ids,
+            coord_ids,
+            component_ids,
+        })
+    }
+
+    /// Adds one mechanism's frames and joints, checking that they form a tree.
+    fn add_tree(&mut self, side: Side, mech: &crate::Mechanism) -> Result<()> {
+        let base = self.frames.len();
+        for name in &mech.frames {
+            let full = full_name(side, name);
+            if self.frame_ids.insert(full.clone(), self.frames.len()).is_some() {
+                return Err(Error::Duplicate { kind: "frame", name: full });
+            }
+            self.frames.push(FrameInfo {
+                name: full,
+                side,
+                parent_joint: None,
+                support: (0, 0),
+            });
+        }
+        let root = base;
+        let first_joint = self.joints.len();
+        for (name, joint) in &mech.joints {
+            let full = full_name(side, name);
+            let item = describe("joint", &full);
+            let lookup = |frame: &str, ids: &HashMap<String, usize>| -> Result<usize> {
+                let f = full_name(side, frame);
+                ids.get(&f)
+                    .copied()
+                    .ok_or_else(|| Error::unknown(item.clone(), "frame", &f, mech.frames.iter().map(|s| s.as_str())))
+            };
+            let parent = lookup(&joint.parent, &self.frame_ids)?;
+            let child = lookup(&joint.child, &self.frame_ids)?;
+            if self.joint_ids.insert(full.clone(), self.joints.len()).is_some() {
+                return Err(Error::Duplicate { kind: "joint", name: full });
+            }
+            let tree_error = |message: String| Error::NotATree {
+                mechanism: mech.name.clone(),
+                message,
+            };
+            if parent == child {
+                return Err(tree_error(format!("{item} connects frame '{}' to itself", joint.child)));
+            }
+            if child == root {
+                return Err(tree_error(format!("{item} makes the root frame '{}' a child", joint.child)));
+            }
+            if let Some(other) = self.frames[child].parent_joint {
+                return Err(tree_error(format!(
+                    "frame '{}' has two parent joints: '{}' and '{}'",
+                    joint.child, self.joints[other].name, full
+                )));
+            }
+            let origin = joint.origin;
+            if !origin.rotation.iter().chain(origin.translation.iter()).all(|v| v.is_finite()) {
+                return Err(Error::invalid(item, "origin must be finite"));
+            }
+            let op = match &joint.kind {
+                JointKind::Rigid => JointOp::Rigid,
+                JointKind::Revolute { axis } => JointOp::Revolute {
+                    axis: unit_axis(axis, &item)?,
+                },
+                JointKind::Prismatic { axis } => JointOp::Prismatic {
+                    axis: unit_axis(axis, &item)?,
+                },
+                JointKind::Rail { spline, scaling } => {
+                    if !(scaling.is_finite() && *scaling > 0.0) {
+                        return Err(Error::invalid(item, format!("rail scaling must be positive, got {scaling}")));
+                    }
+                    JointOp::Rail {
+                        spline: spline.clone(),
+                        scaling: *scaling,
+                    }
+                }
+            };
+            if let Some(l) = joint.limits {
+                if !(l.lower <= l.upper) {
+                    return Err(Error::invalid(item, format!("limit lower {} > upper {}", l.lower, l.upper)));
+                }
+            }
+            self.frames[child].parent_joint = Some(self.joints.len());
+            self.joints.push(JointInfo {
+                name: full,
+                parent,
+                child,
+                origin,
+                op,
+                dof: None,
+                limits: joint.limits,
+            });
+        }
+        // Every frame must reach the root; walking up from a frame on a cycle never does.
+        for f in base..self.frames.len() {
+            let mut current = f;
+            let mut steps = 0;
+            while let Some(j) = self.frames[current].parent_joint {
+                current = self.joints[j].parent;
+                steps += 1;
+                if steps > self.frames.len() {
+                    return Err(Error::NotATree {
+                        mechanism: mech.name.clone(),
+                        message: format!("cycle through frame '{}'", mech.frames[f - base]),
+                    });
+                }
+            }
+            if current != root {
+                return Err(Error::NotATree {
+                    mechanism: mech.name.clone(),
+                    message: format!(
+                        "frame '{}' is not connected to the root frame '{}'",
+                        mech.frames[current - base],
+                        mech.frames[0]
+                    ),
+                });
+            }
+        }
+        // Walk order: breadth-first from the root, children in joint insertion order.
+        let mut queue = std::collections::VecDeque::from([root]);
+        while let Some(frame) = queue.pop_front() {
+            for j in first_joint..self.joints.len() {
+                if self.joints[j].parent == frame {
+                    self.walk.push(j);
+                    queue.push_back(self.joints[j].child);
+                }
+            }
+        }
+        Ok(())
+    }
+
+    fn compute_supports(&mut self) {
+        for f in 0..self.frames.len() {
+            let start = self.support.len();
+            let mut current = f;
+            while let Some(j) = self.frames[current].parent_joint {
+                if let Some(d) = self.joints[j].dof {
+                    self.support.push(d);
+                }
+                current = self.joints[j].parent;
+            }
+            self.support[start..].sort_unstable();
+            self.frames[f].support = (start, self.support.len());
+        }
+    }
+
+    fn frame_support(&self, frame: usize) -> &[usize] {
+        let (a, b) = self.frames[frame].support;
+        &self.support[a..b]
+    }
+
+    fn resolve_frame(&self, side: Side, name: &str, item: &str) -> Result<usize> {
+        let full = full_name(side, name);
+        self.frame_ids.get(&full).copied().ok_or_else(|| {
+            Error::unknown(
+                describe("coordinate", item),
+                "frame",
+                &full,
+                self.frames.iter().map(|f| f.name.as_str()),
+            )
+        })
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn compile_coordinate(
+        &self,
+        name: &str,
+        side: Side,
+        c: &Coordinate,
+        inputs: &[usize],
+        new_index: &[usize],
+        compiled: &[CoordInfo],
+        layout: &mut Layout,
+    ) -> Result<CoordInfo> {
+        let item = describe("coordinate", name);
+        let input = |k: usize| -> &CoordInfo { &compiled[new_index[inputs[k]]] };
+        let input_index = |k: usize| new_index[inputs[k]];
+        let need_config = |ci: &CoordInfo| -> Result<()> {
+            if ci.has_configuration {
+                Ok(())
+            } else {
+                Err(Error::invalid(
+                    item.clone(),
+                    format!("input '{}' has no configuration (an angular velocity)", ci.name),
+                ))
+            }
+        };
+        let mut has_configuration = true;
+        let (len, pattern, op): (usize, Vec<usize>, CoordOp) = match c {
+            Coordinate::FrameOrigin { frame } => {
+                let f = self.resolve_frame(side, frame, name)?;
+                (3, self.frame_support(f).to_vec(), CoordOp::FrameOrigin { frame: f })
+            }
+            Coordinate::FramePoint { frame, point } => {
+                let f = self.resolve_frame(side, frame, name)?;
+                if !point.iter().all(|v| v.is_finite()) {
+                    return Err(Error::invalid(item, "point must be finite"));
+                }
+                (3, self.frame_support(f).to_vec(), CoordOp::FramePoint { frame: f, point: *point })
+            }
+            Coordinate::FrameAngularVelocity { frame } => {
+                let f = self.resolve_frame(side, frame, name)?;
+                has_configuration = false;
+                (3, self.frame_support(f).to_vec(), CoordOp::FrameAngularVelocity { frame: f })
+            }
+            Coordinate::JointSubspace { joint } => {
+                let full = full_name(side, joint);
+                let j = *self
+                    .joint_ids
+                    .get(&full)
+                    .ok_or_else(|| Error::unknown(item.clone(), "joint", &full, self.joints.iter().map(|j| j.name.as_str())))?;
+                let dof = self.joints[j]
+                    .dof
+                    .ok_or_else(|| Error::invalid(item.clone(), format!("joint '{full}' is rigid (no degree of freedom)")))?;
+                (1, vec![dof], CoordOp::JointSubspace { dof })
+            }
+            Coordinate::Constant { value } => {
+                if value.is_empty() || value.len() > MAX_COORDINATE_LEN || !value.iter().all(|v| v.is_finite()) {
+                    return Err(Error::invalid(
+                        item,
+                        format!("constant must have 1..={MAX_COORDINATE_LEN} finite values"),
+                    ));
+                }
+                let param = layout.params.len();
+                layout.params.extend_from_slice(value);
+                (value.len(), vec![], CoordOp::Constant { param })
+            }
+            Coordinate::Difference { .. } | Coordinate::Sum { .. } | Coordinate::Stack { .. } => {
+                let (a, b) = (input(0), input(1));
+                let stack = matches!(c, Coordinate::Stack { .. });
+                if !stack {
+                    need_config(a)?;
+                    need_config(b)?;
+                    if a.len != b.len {
+                        return Err(Error::invalid(
+                            item,
+                            format!("inputs '{}' ({}) and '{}' ({}) differ in length", a.name, a.len, b.name, b.len),
+                        ));
+                    }
+                } else {
+                    has_configuration = a.has_configuration && b.has_configuration;
+                }
+                let len = if stack { a.len + b.len } else { a.len };
+                let pa = layout.col_index[a.cols.0..a.cols.1].to_vec();
+                let pb = layout.col_index[b.cols.0..b.cols.1].to_vec();
+                let pattern = union(&pa, &pb);
+                let map_a = layout.push_map(&pa, &pattern);
+                let map_b = layout.push_map(&pb, &pattern);
+                let (a, b) = (input_index(0), input_index(1));
+                let op = match c {
+                    Coordinate::Difference { .. } => CoordOp::Difference { a, b, map_a, map_b },
+                    Coordinate::Sum { .. } => CoordOp::Sum { a, b, map_a, map_b },
+                    _ => CoordOp::Stack { a, b, map_a, map_b },
+                };
+                (len, pattern, op)
+            }
+            Coordinate::Slice { indices, .. } => {
+                let s = input(0);
+                has_configuration = s.has_configuration;
+                if indices.is_empty() || indices.iter().any(|&i| i >= s.len) {
+                    return Err(Error::invalid(
+                        item,
+                        format!("slice indices {indices:?} out of range for '{}' of length {}", s.name, s.len),
+                    ));
+                }
+                let offset = layout.slice_indices.len();
+                layout.slice_indices.extend_from_slice(indices);
+                let pattern = layout.col_index[s.cols.0..s.cols.1].to_vec();
+                (
+                    indices.len(),
+                    pattern,
+                    CoordOp::Slice {
+                        source: input_index(0),
+                        indices: offset,
+                    },
+                )
+            }
+            Coordinate::Norm { .. } => {
+                let s = input(0);
+                need_config(s)?;
+                let pattern = layout.col_index[s.cols.0..s.cols.1].to_vec();
+                (1, pattern, CoordOp::Norm { source: input_index(0) })
+            }
+            Coordinate::Rotated { frame, .. } => {
+                let s = input(0);
+                need_config(s)?;
+                if s.len != 3 {
+                    return Err(Error::invalid(
+                        item,
+                        format!("source '{}' must have length 3, has {}", s.name, s.len),
+                    ));
+                }
+                let f = self.resolve_frame(side, frame, name)?;
+                let ps = layout.col_index[s.cols.0..s.cols.1].to_vec();
+                let pf = self.frame_support(f).to_vec();
+                let pattern = union(&ps, &pf);
+                let map_source = layout.push_map(&ps, &pattern);
+                let map_frame = layout.push_map(&pf, &pattern);
+                (
+                    3,
+                    pattern,
+                    CoordOp::Rotated {
+                        source: input_index(0),
+                        frame: f,
+                        map_source,
+                        map_frame,
+                    },
+                )
+            }
+            Coordinate::ShapeDistance { shape, pose, .. } => {
+                let p = input(0);
+                need_config(p)?;
+                if p.len != 3 {
+                    return Err(Error::invalid(
+                        item,
+                        format!("point '{}' must have length 3, has {}", p.name, p.len),
+                    ));
+                }
+                let state = compile_shape(shape, *pose, &mut layout.hulls, &item)?;
+                let index = layout.shapes.len();
+                layout.shapes.push(state);
+                let pattern = layout.col_index[p.cols.0..p.cols.1].to_vec();
+                (
+                    1,
+                    pattern,
+                    CoordOp::ShapeDistance {
+                        point: input_index(0),
+                        shape: index,
+                    },
+                )
+            }
+        };
+        if len > MAX_COORDINATE_LEN {
+            return Err(Error::invalid(item, format!("length {len} exceeds {MAX_COORDINATE_LEN}")));
+        }
+        let cols_start = layout.col_index.len();
+        layout.col_index.extend_from_slice(&pattern);
+        let info = CoordInfo {
+            name: name.to_owned(),
+            len,
+            has_configuration,
+            z: layout.z_len,
+            jac: layout.jac_len,
+            cols: (cols_start, layout.col_index.len()),
+            op,
+        };
+        layout.z_len += len;
+        layout.jac_len += len * pattern.len();
+        Ok(info)
+    }
+
+    /// Builds the permuted upper-triangular pattern of the virtual mass matrix and the table
+    /// that scatters each inertance's JᵀmJ block into it.
+    fn mass_structure(
+        &self,
+        n_robot_dof: usize,
+        n_virtual_dof: usize,
+        coords: &[CoordInfo],
+        components: &mut [ComponentInfo],
+        active: &[usize],
+        col_index: &[usize],
+    ) -> Result<(MassStructure, Vec<usize>)> {
+        let nv = n_virtual_dof;
+        // Depth of each virtual dof in its tree: eliminate the deepest first (no fill-in).
+        let depth_of = |local: usize| -> usize {
+            let mut depth = 0;
+            let mut frame = self.joints[self.dof_joint[n_robot_dof + local]].child;
+            while let Some(j) = self.frames[frame].parent_joint {
+                depth += 1;
+                frame = self.joints[j].parent;
+            }
+            depth
+        };
+        let mut perm: Vec<usize> = (0..nv).collect();
+        perm.sort_by_key(|&d| (std::cmp::Reverse(depth_of(d)), std::cmp::Reverse(d)));
+        let mut inv_perm = vec![0; nv];
+        for (k, &d) in perm.iter().enumerate() {
+            inv_perm[d] = k;
+        }
+        let local = |global: usize| global - n_robot_dof;
+        let mut entries: BTreeSet<(usize, usize)> = (0..nv).map(|k| (k, k)).collect();
+        let mut covered = vec![false; nv];
+        let inertances: Vec<usize> = active.iter().copied().filter(|&c| is_inertance(&components[c].kind)).collect();
+        for &ci in &inertances {
+            let coord = &coords[components[ci].coord];
+            let pattern = &col_index[coord.cols.0..coord.cols.1];
+            for (a, &ga) in pattern.iter().enumerate() {
+                covered[local(ga)] = true;
+                for &gb in &pattern[a..] {
+                    let (pa, pb) = (inv_perm[local(ga)], inv_perm[local(gb)]);
+                    entries.insert((pa.min(pb), pa.max(pb)));
+                }
+            }
+        }
+        if let Some(d) = covered.iter().position(|c| !c) {
+            return Err(Error::SingularMassMatrix {
+                message: format!(
+                    "no inertance moves with joint '{}' (add a point mass, inertia or inerter below it)",
+                    self.joints[self.dof_joint[n_robot_dof + d]].name
+                ),
+            });
+        }
+        // Compressed columns of the upper triangle: (row, col) with row ≤ col, sorted by (col, row).
+        let mut by_column: Vec<(usize, usize)> = entries.iter().map(|&(r, c)| (c, r)).collect();
+        by_column.sort_unstable();
+        let mut col_ptr = vec![0usize; nv + 1];
+        let mut row_index = Vec::with_capacity(by_column.len());
+        let mut position = HashMap::new();
+        for &(c, r) in &by_column {
+            position.insert((r, c), row_index.len());
+            row_index.push(r);
+            col_ptr[c + 1] += 1;
+        }
+        for c in 0..nv {
+            col_ptr[c + 1] += col_ptr[c];
+        }
+        let mut scatter = Vec::new();
+        for &ci in &inertances {
+            let coord = &coords[components[ci].coord];
+            let pattern = &col_index[coord.cols.0..coord.cols.1];
+            let start = scatter.len();
+            for (a, &ga) in pattern.iter().enumerate() {
+                for &gb in &pattern[a..] {
+                    let (pa, pb) = (inv_perm[local(ga)], inv_perm[local(gb)]);
+                    scatter.push(position[&(pa.min(pb), pa.max(pb))]);
+                }
+            }
+            components[ci].mass_scatter = (start, scatter.len());
+        }
+        let symbolic = SparseLdlSymbolic::new(nv, col_ptr, row_index)?;
+        Ok((MassStructure { perm, symbolic }, scatter))
+    }
+}
+
+pub(crate) fn is_inertance(kind: &ComponentKind) -> bool {
+    matches!(
+        kind,
+        ComponentKind::PointMass | ComponentKind::Inertia { .. } | ComponentKind::LinearInerter
+    )
+}
+
+#[derive(Default)]
+struct Layout {
+    col_index: Vec<usize>,
+    col_map: Vec<usize>,
+    slice_indices: Vec<usize>,
+    z_len: usize,
+    jac_len: usize,
+    params: Vec<f64>,
+    shapes: Vec<ShapeState>,
+    hulls: Vec<HullGeometry>,
+}
+
+impl Layout {
+    /// Stores, for each column of `from`, its position in `to` (a superset); returns the offset.
+    fn push_map(&mut self, from: &[usize], to: &[usize]) -> usize {
+        let offset = self.col_map.len();
+        for d in from {
+            self.col_map.push(to.binary_search(d).expect("pattern is a subset of its union"));
+        }
+        offset
+    }
+}
+
+fn union(a: &[usize], b: &[usize]) -> Vec<usize> {
+    let mut u: Vec<usize> = a.iter().chain(b).copied().collect();
+    u.sort_unstable();
+    u.dedup();
+    u
+}
+
+fn unit_axis(axis: &Vec3, item: &str) -> Result<Vec3> {
+    let n = axis.norm();
+    if !(n.is_finite() && n > 1e-12) {
+        return Err(Error::invalid(
+            item,
+            format!("axis {:?} must be finite and non-zero", axis.as_slice()),
+        ));
+    }
+    Ok(axis / n)
+}
+
+/// Depth-first topological order of the coordinate DAG (inputs before users).
+fn topological_order(declared: &[(String, Side, &Coordinate)], inputs: &[Vec<usize>]) -> Result<Vec<usize>> {
+    #[derive(Clone, Copy, PartialEq)]
+    enum Mark {
+        New,
+        Visiting,
+        Done,
+    }
+    let mut mark = vec![Mark::New; declared.len()];
+    let mut order = Vec::with_capacity(declared.len());
+    for start in 0..declared.len() {
+        if mark[start] != Mark::New {
+            continue;
+        }
+        // Iterative DFS: (node, next input to visit).
+        let mut stack = vec![(start, 0usize)];
+        mark[start] = Mark::Visiting;
+        while let Some(&mut (node, ref mut next)) = stack.last_mut() {
+            if let Some(&child) = inputs[node].get(*next) {
+                *next += 1;
+                match mark[child] {
+                    Mark::New => {
+                        mark[child] = Mark::Visiting;
+                        stack.push((child, 0));
+                    }
+                    Mark::Visiting => {
+                        return Err(Error::CoordinateCycle {
+                            name: declared[child].0.clone(),
+                        })
+                    }
+                    Mark::Done => {}
+                }
+            } else {
+                mark[node] = Mark::Done;
+                order.push(node);
+                stack.pop();
+            }
+        }
+    }
+    Ok(order)
+}
+
+fn compile_component(
+    name: &str,
+    side: Side,
+    c: &Component,
+    coord: usize,
+    coords: &[CoordInfo],
+    params: &mut Vec<f64>,
+) -> Result<ComponentInfo> {
+    let item = describe("component", name);
+    let ci = &coords[coord];
+    let invalid = |message: String| Error::invalid(item.clone(), message);
+    let need_configuration = || -> Result<()> {
+        if ci.has_configuration {
+            Ok(())
+        } else {
+            Err(invalid(format!(
+                "coordinate '{}' has no configuration; a spring needs one",
+                ci.name
+            )))
+        }
+    };
+    let need_len3 = |what: &str| -> Result<()> {
+        if ci.len == 3 {
+            Ok(())
+        } else {
+            Err(invalid(format!(
+                "{what} needs a 3-D coordinate, '{}' has length {}",
+                ci.name, ci.len
+            )))
+        }
+    };
+    let positive = |what: &str, v: f64| -> Result<()> {
+        if v.is_finite() && v > 0.0 {
+            Ok(())
+        } else {
+            Err(invalid(format!("{what} must be finite and > 0, got {v}")))
+        }
+    };
+    let non_negative = |what: &str, v: f64| -> Result<()> {
+        if v.is_finite() && v >= 0.0 {
+            Ok(())
+        } else {
+            Err(invalid(format!("{what} must be finite and ≥ 0, got {v}")))
+        }
+    };
+    let gain = |what: &str, g: &Gain| -> Result<()> {
+        g.check_psd().map_err(|m| invalid(format!("{what} {m}")))?;
+        if !matches!(g, Gain::Scalar(_)) {
+            need_len3(&format!("a diagonal or matrix {what}"))?;
+        }
+        Ok(())
+    };
+    if side == Side::System && c.is_inertance() {
+        return Err(invalid(
+            "inertances belong to the virtual mechanism; system-level components must be springs or dampers".into(),
+        ));
+    }
+    let param = params.len();
+    let push_gain = |params: &mut Vec<f64>, g: &Gain| {
+        let start = params.len();
+        params.resize(start + g.slots(), 0.0);
+        g.write(&mut params[start..]);
+    };
+    let kind = match c {
+        Component::LinearSpring { stiffness, .. } => {
+            need_configuration()?;
+            gain("stiffness", stiffness)?;
+            push_gain(params, stiffness);
+            ComponentKind::LinearSpring { gain: stiffness.layout() }
+        }
+        Component::TanhSpring { stiffness, width, .. } => {
+            need_configuration()?;
+            non_negative("stiffness", *stiffness)?;
+            positive("width", *width)?;
+            params.extend([*stiffness, *width]);
+            ComponentKind::TanhSpring
+        }
+        Component::GaussianSpring { stiffness, width, .. } => {
+            need_configuration()?;
+            if !stiffness.is_finite() {
+                return Err(invalid(format!("stiffness must be finite, got {stiffness}")));
+            }
+            positive("width", *width)?;
+            params.extend([*stiffness, *width]);
+            ComponentKind::GaussianSpring
+        }
+        Component::ReluSpring { stiffness, flipped, .. } => {
+            need_configuration()?;
+            non_negative("stiffness", *stiffness)?;
+            params.push(*stiffness);
+            ComponentKind::ReluSpring { flipped: *flipped }
+        }
+        Component::GravityCompensator { mass, .. } => {
+            need_configuration()?;
+            need_len3("a gravity compensator")?;
+            non_negative("mass", *mass)?;
+            params.push(*mass);
+            ComponentKind::GravityCompensator
+        }
+        Component::LinearDamper { damping, .. } => {
+            gain("damping", damping)?;
+            push_gain(params, damping);
+            ComponentKind::LinearDamper { gain: damping.layout() }
+        }
+        Component::TanhDamper { max_force, width, .. } => {
+            non_negative("max_force", *max_force)?;
+            positive("width", *width)?;
+            params.extend([*max_force, *width]);
+            ComponentKind::TanhDamper
+        }
+        Component::RectifiedDamper {
+            damping,
+            lower,
+            upper,
+            flipped,
+            diodic,
+            ..
+        } => {
+            need_configuration()?;
+            non_negative("damping", *damping)?;
+            if !(lower.is_finite() && upper.is_finite() && upper > lower) {
+                return Err(invalid(format!("bounds must be finite with upper > lower, got ({lower}, {upper})")));
+            }
+            params.extend([*damping, *lower, *upper]);
+            ComponentKind::RectifiedDamper {
+                flipped: *flipped,
+                diodic: *diodic,
+            }
+        }
+        Component::ExponentialDamper { damping, decay, .. } => {
+            need_configuration()?;
+            gain("damping", damping)?;
+            non_negative("decay", *decay)?;
+            push_gain(params, damping);
+            params.push(*decay);
+            ComponentKind::ExponentialDamper { gain: damping.layout() }
+        }
+        Component::PointMass { mass, .. } => {
+            need_configuration()?;
+            need_len3("a point mass")?;
+            positive("mass", *mass)?;
+            params.push(*mass);
+            ComponentKind::PointMass
+        }
+        Component::Inertia { inertia, .. } => {
+            let CoordOp::FrameAngularVelocity { frame } = ci.op else {
+                return Err(invalid(format!("coordinate '{}' must be a frame angular velocity", ci.name)));
+            };
+            Gain::Matrix(*inertia).check_psd().map_err(|m| invalid(format!("inertia {m}")))?;
+            push_gain(params, &Gain::Matrix(*inertia));
+            ComponentKind::Inertia { frame }
+        }
+        Component::LinearInerter { inertance, .. } => {
+            positive("inertance", *inertance)?;
+            params.push(*inertance);
+            ComponentKind::LinearInerter
+        }
+    };
+    Ok(ComponentInfo {
+        name: name.to_owned(),
+        side,
+        coord,
+        param,
+        kind,
+        mass_scatter: (0, 0),
+    })
+}
+
+impl Model {
+    /// The system's name.
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+    /// Degrees of freedom of the robot (measured).
+    pub fn n_robot_dof(&self) -> usize {
+        self.n_robot_dof
+    }
+    /// Degrees of freedom of the virtual mechanism (integrated).
+    pub fn n_virtual_dof(&self) -> usize {
+        self.n_virtual_dof
+    }
+    /// Number of frames of both mechanisms.
+    pub fn n_frames(&self) -> usize {
+        self.frames.len()
+    }
+    /// Number of coordinates.
+    pub fn n_coordinates(&self) -> usize {
+        self.coords.len()
+    }
+    /// Number of components (including the robot's, which are not evaluated).
+    pub fn n_components(&self) -> usize {
+        self.components.len()
+    }
+    /// Gravity (m/s²).
+    pub fn gravity(&self) -> Vec3 {
+        self.gravity
+    }
+    /// Integration settings.
+    pub fn settings(&self) -> &Settings {
+        &self.settings
+    }
+    /// Replaces the integration settings (validated).
+    pub fn set_settings(&mut self, settings: Settings) -> Result<()> {
+        settings.validate()?;
+        self.settings = settings;
+        Ok(())
+    }
+    /// Frame names in index order.
+    pub fn frame_names(&self) -> impl Iterator<Item = &str> {
+        self.frames.iter().map(|f| f.name.as_str())
+    }
+    /// Joint names of the degrees of freedom, in global q order (robot, then virtual).
+    pub fn dof_names(&self) -> impl Iterator<Item = &str> {
+        self.dof_joint.iter().map(|&j| self.joints[j].name.as_str())
+    }
+    /// Limits of a joint, if it has them.
+    pub fn joint_limits(&self, joint: &str) -> Option<JointLimits> {
+        self.find(&self.joint_ids, joint).and_then(|j| self.joints[j].limits)
+    }
+    /// Number of stored entries of the mass matrix's upper triangle and of its factor.
+    pub fn mass_matrix_nnz(&self) -> (usize, usize) {
+        (self.mass.symbolic.nnz(), self.mass.symbolic.factor_nnz())
+    }
+
+    /// Looks up a name: exact full name first, then the same name in the virtual mechanism.
+    pub(crate) fn find(&self, ids: &HashMap<String, usize>, name: &str) -> Option<usize> {
+        ids.get(name)
+            .copied()
+            .or_else(|| ids.get(&format!("{VIRTUAL_PREFIX}{name}")).copied())
+    }
+
+    /// Index of a frame (see [`Model::coordinate_id`] for name lookup).
+    pub fn frame_id(&self, name: &str) -> Result<usize> {
+        self.find(&self.frame_ids, name)
+            .ok_or_else(|| Error::unknown("model", "frame", name, self.frames.iter().map(|f| f.name.as_str())))
+    }
+
+    /// Global q index of a joint's degree of freedom.
+    pub fn dof_id(&self, joint: &str) -> Result<usize> {
+        let j = self
+            .find(&self.joint_ids, joint)
+            .ok_or_else(|| Error::unknown("model", "joint", joint, self.joints.iter().map(|j| j.name.as_str())))?;
+        self.joints[j]
+            .dof
+            .ok_or_else(|| Error::invalid(format!("joint '{joint}'"), "is rigid"))
+    }
+
+    /// Index of a coordinate. Names are full names (`"x"` for system level,
+    /// `".robot.x"`, `".virtual_mechanism.x"`); a bare name not found at system level is looked
+    /// up in the virtual mechanism.
+    pub fn coordinate_id(&self, name: &str) -> Result<usize> {
+        self.find(&self.coord_ids, name)
+            .ok_or_else(|| Error::unknown("model", "coordinate", name, self.coords.iter().map(|c| c.name.as_str())))
+    }
+
+    /// Index of a component (names as for [`Model::coordinate_id`]).
+    pub fn component_id(&self, name: &str) -> Result<usize> {
+        self.find(&self.component_ids, name)
+            .ok_or_else(|| Error::unknown("model", "component", name, self.components.iter().map(|c| c.name.as_str())))
+    }
+
+    /// Name and length of coordinate `id`.
+    pub fn coordinate_info(&self, id: usize) -> (&str, usize) {
+        (&self.coords[id].name, self.coords[id].len)
+    }
+
+    /// The sorted global dofs coordinate `id` depends on (its Jacobian's columns).
+    pub fn coordinate_pattern(&self, id: usize) -> &[usize] {
+        let c = &self.coords[id];
+        &self.col_index[c.cols.0..c.cols.1]
+    }
+
+    /// Whether coordinate `id` has a configuration (an angular velocity has none).
+    pub fn coordinate_has_configuration(&self, id: usize) -> bool {
+        self.coords[id].has_configuration
+    }
+}

@@ -1,0 +1,253 @@
+//! Sparse LDLᵀ factorisation of the virtual mechanism's mass matrix, and a dense Cholesky
+//! reference.
+//!
+//! The mass matrix of a tree-structured mechanism couples a degree of freedom only with its
+//! ancestors and descendants (and independent 2-DoF contact chains couple with nothing else).
+//! Eliminating every degree of freedom before its ancestors produces no fill-in, so the factor
+//! has exactly the pattern of M. The symbolic analysis (elimination tree, column counts) is done
+//! once at compile time; the numeric factorisation and the solves run in preallocated buffers.
+//!
+//! The numeric kernel is the up-looking LDLᵀ of QDLDL (Stellato, Banjac, Goulart et al., 2020),
+//! on the upper triangle of the permuted matrix in compressed-column form.
+
+use crate::error::{Error, Result};
+
+const NONE: usize = usize::MAX;
+
+/// Symbolic structure: the permuted upper-triangular pattern of M and its elimination tree.
+#[derive(Clone, Debug)]
+pub struct SparseLdlSymbolic {
+    /// Matrix dimension.
+    pub n: usize,
+    /// Column pointers of the upper triangle (len n + 1).
+    pub col_ptr: Vec<usize>,
+    /// Row indices (sorted within each column, the diagonal last).
+    pub row_index: Vec<usize>,
+    /// Elimination tree parent of each column (NONE at roots).
+    etree: Vec<usize>,
+    /// Column pointers of the strictly lower factor L.
+    l_ptr: Vec<usize>,
+}
+
+/// Numeric factor and scratch space (lives in the workspace).
+#[derive(Clone, Debug)]
+pub struct SparseLdlNumeric {
+    l_index: Vec<usize>,
+    l_value: Vec<f64>,
+    d: Vec<f64>,
+    d_inv: Vec<f64>,
+    y_value: Vec<f64>,
+    y_used: Vec<bool>,
+    y_index: Vec<usize>,
+    elimination: Vec<usize>,
+    next_in_column: Vec<usize>,
+}
+
+impl SparseLdlSymbolic {
+    /// Analyses an upper-triangular pattern given as (col_ptr, row_index), rows sorted per
+    /// column with the diagonal present in every column.
+    pub fn new(n: usize, col_ptr: Vec<usize>, row_index: Vec<usize>) -> Result<Self> {
+        let mut etree = vec![NONE; n];
+        let mut l_count = vec![0usize; n];
+        let mut work = vec![NONE; n];
+        for j in 0..n {
+            let column = &row_index[col_ptr[j]..col_ptr[j + 1]];
+            if column.last() != Some(&j) {
+                return Err(Error::SingularMassMatrix {
+                    message: format!("no diagonal entry in column {j}"),
+                });
+            }
+            work[j] = j;
+            for &row in column {
+                let mut i = row;
+                while work[i] != j {
+                    if etree[i] == NONE {
+                        etree[i] = j;
+                    }
+                    l_count[i] += 1;
+                    work[i] = j;
+                    i = etree[i];
+                }
+            }
+        }
+        let mut l_ptr = vec![0usize; n + 1];
+        for i in 0..n {
+            l_ptr[i + 1] = l_ptr[i] + l_count[i];
+        }
+        Ok(SparseLdlSymbolic {
+            n,
+            col_ptr,
+            row_index,
+            etree,
+            l_ptr,
+        })
+    }
+
+    /// Number of stored entries of the upper triangle of M.
+    pub fn nnz(&self) -> usize {
+        self.row_index.len()
+    }
+
+    /// Number of stored entries of the strictly lower factor (equal to nnz − n when there is
+    /// no fill-in).
+    pub fn factor_nnz(&self) -> usize {
+        self.l_ptr[self.n]
+    }
+
+    /// Allocates the numeric buffers for this structure.
+    pub fn numeric(&self) -> SparseLdlNumeric {
+        let n = self.n;
+        let nl = self.factor_nnz();
+        SparseLdlNumeric {
+            l_index: vec![0; nl],
+            l_value: vec![0.0; nl],
+            d: vec![0.0; n],
+            d_inv: vec![0.0; n],
+            y_value: vec![0.0; n],
+            y_used: vec![false; n],
+            y_index: vec![0; n],
+            elimination: vec![0; n],
+            next_in_column: vec![0; n],
+        }
+    }
+
+    /// Numeric factorisation of the matrix whose upper-triangle values are `values` (in the
+    /// order of `row_index`). Fails with the column index if a pivot is not positive.
+    pub fn factor(&self, values: &[f64], num: &mut SparseLdlNumeric) -> std::result::Result<(), usize> {
+        let n = self.n;
+        for i in 0..n {
+            num.y_used[i] = false;
+            num.y_value[i] = 0.0;
+            num.next_in_column[i] = self.l_ptr[i];
+        }
+        for k in 0..n {
+            let mut nnz_y = 0;
+            num.d[k] = 0.0;
+            for p in self.col_ptr[k]..self.col_ptr[k + 1] {
+                let row = self.row_index[p];
+                if row == k {
+                    num.d[k] = values[p];
+                    continue;
+                }
+                num.y_value[row] = values[p];
+                if !num.y_used[row] {
+                    // Walk up the elimination tree to find the rows that this entry fills.
+                    num.y_used[row] = true;
+                    num.elimination[0] = row;
+                    let mut n_elim = 1;
+                    let mut next = self.etree[row];
+                    while next != NONE && next < k {
+                        if num.y_used[next] {
+                            break;
+                        }
+                        num.y_used[next] = true;
+                        num.elimination[n_elim] = next;
+                        n_elim += 1;
+                        next = self.etree[next];
+                    }
+                    while n_elim > 0 {
+                        n_elim -= 1;
+                        num.y_index[nnz_y] = num.elimination[n_elim];
+                        nnz_y += 1;
+                    }
+                }
+            }
+            for i in (0..nnz_y).rev() {
+                let c = num.y_index[i];
+                let end = num.next_in_column[c];
+                let y_c = num.y_value[c];
+                for j in self.l_ptr[c]..end {
+                    num.y_value[num.l_index[j]] -= num.l_value[j] * y_c;
+                }
+                num.l_index[end] = k;
+                let l = y_c * num.d_inv[c];
+                num.l_value[end] = l;
+                num.d[k] -= y_c * l;
+                num.next_in_column[c] += 1;
+                num.y_value[c] = 0.0;
+                num.y_used[c] = false;
+            }
+            // `!(x > 0)` also rejects NaN.
+            if !(num.d[k] > 0.0) || !num.d[k].is_finite() {
+                return Err(k);
+            }
+            num.d_inv[k] = 1.0 / num.d[k];
+        }
+        Ok(())
+    }
+
+    /// Solves (L D Lᵀ) x = b in place.
+    pub fn solve(&self, num: &SparseLdlNumeric, x: &mut [f64]) {
+        let n = self.n;
+        for i in 0..n {
+            let xi = x[i];
+            for j in self.l_ptr[i]..self.l_ptr[i + 1] {
+                x[num.l_index[j]] -= num.l_value[j] * xi;
+            }
+        }
+        for i in 0..n {
+            x[i] *= num.d_inv[i];
+        }
+        for i in (0..n).rev() {
+            let mut xi = x[i];
+            for j in self.l_ptr[i]..self.l_ptr[i + 1] {
+                xi -= num.l_value[j] * x[num.l_index[j]];
+            }
+            x[i] = xi;
+        }
+    }
+}
+
+impl SparseLdlNumeric {
+    /// The diagonal D of the factorisation.
+    pub fn d(&self) -> &[f64] {
+        &self.d
+    }
+
+    /// Entries of the strictly lower factor as (row, col, value).
+    pub fn l_entries<'a>(&'a self, sym: &'a SparseLdlSymbolic) -> impl Iterator<Item = (usize, usize, f64)> + 'a {
+        (0..sym.n).flat_map(move |c| (sym.l_ptr[c]..sym.l_ptr[c + 1]).map(move |j| (self.l_index[j], c, self.l_value[j])))
+    }
+}
+
+/// In-place dense Cholesky factorisation A = L Lᵀ of a row-major n×n matrix (lower triangle
+/// used and overwritten). Fails with the column index of the first non-positive pivot.
+pub fn dense_cholesky(a: &mut [f64], n: usize) -> std::result::Result<(), usize> {
+    for j in 0..n {
+        let mut diag = a[j * n + j];
+        for k in 0..j {
+            diag -= a[j * n + k] * a[j * n + k];
+        }
+        if !(diag > 0.0) || !diag.is_finite() {
+            return Err(j);
+        }
+        let l_jj = diag.sqrt();
+        a[j * n + j] = l_jj;
+        for i in j + 1..n {
+            let mut s = a[i * n + j];
+            for k in 0..j {
+                s -= a[i * n + k] * a[j * n + k];
+            }
+            a[i * n + j] = s / l_jj;
+        }
+    }
+    Ok(())
+}
+
+/// Solves L Lᵀ x = b in place with the factor from [`dense_cholesky`].
+pub fn dense_cholesky_solve(l: &[f64], n: usize, x: &mut [f64]) {
+    for i in 0..n {
+        let mut s = x[i];
+        for k in 0..i {
+            s -= l[i * n + k] * x[k];
+        }
+        x[i] = s / l[i * n + i];
+    }
+    for i in (0..n).rev() {
+        let mut s = x[i];
+        for k in i + 1..n {
+            s -= l[k * n + i] * x[k];
+        }
+        x[i] = s / l[i * n + i];
+    }
+}
