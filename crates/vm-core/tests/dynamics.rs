@@ -1,0 +1,518 @@
+//! Dynamics properties: energy conservation and passivity, the power balance, closed-form
+//! oscillators, the sparse factorisation against the dense reference, and the integrators'
+//! exact update rules.
+
+use vm_core::*;
+
+fn pendulum(length: f64, mass: f64) -> Mechanism {
+    let mut m = Mechanism::new("pendulum", "world");
+    m.add_frame("link");
+    m.add_joint("hinge", Joint::new("world", "link", JointKind::revolute(Vec3::x())));
+    m.add_coordinate("bob", Coordinate::frame_point("link", Vec3::new(0.0, 0.0, -length)));
+    m.add_component("bob mass", Component::point_mass("bob", mass));
+    m
+}
+
+fn settings(integrator: Integrator, dt: f64) -> Settings {
+    Settings {
+        integrator,
+        dt,
+        substeps: 1,
+        solver: MassSolver::Sparse,
+    }
+}
+
+/// Energy of the current state (evaluates the dynamics at it).
+fn energy(model: &Model, data: &mut Data) -> Energy {
+    forward_dynamics(model, data).unwrap();
+    data.energy()
+}
+
+/// A branched mechanism exercising every joint type, inertance and storage: a double
+/// pendulum with inertias, a prismatic slider with a spring, a cart on a rail with an inerter,
+/// and a tanh spring, a gaussian spring and a deadzone pair. Gravity is on.
+fn conservative_mechanism() -> Mechanism {
+    let mut m = Mechanism::new("conservative", "world");
+    for f in ["l1", "l2", "slider", "cart"] {
+        m.add_frame(f);
+    }
+    m.add_joint(
+        "j1",
+        Joint::new("world", "l1", JointKind::revolute(Vec3::new(1.0, 0.2, 0.0)))
+            .with_origin(Pose::from_xyz_rpy([0.0, 0.0, 0.1], [0.1, 0.2, 0.3])),
+    );
+    m.add_joint(
+        "j2",
+        Joint::new("l1", "l2", JointKind::revolute(Vec3::y())).with_translation(Vec3::new(0.0, 0.1, -0.3)),
+    );
+    m.add_joint("slide", Joint::new("l2", "slider", JointKind::prismatic(Vec3::new(0.0, 1.0, 1.0))));
+    let spline = CubicSpline::new(&[
+        Vec3::new(0.0, 0.0, 0.0),
+        Vec3::new(0.1, 0.05, 0.0),
+        Vec3::new(0.2, 0.0, 0.1),
+        Vec3::new(0.3, -0.1, 0.1),
+    ])
+    .unwrap();
+    m.add_joint(
+        "rail",
+        Joint::new("world", "cart", JointKind::rail(spline)).with_translation(Vec3::new(0.5, 0.0, 0.0)),
+    );
+    m.add_coordinate("p1", Coordinate::frame_point("l1", Vec3::new(0.0, 0.0, -0.3)));
+    m.add_coordinate("p2", Coordinate::frame_point("l2", Vec3::new(0.05, 0.0, -0.2)));
+    m.add_coordinate("w1", Coordinate::frame_angular_velocity("l1"));
+    m.add_coordinate("w2", Coordinate::frame_angular_velocity("l2"));
+    m.add_coordinate("ps", Coordinate::frame_origin("slider"));
+    m.add_coordinate("pc", Coordinate::frame_origin("cart"));
+    m.add_coordinate("slide q", Coordinate::joint_subspace("slide"));
+    m.add_coordinate("anchor", Coordinate::constant_vec3(Vec3::new(0.4, 0.1, 0.05)));
+    m.add_coordinate("cart to anchor", Coordinate::difference("pc", "anchor"));
+    m.add_coordinate("p2 to cart", Coordinate::difference("p2", "pc"));
+    m.add_component("m1", Component::point_mass("p1", 1.0));
+    m.add_component("m2", Component::point_mass("p2", 0.5));
+    m.add_component(
+        "i1",
+        Component::inertia("w1", Mat3::new(0.01, 0.001, 0.0, 0.001, 0.02, 0.0, 0.0, 0.0, 0.015)),
+    );
+    m.add_component("i2", Component::inertia("w2", Mat3::from_diagonal(&Vec3::new(0.004, 0.003, 0.002))));
+    m.add_component("ms", Component::point_mass("ps", 0.2));
+    m.add_component("cart inerter", Component::linear_inerter("pc", 0.7));
+    m.add_component("slide spring", Component::linear_spring("slide q", 30.0));
+    m.add_component(
+        "cart spring",
+        Component::linear_spring("cart to anchor", Gain::Diagonal(Vec3::new(5.0, 8.0, 3.0))),
+    );
+    m.add_component("tanh", Component::tanh_spring("p2 to cart", 20.0, 0.05));
+    m.add_component("gauss", Component::gaussian_spring("p2 to cart", -2.0, 0.1));
+    m
+}
+
+/// The same with a deadzone pair on the slider: ReLU springs have a kink in their force, which
+/// costs RK4 its fourth order at every crossing.
+fn conservative_mechanism_with_deadzone() -> Mechanism {
+    let mut m = conservative_mechanism();
+    m.add_deadzone_springs(40.0, (-0.02, 0.02), "slide q");
+    m
+}
+
+fn add_dampers(m: &mut Mechanism) {
+    m.add_coordinate("j2 q", Coordinate::joint_subspace("j2"));
+    m.add_coordinate("p1 norm", Coordinate::norm("p1"));
+    m.add_component(
+        "d1",
+        Component::linear_damper("p2 to cart", Gain::Matrix(Mat3::new(0.3, 0.1, 0.0, 0.1, 0.2, 0.0, 0.0, 0.0, 0.1))),
+    );
+    m.add_component("d2", Component::tanh_damper("slide q", 0.5, 0.1));
+    m.add_component("d3", Component::rectified_damper("j2 q", 0.2, (-0.5, 0.5), true, false));
+    m.add_component("d4", Component::exponential_damper("cart to anchor", 0.4, 3.0));
+    m.add_component("d5", Component::rectified_damper("p1 norm", 0.3, (0.1, 0.5), false, true));
+}
+
+fn random_state(model: &Model, data: &mut Data, seed: u64) {
+    let mut state = seed;
+    let mut next = || {
+        state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        ((state >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+    };
+    for i in 0..model.n_virtual_dof() {
+        data.q_mut()[i] = 0.5 * next();
+        data.qd_mut()[i] = 1.5 * next();
+    }
+}
+
+#[test]
+fn energy_is_conserved_without_dissipation() {
+    let model = System::virtual_only("c", conservative_mechanism())
+        .compile_with(settings(Integrator::Rk4, 1e-4))
+        .unwrap();
+    for seed in 1..4 {
+        let mut data = Data::new(&model);
+        random_state(&model, &mut data, seed);
+        let e0 = energy(&model, &mut data).total();
+        assert!(data.energy().dissipated_power == 0.0);
+        for _ in 0..5000 {
+            step(&model, &mut data).unwrap();
+        }
+        let e1 = energy(&model, &mut data).total();
+        // RK4 at 0.1 ms: the drift is round-off level for this smooth system.
+        assert!((e1 - e0).abs() < 1e-7 * (1.0 + e0.abs()), "seed {seed}: E0 {e0}, E1 {e1}");
+    }
+}
+
+#[test]
+fn energy_is_conserved_across_deadzone_kinks() {
+    let model = System::virtual_only("c", conservative_mechanism_with_deadzone())
+        .compile_with(settings(Integrator::Rk4, 1e-4))
+        .unwrap();
+    let mut data = Data::new(&model);
+    random_state(&model, &mut data, 1);
+    let e0 = energy(&model, &mut data).total();
+    for _ in 0..5000 {
+        step(&model, &mut data).unwrap();
+    }
+    let e1 = energy(&model, &mut data).total();
+    assert!((e1 - e0).abs() < 2e-5 * (1.0 + e0.abs()), "E0 {e0}, E1 {e1}");
+}
+
+#[test]
+fn energy_never_increases_with_dissipation() {
+    let mut mech = conservative_mechanism_with_deadzone();
+    add_dampers(&mut mech);
+    let model = System::virtual_only("d", mech)
+        .compile_with(settings(Integrator::Rk4, 1e-4))
+        .unwrap();
+    for seed in 1..4 {
+        let mut data = Data::new(&model);
+        random_state(&model, &mut data, seed);
+        let mut previous = energy(&model, &mut data).total();
+        let start = previous;
+        for _ in 0..3000 {
+            step(&model, &mut data).unwrap();
+            let e = energy(&model, &mut data);
+            assert!(e.dissipated_power >= 0.0);
+            assert!(e.total() <= previous + 1e-10, "energy rose from {previous} to {}", e.total());
+            previous = e.total();
+        }
+        assert!(previous < start, "dampers dissipated nothing");
+    }
+}
+
+#[test]
+fn power_balance_holds() {
+    // dE/dt = −P_dissipated: over a run, E(0) − E(T) = ∫ P dt (trapezoidal rule).
+    let mut mech = conservative_mechanism_with_deadzone();
+    add_dampers(&mut mech);
+    let dt = 5e-5;
+    let model = System::virtual_only("d", mech).compile_with(settings(Integrator::Rk4, dt)).unwrap();
+    let mut data = Data::new(&model);
+    random_state(&model, &mut data, 9);
+    let first = energy(&model, &mut data);
+    let (e0, mut p_prev) = (first.total(), first.dissipated_power);
+    let mut dissipated = 0.0;
+    let mut last = first;
+    for _ in 0..4000 {
+        step(&model, &mut data).unwrap();
+        last = energy(&model, &mut data);
+        dissipated += 0.5 * (p_prev + last.dissipated_power) * dt;
+        p_prev = last.dissipated_power;
+    }
+    let lost = e0 - last.total();
+    assert!(dissipated > 1e-3, "test needs noticeable dissipation, got {dissipated}");
+    assert!((lost - dissipated).abs() < 2e-3 * dissipated, "ΔE {lost} vs ∫P {dissipated}");
+    // The instantaneous balance at one state: dE/dt from a tiny RK4 step.
+    let before = energy(&model, &mut data);
+    let fine = Settings {
+        dt: 1e-7,
+        ..*model.settings()
+    };
+    let mut fine_model = model.clone();
+    fine_model.set_settings(fine).unwrap();
+    step(&fine_model, &mut data).unwrap();
+    let after = energy(&fine_model, &mut data);
+    let rate = (after.total() - before.total()) / 1e-7;
+    assert!(
+        (rate + before.dissipated_power).abs() < 1e-4 * (1.0 + before.dissipated_power),
+        "dE/dt {rate} vs −P {}",
+        -before.dissipated_power
+    );
+}
+
+fn zero_crossing_period(model: &Model, data: &mut Data, dof: usize, duration: f64) -> f64 {
+    let dt = model.settings().dt;
+    let mut crossings = Vec::new();
+    let mut previous = data.q()[dof];
+    let steps = (duration / dt) as usize;
+    for k in 0..steps {
+        step(model, data).unwrap();
+        let q = data.q()[dof];
+        if previous < 0.0 && q >= 0.0 {
+            // Linear interpolation of the upward crossing time.
+            crossings.push((k as f64 + previous / (previous - q)) * dt);
+        }
+        previous = q;
+    }
+    assert!(crossings.len() >= 3, "too few oscillations");
+    (crossings[crossings.len() - 1] - crossings[0]) / (crossings.len() - 1) as f64
+}
+
+#[test]
+fn pendulum_small_oscillation_period() {
+    let (length, g) = (0.5, 9.81);
+    let model = System::virtual_only("p", pendulum(length, 2.0))
+        .compile_with(settings(Integrator::Rk4, 1e-4))
+        .unwrap();
+    let mut data = Data::new(&model);
+    data.q_mut()[0] = 1e-3;
+    let period = zero_crossing_period(&model, &mut data, 0, 6.0);
+    let expected = 2.0 * std::f64::consts::PI * (length / g).sqrt();
+    assert!((period - expected).abs() < 1e-5 * expected, "T = {period}, expected {expected}");
+}
+
+#[test]
+fn mass_spring_frequency() {
+    let (mass, stiffness) = (0.3, 12.0);
+    let mut m = Mechanism::new("mass-spring", "world");
+    m.add_frame("body");
+    m.add_joint("slide", Joint::new("world", "body", JointKind::prismatic(Vec3::new(1.0, 1.0, 0.0))));
+    m.add_coordinate("x", Coordinate::frame_origin("body"));
+    m.add_coordinate("rest", Coordinate::constant_vec3(Vec3::zeros()));
+    m.add_coordinate("stretch", Coordinate::difference("x", "rest"));
+    m.add_component("mass", Component::point_mass("x", mass));
+    m.add_component("spring", Component::linear_spring("stretch", stiffness));
+    m.add_gravity_compensation();
+    for integrator in [Integrator::Rk4, Integrator::SemiImplicitEuler] {
+        let model = System::virtual_only("ms", m.clone())
+            .compile_with(settings(integrator, 2e-5))
+            .unwrap();
+        let mut data = Data::new(&model);
+        data.q_mut()[0] = 0.01;
+        let period = zero_crossing_period(&model, &mut data, 0, 4.5);
+        let expected = 2.0 * std::f64::consts::PI * (mass / stiffness).sqrt();
+        assert!(
+            (period - expected).abs() < 1e-5 * expected,
+            "{integrator:?}: T = {period}, expected {expected}"
+        );
+    }
+}
+
+#[test]
+fn rail_joint_uses_the_thesis_scaling() {
+    let spline = CubicSpline::new(&[
+        Vec3::new(0.011, -0.010, 0.442),
+        Vec3::new(0.011, -0.075, 0.410),
+        Vec3::new(0.011, -0.065, 0.320),
+        Vec3::new(0.011, -0.0275, 0.280),
+        Vec3::new(0.011, -0.010, 0.340),
+    ])
+    .unwrap();
+    let JointKind::Rail { scaling, .. } = JointKind::rail(spline.clone()) else {
+        unreachable!()
+    };
+    assert!((scaling - 0.072683).abs() < 5e-7, "scaling {scaling}");
+    let mut m = Mechanism::new("rail", "world");
+    m.add_frame("cart");
+    m.add_joint("RailJoint", Joint::new("world", "cart", JointKind::rail(spline)));
+    m.add_coordinate("cart position", Coordinate::frame_origin("cart"));
+    m.add_component("CartInertance", Component::linear_inerter("cart position", 1.0));
+    let model = System::virtual_only("r", m).compile().unwrap();
+    let mut data = Data::new(&model);
+    data.q_mut()[0] = 0.25;
+    update_all(&model, &mut data);
+    let p = data.frame_pose(model.frame_id("cart").unwrap()).1;
+    // grasp-controllers.md §5.1: s = 0.25 → (y, z) = (−0.0175, 0.2978).
+    assert!((p.y + 0.0175).abs() < 6e-5 && (p.z - 0.2978).abs() < 6e-5, "{p:?}");
+}
+
+/// A tree with several branches of different depths, and an inerter across two branches so
+/// that the mass matrix has off-tree fill.
+fn branched_tree(cross_branch_inerter: bool) -> Mechanism {
+    let mut m = Mechanism::new("tree", "world");
+    let axes = [Vec3::x(), Vec3::y(), Vec3::z(), Vec3::new(1.0, 1.0, 0.0), Vec3::new(0.0, 1.0, 1.0)];
+    let mut count = 0;
+    for branch in 0..4 {
+        let mut parent = "world".to_string();
+        for depth in 0..(2 + branch) {
+            let name = format!("b{branch}_{depth}");
+            m.add_frame(name.clone());
+            let kind = if (branch + depth) % 4 == 3 {
+                JointKind::prismatic(axes[(branch + depth) % 5])
+            } else {
+                JointKind::revolute(axes[(branch * 2 + depth) % 5])
+            };
+            m.add_joint(
+                format!("j{name}"),
+                Joint::new(parent.clone(), name.clone(), kind).with_origin(Pose::from_xyz_rpy(
+                    [0.02 * branch as f64, 0.1, 0.05],
+                    [0.3, -0.2, 0.1 * depth as f64],
+                )),
+            );
+            m.add_coordinate(
+                format!("{name}_com"),
+                Coordinate::frame_point(name.clone(), Vec3::new(0.01, 0.02, 0.08)),
+            );
+            m.add_component(
+                format!("{name}_mass"),
+                Component::point_mass(format!("{name}_com"), 0.1 + 0.05 * depth as f64),
+            );
+            m.add_coordinate(format!("{name}_w"), Coordinate::frame_angular_velocity(name.clone()));
+            m.add_component(
+                format!("{name}_inertia"),
+                Component::inertia(format!("{name}_w"), Mat3::from_diagonal(&Vec3::new(1e-3, 2e-3, 1.5e-3))),
+            );
+            parent = name;
+            count += 1;
+        }
+    }
+    assert_eq!(count, 14);
+    if cross_branch_inerter {
+        m.add_coordinate("across", Coordinate::difference("b1_2_com", "b3_4_com"));
+        m.add_component("across inerter", Component::linear_inerter("across", 0.3));
+    }
+    m
+}
+
+#[test]
+fn sparse_factorisation_equals_dense() {
+    for cross in [false, true] {
+        let mech = branched_tree(cross);
+        let sparse = System::virtual_only("s", mech.clone()).compile().unwrap();
+        let dense = System::virtual_only("d", mech)
+            .compile_with(Settings {
+                solver: MassSolver::Dense,
+                ..Default::default()
+            })
+            .unwrap();
+        let (nnz, factor_nnz) = sparse.mass_matrix_nnz();
+        let nv = sparse.n_virtual_dof();
+        if !cross {
+            // Children eliminated before ancestors: no fill-in.
+            assert_eq!(factor_nnz, nnz - nv, "fill-in in a pure tree");
+            assert!(nnz < nv * (nv + 1) / 2, "tree pattern should be sparse");
+        }
+        for seed in 1..6 {
+            let mut ds = Data::new(&sparse);
+            let mut dd = Data::new(&dense);
+            random_state(&sparse, &mut ds, seed);
+            random_state(&dense, &mut dd, seed);
+            forward_dynamics(&sparse, &mut ds).unwrap();
+            forward_dynamics(&dense, &mut dd).unwrap();
+            let scale = dd.qdd_virtual().iter().map(|v| v.abs()).fold(1.0, f64::max);
+            for (a, b) in ds.qdd_virtual().iter().zip(dd.qdd_virtual()) {
+                assert!((a - b).abs() < 1e-10 * scale, "sparse {a} vs dense {b}");
+            }
+            // M is symmetric positive definite, and M q̈ = τ.
+            let mut m = vec![0.0; nv * nv];
+            dense_mass_matrix(&sparse, &ds, &mut m);
+            for i in 0..nv {
+                for j in 0..nv {
+                    assert_eq!(m[i * nv + j], m[j * nv + i]);
+                }
+                let row: f64 = (0..nv).map(|j| m[i * nv + j] * ds.qdd_virtual()[j]).sum();
+                assert!((row - ds.generalized_forces()[i]).abs() < 1e-9 * (1.0 + row.abs()));
+            }
+            let mut l = m.clone();
+            assert!(vm_core::sparse::dense_cholesky(&mut l, nv).is_ok(), "M not positive definite");
+        }
+    }
+}
+
+#[test]
+fn explicit_euler_updates_position_with_the_old_velocity() {
+    let model = System::virtual_only("p", pendulum(0.4, 1.0))
+        .compile_with(settings(Integrator::ExplicitEuler, 0.01))
+        .unwrap();
+    let mut data = Data::new(&model);
+    data.q_mut()[0] = 0.3;
+    data.qd_mut()[0] = -0.7;
+    forward_dynamics(&model, &mut data).unwrap();
+    let qdd = data.qdd_virtual()[0];
+    step(&model, &mut data).unwrap();
+    assert_eq!(data.q()[0], 0.3 + (-0.7) * 0.01);
+    assert_eq!(data.qd()[0], -0.7 + qdd * 0.01);
+    assert!((data.time() - 0.01).abs() < 1e-15);
+
+    let model = System::virtual_only("p", pendulum(0.4, 1.0))
+        .compile_with(settings(Integrator::SemiImplicitEuler, 0.01))
+        .unwrap();
+    let mut data = Data::new(&model);
+    data.q_mut()[0] = 0.3;
+    data.qd_mut()[0] = -0.7;
+    step(&model, &mut data).unwrap();
+    let qd1 = -0.7 + qdd * 0.01;
+    assert_eq!(data.qd()[0], qd1);
+    assert_eq!(data.q()[0], 0.3 + qd1 * 0.01);
+}
+
+#[test]
+fn semi_implicit_euler_keeps_the_energy_of_an_oscillator_bounded_where_explicit_euler_grows() {
+    let run = |integrator| {
+        let model = System::virtual_only("p", pendulum(0.5, 1.0))
+            .compile_with(settings(integrator, 0.005))
+            .unwrap();
+        let mut data = Data::new(&model);
+        data.q_mut()[0] = 0.2;
+        let e0 = energy(&model, &mut data).total();
+        let mut worst: f64 = 0.0;
+        for _ in 0..4000 {
+            step(&model, &mut data).unwrap();
+            worst = worst.max((energy(&model, &mut data).total() - e0).abs());
+        }
+        worst / e0.abs()
+    };
+    let symplectic = run(Integrator::SemiImplicitEuler);
+    let explicit = run(Integrator::ExplicitEuler);
+    assert!(symplectic < 0.02, "semi-implicit drift {symplectic}");
+    assert!(explicit > 10.0 * symplectic, "explicit {explicit} vs semi-implicit {symplectic}");
+}
+
+#[test]
+fn control_step_runs_fixed_substeps_and_couples_the_robot() {
+    // Robot: one revolute joint; virtual: the same joint with a mass; a system-level spring
+    // pulls the virtual joint toward the measured one.
+    let mut robot_mech = Mechanism::new("robot", "world");
+    robot_mech.add_frame("link");
+    robot_mech.add_joint("hinge", Joint::new("world", "link", JointKind::revolute(Vec3::x())));
+    robot_mech.add_coordinate("q", Coordinate::joint_subspace("hinge"));
+    let mut virtual_mech = pendulum(0.3, 0.5);
+    virtual_mech.add_coordinate("q", Coordinate::joint_subspace("hinge"));
+    virtual_mech.add_gravity_compensation();
+    let mut system = System::new("coupled", robot_mech, virtual_mech);
+    system.add_coordinate("error", Coordinate::difference(robot("q"), virtual_mechanism("q")));
+    system.add_component("coupling", Component::linear_spring("error", 2.0));
+    system.add_component("coupling damper", Component::linear_damper("error", 0.3));
+    let model = system
+        .compile_with(Settings {
+            substeps: 7,
+            dt: 1e-3,
+            ..Default::default()
+        })
+        .unwrap();
+    let mut data = Data::new(&model);
+    let mut times = Vec::new();
+    let torque = control_step_with(&model, &mut data, 2.0, &[0.4], &[0.0], |_, t| times.push(t))
+        .unwrap()
+        .to_vec();
+    assert_eq!(times.len(), 7);
+    for (j, t) in times.iter().enumerate() {
+        assert!((t - (2.0 + j as f64 * 1e-3)).abs() < 1e-12);
+    }
+    assert!((data.time() - 2.007).abs() < 1e-12);
+    // The virtual joint moved toward the robot's 0.4 rad, and the robot feels the reaction.
+    let qv = data.q()[1];
+    assert!(qv > 0.0 && qv < 0.4, "virtual q {qv}");
+    assert!(torque[0] < 0.0, "the spring pulls the robot toward the virtual joint: {torque:?}");
+    // Converges when held long enough.
+    for k in 0..3000 {
+        control_step(&model, &mut data, 2.007 + k as f64 * 0.007, &[0.4], &[0.0]).unwrap();
+    }
+    assert!((data.q()[1] - 0.4).abs() < 1e-3, "virtual q {}", data.q()[1]);
+}
+
+#[test]
+fn handles_change_constants_gains_and_shapes_in_place() {
+    let mut m = pendulum(0.5, 1.0);
+    m.add_coordinate("q", Coordinate::joint_subspace("hinge"));
+    m.add_coordinate("target", Coordinate::constant(0.0));
+    m.add_coordinate("error", Coordinate::difference("q", "target"));
+    m.add_component("spring", Component::linear_spring("error", 0.0));
+    m.add_coordinate("distance", Coordinate::shape_distance("bob", Shape::ball(0.1), Pose::IDENTITY));
+    m.add_component("barrier", Component::relu_spring("distance", 1.0, true));
+    m.add_gravity_compensation();
+    let model = System::virtual_only("h", m).compile().unwrap();
+    let mut data = Data::new(&model);
+    let target = model.constant_handle("target").unwrap();
+    let gain = model.gain_handle("spring").unwrap();
+    let shape = model.shape_handle("distance").unwrap();
+    data.set_constant_scalar(target, 0.3).unwrap();
+    data.set_gain(gain, 4.0).unwrap();
+    forward_dynamics(&model, &mut data).unwrap();
+    // τ = −k (q − target) = 1.2 at q = 0, and the ball (r = 0.1 at the origin) is 0.4 m away.
+    assert!((data.generalized_forces()[0] - 1.2).abs() < 1e-12);
+    let distance = model.coordinate_id("distance").unwrap();
+    assert!((data.coordinate_value(&model, distance)[0] - 0.4).abs() < 1e-12);
+    data.set_shape_pose(shape, Pose::from_translation(Vec3::new(0.0, 0.0, -0.45)))
+        .unwrap();
+    data.set_shape_size(shape, ShapeSize::Ball { radius: 0.2 }).unwrap();
+    forward_dynamics(&model, &mut data).unwrap();
+    assert!((data.coordinate_value(&model, distance)[0] + 0.15).abs() < 1e-12);
+    assert!((data.energy().potential - 0.5 * 0.15f64.powi(2) - 0.5 * 4.0 * 0.09).abs() < 1e-12);
+}
