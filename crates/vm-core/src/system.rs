@@ -78,6 +78,11 @@ impl System {
         &self.virtual_mechanism
     }
 
+    /// The robot mechanism, for adding coordinates after the system was created.
+    pub fn robot_mut(&mut self) -> &mut Mechanism {
+        &mut self.robot
+    }
+
     /// The virtual mechanism, for adding parts after the system was created.
     pub fn virtual_mechanism_mut(&mut self) -> &mut Mechanism {
         &mut self.virtual_mechanism
