@@ -114,7 +114,7 @@ pub fn cylinder_centre(r: f64) -> (f64, f64) {
     let d1 = [p12[0] - p11[0], p12[1] - p11[1]];
     let d2 = [p22[0] - p21[0], p22[1] - p21[1]];
     // p11 + s d1 = p21 + t d2.
-    let det = d1[0] * (-d2[1]) - d1[1] * (-d2[0]);
+    let det: f64 = d1[0] * (-d2[1]) - d1[1] * (-d2[0]);
     assert!(det.abs() > 1e-12, "finger and thumb lines are parallel");
     let rhs = [p21[0] - p11[0], p21[1] - p11[1]];
     let s = (rhs[0] * (-d2[1]) - rhs[1] * (-d2[0])) / det;

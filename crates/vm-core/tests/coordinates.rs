@@ -24,8 +24,8 @@ use vm_core::{
 /// Finite-difference step (time along q(t) = q + q̇ t, s).
 const H: f64 = 1e-6;
 /// Tolerances of the finite-difference comparisons: |a − b| ≤ FD_ABS + FD_REL · scale.
-const FD_ABS: f64 = 1e-6;
-const FD_REL: f64 = 1e-5;
+const FD_ABS: f64 = 1e-7;
+const FD_REL: f64 = 1e-6;
 /// ż = J q̇ holds to round-off.
 const JAC_ABS: f64 = 1e-10;
 const JAC_REL: f64 = 1e-10;
@@ -724,8 +724,35 @@ fn violation(a: &[f64], b: &[f64], abs: f64, rel: f64) -> f64 {
     worst / (abs + rel * scale)
 }
 
-fn fd(plus: &[f64], minus: &[f64]) -> Vec<f64> {
-    plus.iter().zip(minus).map(|(p, m)| (p - m) / (2.0 * H)).collect()
+/// Fourth-order central difference from the values at t = ±H and t = ±2H: the curvature of a
+/// distance field grows as 1/ρ near a shape's centre or axis, and a second-order difference
+/// would need a much larger margin there.
+fn fd(p: &Shifted, get: impl Fn(&Snapshot) -> &[f64]) -> Vec<f64> {
+    let (p1, m1, p2, m2) = (get(&p.plus), get(&p.minus), get(&p.plus2), get(&p.minus2));
+    (0..p1.len())
+        .map(|i| (8.0 * (p1[i] - m1[i]) - (p2[i] - m2[i])) / (12.0 * H))
+        .collect()
+}
+
+/// Snapshots along q(t) = q + q̇ t at t = H, −H, 2H, −2H.
+struct Shifted {
+    plus: Snapshot,
+    minus: Snapshot,
+    plus2: Snapshot,
+    minus2: Snapshot,
+}
+
+fn shifted(model: &Model, data: &mut Data, q: &[f64], qd: &[f64]) -> Shifted {
+    let mut at = |t: f64| -> Snapshot {
+        let qt: Vec<f64> = q.iter().zip(qd).map(|(a, b)| a + t * b).collect();
+        evaluate(model, data, &qt, qd)
+    };
+    Shifted {
+        plus: at(H),
+        minus: at(-H),
+        plus2: at(2.0 * H),
+        minus2: at(-2.0 * H),
+    }
 }
 
 fn vee(m: &Mat3) -> Vec3 {
@@ -881,9 +908,7 @@ fn check_model_with(model: &Model, spec: &Spec, mut data: Data, samples: usize, 
             poses.push(pose);
         }
         let center = evaluate(model, &mut data, &q, &qd);
-        let shifted = |sign: f64| -> Vec<f64> { q.iter().zip(&qd).map(|(a, b)| a + sign * H * b).collect() };
-        let plus = evaluate(model, &mut data, &shifted(1.0), &qd);
-        let minus = evaluate(model, &mut data, &shifted(-1.0), &qd);
+        let path = shifted(model, &mut data, &q, &qd);
 
         let mut skip = vec![false; model.n_coordinates()];
         for ((s, &(c, p, _)), pose) in spec.shapes.iter().zip(&shape_ids).zip(&poses) {
@@ -931,7 +956,7 @@ fn check_model_with(model: &Model, spec: &Spec, mut data: Data, samples: usize, 
                     name,
                     sample,
                     &center.zd[id],
-                    &fd(&plus.z[id], &minus.z[id]),
+                    &fd(&path, |s| &s.z[id]),
                     FD_ABS,
                     FD_REL,
                 );
@@ -941,7 +966,7 @@ fn check_model_with(model: &Model, spec: &Spec, mut data: Data, samples: usize, 
                 name,
                 sample,
                 &center.za[id],
-                &fd(&plus.zd[id], &minus.zd[id]),
+                &fd(&path, |s| &s.zd[id]),
                 FD_ABS,
                 FD_REL,
             );
@@ -949,7 +974,7 @@ fn check_model_with(model: &Model, spec: &Spec, mut data: Data, samples: usize, 
         }
         // Angular velocities against the rotation: [ω]× = Ṙ Rᵀ.
         for (k, &(c, f)) in omega_ids.iter().enumerate() {
-            let rdot = (plus.rot[f] - minus.rot[f]) / (2.0 * H);
+            let rdot = (8.0 * (path.plus.rot[f] - path.minus.rot[f]) - (path.plus2.rot[f] - path.minus2.rot[f])) / (12.0 * H);
             let omega = vee(&(rdot * center.rot[f].transpose()));
             report.record(
                 "omega = vee(Rdot R^T)",
@@ -986,7 +1011,8 @@ fn rail_curvature_terms_are_exercised() {
     let rail = model.dof_id("j4").unwrap();
     let first = model.dof_id("j1").unwrap();
     let point = model.coordinate_id("l4_point").unwrap();
-    let q: Vec<f64> = (0..6).map(|i| 0.3 + 0.1 * i as f64).collect();
+    let mut q: Vec<f64> = (0..6).map(|i| 0.3 + 0.1 * i as f64).collect();
+    q[rail] = 0.1; // inside the spline, where it curves
     let vpa = |data: &mut Data, qd: &[f64]| -> Vec3 {
         evaluate(&model, data, &q, qd);
         Vec3::from_column_slice(data.coordinate_vpa(&model, point))
@@ -1011,15 +1037,16 @@ fn scaled_convex_hull_distance_matches_finite_differences() {
     let (model, mut spec) = chain_case();
     let scale = 1.3;
     let mut data = Data::new(&model);
-    spec.shapes.retain(|s| matches!(s.geom, Geom::Hull { .. }));
+    let mut hulls = 0;
     for s in spec.shapes.iter_mut() {
         if let Geom::Hull { scale: sc, .. } = &mut s.geom {
             *sc = scale;
+            let h = model.shape_handle(&s.coord).unwrap();
+            data.set_shape_size(h, ShapeSize::ConvexHull { scale }).unwrap();
+            hulls += 1;
         }
-        let h = model.shape_handle(&s.coord).unwrap();
-        data.set_shape_size(h, ShapeSize::ConvexHull { scale }).unwrap();
     }
-    assert_eq!(spec.shapes.len(), 2);
+    assert_eq!(hulls, 2);
     check_model_with(&model, &spec, data, 300, 4).finish(&model, &spec);
 }
 
@@ -1041,4 +1068,118 @@ fn robot_and_virtual_system_coordinates_match_jacobian_and_finite_differences() 
         "{err:?}"
     );
     check_model(&model, &spec, 300, 3).finish(&model, &spec);
+}
+
+#[test]
+fn shadow_hand_coordinates_match_jacobian_and_finite_differences() {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../urdf/shadow_hand_right.urdf");
+    let mut hand = read_urdf_file(path, &PackageDirs::default()).unwrap().mechanism;
+    let mut spec = Spec::default();
+    let coords: Vec<String> = hand.coordinates().map(|(n, _)| n.to_owned()).collect();
+    let (mut masses, mut inertias) = (0, 0);
+    let components: Vec<(String, Component)> = hand.components().map(|(n, c)| (n.to_owned(), c.clone())).collect();
+    for (name, c) in &components {
+        match c {
+            Component::PointMass { .. } => {
+                let link = name.strip_suffix("_mass").expect("URDF point masses are named <link>_mass");
+                let coord = format!("{link}_mass_coord");
+                assert!(coords.contains(&coord), "{coord}");
+                spec.expected.push(virtual_mechanism(&coord));
+                masses += 1;
+            }
+            Component::Inertia { .. } => {
+                let link = name.strip_suffix("_inertia").expect("URDF inertias are named <link>_inertia");
+                let coord = format!("{link}_inertia_coord");
+                assert!(coords.contains(&coord), "{coord}");
+                spec.expected.push(virtual_mechanism(&coord));
+                spec.omegas.push((virtual_mechanism(&coord), virtual_mechanism(link)));
+                inertias += 1;
+            }
+            _ => {}
+        }
+    }
+    assert!(masses >= 25 && inertias >= 20, "{masses} mass and {inertias} inertia coordinates");
+    for tip in ["rh_fftip", "rh_mftip", "rh_rftip", "rh_lftip", "rh_thtip"] {
+        for (name, c) in [
+            (format!("{tip}_point"), Coordinate::frame_point(tip, Vec3::new(0.002, -0.003, 0.008))),
+            (format!("{tip}_origin"), Coordinate::frame_origin(tip)),
+            (format!("{tip}_omega"), Coordinate::frame_angular_velocity(tip)),
+        ] {
+            spec.expected.push(virtual_mechanism(&name));
+            if matches!(c, Coordinate::FrameAngularVelocity { .. }) {
+                spec.omegas.push((virtual_mechanism(&name), virtual_mechanism(tip)));
+            }
+            hand.add_coordinate(name, c);
+        }
+    }
+    hand.add_coordinate("ff_th_gap", Coordinate::difference("rh_fftip_point", "rh_thtip_point"));
+    hand.add_coordinate("ff_th_distance", Coordinate::norm("ff_th_gap"));
+    hand.add_coordinate("ff_in_palm", Coordinate::rotated("ff_th_gap", "rh_palm"));
+    let model = System::virtual_only("shadow hand", hand).compile().unwrap();
+    assert!(model.n_virtual_dof() >= 20, "{}", model.n_virtual_dof());
+    let names: Vec<String> = model.dof_names().map(str::to_owned).collect();
+    for name in names {
+        if let Some(l) = model.joint_limits(&name) {
+            spec.ranges.insert(name, (l.lower, l.upper));
+        }
+    }
+    check_model(&model, &spec, 100, 6).finish(&model, &spec);
+}
+
+#[test]
+fn norm_is_finite_at_exactly_zero() {
+    let (model, _) = chain_case();
+    let mut data = Data::new(&model);
+    let mut rng = StdRng::seed_from_u64(5);
+    let zero_norm = model.coordinate_id("zero_norm").unwrap();
+    let tip = model.coordinate_id("tip_point").unwrap();
+    let distance = model.coordinate_id("tip_distance").unwrap();
+    let target = model.constant_handle("target").unwrap();
+    let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
+    for _ in 0..50 {
+        let q: Vec<f64> = (0..6).map(|_| rng.random_range(-1.0..1.0)).collect();
+        let qd: Vec<f64> = (0..6).map(|_| rng.random_range(-1.5..1.5)).collect();
+        evaluate(&model, &mut data, &q, &qd);
+        // (a) An input that is identically zero: every derivative is zero.
+        assert_eq!(data.coordinate_value(&model, zero_norm), &[NORM_EPSILON]);
+        assert_eq!(data.coordinate_velocity(&model, zero_norm), &[0.0]);
+        assert_eq!(data.coordinate_vpa(&model, zero_norm), &[0.0]);
+        assert!(data.coordinate_jacobian(&model, zero_norm).iter().all(|v| *v == 0.0));
+        // (b) An input that passes through zero while moving: tip − target with the target
+        // set to the tip's current position.
+        let x = data.coordinate_value(&model, tip).to_vec();
+        data.set_constant(target, &x).unwrap();
+        update_all(&model, &mut data);
+        let z = data.coordinate_value(&model, distance);
+        let zd = data.coordinate_velocity(&model, distance);
+        let za = data.coordinate_vpa(&model, distance);
+        let jac = data.coordinate_jacobian(&model, distance);
+        assert!(finite(z) && finite(zd) && finite(za) && finite(jac), "{z:?} {zd:?} {za:?} {jac:?}");
+        assert_eq!(z, &[NORM_EPSILON]);
+        assert_eq!(zd, &[0.0]);
+        assert!(za[0] > 0.0, "the smoothed norm is convex: {za:?}");
+        assert!(jac.iter().all(|v| *v == 0.0), "{jac:?}");
+    }
+}
+
+#[test]
+fn checks_reject_small_errors() {
+    // Self-test of the tolerances: a 0.1 % error in q̇ (so ≈ 0.1 % in ż, ≈ 0.2 % in α) is far
+    // outside them for the chain's tip, at every sample.
+    let (model, _) = chain_case();
+    let mut data = Data::new(&model);
+    let mut rng = StdRng::seed_from_u64(9);
+    let tip = model.coordinate_id("tip_point").unwrap();
+    let rail = model.coordinate_id("l4_point").unwrap();
+    for _ in 0..50 {
+        let q: Vec<f64> = (0..6).map(|_| rng.random_range(-1.0..1.0)).collect();
+        let qd: Vec<f64> = (0..6).map(|_| rng.random_range(-1.5..1.5)).collect();
+        let wrong: Vec<f64> = qd.iter().map(|v| v * 1.001).collect();
+        let center = evaluate(&model, &mut data, &q, &qd);
+        let path = shifted(&model, &mut data, &q, &wrong);
+        for id in [tip, rail] {
+            assert!(violation(&center.zd[id], &fd(&path, |s| &s.z[id]), FD_ABS, FD_REL) > 10.0);
+            assert!(violation(&center.za[id], &fd(&path, |s| &s.zd[id]), FD_ABS, FD_REL) > 10.0);
+        }
+    }
 }

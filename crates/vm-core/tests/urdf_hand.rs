@@ -849,44 +849,27 @@ fn mass_matrix_spec_numbers_at_zero() {
     assert_eq!(two_digits(max), "1.2e-2", "largest diagonal {max:e}");
     for j1 in ["rh_FFJ1", "rh_MFJ1", "rh_RFJ1", "rh_LFJ1"] {
         assert_eq!(two_digits(diag(j1)), "3.3e-6", "{j1}");
-        // Exactly: distal mass at 12 mm, tip mass at 26 mm, distal ixx.
+        // Exactly: distal mass at 12 mm, tip mass at 26 mm, distal ixx (lever arms are differences
+        // of world positions ~0.4 m, so allow rounding).
         let exact = 0.012 * 0.012f64.powi(2) + 0.001 * 0.026f64.powi(2) + 9.4e-7;
-        assert!((diag(j1) - exact).abs() <= 1e-15 * exact, "{j1}: {:e} vs {exact:e}", diag(j1));
+        assert!((diag(j1) - exact).abs() <= 1e-12 * exact, "{j1}: {:e} vs {exact:e}", diag(j1));
     }
     assert_eq!(diag("rh_WRJ2"), max);
     // §2.4: "The smallest eigenvalue of M at q = 0 is 8.2e-7".
     let eig = symmetric_eigenvalues(&m, 24);
     assert_eq!(two_digits(eig[0]), "8.2e-7", "smallest eigenvalue {:e}", eig[0]);
     assert!(eig[23] > 0.0);
-    // Cross-check the Jacobi solver: inverse iteration on M − σI with σ below λ_min converges
-    // to λ_min.
-    let lambda = inverse_iteration_smallest(&m, 24);
-    assert!(
-        (lambda - eig[0]).abs() <= 1e-6 * eig[0],
-        "inverse iteration {lambda:e} vs Jacobi {:e}",
-        eig[0]
-    );
-}
-
-/// Smallest eigenvalue of an SPD matrix by inverse power iteration (Cholesky solves).
-fn inverse_iteration_smallest(m: &[f64], n: usize) -> f64 {
-    let mut l = m.to_vec();
-    vm_core::sparse::dense_cholesky(&mut l, n).unwrap();
-    let mut x: Vec<f64> = (0..n).map(|i| 1.0 + 0.1 * i as f64).collect();
-    let mut lambda = 0.0;
-    for _ in 0..500 {
-        let norm = x.iter().map(|v| v * v).sum::<f64>().sqrt();
-        x.iter_mut().for_each(|v| *v /= norm);
-        let mut y = x.clone();
-        vm_core::sparse::dense_cholesky_solve(&l, n, &mut y);
-        // Rayleigh quotient of M at the normalised iterate.
-        let ynorm = y.iter().map(|v| v * v).sum::<f64>().sqrt();
-        y.iter_mut().for_each(|v| *v /= ynorm);
-        let my: Vec<f64> = (0..n).map(|i| (0..n).map(|j| m[i * n + j] * y[j]).sum()).collect();
-        lambda = y.iter().zip(&my).map(|(a, b)| a * b).sum();
-        x = y;
-    }
-    lambda
+    // Cross-check the Jacobi solver by Sylvester's law of inertia: M − σI is positive definite
+    // exactly for σ < λ_min, so Cholesky must succeed just below λ_min and fail just above.
+    // (Inverse iteration converges too slowly here: the four finger-distal modes give
+    // λ₂/λ₁ = 1.0018.)
+    let shifted_cholesky = |sigma: f64| {
+        let mut a = m.clone();
+        (0..24).for_each(|k| a[k * 24 + k] -= sigma);
+        vm_core::sparse::dense_cholesky(&mut a, 24).is_ok()
+    };
+    assert!(shifted_cholesky(eig[0] * (1.0 - 1e-6)));
+    assert!(!shifted_cholesky(eig[0] * (1.0 + 1e-6)));
 }
 
 #[test]
