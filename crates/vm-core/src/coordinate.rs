@@ -19,6 +19,8 @@ pub const NORM_EPSILON: f64 = 1e-9;
 
 /// A coordinate, as declared in a [`crate::Mechanism`] or [`crate::System`]. References to other
 /// items are by name (for system-level items, prefixed: see [`crate::System`]).
+// Builders are not hot: a convex hull inline is simpler than boxing every shape.
+#[allow(clippy::large_enum_variant)]
 #[derive(Clone, Debug)]
 pub enum Coordinate {
     /// World position of a frame's origin (3, m).

@@ -66,6 +66,17 @@ pub struct Data {
 }
 
 impl Data {
+    /// Fails unless this workspace was created for `model`.
+    pub(crate) fn check_belongs_to(&self, model: &Model) -> crate::Result<()> {
+        if self.model_id == model.id {
+            Ok(())
+        } else {
+            Err(crate::Error::Handle {
+                message: format!("workspace was created for another model than '{}'", model.name),
+            })
+        }
+    }
+
     /// Allocates the workspace of `model`, at q = 0, q̇ = 0, t = 0.
     pub fn new(model: &Model) -> Self {
         let n = model.n_robot_dof + model.n_virtual_dof;

@@ -13,6 +13,7 @@ use crate::sparse::{dense_cholesky, dense_cholesky_solve};
 /// Kinematics, coordinates, forces, mass matrix and the virtual accelerations q̈ᵛ = M⁻¹ f at
 /// the current state. Robot components are not evaluated (they are the plant).
 pub fn forward_dynamics(model: &Model, data: &mut Data) -> Result<()> {
+    data.check_belongs_to(model)?;
     forward_kinematics(model, data);
     update_active_coordinates(model, data);
     generalized_forces(model, data);
@@ -23,6 +24,7 @@ pub fn forward_dynamics(model: &Model, data: &mut Data) -> Result<()> {
 /// `data.tau = −Σ JᵀF` over the virtual and system components, and the energies.
 /// Coordinates must be current.
 pub fn generalized_forces(model: &Model, data: &mut Data) {
+    assert_eq!(data.model_id, model.id, "workspace of another model");
     data.tau.fill(0.0);
     let mut energy = Energy::default();
     let mut force = [0.0; MAX_COORDINATE_LEN];
@@ -216,6 +218,7 @@ fn world_inertia(rotation: &Mat3, p: &[f64]) -> Mat3 {
 /// Assembles the virtual mass matrix Σ JᵀmJ (+ Jωᵀ I_w Jω) into the sparse value array.
 /// Coordinates must be current.
 pub fn mass_matrix(model: &Model, data: &mut Data) {
+    assert_eq!(data.model_id, model.id, "workspace of another model");
     data.mass_values.fill(0.0);
     for &ci in &model.active_components {
         let info = &model.components[ci];
@@ -274,6 +277,7 @@ pub fn dense_mass_matrix(model: &Model, data: &Data, out: &mut [f64]) {
 
 /// Solves M q̈ᵛ = τᵛ with the configured solver. Mass matrix and forces must be current.
 pub fn solve_accelerations(model: &Model, data: &mut Data) -> Result<()> {
+    data.check_belongs_to(model)?;
     let nr = model.n_robot_dof;
     let nv = model.n_virtual_dof;
     match model.settings.solver {

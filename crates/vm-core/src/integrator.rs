@@ -69,6 +69,7 @@ impl Settings {
 /// integrator; the robot state is held. Afterwards `data` holds the new state, while kinematics,
 /// coordinates and energies still describe the state at the start of the step.
 pub fn step(model: &Model, data: &mut Data) -> Result<()> {
+    data.check_belongs_to(model)?;
     let dt = model.settings.dt;
     let nr = model.n_robot_dof;
     let nv = model.n_virtual_dof;
@@ -98,10 +99,9 @@ fn rk4(model: &Model, data: &mut Data, dt: f64) -> Result<()> {
     let nv = model.n_virtual_dof;
     data.scratch_q.copy_from_slice(&data.q[nr..]);
     data.scratch_qd.copy_from_slice(&data.qd[nr..]);
-    let fractions = [0.0, 0.5, 0.5, 1.0];
-    for stage in 0..4 {
+    for (stage, fraction) in [0.0, 0.5, 0.5, 1.0].into_iter().enumerate() {
         if stage > 0 {
-            let h = fractions[stage] * dt;
+            let h = fraction * dt;
             for i in 0..nv {
                 data.q[nr + i] = data.scratch_q[i] + h * data.stage_q[stage - 1][i];
                 data.qd[nr + i] = data.scratch_qd[i] + h * data.stage_qd[stage - 1][i];
@@ -123,6 +123,7 @@ fn rk4(model: &Model, data: &mut Data, dt: f64) -> Result<()> {
 
 /// Sets the measured robot state (lengths must be `n_robot_dof`, values finite).
 pub fn set_robot_state(model: &Model, data: &mut Data, q_robot: &[f64], qd_robot: &[f64]) -> Result<()> {
+    data.check_belongs_to(model)?;
     let nr = model.n_robot_dof;
     if q_robot.len() != nr || qd_robot.len() != nr {
         return Err(Error::invalid(

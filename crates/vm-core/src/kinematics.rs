@@ -9,6 +9,7 @@ use crate::shape::signed_distance_world;
 /// Frame poses, twists and velocity-product accelerations (world frame, at each frame's
 /// origin), and each dof's world motion axis, from `data.q` and `data.qd`.
 pub fn forward_kinematics(model: &Model, data: &mut Data) {
+    assert_eq!(data.model_id, model.id, "workspace of another model");
     for &j in &model.walk {
         let joint = &model.joints[j];
         let (p, c) = (joint.parent, joint.child);
@@ -55,11 +56,13 @@ pub fn forward_kinematics(model: &Model, data: &mut Data) {
 
 /// Evaluates the coordinates the controller needs (the active ones).
 pub fn update_active_coordinates(model: &Model, data: &mut Data) {
+    assert_eq!(data.model_id, model.id, "workspace of another model");
     evaluate_coordinates(model, data, 0..model.n_active_coords);
 }
 
 /// Kinematics plus every coordinate (also those no component uses): for inspection.
 pub fn update_all(model: &Model, data: &mut Data) {
+    assert_eq!(data.model_id, model.id, "workspace of another model");
     forward_kinematics(model, data);
     evaluate_coordinates(model, data, 0..model.coords.len());
 }

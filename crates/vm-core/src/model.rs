@@ -327,9 +327,10 @@ impl Compiler {
             let item = describe("joint", &full);
             let lookup = |frame: &str, ids: &HashMap<String, usize>| -> Result<usize> {
                 let f = full_name(side, frame);
-                ids.get(&f)
-                    .copied()
-                    .ok_or_else(|| Error::unknown(item.clone(), "frame", &f, mech.frames.iter().map(|s| s.as_str())))
+                ids.get(&f).copied().ok_or_else(|| {
+                    let candidates: Vec<String> = mech.frames.iter().map(|s| full_name(side, s)).collect();
+                    Error::unknown(item.clone(), "frame", &f, candidates.iter().map(String::as_str))
+                })
             };
             let parent = lookup(&joint.parent, &self.frame_ids)?;
             let child = lookup(&joint.child, &self.frame_ids)?;
@@ -365,7 +366,7 @@ impl Compiler {
                     axis: unit_axis(axis, &item)?,
                 },
                 JointKind::Rail { spline, scaling } => {
-                    if !(scaling.is_finite() && *scaling > 0.0) {
+                    if *scaling <= 0.0 || !scaling.is_finite() {
                         return Err(Error::invalid(item, format!("rail scaling must be positive, got {scaling}")));
                     }
                     JointOp::Rail {
@@ -375,7 +376,7 @@ impl Compiler {
                 }
             };
             if let Some(l) = joint.limits {
-                if !(l.lower <= l.upper) {
+                if l.lower > l.upper || l.lower.is_nan() || l.upper.is_nan() {
                     return Err(Error::invalid(item, format!("limit lower {} > upper {}", l.lower, l.upper)));
                 }
             }
@@ -1052,17 +1053,29 @@ impl Model {
             .or_else(|| ids.get(&format!("{VIRTUAL_PREFIX}{name}")).copied())
     }
 
+    /// The "unknown name" error of a lookup, with hints among full names and, for a bare query,
+    /// among virtual-mechanism names without their prefix.
+    fn lookup_error<'a>(kind: &'static str, name: &str, names: impl Iterator<Item = &'a str>) -> Error {
+        let bare = !name.starts_with('.');
+        Error::unknown(
+            "model",
+            kind,
+            name,
+            names.map(|n| if bare { n.strip_prefix(VIRTUAL_PREFIX).unwrap_or(n) } else { n }),
+        )
+    }
+
     /// Index of a frame (see [`Model::coordinate_id`] for name lookup).
     pub fn frame_id(&self, name: &str) -> Result<usize> {
         self.find(&self.frame_ids, name)
-            .ok_or_else(|| Error::unknown("model", "frame", name, self.frames.iter().map(|f| f.name.as_str())))
+            .ok_or_else(|| Self::lookup_error("frame", name, self.frames.iter().map(|f| f.name.as_str())))
     }
 
     /// Global q index of a joint's degree of freedom.
     pub fn dof_id(&self, joint: &str) -> Result<usize> {
         let j = self
             .find(&self.joint_ids, joint)
-            .ok_or_else(|| Error::unknown("model", "joint", joint, self.joints.iter().map(|j| j.name.as_str())))?;
+            .ok_or_else(|| Self::lookup_error("joint", joint, self.joints.iter().map(|j| j.name.as_str())))?;
         self.joints[j]
             .dof
             .ok_or_else(|| Error::invalid(format!("joint '{joint}'"), "is rigid"))
@@ -1073,13 +1086,13 @@ impl Model {
     /// up in the virtual mechanism.
     pub fn coordinate_id(&self, name: &str) -> Result<usize> {
         self.find(&self.coord_ids, name)
-            .ok_or_else(|| Error::unknown("model", "coordinate", name, self.coords.iter().map(|c| c.name.as_str())))
+            .ok_or_else(|| Self::lookup_error("coordinate", name, self.coords.iter().map(|c| c.name.as_str())))
     }
 
     /// Index of a component (names as for [`Model::coordinate_id`]).
     pub fn component_id(&self, name: &str) -> Result<usize> {
         self.find(&self.component_ids, name)
-            .ok_or_else(|| Error::unknown("model", "component", name, self.components.iter().map(|c| c.name.as_str())))
+            .ok_or_else(|| Self::lookup_error("component", name, self.components.iter().map(|c| c.name.as_str())))
     }
 
     /// Name and length of coordinate `id`.

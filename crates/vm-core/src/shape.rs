@@ -57,9 +57,10 @@ impl Shape {
     /// The convex hull of `points`, or an error if they are degenerate (coplanar, too few).
     pub fn convex_hull(points: &[Vec3]) -> Result<Self> {
         let pts: Vec<PVec> = points.iter().map(to_parry).collect();
-        ConvexPolyhedron::from_convex_hull(&pts)
-            .map(Shape::ConvexHull)
-            .ok_or_else(|| Error::invalid("convex hull", "degenerate point set (coplanar or fewer than 4 points)"))
+        let hull = ConvexPolyhedron::from_convex_hull(&pts)
+            .ok_or_else(|| Error::invalid("convex hull", "degenerate point set (coplanar or fewer than 4 points)"))?;
+        check_hull_volume(&hull, "convex hull")?;
+        Ok(Shape::ConvexHull(hull))
     }
 }
 
@@ -119,6 +120,24 @@ impl ShapeSize {
     fn same_kind(&self, other: &ShapeSize) -> bool {
         std::mem::discriminant(self) == std::mem::discriminant(other)
     }
+}
+
+/// A hull must enclose a volume: parry accepts coplanar points as a flat, two-faced polyhedron,
+/// which has no inside.
+fn check_hull_volume(hull: &ConvexPolyhedron, item: &str) -> Result<()> {
+    let points: Vec<Vec3> = hull.points().iter().map(|v| from_parry(*v)).collect();
+    let size = points.iter().map(|p| (p - points[0]).norm()).fold(0.0, f64::max);
+    let thin = hull.faces().iter().all(|f| {
+        let n = from_parry(f.normal);
+        let (lo, hi) = points.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
+            (lo.min(n.dot(p)), hi.max(n.dot(p)))
+        });
+        hi - lo <= 1e-9 * size.max(f64::MIN_POSITIVE)
+    });
+    if hull.faces().len() < 4 || thin {
+        return Err(Error::invalid(item, "degenerate point set (coplanar: the hull has no volume)"));
+    }
+    Ok(())
 }
 
 /// Immutable geometry of a convex hull, kept in the model.
@@ -197,6 +216,7 @@ pub(crate) fn compile_shape(shape: &Shape, pose: Pose, hulls: &mut Vec<HullGeome
             };
         }
         Shape::ConvexHull(p) => {
+            check_hull_volume(p, item)?;
             let points: Vec<Vec3> = p.points().iter().map(|v| from_parry(*v)).collect();
             let size = points.iter().map(|v| v.norm()).fold(0.0, f64::max);
             let planes = p

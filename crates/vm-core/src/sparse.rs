@@ -123,13 +123,13 @@ impl SparseLdlSymbolic {
         for k in 0..n {
             let mut nnz_y = 0;
             num.d[k] = 0.0;
-            for p in self.col_ptr[k]..self.col_ptr[k + 1] {
-                let row = self.row_index[p];
+            let column = self.col_ptr[k]..self.col_ptr[k + 1];
+            for (&row, &value) in self.row_index[column.clone()].iter().zip(&values[column]) {
                 if row == k {
-                    num.d[k] = values[p];
+                    num.d[k] = value;
                     continue;
                 }
-                num.y_value[row] = values[p];
+                num.y_value[row] = value;
                 if !num.y_used[row] {
                     // Walk up the elimination tree to find the rows that this entry fills.
                     num.y_used[row] = true;
@@ -167,8 +167,7 @@ impl SparseLdlSymbolic {
                 num.y_value[c] = 0.0;
                 num.y_used[c] = false;
             }
-            // `!(x > 0)` also rejects NaN.
-            if !(num.d[k] > 0.0) || !num.d[k].is_finite() {
+            if num.d[k] <= 0.0 || !num.d[k].is_finite() {
                 return Err(k);
             }
             num.d_inv[k] = 1.0 / num.d[k];
@@ -185,8 +184,8 @@ impl SparseLdlSymbolic {
                 x[num.l_index[j]] -= num.l_value[j] * xi;
             }
         }
-        for i in 0..n {
-            x[i] *= num.d_inv[i];
+        for (xi, d_inv) in x.iter_mut().zip(&num.d_inv) {
+            *xi *= d_inv;
         }
         for i in (0..n).rev() {
             let mut xi = x[i];
@@ -218,7 +217,7 @@ pub fn dense_cholesky(a: &mut [f64], n: usize) -> std::result::Result<(), usize>
         for k in 0..j {
             diag -= a[j * n + k] * a[j * n + k];
         }
-        if !(diag > 0.0) || !diag.is_finite() {
+        if diag <= 0.0 || !diag.is_finite() {
             return Err(j);
         }
         let l_jj = diag.sqrt();

@@ -124,7 +124,12 @@ pub fn read_urdf_str(text: &str, source_name: &str, base_dir: &Path, packages: &
         .collect();
     let root = match roots.as_slice() {
         [root] => *root,
-        [] => return Err(err("every link is a child of some joint (cycle)".into())),
+        [] => {
+            return Err(err(format!(
+                "every link is a child of some joint (cycle through link '{}')",
+                robot.links[0].name
+            )))
+        }
         many => return Err(err(format!("several root links: {many:?}"))),
     };
     let mut mechanism = Mechanism::new(robot.name.clone(), root);
@@ -152,6 +157,13 @@ pub fn read_urdf_str(text: &str, source_name: &str, base_dir: &Path, packages: &
         let mut joint = Joint::new(j.parent.link.clone(), j.child.link.clone(), kind).with_origin(origin);
         let limited = matches!(j.joint_type, urdf_rs::JointType::Revolute | urdf_rs::JointType::Prismatic);
         let l = &j.limit;
+        // urdf-rs fills a missing <limit> with zeros; the URDF spec requires one here.
+        if limited && l.lower == 0.0 && l.upper == 0.0 && l.effort == 0.0 && l.velocity == 0.0 {
+            return Err(jerr(format!(
+                "a {} joint needs a <limit> element",
+                format!("{:?}", j.joint_type).to_lowercase()
+            )));
+        }
         if limited && l.lower.is_finite() && l.upper.is_finite() {
             if l.lower > l.upper {
                 return Err(jerr(format!("limit lower {} > upper {}", l.lower, l.upper)));

@@ -153,7 +153,9 @@ const NEG_Y: Option<V3> = Some([0.0, -1.0, 0.0]);
 const FIXED: Option<V3> = None;
 const Z0: V3 = [0.0, 0.0, 0.0];
 
-/// Spec §3.2 (24 actuated joints and the fixed joints), document order.
+/// Spec §3.2 (24 actuated joints and the fixed joints), document order. The IMU's rpy is the
+/// URDF's truncated decimal (−1.5707963, 3.141592), not ±π/2 and π.
+#[allow(clippy::approx_constant)]
 fn reference_joints() -> Vec<RefJoint> {
     let j = |name, parent, child, xyz, rpy, axis| RefJoint {
         name,
@@ -739,11 +741,11 @@ fn urdf_inertials_become_point_masses_and_inertias() {
 fn joint_limits_are_kept_as_data() {
     let model = hand_model();
     let l = model.joint_limits("rh_FFJ3").expect("FFJ3 has limits");
-    assert_eq!((l.lower, l.upper), (-0.2617993877991494, 1.5707963267948966));
+    assert_eq!((l.lower, l.upper), (-0.2617993877991494, FRAC_PI_2));
     assert_eq!((l.effort, l.velocity), (2.0, 2.0));
     // Spec §3.2, "Exact limit values".
     let j4 = 0.3490658503988659;
-    let j3 = (-0.2617993877991494, 1.5707963267948966);
+    let j3 = (-0.2617993877991494, FRAC_PI_2);
     let mut exact: Vec<(String, (f64, f64))> = vec![];
     for f in ["FF", "MF", "RF", "LF"] {
         exact.push((format!("rh_{f}J4"), (-j4, j4)));
