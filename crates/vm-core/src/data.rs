@@ -35,6 +35,10 @@ pub struct Data {
     pub(crate) qd: Vec<f64>,
     /// Virtual accelerations (length n_virtual_dof).
     pub(crate) qdd: Vec<f64>,
+    /// Joint origins (child joint frame in the parent frame): copied from the model, settable
+    /// through a [`crate::JointOriginHandle`] (a quasi-static motion source, like
+    /// VMRobotControl's `ReferenceJoint`).
+    pub(crate) joint_origin: Vec<crate::Pose>,
     pub(crate) rot: Vec<Mat3>,
     pub(crate) pos: Vec<Vec3>,
     pub(crate) omega: Vec<Vec3>,
@@ -87,6 +91,7 @@ impl Data {
             q: vec![0.0; n],
             qd: vec![0.0; n],
             qdd: vec![0.0; nv],
+            joint_origin: model.joints.iter().map(|j| j.origin).collect(),
             rot: vec![Mat3::identity(); nf],
             pos: vec![Vec3::zeros(); nf],
             omega: vec![Vec3::zeros(); nf],

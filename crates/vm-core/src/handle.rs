@@ -27,6 +27,21 @@ pub struct GainHandle {
     signed: bool,
 }
 
+/// Handle to the ramp bounds (lower, upper) of a [`crate::Component::RectifiedDamper`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct BoundsHandle {
+    model: u64,
+    param: usize,
+}
+
+/// Handle to a joint's origin (its fixed transform in the parent frame), e.g. to move the frame
+/// a virtual object's contact points hang from. Origins set this way have no velocity.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct JointOriginHandle {
+    model: u64,
+    joint: usize,
+}
+
 /// Handle to the pose and size of a [`crate::Coordinate::ShapeDistance`]'s shape.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct ShapeHandle {
@@ -76,6 +91,29 @@ impl Model {
             layout,
             signed,
         })
+    }
+
+    /// A handle to the ramp bounds of rectified damper `name` (they follow an object's size).
+    pub fn bounds_handle(&self, name: &str) -> Result<BoundsHandle> {
+        let id = self.component_id(name)?;
+        let c = &self.components[id];
+        match c.kind {
+            ComponentKind::RectifiedDamper { .. } => Ok(BoundsHandle {
+                model: self.id,
+                param: c.param + 1,
+            }),
+            _ => Err(Error::Handle {
+                message: format!("component '{}' is not a rectified damper", c.name),
+            }),
+        }
+    }
+
+    /// A handle to the origin of joint `name`.
+    pub fn joint_origin_handle(&self, name: &str) -> Result<JointOriginHandle> {
+        let joint = self
+            .find(&self.joint_ids, name)
+            .ok_or_else(|| Error::unknown("model", "joint", name, self.joints.iter().map(|j| j.name.as_str())))?;
+        Ok(JointOriginHandle { model: self.id, joint })
     }
 
     /// A handle to the shape of shape-distance coordinate `name`.
@@ -156,6 +194,36 @@ impl Data {
         })?;
         converted.write(&mut self.params[h.param..]);
         Ok(())
+    }
+
+    /// Sets a rectified damper's ramp bounds (finite, upper > lower).
+    pub fn set_bounds(&mut self, h: BoundsHandle, lower: f64, upper: f64) -> Result<()> {
+        self.check_model(h.model)?;
+        if !(lower.is_finite() && upper.is_finite()) || upper <= lower {
+            return Err(Error::Handle {
+                message: format!("bounds must be finite with upper > lower, got ({lower}, {upper})"),
+            });
+        }
+        self.params[h.param] = lower;
+        self.params[h.param + 1] = upper;
+        Ok(())
+    }
+
+    /// Sets a joint's origin (finite).
+    pub fn set_joint_origin(&mut self, h: JointOriginHandle, origin: Pose) -> Result<()> {
+        self.check_model(h.model)?;
+        if !origin.rotation.iter().chain(origin.translation.iter()).all(|v| v.is_finite()) {
+            return Err(Error::Handle {
+                message: "joint origin must be finite".into(),
+            });
+        }
+        self.joint_origin[h.joint] = origin;
+        Ok(())
+    }
+
+    /// The current origin of a joint.
+    pub fn joint_origin(&self, h: JointOriginHandle) -> Pose {
+        self.joint_origin[h.joint]
     }
 
     /// Sets the world pose of a shape (finite, orthonormal rotation expected).

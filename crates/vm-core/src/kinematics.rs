@@ -16,8 +16,9 @@ pub fn forward_kinematics(model: &Model, data: &mut Data) {
         let rp = data.rot[p];
         let op = data.pos[p];
         let wp = data.omega[p];
-        let r_joint = rp * joint.origin.rotation;
-        let o_joint = op + rp * joint.origin.translation;
+        let origin = &data.joint_origin[j];
+        let r_joint = rp * origin.rotation;
+        let o_joint = op + rp * origin.translation;
         let zero = Vec3::zeros();
         let (rc, oc, w_rel, v_rel, a_rel) = match (&joint.op, joint.dof) {
             (JointOp::Revolute { axis }, Some(d)) => {

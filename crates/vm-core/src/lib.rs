@@ -57,7 +57,7 @@ pub use coordinate::{Coordinate, MAX_COORDINATE_LEN, NORM_EPSILON};
 pub use data::{Data, Energy};
 pub use dynamics::{dense_mass_matrix, forward_dynamics, generalized_forces, mass_matrix, solve_accelerations};
 pub use error::{Error, Result};
-pub use handle::{ConstantHandle, GainHandle, ShapeHandle};
+pub use handle::{BoundsHandle, ConstantHandle, GainHandle, JointOriginHandle, ShapeHandle};
 pub use integrator::{control_step, control_step_with, set_robot_state, step, Integrator, MassSolver, Settings};
 pub use joint::{Joint, JointKind, JointLimits};
 pub use kinematics::{forward_kinematics, update_active_coordinates, update_all};

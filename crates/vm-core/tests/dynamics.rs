@@ -516,3 +516,38 @@ fn handles_change_constants_gains_and_shapes_in_place() {
     assert!((data.coordinate_value(&model, distance)[0] + 0.15).abs() < 1e-12);
     assert!((data.energy().potential - 0.5 * 0.15f64.powi(2) - 0.5 * 4.0 * 0.09).abs() < 1e-12);
 }
+
+#[test]
+fn joint_origin_and_damper_bound_handles() {
+    let mut m = Mechanism::new("slider", "world");
+    m.add_frame("base");
+    m.add_frame("body");
+    m.add_joint(
+        "mount",
+        Joint::new("world", "base", JointKind::Rigid).with_translation(Vec3::new(0.0, 0.0, 0.1)),
+    );
+    m.add_joint("slide", Joint::new("base", "body", JointKind::prismatic(Vec3::x())));
+    m.add_coordinate("x", Coordinate::frame_origin("body"));
+    m.add_coordinate("s", Coordinate::joint_subspace("slide"));
+    m.add_component("mass", Component::point_mass("x", 1.0));
+    m.add_component("gated", Component::rectified_damper("s", 2.0, (0.0, 1.0), false, false));
+    m.add_gravity_compensation();
+    let model = System::virtual_only("h", m).compile().unwrap();
+    let mut data = Data::new(&model);
+    let mount = model.joint_origin_handle("mount").unwrap();
+    data.set_joint_origin(mount, Pose::from_translation(Vec3::new(0.2, 0.0, 0.3)))
+        .unwrap();
+    data.q_mut()[0] = 0.5;
+    data.qd_mut()[0] = 1.0;
+    forward_dynamics(&model, &mut data).unwrap();
+    let x = model.coordinate_id("x").unwrap();
+    assert_eq!(data.coordinate_value(&model, x), &[0.7, 0.0, 0.3]);
+    // Gate at s = 0.5 over (0, 1): half damping, F = 1.0·1.0, P = 1.0.
+    assert!((data.energy().dissipated_power - 1.0).abs() < 1e-12);
+    let bounds = model.bounds_handle("gated").unwrap();
+    data.set_bounds(bounds, 0.0, 0.25).unwrap();
+    forward_dynamics(&model, &mut data).unwrap();
+    assert!((data.energy().dissipated_power - 2.0).abs() < 1e-12);
+    assert!(data.set_bounds(bounds, 1.0, 0.5).is_err());
+    assert!(model.bounds_handle("mass").is_err());
+}
