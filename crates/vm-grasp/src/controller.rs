@@ -1,0 +1,383 @@
+//! A running grasp controller: compiled virtual-mechanism system + schedule + output mapping.
+
+use vm_core::{control_step_with, Data, Energy, Model, Settings};
+
+use crate::controllers::{self, Built, HandParams, ObjectModel};
+use crate::error::{GraspError, Result};
+use crate::hand::{Commands, DisabledActuators, ShadowHand, JOINT_NAMES, N_JOINTS};
+use crate::object::ObjectSpec;
+
+/// Hand-centric (trajectory planning), object-centric (behaviour shaping), or the medium wrap
+/// with position feedback.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Strategy {
+    /// Thesis chapter 4: scheduled hand motions, no object model.
+    HandCentric,
+    /// Thesis chapter 5: an object model shapes the motion; no schedule.
+    ObjectCentric,
+    /// Thesis chapter 6: the hand-centric medium wrap coupled to the measured hand.
+    Feedback,
+}
+
+/// The grasp type (Feix taxonomy names used by the thesis).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Grasp {
+    /// Fingers wrap a cylinder, thumb opposed.
+    MediumWrap,
+    /// Fingers spread around a sphere.
+    PowerSphere,
+    /// Thumb presses a flat object against the index side.
+    LateralPinch,
+}
+
+impl Strategy {
+    /// Profile spelling.
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            Strategy::HandCentric => "hand-centric",
+            Strategy::ObjectCentric => "object-centric",
+            Strategy::Feedback => "feedback",
+        }
+    }
+}
+
+impl Grasp {
+    /// Profile spelling.
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            Grasp::MediumWrap => "medium-wrap",
+            Grasp::PowerSphere => "power-sphere",
+            Grasp::LateralPinch => "lateral-pinch",
+        }
+    }
+}
+
+/// Which of the seven controllers.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct ControllerKind {
+    /// The strategy.
+    pub strategy: Strategy,
+    /// The grasp.
+    pub grasp: Grasp,
+}
+
+impl std::fmt::Display for ControllerKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{} {}", self.strategy.as_str(), self.grasp.as_str())
+    }
+}
+
+/// The parameters of one of the seven controllers.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ControllerParams {
+    /// Hand-centric medium wrap.
+    TpMediumWrap(controllers::tp_medium_wrap::Params),
+    /// Hand-centric power sphere.
+    TpPowerSphere(controllers::tp_power_sphere::Params),
+    /// Hand-centric lateral pinch.
+    TpLateralPinch(controllers::tp_lateral_pinch::Params),
+    /// Object-centric medium wrap.
+    OcMediumWrap(controllers::oc_medium_wrap::Params),
+    /// Object-centric power sphere.
+    OcPowerSphere(controllers::oc_power_sphere::Params),
+    /// Object-centric lateral pinch.
+    OcLateralPinch(controllers::oc_lateral_pinch::Params),
+    /// Medium wrap with position feedback.
+    FeedbackMediumWrap(controllers::feedback_medium_wrap::Params),
+}
+
+impl ControllerParams {
+    /// Which controller these parameters belong to.
+    pub fn kind(&self) -> ControllerKind {
+        use Grasp::*;
+        use Strategy::*;
+        let (strategy, grasp) = match self {
+            ControllerParams::TpMediumWrap(_) => (HandCentric, MediumWrap),
+            ControllerParams::TpPowerSphere(_) => (HandCentric, PowerSphere),
+            ControllerParams::TpLateralPinch(_) => (HandCentric, LateralPinch),
+            ControllerParams::OcMediumWrap(_) => (ObjectCentric, MediumWrap),
+            ControllerParams::OcPowerSphere(_) => (ObjectCentric, PowerSphere),
+            ControllerParams::OcLateralPinch(_) => (ObjectCentric, LateralPinch),
+            ControllerParams::FeedbackMediumWrap(_) => (Feedback, MediumWrap),
+        };
+        ControllerKind { strategy, grasp }
+    }
+
+    /// The thesis' defaults for a controller kind.
+    pub fn defaults(kind: ControllerKind) -> Result<Self> {
+        use Grasp::*;
+        use Strategy::*;
+        Ok(match (kind.strategy, kind.grasp) {
+            (HandCentric, MediumWrap) => ControllerParams::TpMediumWrap(Default::default()),
+            (HandCentric, PowerSphere) => ControllerParams::TpPowerSphere(Default::default()),
+            (HandCentric, LateralPinch) => ControllerParams::TpLateralPinch(Default::default()),
+            (ObjectCentric, MediumWrap) => ControllerParams::OcMediumWrap(Default::default()),
+            (ObjectCentric, PowerSphere) => ControllerParams::OcPowerSphere(Default::default()),
+            (ObjectCentric, LateralPinch) => ControllerParams::OcLateralPinch(Default::default()),
+            (Feedback, MediumWrap) => ControllerParams::FeedbackMediumWrap(Default::default()),
+            (Feedback, grasp) => {
+                return Err(GraspError::Object {
+                    message: format!("no feedback controller for {}", grasp.as_str()),
+                })
+            }
+        })
+    }
+}
+
+/// What a controller is built from.
+#[derive(Clone, Debug)]
+pub struct ControllerConfig {
+    /// The controller and its parameters.
+    pub params: ControllerParams,
+    /// Virtual-hand parameters.
+    pub hand: HandParams,
+    /// The object (object-centric controllers; required there).
+    pub object: Option<ObjectSpec>,
+    /// Object pose in the hand's world frame, overriding the placement policy.
+    pub object_pose: Option<vm_core::Pose>,
+    /// Actuators held at a fixed command.
+    pub disabled: Vec<(String, f64)>,
+    /// Integration settings (the thesis: explicit Euler, 10 × 0.8 ms per 8 ms tick).
+    pub settings: Settings,
+}
+
+/// The schedule of a controller, resolved to run-time handles.
+pub(crate) enum Schedule {
+    None,
+    TpMediumWrap(controllers::tp_medium_wrap::Schedule),
+    TpPowerSphere(controllers::tp_power_sphere::Schedule),
+    TpLateralPinch(controllers::tp_lateral_pinch::Schedule),
+}
+
+/// A schedule before compilation (parameters only).
+pub(crate) enum ScheduleSpec {
+    None,
+    TpMediumWrap(controllers::tp_medium_wrap::ScheduleParams),
+    TpPowerSphere(controllers::tp_power_sphere::Params),
+    TpLateralPinch(controllers::tp_lateral_pinch::Params),
+}
+
+impl Schedule {
+    fn apply(&self, data: &mut Data, t: f64) {
+        match self {
+            Schedule::None => {}
+            Schedule::TpMediumWrap(s) => s.apply(data, t),
+            Schedule::TpPowerSphere(s) => s.apply(data, t),
+            Schedule::TpLateralPinch(s) => s.apply(data, t),
+        }
+    }
+}
+
+struct ObjectRuntime {
+    model: ObjectModel,
+    barrier_ids: Vec<usize>,
+    clearance_ids: Vec<usize>,
+}
+
+/// A compiled grasp controller. `step(t, measured)` advances the virtual mechanism by one tick;
+/// the virtual hand's joint positions, mapped by name to the 20 actuators, are the commands.
+pub struct Controller {
+    kind: ControllerKind,
+    hand: ShadowHand,
+    model: Model,
+    data: Data,
+    virtual_dofs: [usize; N_JOINTS],
+    robot_dofs: [usize; N_JOINTS],
+    schedule: Schedule,
+    pre_shape: [f64; N_JOINTS],
+    disabled: DisabledActuators,
+    q_robot: Vec<f64>,
+    qd_robot: Vec<f64>,
+    object: Option<ObjectRuntime>,
+}
+
+impl Controller {
+    /// Builds and compiles a controller on `hand`. The virtual hand starts at the controller's
+    /// pre-shape with zero velocity; the extra virtual joints start at 0.
+    pub fn new(hand: &ShadowHand, config: &ControllerConfig) -> Result<Self> {
+        let kind = config.params.kind();
+        let object = match (kind.strategy, config.object) {
+            (Strategy::ObjectCentric, None) => {
+                return Err(GraspError::Object {
+                    message: format!("the {kind} controller needs an object"),
+                })
+            }
+            (_, Some(o)) => {
+                o.validate()?;
+                Some(o)
+            }
+            (_, None) => None,
+        };
+        let built: Built = match &config.params {
+            ControllerParams::TpMediumWrap(p) => controllers::tp_medium_wrap::build(hand, &config.hand, p)?,
+            ControllerParams::TpPowerSphere(p) => controllers::tp_power_sphere::build(hand, &config.hand, p)?,
+            ControllerParams::TpLateralPinch(p) => controllers::tp_lateral_pinch::build(hand, &config.hand, p)?,
+            ControllerParams::OcMediumWrap(p) => {
+                controllers::oc_medium_wrap::build(hand, &config.hand, p, &object.expect("checked"), config.object_pose)?
+            }
+            ControllerParams::OcPowerSphere(p) => {
+                controllers::oc_power_sphere::build(hand, &config.hand, p, &object.expect("checked"), config.object_pose)?
+            }
+            ControllerParams::OcLateralPinch(p) => {
+                controllers::oc_lateral_pinch::build(hand, &config.hand, p, &object.expect("checked"), config.object_pose)?
+            }
+            ControllerParams::FeedbackMediumWrap(p) => controllers::feedback_medium_wrap::build(hand, &config.hand, p)?,
+        };
+        let model = built.system.compile_with(config.settings)?;
+        let mut data = Data::new(&model);
+        let mut virtual_dofs = [0; N_JOINTS];
+        let mut robot_dofs = [0; N_JOINTS];
+        for (i, name) in JOINT_NAMES.iter().enumerate() {
+            virtual_dofs[i] = model.dof_id(&vm_core::virtual_mechanism(name))?;
+            robot_dofs[i] = model.dof_id(&vm_core::robot(name))?;
+            data.q_mut()[virtual_dofs[i]] = built.pre_shape[i];
+        }
+        vm_core::update_all(&model, &mut data);
+        let schedule = match &built.schedule {
+            ScheduleSpec::None => Schedule::None,
+            ScheduleSpec::TpMediumWrap(p) => Schedule::TpMediumWrap(controllers::tp_medium_wrap::Schedule::resolve(&model, p)?),
+            ScheduleSpec::TpPowerSphere(p) => Schedule::TpPowerSphere(controllers::tp_power_sphere::Schedule::resolve(&model, p)?),
+            ScheduleSpec::TpLateralPinch(p) => Schedule::TpLateralPinch(controllers::tp_lateral_pinch::Schedule::resolve(&model, p)?),
+        };
+        let mut disabled = DisabledActuators::default();
+        for (name, value) in &config.disabled {
+            disabled.hold(hand, name, *value)?;
+        }
+        let object = match built.object {
+            Some(m) => {
+                let ids =
+                    |list: &[(String, String)]| -> Result<Vec<usize>> { list.iter().map(|(_, c)| Ok(model.coordinate_id(c)?)).collect() };
+                Some(ObjectRuntime {
+                    barrier_ids: ids(&m.barriers)?,
+                    clearance_ids: ids(&m.clearances)?,
+                    model: m,
+                })
+            }
+            None => None,
+        };
+        let nr = model.n_robot_dof();
+        let mut controller = Controller {
+            kind,
+            hand: hand.clone(),
+            model,
+            data,
+            virtual_dofs,
+            robot_dofs,
+            schedule,
+            pre_shape: built.pre_shape,
+            disabled,
+            q_robot: vec![0.0; nr],
+            qd_robot: vec![0.0; nr],
+            object,
+        };
+        let pre_shape = controller.pre_shape;
+        controller.set_measured(&pre_shape, &[0.0; N_JOINTS]);
+        Ok(controller)
+    }
+
+    fn set_measured(&mut self, q: &[f64; N_JOINTS], qd: &[f64; N_JOINTS]) {
+        for i in 0..N_JOINTS {
+            self.q_robot[self.robot_dofs[i]] = q[i];
+            self.qd_robot[self.robot_dofs[i]] = qd[i];
+        }
+    }
+
+    /// One control tick at time `t` (s since the controller started) with the measured joint
+    /// positions and velocities, by joint in [`JOINT_NAMES`] order. Allocation-free.
+    pub fn step(&mut self, t: f64, q_measured: &[f64; N_JOINTS], qd_measured: &[f64; N_JOINTS]) -> Result<()> {
+        self.set_measured(q_measured, qd_measured);
+        let schedule = &self.schedule;
+        control_step_with(&self.model, &mut self.data, t, &self.q_robot, &self.qd_robot, |data, t_sub| {
+            schedule.apply(data, t_sub)
+        })?;
+        Ok(())
+    }
+
+    /// Which controller this is.
+    pub fn kind(&self) -> ControllerKind {
+        self.kind
+    }
+
+    /// The hand it runs on.
+    pub fn hand(&self) -> &ShadowHand {
+        &self.hand
+    }
+
+    /// The compiled system.
+    pub fn model(&self) -> &Model {
+        &self.model
+    }
+
+    /// The workspace (state of the virtual mechanism).
+    pub fn data(&self) -> &Data {
+        &self.data
+    }
+
+    /// The initial virtual-hand posture (rad, [`JOINT_NAMES`] order).
+    pub fn pre_shape(&self) -> &[f64; N_JOINTS] {
+        &self.pre_shape
+    }
+
+    /// Virtual-hand joint positions (rad, [`JOINT_NAMES`] order).
+    pub fn virtual_posture(&self) -> [f64; N_JOINTS] {
+        std::array::from_fn(|i| self.data.q()[self.virtual_dofs[i]])
+    }
+
+    /// Virtual-hand joint speeds (rad/s, [`JOINT_NAMES`] order).
+    pub fn virtual_speeds(&self) -> [f64; N_JOINTS] {
+        std::array::from_fn(|i| self.data.qd()[self.virtual_dofs[i]])
+    }
+
+    /// The 20 actuator commands from the current virtual posture (clamped, J0 = J1 + J2,
+    /// disabled actuators held).
+    pub fn commands(&self, out: &mut Commands) {
+        self.hand.commands(&self.virtual_posture(), &self.disabled, out);
+    }
+
+    /// Energy of the virtual mechanism and couplings at the start of the last sub-step.
+    pub fn energy(&self) -> Energy {
+        self.data.energy()
+    }
+
+    /// The object the controller models, with its pose.
+    pub fn object(&self) -> Option<(ObjectSpec, vm_core::Pose)> {
+        self.object.as_ref().map(|o| (o.model.spec, o.model.pose))
+    }
+
+    /// The smallest signed distance of any repulsed point to the object (m; negative =
+    /// inside), at the start of the last sub-step.
+    pub fn min_barrier_distance(&self) -> Option<f64> {
+        let o = self.object.as_ref()?;
+        Some(
+            o.barrier_ids
+                .iter()
+                .map(|&id| self.data.coordinate_value(&self.model, id)[0])
+                .fold(f64::INFINITY, f64::min),
+        )
+    }
+
+    /// Distance of every attracted hand point to the object surface (m) at the current state.
+    pub fn clearances(&mut self) -> Vec<(String, f64)> {
+        let Some(o) = self.object.as_ref() else { return Vec::new() };
+        vm_core::update_all(&self.model, &mut self.data);
+        o.model
+            .clearances
+            .iter()
+            .zip(&o.clearance_ids)
+            .map(|((name, _), &id)| (name.clone(), self.data.coordinate_value(&self.model, id)[0]))
+            .collect()
+    }
+
+    /// World position of a virtual-hand frame (m) at the current state.
+    pub fn frame_position(&mut self, frame: &str) -> Result<vm_core::Vec3> {
+        vm_core::update_all(&self.model, &mut self.data);
+        Ok(self.data.frame_pose(self.model.frame_id(frame)?).1)
+    }
+
+    /// Value of any coordinate at the current state (e.g. a target point), by name.
+    pub fn coordinate(&mut self, name: &str) -> Result<Vec<f64>> {
+        vm_core::update_all(&self.model, &mut self.data);
+        let id = self.model.coordinate_id(name)?;
+        Ok(self.data.coordinate_value(&self.model, id).to_vec())
+    }
+}

@@ -1,0 +1,83 @@
+//! The hand-centric medium wrap with position feedback (spec §6.4, thesis ch. 6): deadzone
+//! springs pull the virtual hand toward the measured one when they differ by more than a band.
+//! The measured state is mapped by joint name (the thesis fed it in wire order, spec B1).
+
+use serde::{Deserialize, Serialize};
+use vm_core::{robot, virtual_mechanism as vm, Coordinate};
+
+use super::tp_medium_wrap;
+use super::Built;
+use super::HandParams;
+use crate::controller::ScheduleSpec;
+use crate::error::Result;
+use crate::hand::ShadowHand;
+
+/// Parameters: the hand-centric medium wrap's, with the feedback's own defaults.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Params {
+    /// The medium wrap (defaults: cart spring 1.0, window 2–10 s, as the feedback code).
+    pub wrap: tp_medium_wrap::Params,
+    /// k_f: feedback stiffness outside the band (N·m/rad). Code 0.0005; 0.001 was also tried.
+    pub feedback_stiffness: f64,
+    /// Half width of the band inside which the measured hand exerts no force (rad).
+    pub feedback_band: f64,
+    /// Coupled actuators without feedback (the thesis' broken RFJ0).
+    pub feedback_excluded: Vec<String>,
+}
+
+impl Default for Params {
+    fn default() -> Self {
+        let mut wrap = tp_medium_wrap::Params {
+            cart_stiffness: 1.0,
+            ..Default::default()
+        };
+        wrap.schedule.t_start = 2.0;
+        wrap.schedule.t_end = 10.0;
+        Params {
+            wrap,
+            feedback_stiffness: 0.0005,
+            feedback_band: 0.05,
+            feedback_excluded: vec!["rh_RFJ0".into()],
+        }
+    }
+}
+
+/// Joints compared one to one (all but the coupled J1/J2).
+const UNCOUPLED: [&str; 16] = [
+    "rh_WRJ1", "rh_WRJ2", "rh_FFJ3", "rh_FFJ4", "rh_MFJ3", "rh_MFJ4", "rh_RFJ3", "rh_RFJ4", "rh_LFJ3", "rh_LFJ4", "rh_LFJ5", "rh_THJ1",
+    "rh_THJ2", "rh_THJ3", "rh_THJ4", "rh_THJ5",
+];
+
+pub(crate) fn build(hand: &ShadowHand, hand_params: &HandParams, p: &Params) -> Result<Built> {
+    let mut system = tp_medium_wrap::build_system(hand, hand_params, &p.wrap, "medium wrap with feedback")?;
+    // J0 = J1 + J2 on both sides, as the actuators see them.
+    for f in ["FF", "MF", "RF", "LF"] {
+        let sum = format!("rh_{f}J0_coord");
+        let (j1, j2) = (format!("rh_{f}J1_coord"), format!("rh_{f}J2_coord"));
+        system
+            .robot_mut()
+            .add_coordinate(sum.clone(), Coordinate::sum(j1.clone(), j2.clone()));
+        system.virtual_mechanism_mut().add_coordinate(sum, Coordinate::sum(j1, j2));
+    }
+    let mut compared: Vec<String> = UNCOUPLED.iter().map(|s| s.to_string()).collect();
+    for f in ["FF", "MF", "RF", "LF"] {
+        let actuator = format!("rh_{f}J0");
+        let bare = |s: &str| s.strip_prefix("rh_").unwrap_or(s).to_owned();
+        if !p.feedback_excluded.iter().any(|e| bare(e) == bare(&actuator)) {
+            compared.push(actuator);
+        }
+    }
+    for joint in compared {
+        let diff = format!("{joint} coord diff");
+        let coord = format!("{joint}_coord");
+        system.add_coordinate(diff.clone(), Coordinate::difference(robot(&coord), vm(&coord)));
+        system.add_deadzone_springs(p.feedback_stiffness, (-p.feedback_band, p.feedback_band), &diff);
+    }
+    Ok(Built {
+        system,
+        pre_shape: [0.0; 24],
+        schedule: ScheduleSpec::TpMediumWrap(p.wrap.schedule.clone()),
+        object: None,
+    })
+}

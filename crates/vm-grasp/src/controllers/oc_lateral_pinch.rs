@@ -1,0 +1,295 @@
+//! Object-centric lateral pinch of a box (spec §6.3, thesis §5.4, Table C.3).
+//!
+//! The thesis switched each box face's springs on and off at every sub-step depending on which
+//! face's "shadow" a point was in. Here the box is one continuous shape-distance barrier (a
+//! parry cuboid), which pushes a point out through the nearest face with no switching.
+
+use serde::{Deserialize, Serialize};
+use vm_core::{virtual_mechanism as vm, Component, Coordinate, Gain, Joint, JointKind, Pose, Vec3};
+
+use super::{add_object_barriers, finish, hand_pair, posture, Barrier, Built, HandParams};
+use crate::controller::ScheduleSpec;
+use crate::error::{GraspError, Result};
+use crate::hand::ShadowHand;
+use crate::object::ObjectSpec;
+
+/// Parameters; defaults are the thesis' Appendix C (Table C.3) and, where it is silent, the
+/// code (spec D8).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Params {
+    /// k_vo (N/m).
+    pub object_stiffness: f64,
+    /// c_vo (N·s/m).
+    pub object_damping: f64,
+    /// The object damper fades out at this multiple of the half thickness (thesis 1.1).
+    pub damper_gate_factor: f64,
+    /// m (kg).
+    pub contact_mass: f64,
+    /// k_x: index contact stiffness perpendicular to the face (N/m).
+    pub index_normal_stiffness: f64,
+    /// Thumb contact stiffness perpendicular to the face (N/m). Code value 0.1.
+    pub thumb_normal_stiffness: f64,
+    /// k_yz: contact stiffness along the face (N/m).
+    pub tangential_stiffness: f64,
+    /// k_pull: corner-pulling stiffness (N/m).
+    pub corner_stiffness: f64,
+    /// Corner-pulling damping (N·s/m). Code value.
+    pub corner_damping: f64,
+    /// c_b (N·s/m).
+    pub base_damping: f64,
+    /// c_max (N·s/m).
+    pub max_exponential_damping: f64,
+    /// α (1/m): Table C.3 gives 460 (10 % at 5 mm; spec D6).
+    pub exponential_decay: f64,
+    /// Extra damping on the thumb distal contact (N·s/m): none in the thesis ("ineffective"),
+    /// 1.0 in the code (spec D7).
+    pub thumb_damping: f64,
+    /// Damping of the contact sliders (N·s/m). Code value.
+    pub slider_damping: f64,
+    /// Deadzone stiffness keeping the sliders off the face edges (N/m). Code value.
+    pub slider_limit_stiffness: f64,
+    /// Distance the sliders keep from the face edges (m). Code value.
+    pub slider_margin: f64,
+    /// Spring centring the thumb's THJ1 point on the face in y (N/m). Code value.
+    pub thumb_centring_stiffness: f64,
+    /// Its damping (N·s/m). Code value.
+    pub thumb_centring_damping: f64,
+    /// Deadzone springs at the URDF joint limits (N·m/rad).
+    pub joint_limit_stiffness: f64,
+    /// The box's index-side face sits at this world x (m): constant finger–object distance.
+    pub index_face_x: f64,
+    /// Centre y of the box (m).
+    pub placement_y: f64,
+    /// Height of the box's bottom face (m, world z).
+    pub bottom_z: f64,
+}
+
+impl Default for Params {
+    fn default() -> Self {
+        Params {
+            object_stiffness: 5.0,
+            object_damping: 5.0,
+            damper_gate_factor: 1.1,
+            contact_mass: 0.01,
+            index_normal_stiffness: 0.01,
+            thumb_normal_stiffness: 0.1,
+            tangential_stiffness: 0.1,
+            corner_stiffness: 0.1,
+            corner_damping: 0.05,
+            base_damping: 0.05,
+            max_exponential_damping: 0.1,
+            exponential_decay: 460.0,
+            thumb_damping: 0.0,
+            slider_damping: 0.05,
+            slider_limit_stiffness: 5.0,
+            slider_margin: 0.015,
+            thumb_centring_stiffness: 0.1,
+            thumb_centring_damping: 0.05,
+            joint_limit_stiffness: 0.01,
+            index_face_x: 0.042,
+            placement_y: -0.03,
+            bottom_z: 0.32,
+        }
+    }
+}
+
+/// The lateral-pinch pre-shape of the virtual hand (spec §6.3): MF/RF/LF closed, index half
+/// flexed, thumb at maximum extension.
+pub fn pre_shape() -> [f64; 24] {
+    posture(&[
+        ("rh_THJ4", 0.2),
+        ("rh_THJ2", -0.7),
+        ("rh_THJ1", -0.26),
+        ("rh_FFJ3", 1.0),
+        ("rh_FFJ2", 1.57),
+        ("rh_MFJ3", 1.4),
+        ("rh_MFJ2", 1.57),
+        ("rh_MFJ1", 1.57),
+        ("rh_RFJ3", 1.4),
+        ("rh_RFJ2", 1.57),
+        ("rh_RFJ1", 1.57),
+        ("rh_LFJ3", 1.4),
+        ("rh_LFJ2", 1.57),
+        ("rh_LFJ1", 1.57),
+    ])
+}
+
+/// The thesis' box placement: index face at a constant distance from the index plane.
+pub fn placement(params: &Params, half_extents: [f64; 3]) -> Pose {
+    let [t, _, h] = half_extents;
+    Pose::from_translation(Vec3::new(params.index_face_x + t, params.placement_y, params.bottom_z + h))
+}
+
+/// Attracted points: (name, hand frame, side of the box: −1 index face, +1 thumb face).
+const ATTRACTED: [(&str, &str, f64); 6] = [
+    ("fftip", "rh_fftip", -1.0),
+    ("ffdistal", "rh_ffdistal", -1.0),
+    ("ffmiddle", "rh_ffmiddle", -1.0),
+    ("ffprox", "rh_ffproximal", -1.0),
+    ("thtip", "rh_thtip", 1.0),
+    ("thdistal", "rh_thdistal", 1.0),
+];
+
+/// Repulsed points (spec §6.3, including the code's duplicate fftip, B14).
+const REPULSED: [(&str, &str); 11] = [
+    ("fftip_mass", "rh_fftip_mass_coord"),
+    ("ffmiddle_mass", "rh_ffmiddle_mass_coord"),
+    ("ffprox_mass", "rh_ffproximal_mass_coord"),
+    ("fftip", "rh_fftip"),
+    ("ffmiddle", "rh_ffmiddle"),
+    ("ffprox", "rh_ffproximal"),
+    ("thtip", "rh_thtip"),
+    ("thdistal", "rh_thdistal"),
+    ("thdistal_mass", "rh_thdistal_mass_coord"),
+    ("thproximal_mass", "rh_thproximal_mass_coord"),
+    ("thmiddle", "rh_thmiddle"),
+];
+
+pub(crate) fn build(
+    hand: &ShadowHand,
+    hand_params: &HandParams,
+    params: &Params,
+    object: &ObjectSpec,
+    pose: Option<Pose>,
+) -> Result<Built> {
+    let ObjectSpec::Box { half_extents } = *object else {
+        return Err(GraspError::Object {
+            message: format!("the object-centric lateral pinch grasps a box, not a {}", object.kind()),
+        });
+    };
+    let [t, w, h] = half_extents;
+    if w <= params.slider_margin || h <= params.slider_margin {
+        return Err(GraspError::Object {
+            message: format!(
+                "box half width {w} m and half height {h} m must exceed the slider margin {} m",
+                params.slider_margin
+            ),
+        });
+    }
+    let pose = pose.unwrap_or_else(|| placement(params, half_extents));
+    let (robot, mut virtual_hand) = hand_pair(hand, hand_params, Some(params.joint_limit_stiffness));
+    for frame in [
+        "rh_fftip",
+        "rh_ffdistal",
+        "rh_ffmiddle",
+        "rh_ffproximal",
+        "rh_thtip",
+        "rh_thdistal",
+        "rh_thmiddle",
+    ] {
+        virtual_hand.add_coordinate(frame, Coordinate::frame_origin(frame));
+    }
+    // Contact points sliding on the two large faces: base at the centre → y → z → to the face.
+    for (name, _, side) in ATTRACTED {
+        let (base, p1, p2, ee) = (
+            format!("base_frame_{name}"),
+            format!("prism_frame_1_{name}"),
+            format!("prism_frame_2_{name}"),
+            format!("ee_frame_{name}"),
+        );
+        for f in [&base, &p1, &p2, &ee] {
+            virtual_hand.add_frame(f.clone());
+        }
+        virtual_hand.add_joint(
+            format!("base_joint_{name}"),
+            Joint::new("world", base.clone(), JointKind::Rigid).with_origin(pose),
+        );
+        virtual_hand.add_joint(
+            format!("prism_joint_1_{name}"),
+            Joint::new(base, p1.clone(), JointKind::prismatic(Vec3::y())),
+        );
+        virtual_hand.add_joint(
+            format!("prism_joint_2_{name}"),
+            Joint::new(p1, p2.clone(), JointKind::prismatic(Vec3::z())),
+        );
+        virtual_hand.add_joint(
+            format!("rigid_joint_{name}"),
+            Joint::new(p2, ee.clone(), JointKind::Rigid).with_translation(Vec3::new(side * t, 0.0, 0.0)),
+        );
+        let ee_position = format!("{name} ee position");
+        virtual_hand.add_coordinate(ee_position.clone(), Coordinate::frame_origin(ee));
+        virtual_hand.add_component(format!("{name} ee mass"), Component::point_mass(ee_position, params.contact_mass));
+        for (k, half) in [(1, w), (2, h)] {
+            let slider = format!("prism_joint_{k}_{name}");
+            virtual_hand.add_coordinate(slider.clone(), Coordinate::joint_subspace(slider.clone()));
+            virtual_hand.add_component(
+                format!("{slider} damper"),
+                Component::linear_damper(slider.clone(), params.slider_damping),
+            );
+            virtual_hand.add_deadzone_springs(
+                params.slider_limit_stiffness,
+                (-half + params.slider_margin, half - params.slider_margin),
+                &slider,
+            );
+        }
+    }
+    let mut system = finish("object-centric lateral pinch", robot, virtual_hand);
+    for (name, frame, side) in ATTRACTED {
+        let diff = format!("ee {name} diff");
+        system.add_coordinate(diff.clone(), Coordinate::difference(vm(&format!("{name} ee position")), vm(frame)));
+        let normal = if side > 0.0 {
+            params.thumb_normal_stiffness
+        } else {
+            params.index_normal_stiffness
+        };
+        let k = Vec3::new(normal, params.tangential_stiffness, params.tangential_stiffness);
+        system.add_component(format!("{name} spring"), Component::linear_spring(diff.clone(), Gain::Diagonal(k)));
+        system.add_component(
+            format!("{name} damper"),
+            Component::linear_damper(diff.clone(), params.base_damping),
+        );
+        system.add_component(
+            format!("{name} exponential damper"),
+            Component::exponential_damper(diff, params.max_exponential_damping, params.exponential_decay),
+        );
+    }
+    if params.thumb_damping > 0.0 {
+        system.add_component(
+            "ee thdistal mass damper",
+            Component::linear_damper("ee thdistal diff", params.thumb_damping),
+        );
+    }
+    // Corner pulling: the proximal contact toward the palm-side bottom corner, the tip contact
+    // toward the fingertip-side bottom corner, both on the index face.
+    for (corner, contact, local) in [
+        ("ext corner", "ffprox", Vec3::new(-t, w, -h)),
+        ("int corner", "fftip", Vec3::new(-t, -w, -h)),
+    ] {
+        system.add_coordinate(corner, Coordinate::constant_vec3(pose.transform_point(&local)));
+        let diff = format!("{corner} diff");
+        system.add_coordinate(diff.clone(), Coordinate::difference(vm(&format!("{contact} ee position")), corner));
+        system.add_component(
+            format!("{corner} spring"),
+            Component::linear_spring(diff.clone(), params.corner_stiffness),
+        );
+        system.add_component(format!("{corner} damper"), Component::linear_damper(diff, params.corner_damping));
+    }
+    // Thumb centring: the THJ1 point pulled to the face centre along y.
+    system.add_coordinate("box position", Coordinate::constant_vec3(pose.translation));
+    system.add_coordinate("th distal box diff", Coordinate::difference("box position", vm("rh_thdistal")));
+    system.add_coordinate("th distal y diff", Coordinate::slice("th distal box diff", &[1]));
+    system.add_component(
+        "th distal y spring",
+        Component::linear_spring("th distal y diff", params.thumb_centring_stiffness),
+    );
+    system.add_component(
+        "th distal y damper",
+        Component::linear_damper("th distal y diff", params.thumb_centring_damping),
+    );
+    let repulsed: Vec<(&str, String)> = REPULSED.iter().map(|(n, c)| (*n, vm(c))).collect();
+    let attracted: Vec<(&str, String)> = ATTRACTED.iter().map(|(n, f, _)| (*n, vm(f))).collect();
+    let barrier = Barrier {
+        stiffness: params.object_stiffness,
+        damping: params.object_damping,
+        gate_factor: params.damper_gate_factor,
+        size: t,
+    };
+    let object = add_object_barriers(&mut system, object, &pose, barrier, &repulsed, &attracted);
+    Ok(Built {
+        system,
+        pre_shape: pre_shape(),
+        schedule: ScheduleSpec::None,
+        object: Some(object),
+    })
+}

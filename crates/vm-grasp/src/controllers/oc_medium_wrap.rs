@@ -1,0 +1,267 @@
+//! Object-centric medium wrap around a cylinder (spec §6.1, thesis §5.2, Table C.1).
+
+use serde::{Deserialize, Serialize};
+use vm_core::{virtual_mechanism as vm, Component, Coordinate, Joint, JointKind, Pose, Vec3};
+
+use super::{
+    add_object_barriers, finish, geometric_stiffness, hand_pair, joint_spring, posture, vm_point, Barrier, Built, HandParams,
+    PostureKinematics, ATTRACTED_14, REPULSED_23,
+};
+use crate::controller::ScheduleSpec;
+use crate::error::{GraspError, Result};
+use crate::hand::ShadowHand;
+use crate::object::{circle_center_tangent_to_lines, ObjectSpec};
+
+/// Parameters; defaults are the thesis' Appendix C (Table C.1) and, where it is silent, the
+/// thesis code (spec D9).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Params {
+    /// k_vo: virtual object stiffness (N/m).
+    pub object_stiffness: f64,
+    /// c_vo: virtual object damping (N·s/m).
+    pub object_damping: f64,
+    /// The object damper fades out at this multiple of the radius from the axis. Thesis text:
+    /// 1.1 ("slightly higher than the spring"); thesis code: 1.05 (spec D5).
+    pub damper_gate_factor: f64,
+    /// m̄: mass of each sliding contact point (kg).
+    pub contact_mass: f64,
+    /// k_b: base contact stiffness (N/m).
+    pub base_stiffness: f64,
+    /// p: phalanx scaling factor (proximal-to-distal ratio).
+    pub phalanx_ratio: f64,
+    /// f: finger scaling factor (thumb-to-little ratio).
+    pub finger_ratio: f64,
+    /// c_b: base contact damping (N·s/m).
+    pub base_damping: f64,
+    /// c_max: maximum exponential damping (N·s/m).
+    pub max_exponential_damping: f64,
+    /// α: exponential damping decay rate (1/m); 161 gives 20 % at 1 cm.
+    pub exponential_decay: f64,
+    /// c_th: extra damping on the thumb middle phalanx's contact spring (N·s/m).
+    pub thumb_damping: f64,
+    /// Damping of each contact point's axial slider (N·s/m). Code value.
+    pub slider_damping: f64,
+    /// Stiffness pulling each slider back to its finger's plane (N/m). Code value.
+    pub comeback_stiffness: f64,
+    /// Springs holding WRJ1 and WRJ2 at 0 (N·m/rad). Code value.
+    pub wrist_stiffness: f64,
+    /// Springs holding the four J4 at 0 (N·m/rad): 0 in the ROS code, 0.01 in the notebook.
+    pub knuckle_stiffness: f64,
+    /// Deadzone springs at the URDF joint limits (N·m/rad). Code value.
+    pub joint_limit_stiffness: f64,
+    /// Margin added to the radius in the tangent placement (m). Code value.
+    pub placement_margin: f64,
+    /// Below this radius the cylinder is placed against the fingers (m): thesis d < 3 cm.
+    pub small_radius: f64,
+    /// In that case, the cylinder's top sits this far below the index knuckle (m). Code: 7 mm.
+    pub small_offset: f64,
+}
+
+impl Default for Params {
+    fn default() -> Self {
+        Params {
+            object_stiffness: 5.0,
+            object_damping: 5.0,
+            damper_gate_factor: 1.1,
+            contact_mass: 0.01,
+            base_stiffness: 0.05,
+            phalanx_ratio: 0.5,
+            finger_ratio: 1.5,
+            base_damping: 0.05,
+            max_exponential_damping: 0.1,
+            exponential_decay: 161.0,
+            thumb_damping: 10.0,
+            slider_damping: 0.1,
+            comeback_stiffness: 0.1,
+            wrist_stiffness: 0.01,
+            knuckle_stiffness: 0.0,
+            joint_limit_stiffness: 0.01,
+            placement_margin: 0.01,
+            small_radius: 0.015,
+            small_offset: 0.007,
+        }
+    }
+}
+
+/// The medium-wrap pre-shape: the thumb extended (THJ4 = 1.2), all else 0.
+pub fn pre_shape() -> [f64; 24] {
+    posture(&[("rh_THJ4", 1.2)])
+}
+
+/// The thesis' cylinder placement (axis along world x), from the pre-shape kinematics:
+/// below `small_radius` against the fingers, else tangent to the index and thumb lines.
+pub fn placement(hand: &ShadowHand, params: &Params, radius: f64) -> Result<Pose> {
+    let k = PostureKinematics::new(hand, &pre_shape())?;
+    let centre = if radius < params.small_radius {
+        let knuckle = k.frame("rh_ffknuckle")?;
+        Vec3::new(0.0, -0.03, knuckle.z - radius - params.small_offset)
+    } else {
+        let yz = |v: Vec3| [v.y, v.z];
+        let c = circle_center_tangent_to_lines(
+            yz(k.frame("rh_fftip")?),
+            yz(k.frame("rh_ffmiddle")?),
+            yz(k.frame("rh_thtip")?),
+            yz(k.frame("rh_thmiddle")?),
+            radius + params.placement_margin,
+        )?;
+        Vec3::new(0.0, c[0], c[1])
+    };
+    Ok(Pose::from_translation(centre))
+}
+
+pub(crate) fn build(
+    hand: &ShadowHand,
+    hand_params: &HandParams,
+    params: &Params,
+    object: &ObjectSpec,
+    pose: Option<Pose>,
+) -> Result<Built> {
+    let ObjectSpec::Cylinder { radius, .. } = *object else {
+        return Err(GraspError::Object {
+            message: format!("the object-centric medium wrap grasps a cylinder, not a {}", object.kind()),
+        });
+    };
+    let pose = match pose {
+        Some(p) => p,
+        None => placement(hand, params, radius)?,
+    };
+    let pre_shape = pre_shape();
+    let kinematics = PostureKinematics::new(hand, &pre_shape)?;
+    let (robot, mut virtual_hand) = hand_pair(hand, hand_params, Some(params.joint_limit_stiffness));
+    for frame in [
+        "rh_ffdistal",
+        "rh_mfdistal",
+        "rh_rfdistal",
+        "rh_lfdistal",
+        "rh_thdistal",
+        "rh_ffproximal",
+        "rh_thmiddle",
+    ] {
+        virtual_hand.add_coordinate(frame, Coordinate::frame_origin(frame));
+    }
+    // Sliding contact points: centre → prismatic (axial) → revolute (about the axis) → radius.
+    let axis = pose.rotation * Vec3::x();
+    for (name, hand_coord, _, _) in ATTRACTED_14 {
+        let axial = axis.dot(&(kinematics.point(hand_coord)? - pose.translation));
+        let (center, prism, revo, ee) = (
+            format!("center_frame_{name}"),
+            format!("prism_frame_{name}"),
+            format!("revo_frame_{name}"),
+            format!("ee_frame_{name}"),
+        );
+        for f in [&center, &prism, &revo, &ee] {
+            virtual_hand.add_frame(f.clone());
+        }
+        let root = Pose {
+            rotation: pose.rotation,
+            translation: pose.translation + axial * axis,
+        };
+        virtual_hand.add_joint(
+            format!("root_joint_{name}"),
+            Joint::new("world", center.clone(), JointKind::Rigid).with_origin(root),
+        );
+        virtual_hand.add_joint(
+            format!("prism_joint_{name}"),
+            Joint::new(center.clone(), prism.clone(), JointKind::prismatic(Vec3::x())),
+        );
+        virtual_hand.add_joint(
+            format!("revo_joint_{name}"),
+            Joint::new(prism.clone(), revo.clone(), JointKind::revolute(Vec3::x())),
+        );
+        virtual_hand.add_joint(
+            format!("fixed_joint_{name}"),
+            Joint::new(revo, ee.clone(), JointKind::Rigid).with_translation(Vec3::new(0.0, 0.0, radius)),
+        );
+        let ee_position = format!("{name} ee position");
+        virtual_hand.add_coordinate(ee_position.clone(), Coordinate::frame_origin(ee));
+        virtual_hand.add_component(format!("{name} ee mass"), Component::point_mass(ee_position, params.contact_mass));
+        let slider = format!("prism_joint_{name}");
+        virtual_hand.add_coordinate(slider.clone(), Coordinate::joint_subspace(slider.clone()));
+        virtual_hand.add_component(format!("{slider} damper"), Component::linear_damper(slider, params.slider_damping));
+        virtual_hand.add_coordinate(center.clone(), Coordinate::frame_origin(center.clone()));
+        virtual_hand.add_coordinate(prism.clone(), Coordinate::frame_origin(prism.clone()));
+        let comeback = format!("{name}_prismatic_error");
+        virtual_hand.add_coordinate(comeback.clone(), Coordinate::difference(center, prism));
+        virtual_hand.add_component(
+            format!("{name} comeback spring"),
+            Component::linear_spring(comeback, params.comeback_stiffness),
+        );
+    }
+    let mut system = finish("object-centric medium wrap", robot, virtual_hand);
+    for (name, hand_coord, finger, phalanx) in ATTRACTED_14 {
+        let diff = format!("ee {name} diff");
+        system.add_coordinate(
+            diff.clone(),
+            Coordinate::difference(vm(&format!("{name} ee position")), vm(hand_coord)),
+        );
+        let k = geometric_stiffness(params.base_stiffness, params.phalanx_ratio, params.finger_ratio, finger, phalanx);
+        system.add_component(format!("{name} spring"), Component::linear_spring(diff.clone(), k));
+        system.add_component(
+            format!("{name} damper"),
+            Component::linear_damper(diff.clone(), params.base_damping),
+        );
+        system.add_component(
+            format!("{name} exponential damper"),
+            Component::exponential_damper(diff, params.max_exponential_damping, params.exponential_decay),
+        );
+    }
+    system.add_component(
+        "thmiddle massive damper",
+        Component::linear_damper("ee thmiddle diff", params.thumb_damping),
+    );
+    joint_spring(&mut system, "wr j1 angular spring", "rh_WRJ1", params.wrist_stiffness);
+    joint_spring(&mut system, "wr j2 angular spring", "rh_WRJ2", params.wrist_stiffness);
+    if params.knuckle_stiffness > 0.0 {
+        for f in ["FF", "MF", "RF", "LF"] {
+            joint_spring(
+                &mut system,
+                &format!("{} j4 angular spring", f.to_lowercase()),
+                &format!("rh_{f}J4"),
+                params.knuckle_stiffness,
+            );
+        }
+    }
+    system.add_coordinate(
+        "second palm point",
+        Coordinate::frame_point(vm("rh_palm"), Vec3::new(0.0, 0.0, 0.07)),
+    );
+    let repulsed: Vec<(&str, String)> = REPULSED_23.iter().map(|(n, c)| (*n, vm_point(c))).collect();
+    let attracted: Vec<(&str, String)> = ATTRACTED_14.iter().map(|(n, c, _, _)| (*n, vm(c))).collect();
+    let barrier = Barrier {
+        stiffness: params.object_stiffness,
+        damping: params.object_damping,
+        gate_factor: params.damper_gate_factor,
+        size: radius,
+    };
+    let object = add_object_barriers(&mut system, object, &pose, barrier, &repulsed, &attracted);
+    Ok(Built {
+        system,
+        pre_shape,
+        schedule: ScheduleSpec::None,
+        object: Some(object),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn placement_matches_spec_table() {
+        let hand = ShadowHand::project_default().unwrap();
+        let p = Params::default();
+        // §6.1: r → centre (y, z).
+        for (r, y, z) in [
+            (0.015, -0.0350, 0.3065),
+            (0.02, -0.0400, 0.3130),
+            (0.03, -0.0500, 0.3261),
+            (0.04, -0.0600, 0.3393),
+            (0.01, -0.03, 0.3250),
+            (0.0149, -0.03, 0.3201),
+        ] {
+            let c = placement(&hand, &p, r).unwrap().translation;
+            assert!((c.y - y).abs() < 6e-5 && (c.z - z).abs() < 6e-5 && c.x == 0.0, "r = {r}: {c:?}");
+        }
+    }
+}

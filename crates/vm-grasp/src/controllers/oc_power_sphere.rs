@@ -1,0 +1,252 @@
+//! Object-centric power sphere around a ball (spec §6.2, thesis §5.3, Table C.2).
+
+use serde::{Deserialize, Serialize};
+use vm_core::{virtual_mechanism as vm, Component, Coordinate, Joint, JointKind, Mat3, Pose, Vec3};
+
+use super::{
+    add_object_barriers, finish, geometric_stiffness, hand_pair, joint_spring, posture, vm_point, Barrier, Built, HandParams, ATTRACTED_14,
+    REPULSED_23,
+};
+use crate::controller::ScheduleSpec;
+use crate::error::{GraspError, Result};
+use crate::hand::ShadowHand;
+use crate::object::ObjectSpec;
+
+/// Parameters; defaults are the thesis' Appendix C (Table C.2). The ROS code differs in three
+/// (spec D1–D3): `finger_ratio` 1.5, `base_damping` 0.15, `thumb_damping` 5.0.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Params {
+    /// k_vo (N/m).
+    pub object_stiffness: f64,
+    /// c_vo (N·s/m).
+    pub object_damping: f64,
+    /// The object damper fades out at this multiple of the radius from the centre (thesis 1.1).
+    pub damper_gate_factor: f64,
+    /// m: mass of each contact point (kg).
+    pub contact_mass: f64,
+    /// Each contact point also gets a rotational inertia I₃·(factor·R²/5) (kg·m²) that keeps
+    /// the mass matrix regular at the pole (code value 0.001; not in Appendix C, spec D22).
+    pub contact_inertia_factor: f64,
+    /// k_b (N/m).
+    pub base_stiffness: f64,
+    /// p.
+    pub phalanx_ratio: f64,
+    /// f (thesis 1.0; code 1.5).
+    pub finger_ratio: f64,
+    /// c_b (N·s/m) (thesis 0.05; code 0.15).
+    pub base_damping: f64,
+    /// c_max (N·s/m).
+    pub max_exponential_damping: f64,
+    /// α (1/m).
+    pub exponential_decay: f64,
+    /// c_th (N·s/m) (thesis 10.0; code 5.0).
+    pub thumb_damping: f64,
+    /// k_sp: finger spacing stiffness (N·m/rad).
+    pub spacing_stiffness: f64,
+    /// Finger spacing damping (N·m·s/rad). Code value.
+    pub spacing_damping: f64,
+    /// Rest value of the relative abduction between neighbours (rad). Code value 0.6.
+    pub spacing_angle: f64,
+    /// THJ4 target (rad): thumb opposition.
+    pub thumb_opposition: f64,
+    /// THJ4 spring (N·m/rad).
+    pub thumb_opposition_stiffness: f64,
+    /// WRJ1 centring spring (N·m/rad): none in the ROS code (B15), 0.01 in the notebook.
+    pub wrist_stiffness: f64,
+    /// Deadzone springs at the URDF joint limits (N·m/rad).
+    pub joint_limit_stiffness: f64,
+    /// Below this radius the ball is placed for a fingertip pinch (m): thesis d < 4 cm.
+    pub small_radius: f64,
+    /// Height of the ball centre (m, world z).
+    pub placement_height: f64,
+    /// Gap between the palm plane and a large ball (m): centre y = −R − gap.
+    pub placement_gap: f64,
+    /// Centre y of a small ball (m).
+    pub small_placement_y: f64,
+}
+
+impl Default for Params {
+    fn default() -> Self {
+        Params {
+            object_stiffness: 5.0,
+            object_damping: 5.0,
+            damper_gate_factor: 1.1,
+            contact_mass: 0.01,
+            contact_inertia_factor: 0.001,
+            base_stiffness: 0.05,
+            phalanx_ratio: 0.1,
+            finger_ratio: 1.0,
+            base_damping: 0.05,
+            max_exponential_damping: 0.2,
+            exponential_decay: 161.0,
+            thumb_damping: 10.0,
+            spacing_stiffness: 0.001,
+            spacing_damping: 0.001,
+            spacing_angle: 0.6,
+            thumb_opposition: 1.22,
+            thumb_opposition_stiffness: 0.001,
+            wrist_stiffness: 0.0,
+            joint_limit_stiffness: 0.01,
+            small_radius: 0.02,
+            placement_height: 0.33,
+            placement_gap: 0.021,
+            small_placement_y: -0.11,
+        }
+    }
+}
+
+/// The power-sphere pre-shape: fingers spread, thumb opposed.
+pub fn pre_shape() -> [f64; 24] {
+    posture(&[
+        ("rh_THJ4", 1.2),
+        ("rh_FFJ4", -0.35),
+        ("rh_MFJ4", -0.12),
+        ("rh_RFJ4", -0.12),
+        ("rh_LFJ4", -0.35),
+    ])
+}
+
+/// The thesis' ball placement (code values; the thesis gives no numbers, spec D4).
+pub fn placement(params: &Params, radius: f64) -> Pose {
+    let y = if radius < params.small_radius {
+        params.small_placement_y
+    } else {
+        -radius - params.placement_gap
+    };
+    Pose::from_translation(Vec3::new(0.0, y, params.placement_height))
+}
+
+pub(crate) fn build(
+    hand: &ShadowHand,
+    hand_params: &HandParams,
+    params: &Params,
+    object: &ObjectSpec,
+    pose: Option<Pose>,
+) -> Result<Built> {
+    let ObjectSpec::Sphere { radius } = *object else {
+        return Err(GraspError::Object {
+            message: format!("the object-centric power sphere grasps a sphere, not a {}", object.kind()),
+        });
+    };
+    let pose = pose.unwrap_or_else(|| placement(params, radius));
+    let (robot, mut virtual_hand) = hand_pair(hand, hand_params, Some(params.joint_limit_stiffness));
+    for frame in [
+        "rh_ffdistal",
+        "rh_mfdistal",
+        "rh_rfdistal",
+        "rh_lfdistal",
+        "rh_thdistal",
+        "rh_thmiddle",
+    ] {
+        virtual_hand.add_coordinate(frame, Coordinate::frame_origin(frame));
+    }
+    // Contact points on the sphere: two revolutes (z, then x) at the centre, then the radius.
+    for (name, _, _, _) in ATTRACTED_14 {
+        let (r1, r2, ee) = (
+            format!("revo_frame_1_{name}"),
+            format!("revo_frame_2_{name}"),
+            format!("ee_frame_{name}"),
+        );
+        for f in [&r1, &r2, &ee] {
+            virtual_hand.add_frame(f.clone());
+        }
+        virtual_hand.add_joint(
+            format!("revo_joint_1_{name}"),
+            Joint::new("world", r1.clone(), JointKind::revolute(Vec3::z())).with_origin(pose),
+        );
+        virtual_hand.add_joint(
+            format!("revo_joint_2_{name}"),
+            Joint::new(r1, r2.clone(), JointKind::revolute(Vec3::x())),
+        );
+        virtual_hand.add_joint(
+            format!("fixed_joint_{name}"),
+            Joint::new(r2, ee.clone(), JointKind::Rigid).with_translation(Vec3::new(0.0, 0.0, radius)),
+        );
+        let ee_position = format!("{name} ee position");
+        virtual_hand.add_coordinate(ee_position.clone(), Coordinate::frame_origin(ee.clone()));
+        virtual_hand.add_component(format!("{name} ee mass"), Component::point_mass(ee_position, params.contact_mass));
+        let w = format!("__FrameAngularVelocity_{ee}");
+        virtual_hand.add_coordinate(w.clone(), Coordinate::frame_angular_velocity(ee));
+        virtual_hand.add_component(
+            format!("{name} ee inertia"),
+            Component::inertia(w, Mat3::identity() * (params.contact_inertia_factor * radius * radius / 5.0)),
+        );
+    }
+    let mut system = finish("object-centric power sphere", robot, virtual_hand);
+    for (name, hand_coord, finger, phalanx) in ATTRACTED_14 {
+        let diff = format!("ee {name} diff");
+        system.add_coordinate(
+            diff.clone(),
+            Coordinate::difference(vm(&format!("{name} ee position")), vm(hand_coord)),
+        );
+        let k = geometric_stiffness(params.base_stiffness, params.phalanx_ratio, params.finger_ratio, finger, phalanx);
+        system.add_component(format!("{name} spring"), Component::linear_spring(diff.clone(), k));
+        system.add_component(
+            format!("{name} damper"),
+            Component::linear_damper(diff.clone(), params.base_damping),
+        );
+        system.add_component(
+            format!("{name} exponential damper"),
+            Component::exponential_damper(diff, params.max_exponential_damping, params.exponential_decay),
+        );
+    }
+    system.add_component(
+        "thmiddle massive damper",
+        Component::linear_damper("ee thmiddle diff", params.thumb_damping),
+    );
+    if params.wrist_stiffness > 0.0 {
+        joint_spring(&mut system, "wr j1 angular spring", "rh_WRJ1", params.wrist_stiffness);
+    }
+    // Finger spacing: relative abduction between neighbours held at L (spec §3.2 signs).
+    let j4 = |f: &str| vm(&format!("rh_{f}J4_coord"));
+    system.add_coordinate("angular spring length", Coordinate::constant(params.spacing_angle));
+    system.add_coordinate("ff mf j4 diff", Coordinate::difference(j4("MF"), j4("FF")));
+    system.add_coordinate(
+        "ff mf j4 angular error",
+        Coordinate::difference("ff mf j4 diff", "angular spring length"),
+    );
+    system.add_coordinate("mf rf j4 sum", Coordinate::sum(j4("RF"), j4("MF")));
+    system.add_coordinate("mf rf j4 angular error", Coordinate::sum("mf rf j4 sum", "angular spring length"));
+    system.add_coordinate("rf lf j4 diff", Coordinate::difference(j4("RF"), j4("LF")));
+    system.add_coordinate(
+        "rf lf j4 angular error",
+        Coordinate::difference("rf lf j4 diff", "angular spring length"),
+    );
+    for pair in ["ff mf", "mf rf", "rf lf"] {
+        let e = format!("{pair} j4 angular error");
+        system.add_component(
+            format!("{pair} j4 angular spring"),
+            Component::linear_spring(e.clone(), params.spacing_stiffness),
+        );
+        system.add_component(
+            format!("{pair} j4 angular damper"),
+            Component::linear_damper(e, params.spacing_damping),
+        );
+    }
+    system.add_coordinate("th spring length", Coordinate::constant(params.thumb_opposition));
+    system.add_coordinate("th j4 error", Coordinate::difference(vm("rh_THJ4_coord"), "th spring length"));
+    system.add_component(
+        "th j4 angular spring",
+        Component::linear_spring("th j4 error", params.thumb_opposition_stiffness),
+    );
+    system.add_coordinate(
+        "second palm point",
+        Coordinate::frame_point(vm("rh_palm"), Vec3::new(0.0, 0.0, 0.07)),
+    );
+    let repulsed: Vec<(&str, String)> = REPULSED_23.iter().map(|(n, c)| (*n, vm_point(c))).collect();
+    let attracted: Vec<(&str, String)> = ATTRACTED_14.iter().map(|(n, c, _, _)| (*n, vm(c))).collect();
+    let barrier = Barrier {
+        stiffness: params.object_stiffness,
+        damping: params.object_damping,
+        gate_factor: params.damper_gate_factor,
+        size: radius,
+    };
+    let object = add_object_barriers(&mut system, object, &pose, barrier, &repulsed, &attracted);
+    Ok(Built {
+        system,
+        pre_shape: pre_shape(),
+        schedule: ScheduleSpec::None,
+        object: Some(object),
+    })
+}

@@ -1,0 +1,227 @@
+//! Hand-centric power sphere: fingers spread, then MCP → PIP → DIP close in sequence
+//! (spec §5.2, thesis §4.2.2, Fig. 4.8).
+
+use serde::{Deserialize, Serialize};
+use vm_core::{virtual_mechanism as vm, Component, ConstantHandle, Coordinate, Data, Model};
+
+use super::{finish, hand_pair, joint_spring, joint_target, Built, HandParams};
+use crate::controller::ScheduleSpec;
+use crate::error::Result;
+use crate::hand::ShadowHand;
+use crate::schedule::{grasp_coordinate, ramp};
+
+/// How the thumb's J5 ramp is computed (spec B3/D16).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ThumbRamp {
+    /// The thesis' timeline (Fig. 4.8): 0 → 1.05 rad over c ∈ [0.6, 0.9].
+    Intended,
+    /// The thesis code: divides by 0.2 instead of 0.3, reaching 1.575 rad (beyond the joint
+    /// limit; the bridge clamps it).
+    ThesisCode,
+}
+
+/// Parameters; defaults are the thesis code's, with the thumb ramp as the thesis intends.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Params {
+    /// K: every joint-target spring (N·m/rad).
+    pub stiffness: f64,
+    /// D: every joint-target damper (N·m·s/rad).
+    pub damping: f64,
+    /// LFJ5 spring toward 0 (N·m/rad).
+    pub lfj5_stiffness: f64,
+    /// WRJ1 spring toward 0 (N·m/rad).
+    pub wrist_stiffness: f64,
+    /// WRJ1 damper (N·m·s/rad).
+    pub wrist_damping: f64,
+    /// Start of the window (s after activation).
+    pub t_start: f64,
+    /// End of the window (s).
+    pub t_end: f64,
+    /// Relative abduction target between neighbours at the end of spreading (rad).
+    pub spacing_angle: f64,
+    /// Spreading and thumb opposition end at this c.
+    pub spread_end: f64,
+    /// THJ4 target at the end of opposition (rad).
+    pub thumb_opposition: f64,
+    /// MCP (J3) target (rad), over c ∈ [mcp_start, mcp_end].
+    pub mcp_angle: f64,
+    /// c at which MCP flexion starts.
+    pub mcp_start: f64,
+    /// c at which it ends.
+    pub mcp_end: f64,
+    /// PIP (J2) target (rad), over c ∈ [pip_start, pip_end].
+    pub pip_angle: f64,
+    /// c at which PIP flexion starts.
+    pub pip_start: f64,
+    /// c at which it ends.
+    pub pip_end: f64,
+    /// DIP (J1) target (rad), over c ∈ [dip_start, 1].
+    pub dip_angle: f64,
+    /// c at which DIP flexion starts.
+    pub dip_start: f64,
+    /// THJ5 target (rad) over c ∈ [0.6, 0.9].
+    pub thj5_angle: f64,
+    /// THJ2 target (rad) over the PIP window.
+    pub thj2_angle: f64,
+    /// THJ1 target (rad) over the DIP window.
+    pub thj1_angle: f64,
+    /// Which THJ5 ramp.
+    pub thj5_ramp: ThumbRamp,
+}
+
+impl Default for Params {
+    fn default() -> Self {
+        Params {
+            stiffness: 0.01,
+            damping: 0.001,
+            lfj5_stiffness: 0.001,
+            wrist_stiffness: 0.01,
+            wrist_damping: 0.01,
+            t_start: 20.0,
+            t_end: 30.0,
+            spacing_angle: 0.5,
+            spread_end: 0.3,
+            thumb_opposition: 1.22,
+            mcp_angle: 1.57,
+            mcp_start: 0.3,
+            mcp_end: 0.8,
+            pip_angle: 1.57,
+            pip_start: 0.5,
+            pip_end: 0.9,
+            dip_angle: 1.57,
+            dip_start: 0.7,
+            thj5_angle: 1.05,
+            thj2_angle: 0.7,
+            thj1_angle: 1.57,
+            thj5_ramp: ThumbRamp::Intended,
+        }
+    }
+}
+
+pub(crate) fn build(hand: &ShadowHand, hand_params: &HandParams, p: &Params) -> Result<Built> {
+    let (robot, virtual_hand) = hand_pair(hand, hand_params, None);
+    let mut system = finish("hand-centric power sphere", robot, virtual_hand);
+    joint_spring(&mut system, "lf j5 angular spring", "rh_LFJ5", p.lfj5_stiffness);
+    joint_spring(&mut system, "wr j1 angular spring", "rh_WRJ1", p.wrist_stiffness);
+    system.add_component(
+        "wr j1 angular damper",
+        Component::linear_damper(vm("rh_WRJ1_coord"), p.wrist_damping),
+    );
+    let j4 = |f: &str| vm(&format!("rh_{f}J4_coord"));
+    system.add_coordinate("angular spring length", Coordinate::constant(0.0));
+    system.add_coordinate("ff mf j4 diff", Coordinate::difference(j4("MF"), j4("FF")));
+    system.add_coordinate(
+        "ff mf j4 angular error",
+        Coordinate::difference("ff mf j4 diff", "angular spring length"),
+    );
+    system.add_coordinate("mf rf j4 sum", Coordinate::sum(j4("RF"), j4("MF")));
+    system.add_coordinate("mf rf j4 angular error", Coordinate::sum("mf rf j4 sum", "angular spring length"));
+    system.add_coordinate("rf lf j4 diff", Coordinate::difference(j4("RF"), j4("LF")));
+    system.add_coordinate(
+        "rf lf j4 angular error",
+        Coordinate::difference("rf lf j4 diff", "angular spring length"),
+    );
+    for pair in ["ff mf", "mf rf", "rf lf"] {
+        let e = format!("{pair} j4 angular error");
+        system.add_component(
+            format!("{pair} j4 angular spring"),
+            Component::linear_spring(e.clone(), p.stiffness),
+        );
+        system.add_component(format!("{pair} j4 angular damper"), Component::linear_damper(e, p.damping));
+    }
+    system.add_coordinate("th spring length", Coordinate::constant(0.0));
+    system.add_coordinate("th j4 error", Coordinate::difference(vm("rh_THJ4_coord"), "th spring length"));
+    system.add_component("th j4 angular spring", Component::linear_spring("th j4 error", p.stiffness));
+    for target in [
+        "J3 target angle",
+        "J2 target angle",
+        "J1 target angle",
+        "th J5 target angle",
+        "th J2 target angle",
+        "th J1 target angle",
+    ] {
+        system.add_coordinate(target, Coordinate::constant(0.0));
+    }
+    for f in ["FF", "MF", "RF", "LF"] {
+        for n in [3, 2, 1] {
+            joint_target(
+                &mut system,
+                &format!("{} j{n}", f.to_lowercase()),
+                &format!("rh_{f}J{n}"),
+                &format!("J{n} target angle"),
+                p.stiffness,
+                Some(p.damping),
+            );
+        }
+    }
+    for n in [5, 2, 1] {
+        joint_target(
+            &mut system,
+            &format!("th j{n}"),
+            &format!("rh_THJ{n}"),
+            &format!("th J{n} target angle"),
+            p.stiffness,
+            Some(p.damping),
+        );
+    }
+    Ok(Built {
+        system,
+        pre_shape: [0.0; 24],
+        schedule: ScheduleSpec::TpPowerSphere(p.clone()),
+        object: None,
+    })
+}
+
+/// The activation timeline bound to a compiled model.
+pub(crate) struct Schedule {
+    p: Params,
+    spacing: ConstantHandle,
+    thumb_opposition: ConstantHandle,
+    mcp: ConstantHandle,
+    pip: ConstantHandle,
+    dip: ConstantHandle,
+    thj5: ConstantHandle,
+    thj2: ConstantHandle,
+    thj1: ConstantHandle,
+}
+
+impl Schedule {
+    pub fn resolve(model: &Model, p: &Params) -> Result<Self> {
+        Ok(Schedule {
+            p: p.clone(),
+            spacing: model.constant_handle("angular spring length")?,
+            thumb_opposition: model.constant_handle("th spring length")?,
+            mcp: model.constant_handle("J3 target angle")?,
+            pip: model.constant_handle("J2 target angle")?,
+            dip: model.constant_handle("J1 target angle")?,
+            thj5: model.constant_handle("th J5 target angle")?,
+            thj2: model.constant_handle("th J2 target angle")?,
+            thj1: model.constant_handle("th J1 target angle")?,
+        })
+    }
+
+    pub fn apply(&self, data: &mut Data, t: f64) {
+        let p = &self.p;
+        let c = grasp_coordinate(t, p.t_start, p.t_end);
+        let thj5_end = match p.thj5_ramp {
+            ThumbRamp::Intended => p.thj5_angle,
+            // 1.05·(c − 0.6)/0.2 evaluated at c = 0.9.
+            ThumbRamp::ThesisCode => p.thj5_angle * 0.3 / 0.2,
+        };
+        let values = [
+            (self.spacing, ramp(c, 0.0, p.spread_end, 0.0, p.spacing_angle)),
+            (self.thumb_opposition, ramp(c, 0.0, p.spread_end, 0.0, p.thumb_opposition)),
+            (self.mcp, ramp(c, p.mcp_start, p.mcp_end, 0.0, p.mcp_angle)),
+            (self.thj5, ramp(c, 0.6, 0.9, 0.0, thj5_end)),
+            (self.pip, ramp(c, p.pip_start, p.pip_end, 0.0, p.pip_angle)),
+            (self.thj2, ramp(c, p.pip_start, p.pip_end, 0.0, p.thj2_angle)),
+            (self.dip, ramp(c, p.dip_start, 1.0, 0.0, p.dip_angle)),
+            (self.thj1, ramp(c, p.dip_start, 1.0, 0.0, p.thj1_angle)),
+        ];
+        for (handle, value) in values {
+            let _ = data.set_constant_scalar(handle, value);
+        }
+    }
+}

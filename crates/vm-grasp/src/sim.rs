@@ -1,0 +1,1 @@
+//! Free-motion simulation of a controller (virtual hand only). Placeholder.
