@@ -252,6 +252,22 @@ pub(crate) struct CoordInfo {
     /// Range into `Model::col_index` (the pattern, sorted global dof indices).
     pub cols: (usize, usize),
     pub op: CoordOp,
+    /// Whether the controller step needs this coordinate's Jacobian (an inertance acts on it
+    /// or on a coordinate computed from it). Forces never need it: they are pushed back
+    /// through the DAG (the reverse pass of [`crate::dynamics::generalized_forces`]).
+    pub needs_jacobian: bool,
+}
+
+impl CoordOp {
+    /// Indices of the coordinates this one reads.
+    pub(crate) fn inputs(&self) -> [Option<usize>; 2] {
+        match *self {
+            CoordOp::Difference { a, b, .. } | CoordOp::Sum { a, b, .. } | CoordOp::Stack { a, b, .. } => [Some(a), Some(b)],
+            CoordOp::Slice { source, .. } | CoordOp::Norm { source } | CoordOp::Rotated { source, .. } => [Some(source), None],
+            CoordOp::ShapeDistance { point, .. } => [Some(point), None],
+            _ => [None, None],
+        }
+    }
 }
 
 impl CoordInfo {

@@ -55,8 +55,13 @@ pub struct Data {
     pub(crate) jac: Vec<f64>,
     pub(crate) params: Vec<f64>,
     pub(crate) shapes: Vec<ShapeState>,
+    /// World outward normal of each shape-distance coordinate's shape at its point (for the
+    /// reverse force pass).
+    pub(crate) shape_normal: Vec<Vec3>,
     /// Generalized forces on all dofs, −Σ JᵀF (N or N·m).
     pub(crate) tau: Vec<f64>,
+    /// Operational-space force accumulated on each coordinate (indexed like `z`).
+    pub(crate) coord_force: Vec<f64>,
     pub(crate) mass_values: Vec<f64>,
     pub(crate) ldl: SparseLdlNumeric,
     pub(crate) dense: Vec<f64>,
@@ -106,7 +111,9 @@ impl Data {
             jac: vec![0.0; model.jac_len],
             params: model.default_params.clone(),
             shapes: model.default_shapes.clone(),
+            shape_normal: vec![Vec3::zeros(); model.default_shapes.len()],
             tau: vec![0.0; n],
+            coord_force: vec![0.0; model.z_len],
             mass_values: vec![0.0; model.mass.symbolic.nnz()],
             ldl: model.mass.symbolic.numeric(),
             dense: vec![0.0; nv * nv],

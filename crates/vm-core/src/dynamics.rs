@@ -1,11 +1,12 @@
 //! Forces, mass matrix and forward dynamics of the virtual mechanism.
 
 use crate::component::{ComponentInfo, ComponentKind, GainLayout};
+use crate::coordinate::CoordOp;
 use crate::coordinate::MAX_COORDINATE_LEN;
 use crate::data::{Data, Energy};
 use crate::error::{Error, Result};
 use crate::integrator::MassSolver;
-use crate::kinematics::{forward_kinematics, update_active_coordinates};
+use crate::kinematics::{active_kinematics, update_active_coordinates};
 use crate::math::{Mat3, Vec3};
 use crate::model::{is_inertance, Model};
 use crate::sparse::{dense_cholesky, dense_cholesky_solve};
@@ -14,7 +15,7 @@ use crate::sparse::{dense_cholesky, dense_cholesky_solve};
 /// the current state. Robot components are not evaluated (they are the plant).
 pub fn forward_dynamics(model: &Model, data: &mut Data) -> Result<()> {
     data.check_belongs_to(model)?;
-    forward_kinematics(model, data);
+    active_kinematics(model, data);
     update_active_coordinates(model, data);
     generalized_forces(model, data);
     mass_matrix(model, data);
@@ -23,26 +24,114 @@ pub fn forward_dynamics(model: &Model, data: &mut Data) -> Result<()> {
 
 /// `data.tau = −Σ JᵀF` over the virtual and system components, and the energies.
 /// Coordinates must be current.
+///
+/// Forces are summed per coordinate, then pushed back through the coordinate DAG in reverse
+/// evaluation order (a difference passes +F to one input and −F to the other, a norm passes
+/// F·ẑ, ...) down to frame-level coordinates, which apply them to the degrees of freedom that
+/// move their frame. This is Jᵀ F without forming the Jacobians of composite coordinates.
 pub fn generalized_forces(model: &Model, data: &mut Data) {
     assert_eq!(data.model_id, model.id, "workspace of another model");
     data.tau.fill(0.0);
+    data.coord_force[..model.z_active_len].fill(0.0);
     let mut energy = Energy::default();
     let mut force = [0.0; MAX_COORDINATE_LEN];
     for &ci in &model.active_components {
         let info = &model.components[ci];
         component_force(model, data, info, &mut force, &mut energy);
         let c = &model.coords[info.coord];
-        let cols = &model.col_index[c.cols.0..c.cols.1];
-        let n = cols.len();
-        for (k, &d) in cols.iter().enumerate() {
-            let mut sum = 0.0;
-            for (r, f) in force[..c.len].iter().enumerate() {
-                sum += data.jac[c.jac + r * n + k] * f;
-            }
-            data.tau[d] -= sum;
+        for (acc, f) in data.coord_force[c.z..c.z + c.len].iter_mut().zip(&force[..c.len]) {
+            *acc += f;
         }
     }
     data.energy = energy;
+    let Data {
+        z,
+        coord_force,
+        tau,
+        dof_ang,
+        dof_lin,
+        rot,
+        shape_normal,
+        ..
+    } = data;
+    for c in model.coords[..model.n_active_coords].iter().rev() {
+        let len = c.len;
+        force[..len].copy_from_slice(&coord_force[c.z..c.z + len]);
+        let f = &force[..len];
+        if f.iter().all(|v| *v == 0.0) {
+            continue;
+        }
+        let cols = &model.col_index[c.cols.0..c.cols.1];
+        match c.op {
+            CoordOp::FrameOrigin { .. } | CoordOp::FramePoint { .. } => {
+                // Per dof: (ω_d × x + v_d)·F = ω_d·(x × F) + v_d·F.
+                let x = vec3(&z[c.z..]);
+                let f3 = vec3(f);
+                let moment = x.cross(&f3);
+                for &d in cols {
+                    tau[d] -= dof_ang[d].dot(&moment) + dof_lin[d].dot(&f3);
+                }
+            }
+            CoordOp::FrameAngularVelocity { .. } => {
+                let f3 = vec3(f);
+                for &d in cols {
+                    tau[d] -= dof_ang[d].dot(&f3);
+                }
+            }
+            CoordOp::JointSubspace { dof } => tau[dof] -= f[0],
+            CoordOp::Constant { .. } => {}
+            CoordOp::Difference { a, b, .. } | CoordOp::Sum { a, b, .. } => {
+                let sign = if matches!(c.op, CoordOp::Sum { .. }) { 1.0 } else { -1.0 };
+                let (za, zb) = (model.coords[a].z, model.coords[b].z);
+                for (r, fr) in f.iter().enumerate() {
+                    coord_force[za + r] += fr;
+                    coord_force[zb + r] += sign * fr;
+                }
+            }
+            CoordOp::Stack { a, b, .. } => {
+                let (ca, cb) = (&model.coords[a], &model.coords[b]);
+                for r in 0..ca.len {
+                    coord_force[ca.z + r] += f[r];
+                }
+                for r in 0..cb.len {
+                    coord_force[cb.z + r] += f[ca.len + r];
+                }
+            }
+            CoordOp::Slice { source, indices } => {
+                let s = model.coords[source].z;
+                for (fr, &i) in f.iter().zip(&model.slice_indices[indices..indices + len]) {
+                    coord_force[s + i] += fr;
+                }
+            }
+            CoordOp::Norm { source } => {
+                let s = &model.coords[source];
+                let scale = f[0] / z[c.z];
+                for r in 0..s.len {
+                    coord_force[s.z + r] += scale * z[s.z + r];
+                }
+            }
+            CoordOp::Rotated { source, frame, .. } => {
+                // y = Rᵀ z_w: the world vector feels R F, the frame the torque (R F) × z_w.
+                let s = model.coords[source].z;
+                let f_world = rot[frame] * vec3(f);
+                for r in 0..3 {
+                    coord_force[s + r] += f_world[r];
+                }
+                let torque = f_world.cross(&vec3(&z[s..]));
+                let (fa, fb) = model.frames[frame].support;
+                for &d in &model.support[fa..fb] {
+                    tau[d] -= dof_ang[d].dot(&torque);
+                }
+            }
+            CoordOp::ShapeDistance { point, shape } => {
+                let p = model.coords[point].z;
+                let n = shape_normal[shape];
+                for r in 0..3 {
+                    coord_force[p + r] += f[0] * n[r];
+                }
+            }
+        }
+    }
 }
 
 #[inline]
@@ -215,6 +304,9 @@ fn world_inertia(rotation: &Mat3, p: &[f64]) -> Mat3 {
     rotation * body * rotation.transpose()
 }
 
+/// Point-mass Jacobians with up to this many columns take the gathered-column path.
+const MAX_POINT_COLUMNS: usize = 16;
+
 /// Assembles the virtual mass matrix Σ JᵀmJ (+ Jωᵀ I_w Jω) into the sparse value array.
 /// Coordinates must be current.
 pub fn mass_matrix(model: &Model, data: &mut Data) {
@@ -239,6 +331,21 @@ pub fn mass_matrix(model: &Model, data: &mut Data) {
                     for b in a..n {
                         let v = ija.x * jac[b] + ija.y * jac[n + b] + ija.z * jac[2 * n + b];
                         data.mass_values[scatter[idx]] += v;
+                        idx += 1;
+                    }
+                }
+            }
+            _ if c.len == 3 && n <= MAX_POINT_COLUMNS => {
+                // Point masses: gather the Jacobian's columns once, then dot products.
+                let m = data.params[info.param];
+                let mut columns = [Vec3::zeros(); MAX_POINT_COLUMNS];
+                for (a, column) in columns[..n].iter_mut().enumerate() {
+                    *column = Vec3::new(jac[a], jac[n + a], jac[2 * n + a]);
+                }
+                for a in 0..n {
+                    let ma = m * columns[a];
+                    for b in a..n {
+                        data.mass_values[scatter[idx]] += ma.dot(&columns[b]);
                         idx += 1;
                     }
                 }

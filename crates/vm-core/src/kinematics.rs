@@ -10,14 +10,28 @@ use crate::shape::signed_distance_world;
 /// origin), and each dof's world motion axis, from `data.q` and `data.qd`.
 pub fn forward_kinematics(model: &Model, data: &mut Data) {
     assert_eq!(data.model_id, model.id, "workspace of another model");
-    for &j in &model.walk {
+    tree_kinematics(model, data, &model.walk);
+}
+
+/// The kinematics the controller step needs (skips the robot tree when nothing looks at it).
+pub(crate) fn active_kinematics(model: &Model, data: &mut Data) {
+    tree_kinematics(model, data, &model.active_walk);
+}
+
+fn tree_kinematics(model: &Model, data: &mut Data, walk: &[usize]) {
+    for &j in walk {
         let joint = &model.joints[j];
         let (p, c) = (joint.parent, joint.child);
         let rp = data.rot[p];
         let op = data.pos[p];
         let wp = data.omega[p];
         let origin = &data.joint_origin[j];
-        let r_joint = rp * origin.rotation;
+        // Most origins are pure translations: skip the rotation product for them.
+        let r_joint = if origin.rotation == Mat3::identity() {
+            rp
+        } else {
+            rp * origin.rotation
+        };
         let o_joint = op + rp * origin.translation;
         let zero = Vec3::zeros();
         let (rc, oc, w_rel, v_rel, a_rel) = match (&joint.op, joint.dof) {
@@ -25,7 +39,7 @@ pub fn forward_kinematics(model: &Model, data: &mut Data) {
                 let aw = r_joint * axis;
                 data.dof_ang[d] = aw;
                 data.dof_lin[d] = o_joint.cross(&aw);
-                (r_joint * axis_angle(axis, data.q[d]), o_joint, aw * data.qd[d], zero, zero)
+                (rotate_about(&r_joint, axis, data.q[d]), o_joint, aw * data.qd[d], zero, zero)
             }
             (JointOp::Prismatic { axis }, Some(d)) => {
                 let aw = r_joint * axis;
@@ -55,21 +69,46 @@ pub fn forward_kinematics(model: &Model, data: &mut Data) {
     }
 }
 
-/// Evaluates the coordinates the controller needs (the active ones).
+/// `r · Rot(axis, angle)`, with a fast path for the coordinate axes most joints use.
+#[inline]
+fn rotate_about(r: &Mat3, axis: &Vec3, angle: f64) -> Mat3 {
+    let (s, c) = angle.sin_cos();
+    let (c0, c1, c2) = (r.column(0).into_owned(), r.column(1).into_owned(), r.column(2).into_owned());
+    let axis_rotation = |a: Vec3, b: Vec3, sign: f64| (c * a + sign * s * b, -sign * s * a + c * b);
+    match (axis.x, axis.y, axis.z) {
+        (x, 0.0, 0.0) if x.abs() == 1.0 => {
+            let (b1, b2) = axis_rotation(c1, c2, x);
+            Mat3::from_columns(&[c0, b1, b2])
+        }
+        (0.0, y, 0.0) if y.abs() == 1.0 => {
+            let (b2, b0) = axis_rotation(c2, c0, y);
+            Mat3::from_columns(&[b0, c1, b2])
+        }
+        (0.0, 0.0, z) if z.abs() == 1.0 => {
+            let (b0, b1) = axis_rotation(c0, c1, z);
+            Mat3::from_columns(&[b0, b1, c2])
+        }
+        _ => r * axis_angle(axis, angle),
+    }
+}
+
+/// Evaluates the coordinates the controller needs (the active ones), with the Jacobians the
+/// mass matrix needs.
 pub fn update_active_coordinates(model: &Model, data: &mut Data) {
     assert_eq!(data.model_id, model.id, "workspace of another model");
-    evaluate_coordinates(model, data, 0..model.n_active_coords);
+    evaluate_coordinates(model, data, 0..model.n_active_coords, false);
 }
 
 /// Kinematics plus every coordinate (also those no component uses): for inspection.
 pub fn update_all(model: &Model, data: &mut Data) {
     assert_eq!(data.model_id, model.id, "workspace of another model");
     forward_kinematics(model, data);
-    evaluate_coordinates(model, data, 0..model.coords.len());
+    evaluate_coordinates(model, data, 0..model.coords.len(), true);
 }
 
-/// Writes z, ż, α and J of coordinates `range` (in evaluation order; inputs must be current).
-pub(crate) fn evaluate_coordinates(model: &Model, data: &mut Data, range: std::ops::Range<usize>) {
+/// Writes z, ż, α of coordinates `range` (in evaluation order; inputs must be current), and J
+/// where `all_jacobians` or the step needs it.
+pub(crate) fn evaluate_coordinates(model: &Model, data: &mut Data, range: std::ops::Range<usize>, all_jacobians: bool) {
     let Data {
         q,
         qd,
@@ -87,6 +126,7 @@ pub(crate) fn evaluate_coordinates(model: &Model, data: &mut Data, range: std::o
         jac,
         params,
         shapes,
+        shape_normal,
         ..
     } = data;
     let col_map = &model.col_map;
@@ -94,6 +134,7 @@ pub(crate) fn evaluate_coordinates(model: &Model, data: &mut Data, range: std::o
         let cols = &model.col_index[c.cols.0..c.cols.1];
         let n = cols.len();
         let (o, jo) = (c.z, c.jac);
+        let with_jacobian = all_jacobians || c.needs_jacobian;
         let write3 = |buf: &mut [f64], v: &Vec3| buf[o..o + 3].copy_from_slice(v.as_slice());
         match c.op {
             CoordOp::FrameOrigin { frame } | CoordOp::FramePoint { frame, .. } => {
@@ -106,29 +147,35 @@ pub(crate) fn evaluate_coordinates(model: &Model, data: &mut Data, range: std::o
                 write3(z, &x);
                 write3(zd, &(vel[frame] + w.cross(&delta)));
                 write3(za, &(acc[frame] + omega_dot[frame].cross(&delta) + w.cross(&w.cross(&delta))));
-                for (k, &d) in cols.iter().enumerate() {
-                    let col = dof_ang[d].cross(&x) + dof_lin[d];
-                    jac[jo + k] = col.x;
-                    jac[jo + n + k] = col.y;
-                    jac[jo + 2 * n + k] = col.z;
+                if with_jacobian {
+                    for (k, &d) in cols.iter().enumerate() {
+                        let col = dof_ang[d].cross(&x) + dof_lin[d];
+                        jac[jo + k] = col.x;
+                        jac[jo + n + k] = col.y;
+                        jac[jo + 2 * n + k] = col.z;
+                    }
                 }
             }
             CoordOp::FrameAngularVelocity { frame } => {
                 write3(z, &Vec3::zeros());
                 write3(zd, &omega[frame]);
                 write3(za, &omega_dot[frame]);
-                for (k, &d) in cols.iter().enumerate() {
-                    let col = dof_ang[d];
-                    jac[jo + k] = col.x;
-                    jac[jo + n + k] = col.y;
-                    jac[jo + 2 * n + k] = col.z;
+                if with_jacobian {
+                    for (k, &d) in cols.iter().enumerate() {
+                        let col = dof_ang[d];
+                        jac[jo + k] = col.x;
+                        jac[jo + n + k] = col.y;
+                        jac[jo + 2 * n + k] = col.z;
+                    }
                 }
             }
             CoordOp::JointSubspace { dof } => {
                 z[o] = q[dof];
                 zd[o] = qd[dof];
                 za[o] = 0.0;
-                jac[jo] = 1.0;
+                if with_jacobian {
+                    jac[jo] = 1.0;
+                }
             }
             CoordOp::Constant { param } => {
                 z[o..o + c.len].copy_from_slice(&params[param..param + c.len]);
@@ -143,28 +190,34 @@ pub(crate) fn evaluate_coordinates(model: &Model, data: &mut Data, range: std::o
                     zd[o + r] = zd[ca.z + r] + sign * zd[cb.z + r];
                     za[o + r] = za[ca.z + r] + sign * za[cb.z + r];
                 }
-                jac[jo..jo + c.len * n].fill(0.0);
-                let (na, nb) = (ca.ncols(), cb.ncols());
-                for r in 0..c.len {
-                    for k in 0..na {
-                        jac[jo + r * n + col_map[map_a + k]] += jac[ca.jac + r * na + k];
-                    }
-                    for k in 0..nb {
-                        jac[jo + r * n + col_map[map_b + k]] += sign * jac[cb.jac + r * nb + k];
+                if with_jacobian {
+                    jac[jo..jo + c.len * n].fill(0.0);
+                    let (na, nb) = (ca.ncols(), cb.ncols());
+                    for r in 0..c.len {
+                        for k in 0..na {
+                            jac[jo + r * n + col_map[map_a + k]] += jac[ca.jac + r * na + k];
+                        }
+                        for k in 0..nb {
+                            jac[jo + r * n + col_map[map_b + k]] += sign * jac[cb.jac + r * nb + k];
+                        }
                     }
                 }
             }
             CoordOp::Stack { a, b, map_a, map_b } => {
                 let (ca, cb) = (&model.coords[a], &model.coords[b]);
-                jac[jo..jo + c.len * n].fill(0.0);
+                if with_jacobian {
+                    jac[jo..jo + c.len * n].fill(0.0);
+                }
                 for (part, map, row0) in [(ca, map_a, 0), (cb, map_b, ca.len)] {
                     let np = part.ncols();
                     for r in 0..part.len {
                         z[o + row0 + r] = z[part.z + r];
                         zd[o + row0 + r] = zd[part.z + r];
                         za[o + row0 + r] = za[part.z + r];
-                        for k in 0..np {
-                            jac[jo + (row0 + r) * n + col_map[map + k]] = jac[part.jac + r * np + k];
+                        if with_jacobian {
+                            for k in 0..np {
+                                jac[jo + (row0 + r) * n + col_map[map + k]] = jac[part.jac + r * np + k];
+                            }
                         }
                     }
                 }
@@ -175,7 +228,9 @@ pub(crate) fn evaluate_coordinates(model: &Model, data: &mut Data, range: std::o
                     z[o + r] = z[s.z + i];
                     zd[o + r] = zd[s.z + i];
                     za[o + r] = za[s.z + i];
-                    jac.copy_within(s.jac + i * n..s.jac + (i + 1) * n, jo + r * n);
+                    if with_jacobian {
+                        jac.copy_within(s.jac + i * n..s.jac + (i + 1) * n, jo + r * n);
+                    }
                 }
             }
             CoordOp::Norm { source } => {
@@ -192,7 +247,7 @@ pub(crate) fn evaluate_coordinates(model: &Model, data: &mut Data, range: std::o
                 z[o] = norm;
                 zd[o] = velocity;
                 za[o] = (z_za + zd_zd - velocity * velocity) / norm;
-                for k in 0..n {
+                for k in 0..if with_jacobian { n } else { 0 } {
                     let mut sum = 0.0;
                     for r in 0..s.len {
                         sum += z[s.z + r] * jac[s.jac + r * n + k];
@@ -218,6 +273,9 @@ pub(crate) fn evaluate_coordinates(model: &Model, data: &mut Data, range: std::o
                     za,
                     &(rt * (zaw - 2.0 * w.cross(&zdw) + w.cross(&w.cross(&zw)) - omega_dot[frame].cross(&zw))),
                 );
+                if !with_jacobian {
+                    continue;
+                }
                 jac[jo..jo + 3 * n].fill(0.0);
                 let ns = s.ncols();
                 for k in 0..ns {
@@ -246,7 +304,8 @@ pub(crate) fn evaluate_coordinates(model: &Model, data: &mut Data, range: std::o
                 z[o] = d;
                 zd[o] = normal.dot(&xd);
                 za[o] = normal.dot(&xa) + xd_local.dot(&(hessian * xd_local));
-                for k in 0..n {
+                shape_normal[shape] = normal;
+                for k in 0..if with_jacobian { n } else { 0 } {
                     jac[jo + k] = normal.x * jac[p.jac + k] + normal.y * jac[p.jac + n + k] + normal.z * jac[p.jac + 2 * n + k];
                 }
             }

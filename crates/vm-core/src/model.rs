@@ -66,6 +66,9 @@ pub struct Model {
     pub(crate) joints: Vec<JointInfo>,
     /// Joint indices, every parent frame before its children.
     pub(crate) walk: Vec<usize>,
+    /// The part of `walk` the controller step needs: the robot tree is skipped when no active
+    /// coordinate looks at a robot frame.
+    pub(crate) active_walk: Vec<usize>,
     pub(crate) n_robot_dof: usize,
     pub(crate) n_virtual_dof: usize,
     /// Joint of each global dof.
@@ -78,6 +81,8 @@ pub struct Model {
     pub(crate) col_map: Vec<usize>,
     pub(crate) slice_indices: Vec<usize>,
     pub(crate) z_len: usize,
+    /// Active coordinates occupy `z[..z_active_len]`.
+    pub(crate) z_active_len: usize,
     pub(crate) jac_len: usize,
     pub(crate) components: Vec<ComponentInfo>,
     /// Indices of the virtual and system components (those the step evaluates).
@@ -259,6 +264,21 @@ impl Compiler {
             components.push(compile_component(name, *side, c, new_index[*coord], &coords, &mut layout.params)?);
         }
         let active_components: Vec<usize> = (0..components.len()).filter(|&i| components[i].side != Side::Robot).collect();
+        for &i in &active_components {
+            if is_inertance(&components[i].kind) {
+                coords[components[i].coord].needs_jacobian = true;
+            }
+        }
+        // Inputs come before their users: one backward sweep marks everything an inertance's
+        // Jacobian is computed from.
+        for k in (0..coords.len()).rev() {
+            if coords[k].needs_jacobian {
+                for input in coords[k].op.inputs().into_iter().flatten() {
+                    coords[input].needs_jacobian = true;
+                }
+            }
+        }
+        let z_active_len = coords[..n_active_coords].iter().map(|c| c.len).sum();
 
         let (mass, mass_scatter) = self.mass_structure(
             n_robot_dof,
@@ -269,6 +289,19 @@ impl Compiler {
             &layout.col_index,
         )?;
 
+        let robot_frames_needed = coords[..n_active_coords].iter().any(|c| match c.op {
+            CoordOp::FrameOrigin { frame }
+            | CoordOp::FramePoint { frame, .. }
+            | CoordOp::FrameAngularVelocity { frame }
+            | CoordOp::Rotated { frame, .. } => self.frames[frame].side == Side::Robot,
+            _ => false,
+        });
+        let active_walk: Vec<usize> = self
+            .walk
+            .iter()
+            .copied()
+            .filter(|&j| robot_frames_needed || self.frames[self.joints[j].child].side != Side::Robot)
+            .collect();
         let coord_ids = coords.iter().enumerate().map(|(i, c)| (c.name.clone(), i)).collect();
         let component_ids = components.iter().enumerate().map(|(i, c)| (c.name.clone(), i)).collect();
         static NEXT_ID: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(1);
@@ -280,6 +313,7 @@ impl Compiler {
             frames: self.frames,
             joints: self.joints,
             walk: self.walk,
+            active_walk,
             n_robot_dof,
             n_virtual_dof,
             dof_joint: self.dof_joint,
@@ -290,6 +324,7 @@ impl Compiler {
             col_map: layout.col_map,
             slice_indices: layout.slice_indices,
             z_len: layout.z_len,
+            z_active_len,
             jac_len: layout.jac_len,
             components,
             active_components,
@@ -643,6 +678,7 @@ impl Compiler {
             jac: layout.jac_len,
             cols: (cols_start, layout.col_index.len()),
             op,
+            needs_jacobian: false,
         };
         layout.z_len += len;
         layout.jac_len += len * pattern.len();
