@@ -89,7 +89,7 @@ def python_harness(model, seconds):
     q, v = configuration(model)
     a = np.zeros(model.nv)
     rhs = np.ones(model.nv)
-    fids = [model.getFrameId(f) for f in FRAMES_15]
+    fids = [model.getFrameId(f, pin.FrameType.BODY) for f in FRAMES_15]
     lwa = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
     def fk():
@@ -166,7 +166,7 @@ int main(int argc, char **argv) {
   for (int i = 0; i < model.nq; ++i) q[i] = std::atof(argv[k++]);
   for (int i = 0; i < model.nv; ++i) v[i] = std::atof(argv[k++]);
   std::vector<pinocchio::FrameIndex> fids;
-  for (int i = 0; i < 15; ++i) fids.push_back(model.getFrameId(argv[k++]));
+  for (int i = 0; i < 15; ++i) fids.push_back(model.getFrameId(argv[k++], pinocchio::BODY));
   std::vector<pinocchio::Data::Matrix6x> J(15, pinocchio::Data::Matrix6x::Zero(6, model.nv));
   volatile double sink = 0;
   auto fk = [&] { pinocchio::forwardKinematics(model, data, q); pinocchio::updateFramePlacements(model, data); sink = data.oMf[fids[0]].translation()[0]; };
@@ -254,7 +254,7 @@ def main():
     model = pin.buildModelFromUrdf(URDF)
     assert model.nq == 24 and model.nv == 24, (model.nq, model.nv)
     for f in FRAMES_15:
-        assert model.existFrame(f), f
+        assert model.existFrame(f, pin.FrameType.BODY), f
     print(f"pinocchio-version: {pin.__version__} (nq = {model.nq}, {model.nframes} frames)")
 
     cpp = None

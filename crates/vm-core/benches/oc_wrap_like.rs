@@ -110,7 +110,7 @@ pub fn cylinder_centre(r: f64) -> (f64, f64) {
     // Tangent to the straight index finger and the extended thumb, with a 1 cm margin; (y, z)
     // of fftip, ffmiddle, thtip, thmiddle at the pre-shape.
     let (p11, p12) = ([-0.0100, 0.4380], [-0.0100, 0.3870]);
-    let (p21, p22) = ([-0.1095, 0.3010], [-0.0540, 0.2857]);
+    let (p21, p22) = ([-0.1095, 0.301], [-0.0540, 0.2857]);
     let d1 = [p12[0] - p11[0], p12[1] - p11[1]];
     let d2 = [p22[0] - p21[0], p22[1] - p21[1]];
     // p11 + s d1 = p21 + t d2.

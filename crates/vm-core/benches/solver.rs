@@ -20,11 +20,11 @@ use std::time::{Duration, SystemTime};
 
 use criterion::Criterion;
 use vm_core::{
-    forward_dynamics, forward_kinematics, generalized_forces, mass_matrix, robot, solve_accelerations, step,
-    update_active_coordinates, Component, Coordinate, Data, MassSolver, Mechanism, Model, Settings, System,
+    forward_dynamics, forward_kinematics, generalized_forces, mass_matrix, robot, solve_accelerations, step, update_active_coordinates,
+    Component, Coordinate, Data, MassSolver, Mechanism, Model, Settings, System,
 };
 
-use oc_wrap_like::{build_oc_wrap_like, cylinder_centre, set_preshape, shadow_hand};
+use oc_wrap_like::{build_oc_wrap_like, cylinder_centre, set_preshape, shadow_hand, REPULSED};
 
 /// The 15 frames of figure (a).
 const FRAMES_15: [&str; 15] = [
@@ -100,8 +100,8 @@ fn oc_wrap_model(warm_steps: usize) -> (Model, Data) {
     (model, data)
 }
 
-/// Checks the (c) system before timing it: 52 virtual DoF, and 3 s of sub-steps with the default
-/// settings stay finite.
+/// Checks the (c) system before timing it: 52 virtual DoF, and 5 s of sub-steps with the default
+/// settings (the hand closes onto the cylinder within about 4 s) stay finite.
 fn check_oc_wrap() {
     let (y, z) = cylinder_centre(0.03);
     assert!((y + 0.05).abs() < 1e-4 && (z - 0.3261).abs() < 1e-4, "cylinder centre ({y}, {z})");
@@ -109,22 +109,32 @@ fn check_oc_wrap() {
     assert_eq!(model.n_virtual_dof(), 52);
     let mut data = Data::new(&model);
     set_preshape(&model, &mut data);
-    let steps = (3.0 / model.settings().dt).round() as usize;
+    let steps = (5.0 / model.settings().dt).round() as usize;
     for k in 0..steps {
         step(&model, &mut data).unwrap_or_else(|e| panic!("step {k}: {e}"));
     }
     assert!(data.q().iter().chain(data.qd()).all(|v| v.is_finite()));
     let e = data.energy();
     assert!(e.kinetic.is_finite() && e.potential.is_finite());
+    let min_distance = REPULSED
+        .iter()
+        .map(|(n, _)| {
+            let id = model.coordinate_id(&format!("{n} cylinder distance")).expect("distance coordinate");
+            data.coordinate_value(&model, id)[0]
+        })
+        .fold(f64::INFINITY, f64::min);
+    assert!(min_distance > -0.005, "a hand point is {min_distance} m inside the cylinder");
     let (nnz, factor_nnz) = model.mass_matrix_nnz();
     println!(
         "check: oc_wrap_like(r = 0.03): n_virtual_dof = {}, {} coordinates, {} components, mass nnz {nnz} \
-         (factor {factor_nnz}); {steps} sub-steps ({:.1} s) finite, max |qd| = {:.3}",
+         (factor {factor_nnz}); {steps} sub-steps ({:.1} s) finite, max |qd| = {:.3}, \
+         min hand-cylinder distance {:.2} mm",
         model.n_virtual_dof(),
         model.n_coordinates(),
         model.n_components(),
         data.time(),
-        data.qd().iter().fold(0.0f64, |m, v| m.max(v.abs()))
+        data.qd().iter().fold(0.0f64, |m, v| m.max(v.abs())),
+        min_distance * 1e3
     );
 }
 
@@ -214,9 +224,9 @@ fn main() {
         let mut count = 0usize;
         c.bench_function("c_step_oc_wrap", |b| {
             b.iter(|| {
-                // Restart every 2 s of simulated time so the state stays in the grasping phase.
+                // Restart every 4 s of simulated time: the closing phase and the first contacts.
                 count += 1;
-                if count == 2500 {
+                if count == 5000 {
                     count = 0;
                     data.q_mut().copy_from_slice(&reset_q);
                     data.qd_mut().copy_from_slice(&reset_qd);

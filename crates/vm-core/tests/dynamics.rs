@@ -551,3 +551,65 @@ fn joint_origin_and_damper_bound_handles() {
     assert!(data.set_bounds(bounds, 1.0, 0.5).is_err());
     assert!(model.bounds_handle("mass").is_err());
 }
+
+/// The reverse force pass equals −∂E/∂q: at q̇ = 0 every force is conservative (springs and
+/// weights), so the generalized forces must match central differences of the stored energy.
+/// Springs sit on every composite coordinate type, so each step of the pass is exercised.
+#[test]
+fn generalized_forces_are_the_energy_gradient() {
+    let mut m = conservative_mechanism_with_deadzone();
+    m.add_coordinate("p1 in l2", Coordinate::rotated("p1", "l2"));
+    m.add_coordinate("p1 in l2 yz", Coordinate::slice("p1 in l2", &[1, 2]));
+    m.add_coordinate("stacked", Coordinate::stack("p1 in l2 yz", "slide q"));
+    m.add_coordinate("summed", Coordinate::sum("p1", "p2"));
+    m.add_coordinate("summed norm", Coordinate::norm("summed"));
+    m.add_component(
+        "rotated spring",
+        Component::linear_spring("p1 in l2", Gain::Diagonal(Vec3::new(3.0, 1.0, 2.0))),
+    );
+    m.add_component("stack spring", Component::linear_spring("stacked", 4.0));
+    m.add_component("norm spring", Component::linear_spring("summed norm", 2.5));
+    for (i, shape) in [
+        Shape::ball(0.3),
+        Shape::cylinder(0.2, 0.3),
+        Shape::cuboid(Vec3::new(0.2, 0.25, 0.3)),
+        Shape::capsule_y(0.15, 0.2),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let d = format!("barrier {i}");
+        m.add_coordinate(
+            d.clone(),
+            Coordinate::shape_distance("p2", shape, Pose::from_xyz_rpy([0.05, 0.1, -0.2], [0.3, 0.1, -0.2])),
+        );
+        m.add_component(format!("{d} spring"), Component::relu_spring(d.clone(), 50.0, true));
+        m.add_component(format!("{d} pull"), Component::tanh_spring(d, 3.0, 0.1));
+    }
+    let model = System::virtual_only("g", m).compile().unwrap();
+    let n = model.n_virtual_dof();
+    for seed in 1..6 {
+        let mut data = Data::new(&model);
+        random_state(&model, &mut data, seed);
+        data.qd_mut().fill(0.0);
+        forward_dynamics(&model, &mut data).unwrap();
+        let tau = data.generalized_forces().to_vec();
+        let q0 = data.q().to_vec();
+        let h = 1e-6;
+        for d in 0..n {
+            let mut e = [0.0; 2];
+            for (k, sign) in [1.0, -1.0].into_iter().enumerate() {
+                data.q_mut().copy_from_slice(&q0);
+                data.q_mut()[d] += sign * h;
+                e[k] = energy(&model, &mut data).potential;
+            }
+            let gradient = (e[0] - e[1]) / (2.0 * h);
+            assert!(
+                (tau[d] + gradient).abs() < 1e-5 * (1.0 + gradient.abs()),
+                "seed {seed}, dof {d}: τ {} vs −∂E/∂q {}",
+                tau[d],
+                -gradient
+            );
+        }
+    }
+}
