@@ -400,4 +400,7 @@ pub(crate) struct ComponentInfo {
     pub kind: ComponentKind,
     /// Range into `Model::mass_scatter` (inertances only).
     pub mass_scatter: (usize, usize),
+    /// Part of a frame's rigid body (a point mass or inerter on a frame point, or a frame's
+    /// rotational inertia): enters the mass matrix through the composite-body pass.
+    pub rigid_body: bool,
 }

@@ -62,6 +62,11 @@ pub struct Data {
     pub(crate) tau: Vec<f64>,
     /// Operational-space force accumulated on each coordinate (indexed like `z`).
     pub(crate) coord_force: Vec<f64>,
+    /// Composite rigid body of each frame's subtree, about the world origin in world axes:
+    /// mass (kg), first moment (kg·m), inertia (kg·m²).
+    pub(crate) composite_mass: Vec<f64>,
+    pub(crate) composite_moment: Vec<Vec3>,
+    pub(crate) composite_inertia: Vec<Mat3>,
     pub(crate) mass_values: Vec<f64>,
     pub(crate) ldl: SparseLdlNumeric,
     pub(crate) dense: Vec<f64>,
@@ -114,6 +119,9 @@ impl Data {
             shape_normal: vec![Vec3::zeros(); model.default_shapes.len()],
             tau: vec![0.0; n],
             coord_force: vec![0.0; model.z_len],
+            composite_mass: vec![0.0; nf],
+            composite_moment: vec![Vec3::zeros(); nf],
+            composite_inertia: vec![Mat3::zeros(); nf],
             mass_values: vec![0.0; model.mass.symbolic.nnz()],
             ldl: model.mass.symbolic.numeric(),
             dense: vec![0.0; nv * nv],

@@ -312,9 +312,10 @@ const MAX_POINT_COLUMNS: usize = 16;
 pub fn mass_matrix(model: &Model, data: &mut Data) {
     assert_eq!(data.model_id, model.id, "workspace of another model");
     data.mass_values.fill(0.0);
+    composite_bodies(model, data);
     for &ci in &model.active_components {
         let info = &model.components[ci];
-        if !is_inertance(&info.kind) {
+        if !is_inertance(&info.kind) || info.rigid_body {
             continue;
         }
         let c = &model.coords[info.coord];
@@ -363,6 +364,54 @@ pub fn mass_matrix(model: &Model, data: &mut Data) {
                     }
                 }
             }
+        }
+    }
+}
+
+/// The mass matrix of the rigid bodies by composite bodies (as CRBA, in world coordinates):
+/// each frame's subtree is lumped into one body about the world origin; a dof with world
+/// motion (ω_j, v_j) then moves it with momentum P = m v_j − h × ω_j, L = I ω_j + h × v_j, and
+/// M(i, j) = ω_i·L + v_i·P for every dof i that moves the joint's child frame.
+fn composite_bodies(model: &Model, data: &mut Data) {
+    let plan = &model.composite;
+    if plan.dofs.is_empty() {
+        return;
+    }
+    for &j in &plan.walk {
+        let c = model.joints[j].child;
+        data.composite_mass[c] = 0.0;
+        data.composite_moment[c] = Vec3::zeros();
+        data.composite_inertia[c] = Mat3::zeros();
+    }
+    for body in &model.bodies {
+        let (r, o) = (data.rot[body.frame], data.pos[body.frame]);
+        let m = body.mass;
+        let h_frame = r * body.first_moment;
+        let about_frame = r * body.inertia * r.transpose();
+        // Parallel-axis shift from the frame origin o to the world origin.
+        let shift = (m * o.norm_squared() + 2.0 * o.dot(&h_frame)) * Mat3::identity()
+            - m * o * o.transpose()
+            - o * h_frame.transpose()
+            - h_frame * o.transpose();
+        data.composite_mass[body.frame] += m;
+        data.composite_moment[body.frame] += m * o + h_frame;
+        data.composite_inertia[body.frame] += about_frame + shift;
+    }
+    for &j in plan.walk.iter().rev() {
+        let (p, c) = (model.joints[j].parent, model.joints[j].child);
+        let (m, h, i) = (data.composite_mass[c], data.composite_moment[c], data.composite_inertia[c]);
+        data.composite_mass[p] += m;
+        data.composite_moment[p] += h;
+        data.composite_inertia[p] += i;
+    }
+    for &(dof, frame, (start, end)) in &plan.dofs {
+        let (w, v) = (data.dof_ang[dof], data.dof_lin[dof]);
+        let (m, h) = (data.composite_mass[frame], data.composite_moment[frame]);
+        let linear = m * v - h.cross(&w);
+        let angular = data.composite_inertia[frame] * w + h.cross(&v);
+        let (fa, fb) = model.frames[frame].support;
+        for (&i, &position) in model.support[fa..fb].iter().zip(&model.composite.positions[start..end]) {
+            data.mass_values[position] += data.dof_ang[i].dot(&angular) + data.dof_lin[i].dot(&linear);
         }
     }
 }

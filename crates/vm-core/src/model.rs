@@ -45,6 +45,29 @@ pub(crate) struct JointInfo {
     pub limits: Option<JointLimits>,
 }
 
+/// The inertia of the point masses, inerters and rotational inertias attached to one frame,
+/// in the frame's axes: mass (kg), first moment Σ m p (kg·m) and inertia about the frame
+/// origin (kg·m²).
+#[derive(Clone, Debug)]
+pub(crate) struct RigidBody {
+    pub frame: usize,
+    pub mass: f64,
+    pub first_moment: Vec3,
+    pub inertia: crate::Mat3,
+}
+
+/// The composite-body (CRBA-like) mass-matrix plan: for each virtual dof whose subtree carries
+/// mass, the joint's child frame and, aligned with that frame's support, the positions of
+/// M(i, dof) in the sparse value array.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct CompositePlan {
+    /// (global dof, child frame, range into `positions`).
+    pub dofs: Vec<(usize, usize, (usize, usize))>,
+    pub positions: Vec<usize>,
+    /// Joints of the virtual tree, children after parents (the accumulation runs backwards).
+    pub walk: Vec<usize>,
+}
+
 /// Sparsity structure of the virtual mass matrix.
 #[derive(Clone, Debug)]
 pub(crate) struct MassStructure {
@@ -92,6 +115,10 @@ pub struct Model {
     pub(crate) hulls: Vec<HullGeometry>,
     pub(crate) mass: MassStructure,
     pub(crate) mass_scatter: Vec<usize>,
+    /// Rigid bodies (merged inertances per frame) for the composite-body mass-matrix pass.
+    pub(crate) bodies: Vec<RigidBody>,
+    /// Per virtual dof with a body below it: where its column of M goes.
+    pub(crate) composite: CompositePlan,
     pub(crate) frame_ids: HashMap<String, usize>,
     pub(crate) joint_ids: HashMap<String, usize>,
     pub(crate) coord_ids: HashMap<String, usize>,
@@ -264,8 +291,9 @@ impl Compiler {
             components.push(compile_component(name, *side, c, new_index[*coord], &coords, &mut layout.params)?);
         }
         let active_components: Vec<usize> = (0..components.len()).filter(|&i| components[i].side != Side::Robot).collect();
+        let (bodies, _) = rigid_bodies(&coords, &mut components, &active_components, &layout.params);
         for &i in &active_components {
-            if is_inertance(&components[i].kind) {
+            if is_inertance(&components[i].kind) && !components[i].rigid_body {
                 coords[components[i].coord].needs_jacobian = true;
             }
         }
@@ -280,13 +308,14 @@ impl Compiler {
         }
         let z_active_len = coords[..n_active_coords].iter().map(|c| c.len).sum();
 
-        let (mass, mass_scatter) = self.mass_structure(
+        let (mass, mass_scatter, composite) = self.mass_structure(
             n_robot_dof,
             n_virtual_dof,
             &coords,
             &mut components,
             &active_components,
             &layout.col_index,
+            &bodies,
         )?;
 
         let robot_frames_needed = coords[..n_active_coords].iter().any(|c| match c.op {
@@ -333,6 +362,8 @@ impl Compiler {
             hulls: layout.hulls,
             mass,
             mass_scatter,
+            composite,
+            bodies,
             frame_ids: self.frame_ids,
             joint_ids: self.joint_ids,
             coord_ids,
@@ -695,7 +726,8 @@ impl Compiler {
         components: &mut [ComponentInfo],
         active: &[usize],
         col_index: &[usize],
-    ) -> Result<(MassStructure, Vec<usize>)> {
+        bodies: &[RigidBody],
+    ) -> Result<(MassStructure, Vec<usize>, CompositePlan)> {
         let nv = n_virtual_dof;
         // Depth of each virtual dof in its tree: eliminate the deepest first (no fill-in).
         let depth_of = |local: usize| -> usize {
@@ -763,9 +795,94 @@ impl Compiler {
             }
             components[ci].mass_scatter = (start, scatter.len());
         }
+        // Composite-body plan: which frames carry mass below them, and where each column goes.
+        let mut has_body = vec![false; self.frames.len()];
+        for b in bodies {
+            has_body[b.frame] = true;
+        }
+        let walk: Vec<usize> = self
+            .walk
+            .iter()
+            .copied()
+            .filter(|&j| self.frames[self.joints[j].child].side == Side::Virtual)
+            .collect();
+        for &j in walk.iter().rev() {
+            if has_body[self.joints[j].child] {
+                has_body[self.joints[j].parent] = true;
+            }
+        }
+        let mut composite = CompositePlan {
+            walk,
+            ..Default::default()
+        };
+        for local_dof in 0..nv {
+            let global = n_robot_dof + local_dof;
+            let child = self.joints[self.dof_joint[global]].child;
+            if !has_body[child] {
+                continue;
+            }
+            let start = composite.positions.len();
+            for &i in self.frame_support(child) {
+                let (pa, pb) = (inv_perm[local(i)], inv_perm[local_dof]);
+                composite.positions.push(position[&(pa.min(pb), pa.max(pb))]);
+            }
+            composite.dofs.push((global, child, (start, composite.positions.len())));
+        }
         let symbolic = SparseLdlSymbolic::new(nv, col_ptr, row_index)?;
-        Ok((MassStructure { perm, symbolic }, scatter))
+        Ok((MassStructure { perm, symbolic }, scatter, composite))
     }
+}
+
+/// Merges the active inertances that ride a single frame into one rigid body per frame and
+/// marks them; returns the bodies and, per frame, its body index.
+fn rigid_bodies(
+    coords: &[CoordInfo],
+    components: &mut [ComponentInfo],
+    active: &[usize],
+    params: &[f64],
+) -> (Vec<RigidBody>, HashMap<usize, usize>) {
+    let mut bodies: Vec<RigidBody> = Vec::new();
+    let mut by_frame: HashMap<usize, usize> = HashMap::new();
+    for &ci in active {
+        let info = &components[ci];
+        let c = &coords[info.coord];
+        let (frame, mass, point, inertia) = match (info.kind, &c.op) {
+            (ComponentKind::PointMass | ComponentKind::LinearInerter, CoordOp::FrameOrigin { frame }) => {
+                (*frame, params[info.param], Vec3::zeros(), None)
+            }
+            (ComponentKind::PointMass | ComponentKind::LinearInerter, CoordOp::FramePoint { frame, point }) => {
+                (*frame, params[info.param], *point, None)
+            }
+            (ComponentKind::Inertia { frame }, _) => {
+                let p = &params[info.param..info.param + 9];
+                (
+                    frame,
+                    0.0,
+                    Vec3::zeros(),
+                    Some(crate::Mat3::new(p[0], p[1], p[2], p[3], p[4], p[5], p[6], p[7], p[8])),
+                )
+            }
+            _ => continue,
+        };
+        let b = *by_frame.entry(frame).or_insert_with(|| {
+            bodies.push(RigidBody {
+                frame,
+                mass: 0.0,
+                first_moment: Vec3::zeros(),
+                inertia: crate::Mat3::zeros(),
+            });
+            bodies.len() - 1
+        });
+        let body = &mut bodies[b];
+        body.mass += mass;
+        body.first_moment += mass * point;
+        body.inertia += mass * (point.norm_squared() * crate::Mat3::identity() - point * point.transpose());
+        if let Some(i) = inertia {
+            body.inertia += i;
+        }
+        components[ci].rigid_body = true;
+    }
+    (bodies, by_frame)
 }
 
 pub(crate) fn is_inertance(kind: &ComponentKind) -> bool {
@@ -1023,6 +1140,7 @@ fn compile_component(
         param,
         kind,
         mass_scatter: (0, 0),
+        rigid_body: false,
     })
 }
 
