@@ -23,7 +23,10 @@ fn main() -> Result<()> {
     let mut system = System::new("pinch", hand, vm);
     let v = virtual_mechanism;
     system.add_coordinate("th position", Coordinate::frame_origin(v("rh_thtip")));
-    system.add_coordinate("th target position", Coordinate::frame_point(v("rh_ffmiddle"), Vec3::new(0.012, 0.0, 0.0)));
+    system.add_coordinate(
+        "th target position",
+        Coordinate::frame_point(v("rh_ffmiddle"), Vec3::new(0.012, 0.0, 0.0)),
+    );
     system.add_coordinate("th target dist", Coordinate::difference("th position", "th target position"));
     system.add_coordinate("th target norm", Coordinate::norm("th target dist"));
     system.add_component("th position spring", Component::linear_spring("th target norm", 0.5));
@@ -47,7 +50,10 @@ fn main() -> Result<()> {
         model.n_coordinates(),
         model.n_components()
     );
-    println!("{:>6} {:>14} {:>12} {:>14}", "t [s]", "distance [mm]", "energy [mJ]", "dissipation [mW]");
+    println!(
+        "{:>6} {:>14} {:>12} {:>14}",
+        "t [s]", "distance [mm]", "energy [mJ]", "dissipation [mW]"
+    );
     let started = Instant::now();
     let ticks = (4.0 / tick) as usize;
     for k in 0..=ticks {

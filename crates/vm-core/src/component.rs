@@ -354,14 +354,14 @@ impl Component {
 /// A compiled component kind; parameters live in `Data::params` from `ComponentInfo::param`.
 #[derive(Clone, Copy, Debug)]
 pub(crate) enum ComponentKind {
-    /// params: gain.
-    LinearSpring { gain: GainLayout },
+    /// params: gain. With an offset (a constant's parameter slot), acts on z − offset.
+    LinearSpring { gain: GainLayout, offset: Option<usize> },
     /// params: k, β.
     TanhSpring,
     /// params: k, σ.
     GaussianSpring,
-    /// params: k.
-    ReluSpring { flipped: bool },
+    /// params: k. With an offset (a constant's parameter slot), acts on z − offset.
+    ReluSpring { flipped: bool, offset: Option<usize> },
     /// params: m.
     GravityCompensator,
     /// params: gain.
@@ -403,4 +403,7 @@ pub(crate) struct ComponentInfo {
     /// Part of a frame's rigid body (a point mass or inerter on a frame point, or a frame's
     /// rotational inertia): enters the mass matrix through the composite-body pass.
     pub rigid_body: bool,
+    /// A point mass whose weight a gravity compensator on the same coordinate cancels exactly:
+    /// the pair is evaluated as one weightless mass (the compensator is not evaluated).
+    pub weightless: bool,
 }

@@ -183,7 +183,12 @@ fn component_force(model: &Model, data: &Data, info: &ComponentInfo, force: &mut
     let f = &mut force[..len];
     let g = model.gravity;
     match info.kind {
-        ComponentKind::LinearSpring { gain } => {
+        ComponentKind::LinearSpring { offset: Some(o), .. } => {
+            let e = z[0] - data.params[o];
+            f[0] = p[0] * e;
+            energy.potential += 0.5 * e * f[0];
+        }
+        ComponentKind::LinearSpring { gain, offset: None } => {
             gain_times(gain, p, z, f);
             energy.potential += 0.5 * dot(z, f);
         }
@@ -208,7 +213,14 @@ fn component_force(model: &Model, data: &Data, info: &ComponentInfo, force: &mut
                 -k * sigma * sigma * gauss
             };
         }
-        ComponentKind::ReluSpring { flipped } => {
+        ComponentKind::ReluSpring { flipped, offset: Some(o) } => {
+            let k = p[0];
+            let shifted = z[0] - data.params[o];
+            let e = if flipped { shifted.min(0.0) } else { shifted.max(0.0) };
+            f[0] = k * e;
+            energy.potential += 0.5 * k * e * e;
+        }
+        ComponentKind::ReluSpring { flipped, offset: None } => {
             let k = p[0];
             let mut e2 = 0.0;
             for (fi, zi) in f.iter_mut().zip(z) {
@@ -263,6 +275,13 @@ fn component_force(model: &Model, data: &Data, info: &ComponentInfo, force: &mut
                 *fi *= fade;
             }
             energy.dissipated_power += dot(zd, f);
+        }
+        ComponentKind::PointMass if info.weightless => {
+            let m = p[0];
+            for i in 0..3 {
+                f[i] = m * za[i];
+            }
+            energy.kinetic += 0.5 * m * dot(zd, zd);
         }
         ComponentKind::PointMass => {
             let m = p[0];

@@ -71,7 +71,7 @@ impl Model {
         let id = self.component_id(name)?;
         let c = &self.components[id];
         let (layout, signed) = match c.kind {
-            ComponentKind::LinearSpring { gain } | ComponentKind::LinearDamper { gain } | ComponentKind::ExponentialDamper { gain } => {
+            ComponentKind::LinearSpring { gain, .. } | ComponentKind::LinearDamper { gain } | ComponentKind::ExponentialDamper { gain } => {
                 (gain, false)
             }
             ComponentKind::GaussianSpring => (GainLayout::Scalar, true),

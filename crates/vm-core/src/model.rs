@@ -259,9 +259,38 @@ impl Compiler {
             }
         }
 
+        // A spring on `x − constant` (deadzone pairs, joint targets) acts on x directly with the
+        // constant as an offset read at run time: the same force and energy, two coordinates
+        // fewer to evaluate, and the constant's handle still moves it.
+        let mut offsets: Vec<Option<usize>> = vec![None; comps.len()];
+        for (k, (_, _, c, coord)) in comps.iter_mut().enumerate() {
+            let eligible = matches!(
+                c,
+                Component::ReluSpring { .. }
+                    | Component::LinearSpring {
+                        stiffness: Gain::Scalar(_),
+                        ..
+                    }
+            );
+            if let (true, Coordinate::Difference { .. }) = (eligible, declared[*coord].2) {
+                let (a, b) = (inputs[*coord][0], inputs[*coord][1]);
+                if matches!(declared[b].2, Coordinate::Constant { value } if value.len() == 1) && a != b {
+                    offsets[k] = Some(b);
+                    *coord = a;
+                }
+            }
+        }
+
         // Active coordinates: everything a virtual or system component depends on.
         let mut active = vec![false; declared.len()];
         let mut stack: Vec<usize> = comps.iter().filter(|c| c.1 != Side::Robot).map(|c| c.3).collect();
+        stack.extend(
+            comps
+                .iter()
+                .zip(&offsets)
+                .filter(|(c, _)| c.1 != Side::Robot)
+                .filter_map(|(_, o)| *o),
+        );
         while let Some(i) = stack.pop() {
             if !active[i] {
                 active[i] = true;
@@ -287,10 +316,23 @@ impl Compiler {
 
         // Components: validate, lay out parameters.
         let mut components = Vec::with_capacity(comps.len());
-        for (name, side, c, coord) in &comps {
-            components.push(compile_component(name, *side, c, new_index[*coord], &coords, &mut layout.params)?);
+        for ((name, side, c, coord), offset) in comps.iter().zip(&offsets) {
+            let offset = offset.map(|b| match coords[new_index[b]].op {
+                CoordOp::Constant { param } => param,
+                _ => unreachable!("offsets are constants"),
+            });
+            components.push(compile_component(
+                name,
+                *side,
+                c,
+                new_index[*coord],
+                offset,
+                &coords,
+                &mut layout.params,
+            )?);
         }
-        let active_components: Vec<usize> = (0..components.len()).filter(|&i| components[i].side != Side::Robot).collect();
+        let mut active_components: Vec<usize> = (0..components.len()).filter(|&i| components[i].side != Side::Robot).collect();
+        fold_gravity_compensation(&mut components, &mut active_components, &layout.params);
         let (bodies, _) = rigid_bodies(&coords, &mut components, &active_components, &layout.params);
         for &i in &active_components {
             if is_inertance(&components[i].kind) && !components[i].rigid_body {
@@ -833,6 +875,31 @@ impl Compiler {
     }
 }
 
+/// Folds each gravity compensator that exactly cancels a point mass's weight (same coordinate,
+/// same mass) into that mass, which then feels no gravity: F = m α instead of
+/// m (α − g) + m g, and no potential energy instead of −m gᵀz + m gᵀz. The compensator stays in
+/// the model (names, counts) but is no longer evaluated.
+fn fold_gravity_compensation(components: &mut [ComponentInfo], active: &mut Vec<usize>, params: &[f64]) {
+    let mut folded = vec![false; components.len()];
+    for &gc in active.iter() {
+        if !matches!(components[gc].kind, ComponentKind::GravityCompensator) {
+            continue;
+        }
+        let (coord, mass) = (components[gc].coord, params[components[gc].param]);
+        let partner = active.iter().copied().find(|&pm| {
+            matches!(components[pm].kind, ComponentKind::PointMass)
+                && !components[pm].weightless
+                && components[pm].coord == coord
+                && params[components[pm].param] == mass
+        });
+        if let Some(pm) = partner {
+            components[pm].weightless = true;
+            folded[gc] = true;
+        }
+    }
+    active.retain(|&c| !folded[c]);
+}
+
 /// Merges the active inertances that ride a single frame into one rigid body per frame and
 /// marks them; returns the bodies and, per frame, its body index.
 fn rigid_bodies(
@@ -980,6 +1047,7 @@ fn compile_component(
     side: Side,
     c: &Component,
     coord: usize,
+    offset: Option<usize>,
     coords: &[CoordInfo],
     params: &mut Vec<f64>,
 ) -> Result<ComponentInfo> {
@@ -1043,7 +1111,10 @@ fn compile_component(
             need_configuration()?;
             gain("stiffness", stiffness)?;
             push_gain(params, stiffness);
-            ComponentKind::LinearSpring { gain: stiffness.layout() }
+            ComponentKind::LinearSpring {
+                gain: stiffness.layout(),
+                offset,
+            }
         }
         Component::TanhSpring { stiffness, width, .. } => {
             need_configuration()?;
@@ -1065,7 +1136,7 @@ fn compile_component(
             need_configuration()?;
             non_negative("stiffness", *stiffness)?;
             params.push(*stiffness);
-            ComponentKind::ReluSpring { flipped: *flipped }
+            ComponentKind::ReluSpring { flipped: *flipped, offset }
         }
         Component::GravityCompensator { mass, .. } => {
             need_configuration()?;
@@ -1141,6 +1212,7 @@ fn compile_component(
         kind,
         mass_scatter: (0, 0),
         rigid_body: false,
+        weightless: false,
     })
 }
 

@@ -613,3 +613,49 @@ fn generalized_forces_are_the_energy_gradient() {
         }
     }
 }
+
+#[test]
+fn compensated_point_masses_feel_no_gravity() {
+    let mut m = pendulum(0.5, 2.0);
+    m.add_gravity_compensation();
+    let model = System::virtual_only("weightless", m).compile().unwrap();
+    let mut data = Data::new(&model);
+    data.q_mut()[0] = 0.7;
+    forward_dynamics(&model, &mut data).unwrap();
+    assert_eq!(data.generalized_forces()[0], 0.0);
+    assert_eq!(data.energy().potential, 0.0);
+    for _ in 0..1000 {
+        step(&model, &mut data).unwrap();
+    }
+    assert_eq!(data.q()[0], 0.7, "a compensated pendulum stays where it is");
+    // Without compensation it swings.
+    let model = System::virtual_only("heavy", pendulum(0.5, 2.0)).compile().unwrap();
+    let mut data = Data::new(&model);
+    data.q_mut()[0] = 0.7;
+    step(&model, &mut data).unwrap();
+    assert!(data.qd()[0] < 0.0);
+}
+
+#[test]
+fn deadzone_bounds_move_with_their_constants() {
+    let mut m = pendulum(0.5, 1.0);
+    m.add_coordinate("q", Coordinate::joint_subspace("hinge"));
+    m.add_deadzone_springs(3.0, (-0.2, 0.4), "q");
+    m.add_gravity_compensation();
+    let model = System::virtual_only("dz", m).compile().unwrap();
+    let mut data = Data::new(&model);
+    data.q_mut()[0] = 0.5;
+    forward_dynamics(&model, &mut data).unwrap();
+    assert!((data.generalized_forces()[0] + 3.0 * 0.1).abs() < 1e-12);
+    assert!((data.energy().potential - 0.5 * 3.0 * 0.01).abs() < 1e-12);
+    let upper = model.constant_handle("ub_q").unwrap();
+    data.set_constant_scalar(upper, 0.45).unwrap();
+    forward_dynamics(&model, &mut data).unwrap();
+    assert!((data.generalized_forces()[0] + 3.0 * 0.05).abs() < 1e-12);
+    data.q_mut()[0] = -0.3;
+    forward_dynamics(&model, &mut data).unwrap();
+    assert!((data.generalized_forces()[0] - 3.0 * 0.1).abs() < 1e-12);
+    data.q_mut()[0] = 0.0;
+    forward_dynamics(&model, &mut data).unwrap();
+    assert_eq!(data.generalized_forces()[0], 0.0);
+}
