@@ -364,8 +364,8 @@ pub fn mass_matrix(model: &Model, data: &mut Data) {
                 }
                 for a in 0..n {
                     let ma = m * columns[a];
-                    for b in a..n {
-                        data.mass_values[scatter[idx]] += ma.dot(&columns[b]);
+                    for column in &columns[a..n] {
+                        data.mass_values[scatter[idx]] += ma.dot(column);
                         idx += 1;
                     }
                 }

@@ -760,6 +760,7 @@ impl Compiler {
 
     /// Builds the permuted upper-triangular pattern of the virtual mass matrix and the table
     /// that scatters each inertance's JᵀmJ block into it.
+    #[allow(clippy::too_many_arguments)]
     fn mass_structure(
         &self,
         n_robot_dof: usize,

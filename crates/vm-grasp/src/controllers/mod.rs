@@ -10,7 +10,7 @@ pub mod tp_medium_wrap;
 pub mod tp_power_sphere;
 
 use serde::{Deserialize, Serialize};
-use vm_core::{virtual_mechanism as vm, Component, Coordinate, Data, Mechanism, Pose, Shape, System, Vec3};
+use vm_core::{virtual_mechanism as vm, Component, Coordinate, Data, Gain, Mechanism, Pose, Shape, System, Vec3};
 
 use crate::error::Result;
 use crate::hand::{ShadowHand, JOINT_NAMES};
@@ -241,6 +241,86 @@ pub(crate) fn vm_point(coord: &str) -> String {
         coord.to_owned()
     } else {
         vm(coord)
+    }
+}
+
+/// The contact springs of the object-centric controllers (spec §6.0 step 5): for each attracted
+/// point, `ee <name> diff` = contact point − hand point, with a spring, a linear damper and an
+/// exponential damper. `contacts` gives (name, hand coordinate as seen from system level,
+/// stiffness).
+pub(crate) fn add_contact_springs(
+    system: &mut System,
+    contacts: &[(&str, String, Gain)],
+    damping: f64,
+    max_exponential_damping: f64,
+    decay: f64,
+) {
+    for (name, hand_point, stiffness) in contacts {
+        let diff = format!("ee {name} diff");
+        system.add_coordinate(
+            diff.clone(),
+            Coordinate::difference(vm(&format!("{name} ee position")), hand_point.clone()),
+        );
+        system.add_component(format!("{name} spring"), Component::linear_spring(diff.clone(), *stiffness));
+        system.add_component(format!("{name} damper"), Component::linear_damper(diff.clone(), damping));
+        system.add_component(
+            format!("{name} exponential damper"),
+            Component::exponential_damper(diff, max_exponential_damping, decay),
+        );
+    }
+}
+
+/// The 14 attracted points of the wrap and the sphere with their grid stiffness (spec §7).
+pub(crate) fn grid_contacts(base: f64, phalanx_ratio: f64, finger_ratio: f64) -> Vec<(&'static str, String, Gain)> {
+    ATTRACTED_14
+        .iter()
+        .map(|(name, coord, finger, phalanx)| {
+            (
+                *name,
+                vm(coord),
+                Gain::Scalar(geometric_stiffness(base, phalanx_ratio, finger_ratio, *finger, *phalanx)),
+            )
+        })
+        .collect()
+}
+
+/// Hand points by name, as (name, coordinate seen from system level).
+pub(crate) type NamedPoints = Vec<(&'static str, String)>;
+
+/// The repulsed and attracted points of the wrap and the sphere, as seen from system level
+/// (adds the system-level `second palm point`, 7 cm above the palm origin).
+pub(crate) fn wrap_points(system: &mut System) -> (NamedPoints, NamedPoints) {
+    system.add_coordinate(
+        "second palm point",
+        Coordinate::frame_point(vm("rh_palm"), Vec3::new(0.0, 0.0, 0.07)),
+    );
+    let repulsed = REPULSED_23.iter().map(|(n, c)| (*n, vm_point(c))).collect();
+    let attracted = ATTRACTED_14.iter().map(|(n, c, _, _)| (*n, vm(c))).collect();
+    (repulsed, attracted)
+}
+
+/// Finger spacing (spec §5.2): springs and dampers holding the relative abduction between
+/// neighbours (MFJ4 − FFJ4, −(MFJ4 + RFJ4), RFJ4 − LFJ4) at the constant
+/// `angular spring length`, initially `angle`.
+pub(crate) fn add_finger_spacing(system: &mut System, angle: f64, stiffness: f64, damping: f64) {
+    let j4 = |f: &str| vm(&format!("rh_{f}J4_coord"));
+    system.add_coordinate("angular spring length", Coordinate::constant(angle));
+    system.add_coordinate("ff mf j4 diff", Coordinate::difference(j4("MF"), j4("FF")));
+    system.add_coordinate(
+        "ff mf j4 angular error",
+        Coordinate::difference("ff mf j4 diff", "angular spring length"),
+    );
+    system.add_coordinate("mf rf j4 sum", Coordinate::sum(j4("RF"), j4("MF")));
+    system.add_coordinate("mf rf j4 angular error", Coordinate::sum("mf rf j4 sum", "angular spring length"));
+    system.add_coordinate("rf lf j4 diff", Coordinate::difference(j4("RF"), j4("LF")));
+    system.add_coordinate(
+        "rf lf j4 angular error",
+        Coordinate::difference("rf lf j4 diff", "angular spring length"),
+    );
+    for pair in ["ff mf", "mf rf", "rf lf"] {
+        let e = format!("{pair} j4 angular error");
+        system.add_component(format!("{pair} j4 angular spring"), Component::linear_spring(e.clone(), stiffness));
+        system.add_component(format!("{pair} j4 angular damper"), Component::linear_damper(e, damping));
     }
 }
 

@@ -7,7 +7,7 @@
 use serde::{Deserialize, Serialize};
 use vm_core::{virtual_mechanism as vm, Component, Coordinate, Gain, Joint, JointKind, Pose, Vec3};
 
-use super::{add_object_barriers, finish, hand_pair, posture, Barrier, Built, HandParams};
+use super::{add_contact_springs, add_object_barriers, finish, hand_pair, posture, Barrier, Built, HandParams};
 use crate::controller::ScheduleSpec;
 use crate::error::{GraspError, Result};
 use crate::hand::ShadowHand;
@@ -225,25 +225,28 @@ pub(crate) fn build(
         }
     }
     let mut system = finish("object-centric lateral pinch", robot, virtual_hand);
-    for (name, frame, side) in ATTRACTED {
-        let diff = format!("ee {name} diff");
-        system.add_coordinate(diff.clone(), Coordinate::difference(vm(&format!("{name} ee position")), vm(frame)));
-        let normal = if side > 0.0 {
-            params.thumb_normal_stiffness
-        } else {
-            params.index_normal_stiffness
-        };
-        let k = Vec3::new(normal, params.tangential_stiffness, params.tangential_stiffness);
-        system.add_component(format!("{name} spring"), Component::linear_spring(diff.clone(), Gain::Diagonal(k)));
-        system.add_component(
-            format!("{name} damper"),
-            Component::linear_damper(diff.clone(), params.base_damping),
-        );
-        system.add_component(
-            format!("{name} exponential damper"),
-            Component::exponential_damper(diff, params.max_exponential_damping, params.exponential_decay),
-        );
-    }
+    let contacts: Vec<(&str, String, Gain)> = ATTRACTED
+        .iter()
+        .map(|(name, frame, side)| {
+            let normal = if *side > 0.0 {
+                params.thumb_normal_stiffness
+            } else {
+                params.index_normal_stiffness
+            };
+            (
+                *name,
+                vm(frame),
+                Gain::Diagonal(Vec3::new(normal, params.tangential_stiffness, params.tangential_stiffness)),
+            )
+        })
+        .collect();
+    add_contact_springs(
+        &mut system,
+        &contacts,
+        params.base_damping,
+        params.max_exponential_damping,
+        params.exponential_decay,
+    );
     if params.thumb_damping > 0.0 {
         system.add_component(
             "ee thdistal mass damper",

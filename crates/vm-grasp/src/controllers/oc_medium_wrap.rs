@@ -1,11 +1,11 @@
 //! Object-centric medium wrap around a cylinder (spec §6.1, thesis §5.2, Table C.1).
 
 use serde::{Deserialize, Serialize};
-use vm_core::{virtual_mechanism as vm, Component, Coordinate, Joint, JointKind, Pose, Vec3};
+use vm_core::{Component, Coordinate, Joint, JointKind, Pose, Vec3};
 
 use super::{
-    add_object_barriers, finish, geometric_stiffness, hand_pair, joint_spring, posture, vm_point, Barrier, Built, HandParams,
-    PostureKinematics, ATTRACTED_14, REPULSED_23,
+    add_contact_springs, add_object_barriers, finish, grid_contacts, hand_pair, joint_spring, posture, wrap_points, Barrier, Built,
+    HandParams, PostureKinematics, ATTRACTED_14,
 };
 use crate::controller::ScheduleSpec;
 use crate::error::{GraspError, Result};
@@ -189,23 +189,14 @@ pub(crate) fn build(
         );
     }
     let mut system = finish("object-centric medium wrap", robot, virtual_hand);
-    for (name, hand_coord, finger, phalanx) in ATTRACTED_14 {
-        let diff = format!("ee {name} diff");
-        system.add_coordinate(
-            diff.clone(),
-            Coordinate::difference(vm(&format!("{name} ee position")), vm(hand_coord)),
-        );
-        let k = geometric_stiffness(params.base_stiffness, params.phalanx_ratio, params.finger_ratio, finger, phalanx);
-        system.add_component(format!("{name} spring"), Component::linear_spring(diff.clone(), k));
-        system.add_component(
-            format!("{name} damper"),
-            Component::linear_damper(diff.clone(), params.base_damping),
-        );
-        system.add_component(
-            format!("{name} exponential damper"),
-            Component::exponential_damper(diff, params.max_exponential_damping, params.exponential_decay),
-        );
-    }
+    let contacts = grid_contacts(params.base_stiffness, params.phalanx_ratio, params.finger_ratio);
+    add_contact_springs(
+        &mut system,
+        &contacts,
+        params.base_damping,
+        params.max_exponential_damping,
+        params.exponential_decay,
+    );
     system.add_component(
         "thmiddle massive damper",
         Component::linear_damper("ee thmiddle diff", params.thumb_damping),
@@ -222,12 +213,7 @@ pub(crate) fn build(
             );
         }
     }
-    system.add_coordinate(
-        "second palm point",
-        Coordinate::frame_point(vm("rh_palm"), Vec3::new(0.0, 0.0, 0.07)),
-    );
-    let repulsed: Vec<(&str, String)> = REPULSED_23.iter().map(|(n, c)| (*n, vm_point(c))).collect();
-    let attracted: Vec<(&str, String)> = ATTRACTED_14.iter().map(|(n, c, _, _)| (*n, vm(c))).collect();
+    let (repulsed, attracted) = wrap_points(&mut system);
     let barrier = Barrier {
         stiffness: params.object_stiffness,
         damping: params.object_damping,

@@ -4,8 +4,8 @@ use serde::{Deserialize, Serialize};
 use vm_core::{virtual_mechanism as vm, Component, Coordinate, Joint, JointKind, Mat3, Pose, Vec3};
 
 use super::{
-    add_object_barriers, finish, geometric_stiffness, hand_pair, joint_spring, posture, vm_point, Barrier, Built, HandParams, ATTRACTED_14,
-    REPULSED_23,
+    add_contact_springs, add_finger_spacing, add_object_barriers, finish, grid_contacts, hand_pair, joint_spring, posture, wrap_points,
+    Barrier, Built, HandParams, ATTRACTED_14,
 };
 use crate::controller::ScheduleSpec;
 use crate::error::{GraspError, Result};
@@ -174,23 +174,14 @@ pub(crate) fn build(
         );
     }
     let mut system = finish("object-centric power sphere", robot, virtual_hand);
-    for (name, hand_coord, finger, phalanx) in ATTRACTED_14 {
-        let diff = format!("ee {name} diff");
-        system.add_coordinate(
-            diff.clone(),
-            Coordinate::difference(vm(&format!("{name} ee position")), vm(hand_coord)),
-        );
-        let k = geometric_stiffness(params.base_stiffness, params.phalanx_ratio, params.finger_ratio, finger, phalanx);
-        system.add_component(format!("{name} spring"), Component::linear_spring(diff.clone(), k));
-        system.add_component(
-            format!("{name} damper"),
-            Component::linear_damper(diff.clone(), params.base_damping),
-        );
-        system.add_component(
-            format!("{name} exponential damper"),
-            Component::exponential_damper(diff, params.max_exponential_damping, params.exponential_decay),
-        );
-    }
+    let contacts = grid_contacts(params.base_stiffness, params.phalanx_ratio, params.finger_ratio);
+    add_contact_springs(
+        &mut system,
+        &contacts,
+        params.base_damping,
+        params.max_exponential_damping,
+        params.exponential_decay,
+    );
     system.add_component(
         "thmiddle massive damper",
         Component::linear_damper("ee thmiddle diff", params.thumb_damping),
@@ -199,43 +190,14 @@ pub(crate) fn build(
         joint_spring(&mut system, "wr j1 angular spring", "rh_WRJ1", params.wrist_stiffness);
     }
     // Finger spacing: relative abduction between neighbours held at L (spec §3.2 signs).
-    let j4 = |f: &str| vm(&format!("rh_{f}J4_coord"));
-    system.add_coordinate("angular spring length", Coordinate::constant(params.spacing_angle));
-    system.add_coordinate("ff mf j4 diff", Coordinate::difference(j4("MF"), j4("FF")));
-    system.add_coordinate(
-        "ff mf j4 angular error",
-        Coordinate::difference("ff mf j4 diff", "angular spring length"),
-    );
-    system.add_coordinate("mf rf j4 sum", Coordinate::sum(j4("RF"), j4("MF")));
-    system.add_coordinate("mf rf j4 angular error", Coordinate::sum("mf rf j4 sum", "angular spring length"));
-    system.add_coordinate("rf lf j4 diff", Coordinate::difference(j4("RF"), j4("LF")));
-    system.add_coordinate(
-        "rf lf j4 angular error",
-        Coordinate::difference("rf lf j4 diff", "angular spring length"),
-    );
-    for pair in ["ff mf", "mf rf", "rf lf"] {
-        let e = format!("{pair} j4 angular error");
-        system.add_component(
-            format!("{pair} j4 angular spring"),
-            Component::linear_spring(e.clone(), params.spacing_stiffness),
-        );
-        system.add_component(
-            format!("{pair} j4 angular damper"),
-            Component::linear_damper(e, params.spacing_damping),
-        );
-    }
+    add_finger_spacing(&mut system, params.spacing_angle, params.spacing_stiffness, params.spacing_damping);
     system.add_coordinate("th spring length", Coordinate::constant(params.thumb_opposition));
     system.add_coordinate("th j4 error", Coordinate::difference(vm("rh_THJ4_coord"), "th spring length"));
     system.add_component(
         "th j4 angular spring",
         Component::linear_spring("th j4 error", params.thumb_opposition_stiffness),
     );
-    system.add_coordinate(
-        "second palm point",
-        Coordinate::frame_point(vm("rh_palm"), Vec3::new(0.0, 0.0, 0.07)),
-    );
-    let repulsed: Vec<(&str, String)> = REPULSED_23.iter().map(|(n, c)| (*n, vm_point(c))).collect();
-    let attracted: Vec<(&str, String)> = ATTRACTED_14.iter().map(|(n, c, _, _)| (*n, vm(c))).collect();
+    let (repulsed, attracted) = wrap_points(&mut system);
     let barrier = Barrier {
         stiffness: params.object_stiffness,
         damping: params.object_damping,

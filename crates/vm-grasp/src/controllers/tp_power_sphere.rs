@@ -4,7 +4,7 @@
 use serde::{Deserialize, Serialize};
 use vm_core::{virtual_mechanism as vm, Component, ConstantHandle, Coordinate, Data, Model};
 
-use super::{finish, hand_pair, joint_spring, joint_target, Built, HandParams};
+use super::{add_finger_spacing, finish, hand_pair, joint_spring, joint_target, Built, HandParams};
 use crate::controller::ScheduleSpec;
 use crate::error::Result;
 use crate::hand::ShadowHand;
@@ -109,28 +109,7 @@ pub(crate) fn build(hand: &ShadowHand, hand_params: &HandParams, p: &Params) -> 
         "wr j1 angular damper",
         Component::linear_damper(vm("rh_WRJ1_coord"), p.wrist_damping),
     );
-    let j4 = |f: &str| vm(&format!("rh_{f}J4_coord"));
-    system.add_coordinate("angular spring length", Coordinate::constant(0.0));
-    system.add_coordinate("ff mf j4 diff", Coordinate::difference(j4("MF"), j4("FF")));
-    system.add_coordinate(
-        "ff mf j4 angular error",
-        Coordinate::difference("ff mf j4 diff", "angular spring length"),
-    );
-    system.add_coordinate("mf rf j4 sum", Coordinate::sum(j4("RF"), j4("MF")));
-    system.add_coordinate("mf rf j4 angular error", Coordinate::sum("mf rf j4 sum", "angular spring length"));
-    system.add_coordinate("rf lf j4 diff", Coordinate::difference(j4("RF"), j4("LF")));
-    system.add_coordinate(
-        "rf lf j4 angular error",
-        Coordinate::difference("rf lf j4 diff", "angular spring length"),
-    );
-    for pair in ["ff mf", "mf rf", "rf lf"] {
-        let e = format!("{pair} j4 angular error");
-        system.add_component(
-            format!("{pair} j4 angular spring"),
-            Component::linear_spring(e.clone(), p.stiffness),
-        );
-        system.add_component(format!("{pair} j4 angular damper"), Component::linear_damper(e, p.damping));
-    }
+    add_finger_spacing(&mut system, 0.0, p.stiffness, p.damping);
     system.add_coordinate("th spring length", Coordinate::constant(0.0));
     system.add_coordinate("th j4 error", Coordinate::difference(vm("rh_THJ4_coord"), "th spring length"));
     system.add_component("th j4 angular spring", Component::linear_spring("th j4 error", p.stiffness));
