@@ -32,3 +32,189 @@ fn help_documents_every_flag() {
     let text = String::from_utf8(out.stdout).unwrap();
     assert!(text.contains("--urdf") && text.contains("The URDF file to load"), "{text}");
 }
+
+fn sim_json(args: &[&str]) -> serde_json::Value {
+    let out = hand_daemon().arg("sim").args(args).arg("--json").output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    serde_json::from_slice(&out.stdout).unwrap_or_else(|e| panic!("{e}: {}", String::from_utf8_lossy(&out.stdout)))
+}
+
+#[test]
+fn sim_prints_a_json_summary() {
+    let s = sim_json(&["--profile", "configs/object-centric_medium-wrap.toml", "--duration", "3"]);
+    for key in [
+        "controller",
+        "duration_s",
+        "steps",
+        "substeps",
+        "final_q",
+        "commands",
+        "max_penetration_m",
+        "final_clearance_m",
+        "settle_time_s",
+        "energy_j",
+        "wall_time_s",
+        "object",
+    ] {
+        assert!(s.get(key).is_some(), "no `{key}` in {s}");
+    }
+    assert_eq!(s["controller"], "object-centric medium-wrap");
+    assert_eq!(s["duration_s"].as_f64(), Some(3.0));
+    assert_eq!(s["steps"].as_u64(), Some(375), "3 s of 8 ms ticks");
+    assert_eq!(s["substeps"].as_u64(), Some(10));
+    let q = s["final_q"].as_object().unwrap();
+    assert_eq!(q.len(), 24);
+    // Closing on the cylinder: the index MCP flexes from the pre-shape's 0.
+    let ffj3 = q["rh_FFJ3"].as_f64().unwrap();
+    assert!(ffj3 > 0.2 && ffj3 < 1.6, "{ffj3}");
+    let commands = s["commands"].as_object().unwrap();
+    assert_eq!(commands.len(), 20);
+    assert!(commands.contains_key("rh_FFJ0") && !commands.contains_key("rh_FFJ1"));
+    for (name, v) in commands {
+        assert!(v.as_f64().unwrap().is_finite(), "{name}");
+    }
+    let penetration = s["max_penetration_m"].as_f64().unwrap();
+    assert!((0.0..0.003).contains(&penetration), "{penetration}");
+    let clearance = s["final_clearance_m"].as_object().unwrap();
+    assert_eq!(clearance.len(), 14);
+    assert!(clearance.contains_key("ffdistal") && clearance.contains_key("thmiddle"));
+    for (name, d) in clearance {
+        let d = d.as_f64().unwrap();
+        assert!(d > -0.003 && d < 0.1, "{name}: {d}");
+    }
+    assert!(s["energy_j"].as_f64().unwrap().is_finite());
+    assert!(s["wall_time_s"].as_f64().unwrap() > 0.0);
+    assert!(s["settle_time_s"].is_null() || s["settle_time_s"].as_f64().unwrap() <= 3.0);
+    let object = &s["object"];
+    assert_eq!(object["kind"], "cylinder");
+    assert_eq!(object["radius"].as_f64(), Some(0.03));
+    assert_eq!(object["placement"], "policy");
+    assert_eq!(object["position"].as_array().unwrap().len(), 3);
+}
+
+#[test]
+fn sim_auto_picks_the_power_sphere_for_a_ball() {
+    let s = sim_json(&[
+        "--profile",
+        "configs/object-centric_medium-wrap.toml",
+        "--object",
+        "sphere:radius=0.04",
+        "--auto",
+        "--duration",
+        "0.5",
+    ]);
+    assert_eq!(s["controller"], "object-centric power-sphere");
+    assert_eq!(s["object"]["kind"], "sphere");
+    assert_eq!(s["object"]["radius"].as_f64(), Some(0.04));
+    assert_eq!(s["final_clearance_m"].as_object().unwrap().len(), 14);
+}
+
+#[test]
+fn sim_object_override_with_a_pose() {
+    let s = sim_json(&[
+        "--profile",
+        "configs/object-centric_lateral-pinch.toml",
+        "--object",
+        "box:half_extents=0.01/0.06/0.05,position=0.052/-0.03/0.37",
+        "--duration",
+        "0.2",
+    ]);
+    assert_eq!(s["object"]["placement"], "profile");
+    assert_eq!(s["object"]["half_extents"][0].as_f64(), Some(0.01));
+    assert_eq!(s["object"]["position"][0].as_f64(), Some(0.052));
+}
+
+#[test]
+fn sim_hand_centric_has_no_object_metrics_and_a_table_by_default() {
+    let s = sim_json(&["--profile", "configs/hand-centric_power-sphere.toml", "--duration", "0.2"]);
+    assert_eq!(s["controller"], "hand-centric power-sphere");
+    assert!(s["max_penetration_m"].is_null() && s["final_clearance_m"].is_null());
+    let out = hand_daemon()
+        .args(["sim", "--profile", "configs/feedback_medium-wrap.toml", "--duration", "0.1"])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(
+        text.contains("feedback medium-wrap") && text.contains("rh_THJ5") && text.contains("settle time"),
+        "{text}"
+    );
+}
+
+fn sim_fails(args: &[&str]) -> String {
+    let out = hand_daemon().arg("sim").args(args).output().unwrap();
+    assert!(!out.status.success(), "{args:?} succeeded");
+    String::from_utf8_lossy(&out.stderr).into_owned()
+}
+
+#[test]
+fn sim_rejects_a_bad_profile_naming_file_and_key() {
+    let dir = std::env::temp_dir().join(format!("hand-daemon-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let bad = dir.join("negative-stiffness.toml");
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../configs/object-centric_medium-wrap.toml"
+    ))
+    .unwrap()
+    .replace("base_stiffness = 0.05", "base_stiffness = -0.05");
+    std::fs::write(&bad, text).unwrap();
+    let err = sim_fails(&["--profile", bad.to_str().unwrap()]);
+    assert!(
+        err.contains("parameters.base_stiffness") && err.contains("negative-stiffness.toml"),
+        "{err}"
+    );
+    let typo = dir.join("typo.toml");
+    std::fs::write(
+        &typo,
+        "[controller]\nstrategy = \"hand-centric\"\ngrasp = \"power-sphere\"\n[parameters]\nstifness = 0.01\n",
+    )
+    .unwrap();
+    let err = sim_fails(&["--profile", typo.to_str().unwrap()]);
+    assert!(err.contains("parameters.stifness") && err.contains("typo.toml"), "{err}");
+    std::fs::remove_dir_all(&dir).unwrap();
+    let err = sim_fails(&["--profile", "configs/no-such.toml"]);
+    assert!(err.contains("no-such.toml"), "{err}");
+}
+
+#[test]
+fn sim_rejects_bad_objects_and_durations() {
+    let profile = "configs/object-centric_medium-wrap.toml";
+    for (spec, field) in [
+        ("sphere:radius=-0.04", "radius"),
+        ("cylinder:radius=0.03", "half_length"),
+        ("cylinder:radius=0.03,half_length=0.1,colour=red", "colour"),
+        ("box:half_extents=0.01/0.02", "half_extents"),
+        ("cone:radius=0.03", "shape"),
+        ("sphere:radius=0.04,position=0/0", "position"),
+    ] {
+        let err = sim_fails(&["--profile", profile, "--object", spec]);
+        assert!(err.contains(field), "{spec}: {err}");
+    }
+    // Right syntax, wrong primitive for the profile's grasp.
+    let err = sim_fails(&["--profile", profile, "--object", "sphere:radius=0.04"]);
+    assert!(err.contains("cylinder") && err.contains("--auto"), "{err}");
+    // --auto without any object.
+    let err = sim_fails(&["--profile", "configs/hand-centric_medium-wrap.toml", "--auto"]);
+    assert!(err.contains("--object"), "{err}");
+    for d in ["0", "-1", "nan", "abc"] {
+        let err = sim_fails(&["--profile", profile, "--duration", d]);
+        assert!(err.contains("--duration"), "{d}: {err}");
+    }
+}
+
+#[test]
+fn sim_help_documents_every_flag() {
+    let out = hand_daemon().args(["sim", "--help"]).output().unwrap();
+    assert!(out.status.success());
+    let text = String::from_utf8(out.stdout).unwrap();
+    for (flag, doc) in [
+        ("--profile", "grasp profile"),
+        ("--object", "sphere:radius="),
+        ("--duration", "natural length"),
+        ("--json", "JSON"),
+        ("--auto", "Pick the grasp from the object"),
+    ] {
+        assert!(text.contains(flag) && text.contains(doc), "{flag}: {text}");
+    }
+}
