@@ -587,7 +587,6 @@ fn generalized_forces_are_the_energy_gradient() {
         m.add_component(format!("{d} pull"), Component::tanh_spring(d, 3.0, 0.1));
     }
     let model = System::virtual_only("g", m).compile().unwrap();
-    let n = model.n_virtual_dof();
     for seed in 1..6 {
         let mut data = Data::new(&model);
         random_state(&model, &mut data, seed);
@@ -596,7 +595,7 @@ fn generalized_forces_are_the_energy_gradient() {
         let tau = data.generalized_forces().to_vec();
         let q0 = data.q().to_vec();
         let h = 1e-6;
-        for d in 0..n {
+        for (d, tau_d) in tau.iter().enumerate() {
             let mut e = [0.0; 2];
             for (k, sign) in [1.0, -1.0].into_iter().enumerate() {
                 data.q_mut().copy_from_slice(&q0);
@@ -605,9 +604,8 @@ fn generalized_forces_are_the_energy_gradient() {
             }
             let gradient = (e[0] - e[1]) / (2.0 * h);
             assert!(
-                (tau[d] + gradient).abs() < 1e-5 * (1.0 + gradient.abs()),
-                "seed {seed}, dof {d}: τ {} vs −∂E/∂q {}",
-                tau[d],
+                (tau_d + gradient).abs() < 1e-5 * (1.0 + gradient.abs()),
+                "seed {seed}, dof {d}: τ {tau_d} vs −∂E/∂q {}",
                 -gradient
             );
         }
