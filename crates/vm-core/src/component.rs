@@ -391,6 +391,19 @@ pub enum Side {
     System,
 }
 
+/// What the force loop needs of an active component, packed (the full [`ComponentInfo`] with
+/// its name is for lookups; the loop runs over these in order).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct ActiveComponent {
+    /// Offset of its coordinate in `z`, `zd`, `za`.
+    pub z: u32,
+    /// Length of its coordinate.
+    pub len: u32,
+    pub param: u32,
+    pub weightless: bool,
+    pub kind: ComponentKind,
+}
+
 #[derive(Clone, Debug)]
 pub(crate) struct ComponentInfo {
     pub name: String,

@@ -1,6 +1,6 @@
 //! Forces, mass matrix and forward dynamics of the virtual mechanism.
 
-use crate::component::{ComponentInfo, ComponentKind, GainLayout};
+use crate::component::{ActiveComponent, ComponentKind, GainLayout};
 use crate::coordinate::CoordOp;
 use crate::coordinate::MAX_COORDINATE_LEN;
 use crate::data::{Data, Energy};
@@ -35,11 +35,10 @@ pub fn generalized_forces(model: &Model, data: &mut Data) {
     data.coord_force[..model.z_active_len].fill(0.0);
     let mut energy = Energy::default();
     let mut force = [0.0; MAX_COORDINATE_LEN];
-    for &ci in &model.active_components {
-        let info = &model.components[ci];
-        component_force(model, data, info, &mut force, &mut energy);
-        let c = &model.coords[info.coord];
-        for (acc, f) in data.coord_force[c.z..c.z + c.len].iter_mut().zip(&force[..c.len]) {
+    for hot in &model.hot_components {
+        component_force(model, data, hot, &mut force, &mut energy);
+        let (z, len) = (hot.z as usize, hot.len as usize);
+        for (acc, f) in data.coord_force[z..z + len].iter_mut().zip(&force[..len]) {
             *acc += f;
         }
     }
@@ -173,13 +172,13 @@ fn vec3(s: &[f64]) -> Vec3 {
 
 /// Operational-space force of one component (written to `force[..len]`), adding its stored
 /// energy, kinetic energy and dissipated power to `energy`.
-fn component_force(model: &Model, data: &Data, info: &ComponentInfo, force: &mut [f64; MAX_COORDINATE_LEN], energy: &mut Energy) {
-    let c = &model.coords[info.coord];
-    let len = c.len;
-    let z = &data.z[c.z..c.z + len];
-    let zd = &data.zd[c.z..c.z + len];
-    let za = &data.za[c.z..c.z + len];
-    let p = &data.params[info.param..];
+#[inline]
+fn component_force(model: &Model, data: &Data, info: &ActiveComponent, force: &mut [f64; MAX_COORDINATE_LEN], energy: &mut Energy) {
+    let (start, len) = (info.z as usize, info.len as usize);
+    let z = &data.z[start..start + len];
+    let zd = &data.zd[start..start + len];
+    let za = &data.za[start..start + len];
+    let p = &data.params[info.param as usize..];
     let f = &mut force[..len];
     let g = model.gravity;
     match info.kind {

@@ -110,6 +110,8 @@ pub struct Model {
     pub(crate) components: Vec<ComponentInfo>,
     /// Indices of the virtual and system components (those the step evaluates).
     pub(crate) active_components: Vec<usize>,
+    /// The active components, packed for the force loop (same order).
+    pub(crate) hot_components: Vec<crate::component::ActiveComponent>,
     pub(crate) default_params: Vec<f64>,
     pub(crate) default_shapes: Vec<ShapeState>,
     pub(crate) hulls: Vec<HullGeometry>,
@@ -349,6 +351,19 @@ impl Compiler {
             }
         }
         let z_active_len = coords[..n_active_coords].iter().map(|c| c.len).sum();
+        let hot_components = active_components
+            .iter()
+            .map(|&i| {
+                let c = &components[i];
+                crate::component::ActiveComponent {
+                    z: coords[c.coord].z as u32,
+                    len: coords[c.coord].len as u32,
+                    param: c.param as u32,
+                    weightless: c.weightless,
+                    kind: c.kind,
+                }
+            })
+            .collect();
 
         let (mass, mass_scatter, composite) = self.mass_structure(
             n_robot_dof,
@@ -399,6 +414,7 @@ impl Compiler {
             jac_len: layout.jac_len,
             components,
             active_components,
+            hot_components,
             default_params: layout.params,
             default_shapes: layout.shapes,
             hulls: layout.hulls,
