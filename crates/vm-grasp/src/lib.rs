@@ -12,6 +12,8 @@
 //! A [`Controller`] is a compiled system plus a schedule plus the output mapping; time comes
 //! from the caller, so runs and replays are deterministic.
 
+#![warn(missing_docs)]
+
 pub mod controller;
 pub mod controllers;
 pub mod error;
