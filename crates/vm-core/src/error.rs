@@ -68,7 +68,7 @@ pub enum Error {
     /// A URDF file or string could not be read or converted.
     #[error("URDF {source_name}: {message}")]
     Urdf {
-        /// The file path or "<string>".
+        /// The file path or `<string>`.
         source_name: String,
         /// What went wrong, naming the link or joint where possible.
         message: String,

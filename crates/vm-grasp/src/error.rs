@@ -17,7 +17,7 @@ pub enum GraspError {
     /// A grasp profile is invalid: names the file and the key.
     #[error("{}: {key}: {message}", file.display())]
     Profile {
-        /// The profile file (or "<string>").
+        /// The profile file (or `<string>`).
         file: PathBuf,
         /// The dotted key, e.g. `object.radius`.
         key: String,
