@@ -1,7 +1,27 @@
 //! # hand-daemon library
 //!
-//! The daemon's logic lives here so the binary stays thin. The real-time loop, DDS, shared
-//! memory and recording arrive with their own issues.
+//! The daemon's logic lives here so the binary stays thin.
+//!
+//! * [`io`] — what the control thread and the I/O threads exchange (lock-free [`io::Latest`]
+//!   slots, [`io::HandPort`]).
+//! * [`sim_hand`] — the built-in simulated hand and its port.
+//! * [`rt`] — clock, absolute-deadline sleep, SCHED_FIFO / CPU pinning.
+//! * [`config`] — the daemon configuration, `configs/daemon.toml`.
+//! * [`safety`] — the safety supervisor and the start-up move.
+//! * [`control`] — the control loop and the I/O loop.
+//! * [`stats`] — lock-free timing histograms.
+//! * [`daemon`] — `hand-daemon run` (threads, progress, summary).
+
+pub mod config;
+pub mod control;
+pub mod daemon;
+pub mod fake_hand;
+pub mod io;
+pub mod ros;
+pub mod rt;
+pub mod safety;
+pub mod sim_hand;
+pub mod stats;
 
 use std::fmt::Write;
 use std::path::Path;

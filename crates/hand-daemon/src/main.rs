@@ -21,6 +21,39 @@ enum Command {
         #[arg(long, default_value = vm_grasp::SHADOW_HAND_URDF)]
         urdf: PathBuf,
     },
+    /// Run the daemon: the grasp profile's controller in a fixed-rate control loop driving a
+    /// hand through the safety supervisor, with a progress line on stderr every second and a
+    /// summary at the end (also on SIGINT/SIGTERM, which hold the commands, flush and exit 0).
+    Run {
+        /// The grasp profile (TOML), e.g. configs/object-centric_medium-wrap.toml.
+        #[arg(long, value_name = "FILE")]
+        profile: PathBuf,
+        /// The hand: sim (the built-in simulated hand, no hardware needed) or ros2 (a hand on
+        /// ROS 2 DDS: the Shadow driver, ros2_control, or hand-daemon fake-hand).
+        #[arg(long, value_name = "HAND", default_value = "sim", value_parser = hand_kind)]
+        hand: hand_daemon::daemon::HandKind,
+        /// Daemon configuration ([loop], [safety], [sim], [ros2])
+        /// [default: configs/daemon.toml if it exists, else built-in defaults].
+        #[arg(long, value_name = "FILE")]
+        config: Option<PathBuf>,
+        /// Stop after this many seconds of control ticks [default: run until SIGINT/SIGTERM].
+        #[arg(long, value_name = "S", value_parser = positive_seconds, allow_negative_numbers = true)]
+        duration: Option<f64>,
+        /// Control ticks per second (overrides [loop] rate_hz) [default: 1 / the profile's
+        /// [timing] tick_s, 125 Hz].
+        #[arg(long, value_name = "HZ", value_parser = positive_seconds, allow_negative_numbers = true)]
+        rate_hz: Option<f64>,
+        /// Integration sub-steps per tick (overrides [loop] substeps) [default: the profile's
+        /// [timing] substeps, 10].
+        #[arg(long, value_name = "N", value_parser = clap::value_parser!(usize))]
+        substeps: Option<usize>,
+        /// Print the summary as JSON instead of a table.
+        #[arg(long)]
+        json: bool,
+        /// No progress lines on stderr.
+        #[arg(long)]
+        quiet: bool,
+    },
     /// Run a grasp profile's controller in free motion (virtual hand only, no physics) and
     /// print a summary.
     ///
@@ -49,6 +82,48 @@ enum Command {
         #[arg(long)]
         auto: bool,
     },
+    /// Be the Shadow hand on DDS (for running the daemon end to end on one machine): a
+    /// simulated position-controlled hand that follows the command topics (shadow, forward and
+    /// trajectory styles) and publishes /joint_states at 125 Hz.
+    FakeHand {
+        /// Daemon config whose [ros2] section gives the domain, topics and QoS
+        /// [default: configs/daemon.toml if it exists, else built-in defaults].
+        #[arg(long, value_name = "FILE")]
+        config: Option<PathBuf>,
+        /// Stop after this many seconds [default: run until SIGINT/SIGTERM].
+        #[arg(long, value_name = "S", value_parser = positive_seconds, allow_negative_numbers = true)]
+        duration: Option<f64>,
+        /// DDS domain id (overrides ros2.domain_id; 0..=232).
+        #[arg(long, value_name = "N")]
+        domain_id: Option<u16>,
+        /// Listen to one command style only: shadow, forward or trajectory [default: all three].
+        #[arg(long, value_name = "STYLE", value_parser = command_style)]
+        style: Option<hand_daemon::ros::CommandStyle>,
+        /// Joint-state rate in Hz [default: 125].
+        #[arg(long, value_name = "HZ", value_parser = positive_seconds)]
+        rate: Option<f64>,
+        /// Print the summary as JSON.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+fn command_style(s: &str) -> Result<hand_daemon::ros::CommandStyle, String> {
+    use hand_daemon::ros::CommandStyle::*;
+    match s {
+        "shadow" => Ok(Shadow),
+        "forward" => Ok(Forward),
+        "trajectory" => Ok(Trajectory),
+        _ => Err(format!("expected shadow, forward or trajectory, got '{s}'")),
+    }
+}
+
+fn hand_kind(s: &str) -> Result<hand_daemon::daemon::HandKind, String> {
+    match s {
+        "sim" => Ok(hand_daemon::daemon::HandKind::Sim),
+        "ros2" => Ok(hand_daemon::daemon::HandKind::Ros2),
+        _ => Err(format!("expected sim or ros2, got '{s}'")),
+    }
 }
 
 fn positive_seconds(s: &str) -> Result<f64, String> {
@@ -63,6 +138,34 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Info { urdf } => hand_daemon::info(&urdf).map_err(|e| e.to_string()),
+        Command::Run {
+            profile,
+            hand,
+            config,
+            duration,
+            rate_hz,
+            substeps,
+            json,
+            quiet,
+        } => {
+            let stop = hand_daemon::rt::install_stop_signals();
+            let request = hand_daemon::daemon::RunRequest {
+                profile,
+                hand,
+                config,
+                duration_s: duration,
+                rate_hz,
+                substeps,
+                progress: !quiet,
+            };
+            hand_daemon::daemon::run(&request, stop).map(|summary| {
+                if json {
+                    serde_json::to_string_pretty(&summary).expect("the summary serialises") + "\n"
+                } else {
+                    summary.to_string()
+                }
+            })
+        }
         Command::Sim {
             profile,
             object,
@@ -77,6 +180,21 @@ fn main() -> ExitCode {
             auto,
         })
         .map_err(|e| e.to_string()),
+        Command::FakeHand {
+            config,
+            duration,
+            domain_id,
+            style,
+            rate,
+            json,
+        } => hand_daemon::fake_hand::cli(&hand_daemon::fake_hand::FakeHandRequest {
+            config,
+            duration_s: duration,
+            domain_id,
+            style,
+            rate_hz: rate,
+            json,
+        }),
     };
     match result {
         Ok(text) => {

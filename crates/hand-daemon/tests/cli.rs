@@ -218,3 +218,157 @@ fn sim_help_documents_every_flag() {
         assert!(text.contains(flag) && text.contains(doc), "{flag}: {text}");
     }
 }
+
+fn run_json(args: &[&str]) -> serde_json::Value {
+    let out = hand_daemon().arg("run").args(args).args(["--json", "--quiet"]).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    serde_json::from_slice(&out.stdout).unwrap_or_else(|e| panic!("{e}: {}", String::from_utf8_lossy(&out.stdout)))
+}
+
+#[test]
+fn run_with_the_sim_hand_prints_a_json_summary() {
+    let s = run_json(&["--profile", "configs/object-centric_medium-wrap.toml", "--duration", "1.5"]);
+    assert_eq!(s["controller"], "object-centric medium-wrap");
+    assert_eq!(s["hand"], "sim");
+    assert_eq!(s["rate_hz"].as_f64(), Some(125.0));
+    assert_eq!(s["substeps"].as_u64(), Some(10));
+    assert_eq!(s["stopped_by"], "duration");
+    assert_eq!(s["ticks"].as_u64(), Some(188), "1.5 s of 8 ms ticks");
+    for key in ["period_us", "period_error_us", "wake_latency_us", "exec_us"] {
+        for p in ["p50", "p99", "p999", "max"] {
+            assert!(s[key][p].as_f64().unwrap() >= 0.0, "{key}.{p}");
+        }
+    }
+    let p50 = s["period_us"]["p50"].as_f64().unwrap();
+    assert!((p50 - 8000.0).abs() < 1000.0, "{p50}");
+    assert!(s["deadline_misses"].as_u64().is_some());
+    assert!(s["realtime"]["notes"].is_array());
+    let measured = s["measured"].as_object().unwrap();
+    assert_eq!(measured.len(), 24);
+    assert!(measured.contains_key("rh_FFJ3") && measured.contains_key("rh_THJ1"));
+    let commanded = s["commanded"].as_object().unwrap();
+    assert_eq!(commanded.len(), 20);
+    assert!(commanded.contains_key("rh_FFJ0") && !commanded.contains_key("rh_FFJ1"));
+    // The sim hand starts open (0); the start-up moves the thumb to the pre-shape (THJ4 1.2).
+    assert!(s["startup_s"].as_f64().unwrap() >= 1.0);
+    let thj4 = commanded["rh_THJ4"].as_f64().unwrap();
+    assert!(thj4 > 1.0 && thj4 <= 1.2217304763960306 + 1e-12, "{thj4}: within THJ4's limit");
+    assert!(measured["rh_THJ4"].as_f64().unwrap() > 0.5, "the sim hand follows");
+    let faults = s["faults"].as_object().unwrap();
+    for key in [
+        "no_state_ticks",
+        "stale_ticks",
+        "non_finite",
+        "missing_joint",
+        "unknown_joint",
+        "malformed",
+        "energy_stops",
+        "hold_ticks",
+    ] {
+        assert!(faults[key].as_u64().is_some(), "{key}");
+    }
+    assert_eq!(faults["energy_stops"].as_u64(), Some(0));
+    assert_eq!(s["flushed"], true);
+    assert!(s["states_received"].as_u64().unwrap() > 100);
+}
+
+#[test]
+fn run_table_and_overrides() {
+    let out = hand_daemon()
+        .args([
+            "run",
+            "--profile",
+            "configs/hand-centric_power-sphere.toml",
+            "--duration",
+            "0.2",
+            "--rate-hz",
+            "250",
+            "--substeps",
+            "2",
+        ])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let text = String::from_utf8(out.stdout).unwrap();
+    for needle in [
+        "hand-centric power-sphere",
+        "250 Hz × 2 sub-steps",
+        "ticks             50",
+        "loop period",
+        "rh_THJ5",
+        "commanded",
+    ] {
+        assert!(text.contains(needle), "{needle}: {text}");
+    }
+}
+
+#[test]
+fn run_rejects_bad_flags_and_configs() {
+    let fails = |args: &[&str]| {
+        let out = hand_daemon().arg("run").args(args).output().unwrap();
+        assert!(!out.status.success(), "{args:?}");
+        String::from_utf8_lossy(&out.stderr).into_owned()
+    };
+    let p = "configs/object-centric_medium-wrap.toml";
+    assert!(fails(&["--profile", p, "--hand", "usb"]).contains("sim or ros2"));
+    assert!(fails(&["--profile", p, "--duration", "-1"]).contains("--duration"));
+    assert!(fails(&["--profile", p, "--rate-hz", "50000"]).contains("loop.rate_hz"));
+    let dir = std::env::temp_dir().join(format!("hand-daemon-run-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let bad = dir.join("daemon.toml");
+    std::fs::write(&bad, "[safety]\nslew_rads = 1.0\n").unwrap();
+    let err = fails(&["--profile", p, "--config", bad.to_str().unwrap()]);
+    assert!(err.contains("slew_rads") && err.contains("daemon.toml"), "{err}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn run_help_documents_every_flag() {
+    let out = hand_daemon().args(["run", "--help"]).output().unwrap();
+    assert!(out.status.success());
+    let text = String::from_utf8(out.stdout).unwrap();
+    for (flag, doc) in [
+        ("--profile", "grasp profile"),
+        ("--hand", "built-in simulated hand"),
+        ("--config", "configs/daemon.toml"),
+        ("--duration", "SIGINT/SIGTERM"),
+        ("--rate-hz", "Control ticks per second"),
+        ("--substeps", "sub-steps per tick"),
+        ("--json", "JSON"),
+        ("--quiet", "progress"),
+    ] {
+        assert!(text.contains(flag) && text.contains(doc), "{flag}: {text}");
+    }
+}
+
+/// SIGINT (and SIGTERM): hold, flush the hold to the hand, print the summary, exit 0.
+#[test]
+fn run_stops_cleanly_on_sigint_and_sigterm() {
+    use std::io::{BufRead, BufReader, Read};
+    for (signal, name) in [(libc::SIGINT, "SIGINT"), (libc::SIGTERM, "SIGTERM")] {
+        let mut child = hand_daemon()
+            .args(["run", "--profile", "configs/hand-centric_power-sphere.toml", "--json"])
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        // The first progress line (after 1 s) says the loop is running.
+        let mut stderr = BufReader::new(child.stderr.take().unwrap());
+        let mut line = String::new();
+        stderr.read_line(&mut line).unwrap();
+        assert!(line.contains("ticks"), "{name}: {line}");
+        // SAFETY: signalling our own child by pid.
+        assert_eq!(unsafe { libc::kill(child.id() as libc::pid_t, signal) }, 0);
+        let status = child.wait().unwrap();
+        let mut out = String::new();
+        child.stdout.take().unwrap().read_to_string(&mut out).unwrap();
+        let mut rest = String::new();
+        stderr.read_to_string(&mut rest).unwrap();
+        assert_eq!(status.code(), Some(0), "{name}: {rest}");
+        let s: serde_json::Value = serde_json::from_str(&out).unwrap_or_else(|e| panic!("{name}: {e}: {out}"));
+        assert_eq!(s["stopped_by"], "signal", "{name}");
+        assert_eq!(s["flushed"], true, "{name}: the final hold reached the hand");
+        assert!(s["ticks"].as_u64().unwrap() >= 100, "{name}");
+        assert_eq!(s["commanded"].as_object().unwrap().len(), 20);
+    }
+}

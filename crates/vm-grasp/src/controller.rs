@@ -293,6 +293,18 @@ impl Controller {
         Ok(())
     }
 
+    /// Puts the virtual hand at `posture` (rad, [`JOINT_NAMES`] order), at rest, and re-evaluates
+    /// the kinematics; the controller's other virtual joints (rails, contact points) keep their
+    /// state. A daemon uses it to start the virtual hand at the measured posture and move it to
+    /// the pre-shape before the first [`Controller::step`]. Allocation-free.
+    pub fn reset_to(&mut self, posture: &[f64; N_JOINTS]) {
+        for (i, &d) in self.virtual_dofs.iter().enumerate() {
+            self.data.q_mut()[d] = posture[i];
+            self.data.qd_mut()[d] = 0.0;
+        }
+        vm_core::update_all(&self.model, &mut self.data);
+    }
+
     /// Which controller this is.
     pub fn kind(&self) -> ControllerKind {
         self.kind
@@ -379,5 +391,33 @@ impl Controller {
         vm_core::update_all(&self.model, &mut self.data);
         let id = self.model.coordinate_id(name)?;
         Ok(self.data.coordinate_value(&self.model, id).to_vec())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn reset_to_sets_the_virtual_hand_at_rest() {
+        let hand = ShadowHand::project_default().unwrap();
+        let profile = crate::Profile::load(crate::project_path("configs/hand-centric_power-sphere.toml")).unwrap();
+        let mut controller = profile.controller(&hand).unwrap();
+        let pre_shape = *controller.pre_shape();
+        for k in 0..5 {
+            controller.step(k as f64 * 0.008, &pre_shape, &[0.0; N_JOINTS]).unwrap();
+        }
+        let mut posture = [0.0; N_JOINTS];
+        posture[hand.joint_index("FFJ3").unwrap()] = 0.7;
+        controller.reset_to(&posture);
+        assert_eq!(controller.virtual_posture(), posture);
+        assert_eq!(controller.virtual_speeds(), [0.0; N_JOINTS]);
+        let mut commands = [0.0; crate::N_ACTUATORS];
+        controller.commands(&mut commands);
+        assert_eq!(commands[hand.actuator_index("FFJ3").unwrap()], 0.7);
+        // Back at the pre-shape, the controller runs on as from new.
+        controller.reset_to(&pre_shape);
+        controller.step(0.0, &pre_shape, &[0.0; N_JOINTS]).unwrap();
+        assert!(controller.virtual_posture().iter().all(|q| q.is_finite()));
     }
 }

@@ -14,6 +14,8 @@ fn configs() -> Vec<PathBuf> {
         .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
         .map(|e| e.unwrap().path())
         .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        // configs/ also holds the daemon's configuration, which is not a grasp profile.
+        .filter(|p| p.file_name().is_some_and(|n| n != "daemon.toml"))
         .collect();
     files.sort();
     files

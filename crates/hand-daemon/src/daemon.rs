@@ -1,0 +1,434 @@
+//! `hand-daemon run`: the threads, the progress report and the summary.
+//!
+//! Threads: **control** ([`ControlLoop::run`], SCHED_FIFO and pinned when permitted), **I/O**
+//! ([`io_loop`] over a [`HandPort`]: the built-in [`SimPort`] or the ROS 2 port), and the
+//! calling thread, which prints progress once a second and waits for the end (the tick count
+//! of `--duration`, or `stop` — SIGINT/SIGTERM in the binary). At the end the control thread
+//! publishes a final hold, the I/O thread flushes it, and the summary is built.
+
+use std::fmt;
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use serde::Serialize;
+use vm_grasp::sim::NamedValues;
+use vm_grasp::{Profile, JOINT_NAMES, N_JOINTS};
+
+use crate::config::DaemonConfig;
+use crate::control::{io_loop, poll_timeout, ControlLoop, Phase, Shared};
+use crate::io::HandPort;
+use crate::rt::{self, RtStatus};
+use crate::safety::FaultCounts;
+use crate::sim_hand::{SimHand, SimPort};
+use crate::stats::Percentiles;
+
+/// Which hand the daemon drives.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum HandKind {
+    /// The built-in simulated hand (in process).
+    #[default]
+    Sim,
+    /// A hand on ROS 2 DDS (the Shadow driver, ros2_control, or `hand-daemon fake-hand`).
+    Ros2,
+}
+
+impl HandKind {
+    /// The CLI spelling.
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            HandKind::Sim => "sim",
+            HandKind::Ros2 => "ros2",
+        }
+    }
+}
+
+/// What `hand-daemon run` was asked to do.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct RunRequest {
+    /// The grasp profile.
+    pub profile: PathBuf,
+    /// The hand backend.
+    pub hand: HandKind,
+    /// The daemon configuration; `None` = `configs/daemon.toml` (defaults if it is missing).
+    pub config: Option<PathBuf>,
+    /// Run this long (s of ticks); `None` = until `stop`.
+    pub duration_s: Option<f64>,
+    /// Overrides `[loop] rate_hz`.
+    pub rate_hz: Option<f64>,
+    /// Overrides `[loop] substeps`.
+    pub substeps: Option<usize>,
+    /// Print a progress line on stderr every second.
+    pub progress: bool,
+}
+
+/// The end-of-run summary.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct RunSummary {
+    /// E.g. "object-centric medium-wrap".
+    pub controller: String,
+    /// The profile file.
+    pub profile: String,
+    /// The daemon configuration file ("defaults" if none).
+    pub config: String,
+    /// "sim" or "ros2".
+    pub hand: &'static str,
+    /// Control ticks per second.
+    pub rate_hz: f64,
+    /// Integration sub-steps per tick.
+    pub substeps: usize,
+    /// Commands are published every N-th tick.
+    pub command_decimation: u32,
+    /// "duration" or "signal".
+    pub stopped_by: &'static str,
+    /// Solver time at the last tick (s) = tick × period.
+    pub solver_time_s: f64,
+    /// Wall time of the loop (s).
+    pub wall_time_s: f64,
+    /// Ticks run.
+    pub ticks: u64,
+    /// Ticks that finished after the next deadline.
+    pub deadline_misses: u64,
+    /// Deadlines skipped after overruns longer than a period.
+    pub skipped_ticks: u64,
+    /// Wake-to-wake loop period (µs).
+    pub period_us: Percentiles,
+    /// |period − nominal| (µs).
+    pub period_error_us: Percentiles,
+    /// Wake-up time − deadline (µs).
+    pub wake_latency_us: Percentiles,
+    /// Execution time of a tick (µs).
+    pub exec_us: Percentiles,
+    /// Real-time scheduling granted to the control thread.
+    pub realtime: RtStatus,
+    /// Length of the start-up move (s), once a joint state arrived.
+    pub startup_s: Option<f64>,
+    /// "waiting", "start-up", "running" or "stopped" (energy bound or controller fault).
+    pub phase: &'static str,
+    /// Joint states received from the hand.
+    pub states_received: u64,
+    /// Outputs published by the control thread (the last is the shutdown hold).
+    pub outputs_published: u64,
+    /// Outputs the I/O thread sent to the hand (only the latest is sent when the control
+    /// thread publishes faster than the I/O thread polls).
+    pub outputs_sent: u64,
+    /// Whether the last output (the shutdown hold) reached the hand.
+    pub flushed: bool,
+    /// The last measured posture (rad), by joint name.
+    pub measured: Option<NamedValues>,
+    /// The last command sent (rad), by actuator name.
+    pub commanded: Option<NamedValues>,
+    /// The virtual hand at the end (rad), by joint name.
+    pub virtual_q: NamedValues,
+    /// Faults seen, counted by kind.
+    pub faults: FaultCounts,
+    /// The controller's total energy at the end (J).
+    pub energy_j: f64,
+}
+
+/// Builds the hand port for `kind`.
+pub fn open_port(
+    kind: HandKind,
+    config: &DaemonConfig,
+    hand: &vm_grasp::ShadowHand,
+    controller: &vm_grasp::Controller,
+    period_s: f64,
+) -> Result<Box<dyn HandPort>, String> {
+    match kind {
+        HandKind::Sim => Ok(Box::new(sim_port(config, hand, controller, period_s)?)),
+        HandKind::Ros2 => open_ros2_port(config, hand),
+    }
+}
+
+/// The ROS 2 DDS port from `[ros2]` ([`crate::ros::open_port`]).
+fn open_ros2_port(config: &DaemonConfig, hand: &vm_grasp::ShadowHand) -> Result<Box<dyn HandPort>, String> {
+    let ros: crate::ros::RosConfig = toml::Value::Table(config.ros2.clone())
+        .try_into()
+        .map_err(|e: toml::de::Error| format!("[ros2]: {e}"))?;
+    ros.validate().map_err(|e| e.to_string())?;
+    crate::ros::open_port(&ros, hand).map_err(|e| format!("--hand ros2: {e}"))
+}
+
+/// The built-in simulated hand for a controller: open (all joints 0, the Shadow hand's rest),
+/// publishing at `[sim] rate_hz` (default: the control rate), with the controller's object as
+/// an obstacle when `[sim] obstacle` is set and the controller models one; the object is put
+/// into the hand at the end of the start-up ([`SimPort::obstacle_after_startup`]).
+pub fn sim_port(
+    config: &DaemonConfig,
+    hand: &vm_grasp::ShadowHand,
+    controller: &vm_grasp::Controller,
+    period_s: f64,
+) -> Result<SimPort, String> {
+    let mut sim = SimHand::new(hand, [0.0; N_JOINTS], config.sim.hand());
+    if config.sim.obstacle {
+        if let Some((spec, pose)) = controller.object() {
+            sim = sim.with_obstacle(spec, pose).map_err(|e| e.to_string())?;
+        }
+    }
+    Ok(SimPort::new(sim, config.sim.rate_hz.unwrap_or(1.0 / period_s)).obstacle_after_startup())
+}
+
+/// Loads the configuration and the profile and applies the loop's rate and sub-steps to the
+/// profile (tick_s = 1 / rate, dt = tick / substeps).
+pub fn load(request: &RunRequest) -> Result<(DaemonConfig, Profile), String> {
+    let mut config = match &request.config {
+        Some(path) => DaemonConfig::load(path)?,
+        None => DaemonConfig::load_default()?,
+    };
+    if request.rate_hz.is_some() {
+        config.control.rate_hz = request.rate_hz;
+    }
+    if request.substeps.is_some() {
+        config.control.substeps = request.substeps;
+    }
+    config
+        .validate()
+        .map_err(|e| format!("{e} (from the command line or the configuration)"))?;
+    let mut profile = Profile::load(&request.profile).map_err(|e| e.to_string())?;
+    apply_timing(&mut profile, &config);
+    Ok((config, profile))
+}
+
+/// Sets the profile's tick and sub-steps from `[loop]` (absent keys keep the profile's).
+pub fn apply_timing(profile: &mut Profile, config: &DaemonConfig) {
+    let tick_s = config.control.rate_hz.map_or(profile.tick_s, |r| 1.0 / r);
+    let substeps = config.control.substeps.unwrap_or(profile.config.settings.substeps);
+    profile.tick_s = tick_s;
+    profile.config.settings.substeps = substeps;
+    profile.config.settings.dt = tick_s / substeps as f64;
+}
+
+/// Runs the daemon until the `--duration` ticks are done or `stop` is set; returns the summary.
+pub fn run(request: &RunRequest, stop: &AtomicBool) -> Result<RunSummary, String> {
+    let (config, profile) = load(request)?;
+    let hand = profile.hand().map_err(|e| e.to_string())?;
+    let controller = profile.controller(&hand).map_err(|e| e.to_string())?;
+    let period_s = profile.tick_s;
+    let port = open_port(request.hand, &config, &hand, &controller, period_s)?;
+    let shared = Arc::new(Shared::default());
+    let mut control = ControlLoop::new(
+        controller,
+        &profile.config.disabled,
+        config.safety,
+        period_s,
+        config.control.command_decimation,
+        shared.clone(),
+    )
+    .map_err(|e| e.to_string())?;
+    control.set_spin_us(config.control.spin_us);
+    control.set_output_waker(port.output_waker());
+    let low_latency = config.control.low_latency.then(rt::LowLatency::request);
+    let max_ticks = request.duration_s.map(|d| ((d / period_s).round() as u64).max(1));
+    let control_stop = Arc::new(AtomicBool::new(false));
+    let started = Instant::now();
+
+    let io = {
+        let shared = shared.clone();
+        let mut port = port;
+        std::thread::Builder::new()
+            .name("hand-io".into())
+            .spawn(move || io_loop(port.as_mut(), &shared, poll_timeout(period_s)))
+            .map_err(|e| format!("cannot start the I/O thread: {e}"))?
+    };
+    let priority = (config.control.realtime_priority > 0).then_some(config.control.realtime_priority);
+    let cpu = config.control.cpu;
+    let control_thread = {
+        let control_stop = control_stop.clone();
+        std::thread::Builder::new()
+            .name("hand-control".into())
+            .spawn(move || {
+                let status = rt::make_current_thread_realtime(priority, cpu);
+                control.run(&control_stop, max_ticks);
+                (control, status)
+            })
+            .map_err(|e| format!("cannot start the control thread: {e}"))?
+    };
+
+    let mut stopped_by = "duration";
+    let mut next_report = 1.0;
+    while !control_thread.is_finished() {
+        std::thread::sleep(Duration::from_millis(20));
+        if stop.load(Ordering::Relaxed) && !control_stop.load(Ordering::Relaxed) {
+            stopped_by = "signal";
+            control_stop.store(true, Ordering::Relaxed);
+        }
+        if request.progress && started.elapsed().as_secs_f64() >= next_report {
+            next_report += 1.0;
+            let s = &shared.stats;
+            eprintln!(
+                "t = {:7.2} s  ticks {:>8}  misses {:>5}  p99 exec {:8.1} µs",
+                s.time_s(),
+                s.ticks.load(Ordering::Relaxed),
+                s.misses.load(Ordering::Relaxed),
+                s.exec.quantile(0.99) as f64 * 1e-3
+            );
+        }
+    }
+    let (control, mut realtime) = control_thread.join().map_err(|_| "the control thread panicked".to_string())?;
+    if let Some(l) = &low_latency {
+        realtime.notes.extend(l.notes.iter().cloned());
+    }
+    drop(low_latency);
+    let wall_time_s = started.elapsed().as_secs_f64();
+    shared.io_stop.store(true, Ordering::Release);
+    io.join().map_err(|_| "the I/O thread panicked".to_string())?;
+    if stop.load(Ordering::Relaxed) {
+        stopped_by = "signal";
+    }
+    Ok(summary(
+        &control,
+        &profile,
+        &config,
+        request.hand,
+        realtime,
+        stopped_by,
+        wall_time_s,
+    ))
+}
+
+fn named(names: impl Iterator<Item = &'static str>, values: &[f64]) -> NamedValues {
+    NamedValues(names.zip(values).map(|(n, v)| (n.to_string(), *v)).collect())
+}
+
+/// The summary of a finished loop.
+pub fn summary(
+    control: &ControlLoop,
+    profile: &Profile,
+    config: &DaemonConfig,
+    hand: HandKind,
+    realtime: RtStatus,
+    stopped_by: &'static str,
+    wall_time_s: f64,
+) -> RunSummary {
+    let shared = control.shared();
+    let stats = &shared.stats;
+    let actuator_names = || control.controller().hand().actuators().iter().map(|a| a.name);
+    let phase = if control.supervisor().stopped() {
+        "stopped"
+    } else {
+        match control.phase() {
+            Phase::Waiting => "waiting",
+            Phase::StartUp { .. } => "start-up",
+            Phase::Running { .. } => "running",
+        }
+    };
+    RunSummary {
+        controller: control.controller().kind().to_string(),
+        profile: profile.path.display().to_string(),
+        config: config.path.as_ref().map_or_else(|| "defaults".into(), |p| p.display().to_string()),
+        hand: hand.as_str(),
+        rate_hz: 1.0 / profile.tick_s,
+        substeps: profile.config.settings.substeps,
+        command_decimation: config.control.command_decimation,
+        stopped_by,
+        solver_time_s: stats.time_s(),
+        wall_time_s,
+        ticks: stats.ticks.load(Ordering::Relaxed),
+        deadline_misses: stats.misses.load(Ordering::Relaxed),
+        skipped_ticks: stats.skipped.load(Ordering::Relaxed),
+        period_us: stats.period.percentiles(),
+        period_error_us: stats.period_error.percentiles(),
+        wake_latency_us: stats.wake_latency.percentiles(),
+        exec_us: stats.exec.percentiles(),
+        realtime,
+        startup_s: control.startup_s(),
+        phase,
+        states_received: shared.states_received.load(Ordering::Relaxed),
+        outputs_published: shared.outputs.published(),
+        outputs_sent: shared.outputs_sent.load(Ordering::Relaxed),
+        flushed: control
+            .last_output()
+            .is_some_and(|o| shared.last_sent.load(Ordering::Relaxed) == o.seq),
+        measured: control.last_measured().map(|m| named(JOINT_NAMES.iter().copied(), &m.position)),
+        commanded: control.last_output().map(|o| named(actuator_names(), &o.commands)),
+        virtual_q: named(JOINT_NAMES.iter().copied(), &control.controller().virtual_posture()),
+        faults: *control.supervisor().counts(),
+        energy_j: control.controller().energy().total(),
+    }
+}
+
+impl fmt::Display for RunSummary {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        writeln!(f, "controller        {}", self.controller)?;
+        writeln!(f, "profile           {}", self.profile)?;
+        writeln!(f, "config            {}", self.config)?;
+        writeln!(
+            f,
+            "loop              {} Hz × {} sub-steps, commands every {} tick(s), hand {}",
+            self.rate_hz, self.substeps, self.command_decimation, self.hand
+        )?;
+        let rt = match (self.realtime.fifo_priority, self.realtime.cpu) {
+            (Some(p), Some(c)) => format!("SCHED_FIFO {p}, CPU {c}"),
+            (Some(p), None) => format!("SCHED_FIFO {p}, not pinned"),
+            (None, Some(c)) => format!("normal priority, CPU {c}"),
+            (None, None) => "normal priority, not pinned".into(),
+        };
+        writeln!(f, "real time         {rt}")?;
+        for note in &self.realtime.notes {
+            writeln!(f, "                  {note}")?;
+        }
+        writeln!(
+            f,
+            "stopped by        {} after {:.3} s solver time ({:.3} s wall), phase {}",
+            self.stopped_by, self.solver_time_s, self.wall_time_s, self.phase
+        )?;
+        writeln!(
+            f,
+            "ticks             {} ({} deadline misses, {} skipped)",
+            self.ticks, self.deadline_misses, self.skipped_ticks
+        )?;
+        writeln!(f, "{:<17} {:>9} {:>9} {:>9} {:>9}", "µs", "p50", "p99", "p99.9", "max")?;
+        for (name, p) in [
+            ("loop period", &self.period_us),
+            ("period error", &self.period_error_us),
+            ("wake latency", &self.wake_latency_us),
+            ("execution", &self.exec_us),
+        ] {
+            writeln!(f, "{name:<17} {:>9.1} {:>9.1} {:>9.1} {:>9.1}", p.p50, p.p99, p.p999, p.max)?;
+        }
+        if let Some(s) = self.startup_s {
+            writeln!(f, "start-up          {s:.3} s from the measured posture to the pre-shape")?;
+        }
+        writeln!(
+            f,
+            "messages          {} joint states in, {} outputs published, {} sent{}",
+            self.states_received,
+            self.outputs_published,
+            self.outputs_sent,
+            if self.flushed { ", the last (shutdown hold) flushed" } else { "" }
+        )?;
+        let c = &self.faults;
+        writeln!(
+            f,
+            "faults            no state {} ticks, stale {} ticks, dropped messages {} (non-finite {}, missing joint {}, unknown joint {}, \
+             malformed {})",
+            c.no_state_ticks,
+            c.stale_ticks,
+            c.input_faults(),
+            c.non_finite,
+            c.missing_joint,
+            c.unknown_joint,
+            c.malformed
+        )?;
+        writeln!(
+            f,
+            "                  energy stops {}, controller faults {}, held {} ticks, clamped {} ticks, slew-limited {} ticks",
+            c.energy_stops, c.controller_faults, c.hold_ticks, c.clamped_ticks, c.slew_limited_ticks
+        )?;
+        writeln!(f, "energy            {:.6} J", self.energy_j)?;
+        writeln!(f, "\n{:<10} {:>10}   {:<10} {:>10}", "joint", "measured", "actuator", "commanded")?;
+        let empty = NamedValues::default();
+        let measured = self.measured.as_ref().unwrap_or(&empty);
+        let commanded = self.commanded.as_ref().unwrap_or(&empty);
+        for (i, joint) in JOINT_NAMES.iter().enumerate() {
+            let left = match measured.0.get(i) {
+                Some((n, v)) => format!("{n:<10} {v:>10.4}"),
+                None => format!("{joint:<10} {:>10}", "—"),
+            };
+            let right = commanded.0.get(i).map(|(n, v)| format!("{n:<10} {v:>10.4}")).unwrap_or_default();
+            writeln!(f, "{left}   {right}")?;
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,522 @@
+//! `hand-daemon fake-hand`: a separate process that is the Shadow hand on DDS.
+//!
+//! It drives the built-in simulated hand ([`SimHand`]) with whatever commands arrive, in any of
+//! the three command styles of [`crate::ros::CommandStyle`] (by default it listens to all
+//! three), and publishes `/joint_states` (`sensor_msgs/JointState`) at 125 Hz on an absolute
+//! schedule, with the 24 joints in the Shadow driver's (non-anatomical) order
+//! [`DRIVER_JOINT_ORDER`]: position, velocity and a pseudo effort
+//! ([`PSEUDO_EFFORT_GAIN`] × tracking error). Until the first command it holds its initial
+//! posture.
+//!
+//! Latency: after each joint-state publication, the first complete command that arrives
+//! before the next publication (all 20 topics in the `shadow` style; one message otherwise)
+//! gives one sample of "joint state published → command received". Against a daemon that
+//! answers each joint state at once this is the round trip through DDS and the controller;
+//! against a fixed-rate loop it also contains the loop's phase.
+
+use std::sync::atomic::Ordering;
+use std::time::{Duration, Instant};
+
+use ros2_client::{Publisher, Subscription};
+use rustdds::mio1::{Events, Interest, Poll, Token};
+use serde::Serialize;
+use vm_grasp::sim::NamedValues;
+use vm_grasp::{Commands, ShadowHand, JOINT_NAMES, N_ACTUATORS, N_JOINTS};
+
+use crate::ros::msg::{Float64, Float64MultiArray, Header, JointState, JointTrajectory, Time};
+use crate::ros::node::RosNode;
+use crate::ros::{CommandStyle, RosConfig, RosError};
+use crate::sim_hand::{SimHand, SimHandParams};
+
+/// The Shadow driver's joint order on `/joint_states` (not the URDF's: consumers must map by name).
+pub const DRIVER_JOINT_ORDER: [&str; N_JOINTS] = [
+    "rh_FFJ1", "rh_FFJ2", "rh_FFJ3", "rh_FFJ4", "rh_MFJ1", "rh_MFJ2", "rh_MFJ3", "rh_MFJ4", "rh_RFJ1", "rh_RFJ2", "rh_RFJ3", "rh_RFJ4",
+    "rh_LFJ1", "rh_LFJ2", "rh_LFJ3", "rh_LFJ4", "rh_LFJ5", "rh_THJ1", "rh_THJ2", "rh_THJ3", "rh_THJ4", "rh_THJ5", "rh_WRJ1", "rh_WRJ2",
+];
+
+/// The published effort is this gain (N·m/rad) times the joint's tracking error (target − q).
+pub const PSEUDO_EFFORT_GAIN: f64 = 0.5;
+
+/// What `hand-daemon fake-hand` was asked to do.
+#[derive(Clone, Debug)]
+pub struct FakeHandOptions {
+    /// Domain, topic names and QoS (`[ros2]` of the daemon config).
+    pub config: RosConfig,
+    /// Stop after this many seconds (`None`: until SIGINT/SIGTERM).
+    pub duration_s: Option<f64>,
+    /// Joint-state rate (Hz).
+    pub rate_hz: f64,
+    /// The command styles to listen to.
+    pub styles: Vec<CommandStyle>,
+    /// The simulated hand.
+    pub sim: SimHandParams,
+    /// Initial joint positions (rad, [`JOINT_NAMES`] order).
+    pub initial: [f64; N_JOINTS],
+}
+
+impl Default for FakeHandOptions {
+    fn default() -> Self {
+        FakeHandOptions {
+            config: RosConfig::default(),
+            duration_s: None,
+            rate_hz: 125.0,
+            styles: vec![CommandStyle::Shadow, CommandStyle::Forward, CommandStyle::Trajectory],
+            sim: SimHandParams::default(),
+            initial: [0.0; N_JOINTS],
+        }
+    }
+}
+
+/// Latency percentiles (µs).
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct LatencyStats {
+    /// Samples.
+    pub count: usize,
+    /// Median (µs).
+    pub p50_us: f64,
+    /// 90th percentile (µs).
+    pub p90_us: f64,
+    /// 99th percentile (µs).
+    pub p99_us: f64,
+    /// 99.9th percentile (µs).
+    pub p999_us: f64,
+    /// Largest (µs).
+    pub max_us: f64,
+}
+
+impl LatencyStats {
+    /// From samples in nanoseconds (sorted here).
+    pub fn from_ns(samples: &mut [u64]) -> Option<LatencyStats> {
+        if samples.is_empty() {
+            return None;
+        }
+        samples.sort_unstable();
+        let pick = |p: f64| {
+            let i = ((samples.len() as f64 * p).ceil() as usize).clamp(1, samples.len()) - 1;
+            samples[i] as f64 * 1e-3
+        };
+        Some(LatencyStats {
+            count: samples.len(),
+            p50_us: pick(0.5),
+            p90_us: pick(0.9),
+            p99_us: pick(0.99),
+            p999_us: pick(0.999),
+            max_us: *samples.last().expect("non-empty") as f64 * 1e-3,
+        })
+    }
+}
+
+/// Messages received per command style.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+pub struct StyleCounts {
+    /// `std_msgs/Float64` messages on the 20 Shadow controller topics.
+    pub shadow: u64,
+    /// `std_msgs/Float64MultiArray` messages on the forward controller topic.
+    pub forward: u64,
+    /// `trajectory_msgs/JointTrajectory` messages.
+    pub trajectory: u64,
+}
+
+/// What a fake-hand run did.
+#[derive(Clone, Debug, Serialize)]
+pub struct FakeHandSummary {
+    /// DDS domain.
+    pub domain_id: u16,
+    /// Wall time run (s).
+    pub duration_s: f64,
+    /// Joint-state rate (Hz).
+    pub rate_hz: f64,
+    /// Joint states published.
+    pub joint_states_published: u64,
+    /// Failed joint-state publications.
+    pub publish_failures: u64,
+    /// Command messages received, by style.
+    pub commands_received: StyleCounts,
+    /// Command messages ignored (wrong length, unknown names, non-finite values).
+    pub commands_rejected: u64,
+    /// Time of the first command after start (s).
+    pub first_command_s: Option<f64>,
+    /// Joint state published → complete command received (one sample per answered state).
+    pub latency: Option<LatencyStats>,
+    /// The command's own DDS hop: the publisher's source timestamp → taken here (wall clock,
+    /// same host), for the message that completed each latency sample.
+    pub command_hop_latency: Option<LatencyStats>,
+    /// Final joint positions (rad), by name.
+    pub final_position: NamedValues,
+    /// The last commanded actuator values (rad), by actuator name (initial posture if none).
+    pub final_commands: NamedValues,
+    /// Largest |command − actuator value| at the end (rad).
+    pub final_tracking_error_rad: f64,
+}
+
+struct Subs {
+    shadow: Vec<Subscription<Float64>>,
+    forward: Option<Subscription<Float64MultiArray>>,
+    trajectory: Option<Subscription<JointTrajectory>>,
+}
+
+const TOKEN_FORWARD: Token = Token(1000);
+const TOKEN_TRAJECTORY: Token = Token(1001);
+
+/// Runs the fake hand until `stop()` returns true or the duration has passed.
+pub fn run(options: &FakeHandOptions, hand: &ShadowHand, stop: impl Fn() -> bool) -> Result<FakeHandSummary, RosError> {
+    let config = &options.config;
+    config.validate()?;
+    if !(options.rate_hz.is_finite() && options.rate_hz > 0.0 && options.rate_hz <= 10_000.0) {
+        return Err(RosError::Config(format!("rate must be in (0, 10000] Hz, got {}", options.rate_hz)));
+    }
+    options.sim.validate().map_err(RosError::Config)?;
+    let mut node = RosNode::from_config(config, "fake_shadow_hand")?;
+    let js_pub: Publisher<JointState> = node.publisher(&config.joint_states_topic, &config.publisher_qos)?;
+    let sq = config.subscription_qos;
+    let mut subs = Subs {
+        shadow: Vec::new(),
+        forward: None,
+        trajectory: None,
+    };
+    let mut poll = Poll::new().map_err(|e| RosError::Dds(format!("mio poll: {e}")))?;
+    let reg = |r: std::io::Result<()>| r.map_err(|e| RosError::Dds(format!("mio register: {e}")));
+    if options.styles.contains(&CommandStyle::Shadow) {
+        for (k, a) in hand.actuators().iter().enumerate() {
+            let mut s = node.subscription::<Float64>(&a.topic, &sq)?;
+            reg(poll.registry().register(&mut s, Token(k), Interest::READABLE))?;
+            subs.shadow.push(s);
+        }
+    }
+    if options.styles.contains(&CommandStyle::Forward) {
+        let mut s = node.subscription::<Float64MultiArray>(&config.forward_topic(), &sq)?;
+        reg(poll.registry().register(&mut s, TOKEN_FORWARD, Interest::READABLE))?;
+        subs.forward = Some(s);
+    }
+    if options.styles.contains(&CommandStyle::Trajectory) {
+        let mut s = node.subscription::<JointTrajectory>(&config.trajectory_topic, &sq)?;
+        reg(poll.registry().register(&mut s, TOKEN_TRAJECTORY, Interest::READABLE))?;
+        subs.trajectory = Some(s);
+    }
+
+    let mut sim = SimHand::new(hand, options.initial, options.sim);
+    let mut commands: Commands = *sim.actuators();
+    let driver_index: [usize; N_JOINTS] =
+        std::array::from_fn(|k| JOINT_NAMES.iter().position(|n| *n == DRIVER_JOINT_ORDER[k]).expect("a hand joint"));
+    let actuator_names: Vec<&str> = hand.actuators().iter().map(|a| a.name).collect();
+    let names: Vec<String> = DRIVER_JOINT_ORDER.iter().map(|s| s.to_string()).collect();
+    let period = Duration::from_secs_f64(1.0 / options.rate_hz);
+    let start = Instant::now();
+    let end = options.duration_s.map(|d| start + Duration::from_secs_f64(d.max(0.0)));
+    let mut counts = StyleCounts::default();
+    let mut rejected = 0u64;
+    let mut published = 0u64;
+    let mut publish_failures = 0u64;
+    let mut first_command_s = None;
+    let mut latencies: Vec<u64> = Vec::with_capacity(1 << 16);
+    let mut hops: Vec<u64> = Vec::with_capacity(1 << 16);
+    // Source timestamp (ns since the epoch) of the message that last changed the commands.
+    let mut last_source_ns: Option<i64> = None;
+    // Latency bookkeeping: the last publication, and which of the 20 shadow topics arrived since.
+    let mut last_publish: Option<Instant> = None;
+    let mut shadow_seen = [false; N_ACTUATORS];
+    let mut next_tick = start;
+    let mut events = Events::with_capacity(64);
+    let mut targets = [0.0; N_JOINTS];
+    loop {
+        let now = Instant::now();
+        if stop() || end.is_some_and(|e| now >= e) {
+            break;
+        }
+        if now >= next_tick {
+            if published > 0 {
+                sim.step(&commands, period.as_secs_f64());
+            }
+            hand.joint_targets(&commands, &mut targets);
+            let q = sim.position();
+            let qd = sim.velocity();
+            let m = JointState {
+                header: Header {
+                    stamp: Time::now(),
+                    frame_id: String::new(),
+                },
+                name: names.clone(),
+                position: driver_index.iter().map(|&i| q[i]).collect(),
+                velocity: driver_index.iter().map(|&i| qd[i]).collect(),
+                effort: driver_index.iter().map(|&i| PSEUDO_EFFORT_GAIN * (targets[i] - q[i])).collect(),
+            };
+            let t = Instant::now();
+            match js_pub.publish(m) {
+                Ok(()) => {
+                    published += 1;
+                    last_publish = Some(t);
+                    shadow_seen = [false; N_ACTUATORS];
+                }
+                Err(_) => publish_failures += 1,
+            }
+            next_tick += period;
+            if next_tick + period < Instant::now() {
+                // Fell behind (stalled process): resume from now instead of bursting.
+                next_tick = Instant::now() + period;
+            }
+        }
+        let mut timeout = next_tick.saturating_duration_since(Instant::now());
+        if let Some(e) = end {
+            timeout = timeout.min(e.saturating_duration_since(Instant::now()));
+        }
+        // Wake at least every 50 ms to notice a signal.
+        if let Err(e) = poll.poll(&mut events, Some(timeout.min(Duration::from_millis(50)))) {
+            if e.kind() != std::io::ErrorKind::Interrupted {
+                return Err(RosError::Dds(format!("mio poll: {e}")));
+            }
+        }
+        // Drain every source (edge-triggered).
+        let mut complete = false;
+        for (k, s) in subs.shadow.iter().enumerate() {
+            while let Ok(Some((m, info))) = s.take() {
+                counts.shadow += 1;
+                last_source_ns = info.source_timestamp().map(|t| t.to_nanos());
+                if m.data.is_finite() {
+                    commands[k] = m.data;
+                    shadow_seen[k] = true;
+                } else {
+                    rejected += 1;
+                }
+            }
+        }
+        if !subs.shadow.is_empty() && shadow_seen.iter().all(|s| *s) {
+            complete = true;
+            shadow_seen = [false; N_ACTUATORS];
+        }
+        if let Some(s) = &subs.forward {
+            while let Ok(Some((m, info))) = s.take() {
+                counts.forward += 1;
+                last_source_ns = info.source_timestamp().map(|t| t.to_nanos());
+                let data = m.data.get(m.layout.data_offset as usize..).unwrap_or(&[]);
+                if data.len() == N_ACTUATORS && data.iter().all(|v| v.is_finite()) {
+                    commands.copy_from_slice(data);
+                    complete = true;
+                } else {
+                    rejected += 1;
+                }
+            }
+        }
+        if let Some(s) = &subs.trajectory {
+            while let Ok(Some((m, info))) = s.take() {
+                counts.trajectory += 1;
+                last_source_ns = info.source_timestamp().map(|t| t.to_nanos());
+                match apply_trajectory(&m, &actuator_names, &mut commands) {
+                    true => complete = true,
+                    false => rejected += 1,
+                }
+            }
+        }
+        if complete {
+            first_command_s.get_or_insert_with(|| start.elapsed().as_secs_f64());
+            if let Some(t) = last_publish.take() {
+                latencies.push(t.elapsed().as_nanos() as u64);
+                if let Some(source) = last_source_ns {
+                    let now = std::time::SystemTime::now()
+                        .duration_since(std::time::UNIX_EPOCH)
+                        .map_or(0, |d| d.as_nanos() as i64);
+                    hops.push(now.saturating_sub(source).max(0) as u64);
+                }
+            }
+        }
+    }
+    let final_position = NamedValues(JOINT_NAMES.iter().zip(sim.position()).map(|(n, v)| (n.to_string(), *v)).collect());
+    let final_commands = NamedValues(actuator_names.iter().zip(commands).map(|(n, v)| (n.to_string(), v)).collect());
+    let final_tracking_error_rad = hand
+        .actuators()
+        .iter()
+        .enumerate()
+        .map(|(k, a)| (commands[k].clamp(a.lower, a.upper) - sim.actuators()[k]).abs())
+        .fold(0.0, f64::max);
+    Ok(FakeHandSummary {
+        domain_id: config.domain_id,
+        duration_s: start.elapsed().as_secs_f64(),
+        rate_hz: options.rate_hz,
+        joint_states_published: published,
+        publish_failures,
+        commands_received: counts,
+        commands_rejected: rejected,
+        first_command_s,
+        latency: LatencyStats::from_ns(&mut latencies),
+        command_hop_latency: LatencyStats::from_ns(&mut hops),
+        final_position,
+        final_commands,
+        final_tracking_error_rad,
+    })
+}
+
+/// Takes the last point of a trajectory whose joint names are actuator names (any order, a
+/// subset allowed). Returns false (and changes nothing) if a name is unknown, the point's
+/// length does not match or a value is not finite.
+fn apply_trajectory(m: &JointTrajectory, actuator_names: &[&str], commands: &mut Commands) -> bool {
+    let Some(point) = m.points.last() else { return false };
+    if point.positions.len() != m.joint_names.len() || point.positions.iter().any(|v| !v.is_finite()) {
+        return false;
+    }
+    let mut next = *commands;
+    for (name, v) in m.joint_names.iter().zip(&point.positions) {
+        match actuator_names.iter().position(|a| a == name) {
+            Some(k) => next[k] = *v,
+            None => return false,
+        }
+    }
+    *commands = next;
+    true
+}
+
+impl std::fmt::Display for FakeHandSummary {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        writeln!(
+            f,
+            "fake hand         domain {}, {:.3} s at {} Hz",
+            self.domain_id, self.duration_s, self.rate_hz
+        )?;
+        writeln!(
+            f,
+            "joint states      {} published ({} failed)",
+            self.joint_states_published, self.publish_failures
+        )?;
+        let c = &self.commands_received;
+        writeln!(
+            f,
+            "commands          shadow {} / forward {} / trajectory {} messages, {} rejected",
+            c.shadow, c.forward, c.trajectory, self.commands_rejected
+        )?;
+        match &self.latency {
+            Some(l) => writeln!(
+                f,
+                "latency           p50 {:.0} µs, p90 {:.0} µs, p99 {:.0} µs, p99.9 {:.0} µs, max {:.0} µs ({} samples)",
+                l.p50_us, l.p90_us, l.p99_us, l.p999_us, l.max_us, l.count
+            )?,
+            None => writeln!(f, "latency           — (no command answered a joint state)")?,
+        }
+        writeln!(f, "tracking error    {:.5} rad at the end", self.final_tracking_error_rad)?;
+        writeln!(f, "\n{:<10} {:>9}   {:<10} {:>9}", "joint", "q (rad)", "actuator", "cmd (rad)")?;
+        for i in 0..self.final_position.len().max(self.final_commands.len()) {
+            let left = self
+                .final_position
+                .0
+                .get(i)
+                .map(|(n, v)| format!("{n:<10} {v:>9.4}"))
+                .unwrap_or_else(|| " ".repeat(20));
+            let right = self
+                .final_commands
+                .0
+                .get(i)
+                .map(|(n, v)| format!("{n:<10} {v:>9.4}"))
+                .unwrap_or_default();
+            writeln!(f, "{left}   {right}")?;
+        }
+        Ok(())
+    }
+}
+
+/// What `hand-daemon fake-hand` was asked on the command line.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct FakeHandRequest {
+    /// Daemon config whose `[ros2]` section is used (`None`: `configs/daemon.toml` if it
+    /// exists, else the built-in defaults).
+    pub config: Option<std::path::PathBuf>,
+    /// Stop after this many seconds.
+    pub duration_s: Option<f64>,
+    /// Overrides `ros2.domain_id`.
+    pub domain_id: Option<u16>,
+    /// Listen to this command style only (default: all three).
+    pub style: Option<CommandStyle>,
+    /// Joint-state rate (Hz; default 125).
+    pub rate_hz: Option<f64>,
+    /// Print the summary as JSON.
+    pub json: bool,
+}
+
+/// The default daemon config, relative to the working directory.
+pub const DEFAULT_CONFIG: &str = "configs/daemon.toml";
+
+/// Runs `hand-daemon fake-hand` (until SIGINT/SIGTERM or the duration) and returns what to print.
+/// A second signal exits at once (status 130).
+pub fn cli(request: &FakeHandRequest) -> Result<String, String> {
+    let mut config = match &request.config {
+        Some(path) => RosConfig::load(path).map_err(|e| e.to_string())?,
+        None if std::path::Path::new(DEFAULT_CONFIG).exists() => {
+            RosConfig::load(std::path::Path::new(DEFAULT_CONFIG)).map_err(|e| e.to_string())?
+        }
+        None => RosConfig::default(),
+    };
+    if let Some(d) = request.domain_id {
+        config.domain_id = d;
+    }
+    let mut options = FakeHandOptions {
+        config,
+        duration_s: request.duration_s,
+        ..Default::default()
+    };
+    if let Some(style) = request.style {
+        options.styles = vec![style];
+    }
+    if let Some(rate) = request.rate_hz {
+        options.rate_hz = rate;
+    }
+    let hand = ShadowHand::project_default().map_err(|e| e.to_string())?;
+    let stop = crate::rt::install_stop_signals();
+    eprintln!(
+        "hand-daemon fake-hand: domain {}, {} at {} Hz, listening to {}; Ctrl-C to stop",
+        options.config.domain_id,
+        options.config.joint_states_topic,
+        options.rate_hz,
+        options.styles.iter().map(|s| s.as_str()).collect::<Vec<_>>().join(", ")
+    );
+    let summary = run(&options, &hand, || stop.load(Ordering::Relaxed)).map_err(|e| e.to_string())?;
+    Ok(if request.json {
+        let mut text = serde_json::to_string_pretty(&summary).expect("the summary serialises");
+        text.push('\n');
+        text
+    } else {
+        summary.to_string()
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn driver_order_is_a_permutation_of_the_hand_joints() {
+        let mut a: Vec<&str> = DRIVER_JOINT_ORDER.to_vec();
+        let mut b: Vec<&str> = JOINT_NAMES.to_vec();
+        assert_ne!(a, b, "not the URDF order");
+        a.sort();
+        b.sort();
+        assert_eq!(a, b);
+    }
+
+    #[test]
+    fn trajectories_map_by_actuator_name() {
+        let hand = ShadowHand::project_default().unwrap();
+        let names: Vec<&str> = hand.actuators().iter().map(|a| a.name).collect();
+        let mut c = [0.0; N_ACTUATORS];
+        let m = JointTrajectory {
+            joint_names: vec!["rh_THJ5".into(), "rh_FFJ0".into()],
+            points: vec![crate::ros::msg::JointTrajectoryPoint {
+                positions: vec![0.5, 1.5],
+                ..Default::default()
+            }],
+            ..Default::default()
+        };
+        assert!(apply_trajectory(&m, &names, &mut c));
+        assert_eq!(c[hand.actuator_index("THJ5").unwrap()], 0.5);
+        assert_eq!(c[hand.actuator_index("FFJ0").unwrap()], 1.5);
+        let mut bad = m.clone();
+        bad.joint_names[0] = "rh_XXJ9".into();
+        assert!(!apply_trajectory(&bad, &names, &mut c));
+        let mut bad = m;
+        bad.points[0].positions[1] = f64::NAN;
+        assert!(!apply_trajectory(&bad, &names, &mut c));
+    }
+
+    #[test]
+    fn percentiles() {
+        let mut v: Vec<u64> = (1..=1000).map(|i| i * 1000).collect();
+        let s = LatencyStats::from_ns(&mut v).unwrap();
+        assert_eq!((s.p50_us, s.p99_us, s.max_us, s.count), (500.0, 990.0, 1000.0, 1000));
+        assert!(LatencyStats::from_ns(&mut []).is_none());
+    }
+}

@@ -1,0 +1,336 @@
+//! Run-time commands received over ROS 2, parsed and validated on the DDS thread.
+//!
+//! | topic (default) | type | content |
+//! |---|---|---|
+//! | `/hand_daemon/grasp` | `std_msgs/String` | `start` \| `release` \| `hold` |
+//! | `/hand_daemon/profile` | `std_msgs/String` | path of a grasp profile (TOML) to switch to |
+//! | `/hand_daemon/object` | `std_msgs/Float64MultiArray` | see [`parse_object_array`] |
+//! | `/hand_daemon/object_spec` | `std_msgs/String` | `--object` syntax, see [`parse_object_spec`] |
+//!
+//! A command that does not parse or validate is rejected with a reason (logged, published on
+//! the command-result topic, counted) and never reaches the control loop.
+
+use std::path::PathBuf;
+
+use vm_grasp::profile::ObjectPlacement;
+use vm_grasp::{ObjectSpec, Profile};
+
+use super::msg::Float64MultiArray;
+
+/// Largest accepted object size parameter (m): a radius, half length or half extent.
+pub const MAX_OBJECT_SIZE_M: f64 = 0.5;
+/// Largest accepted distance of the object centre from the hand's world origin (m).
+pub const MAX_OBJECT_DISTANCE_M: f64 = 2.0;
+
+/// `/hand_daemon/grasp`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum GraspCommand {
+    /// Start (or restart) the grasp from the pre-shape.
+    Start,
+    /// Release: back to the pre-shape.
+    Release,
+    /// Hold the current commands.
+    Hold,
+}
+
+impl GraspCommand {
+    /// Message spelling.
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            GraspCommand::Start => "start",
+            GraspCommand::Release => "release",
+            GraspCommand::Hold => "hold",
+        }
+    }
+}
+
+/// A validated run-time command for the control loop.
+#[derive(Clone, Debug)]
+pub enum RuntimeCommand {
+    /// Start, release or hold.
+    Grasp(GraspCommand),
+    /// Switch to another profile; it has been read and validated already.
+    SwitchProfile {
+        /// The path as received.
+        path: PathBuf,
+        /// The loaded profile.
+        profile: Box<Profile>,
+    },
+    /// Replace the object (size, and pose if given; without a pose the controller's placement
+    /// policy applies). Sizes and pose are validated; whether the running controller can use
+    /// this primitive is the consumer's check (`Profile::with_object`).
+    SetObject(ObjectPlacement),
+}
+
+impl RuntimeCommand {
+    /// A one-line description (for logs and the command-result topic).
+    pub fn describe(&self) -> String {
+        match self {
+            RuntimeCommand::Grasp(g) => format!("grasp {}", g.as_str()),
+            RuntimeCommand::SwitchProfile { path, profile } => {
+                format!("profile {} ({})", path.display(), profile.config.params.kind())
+            }
+            RuntimeCommand::SetObject(o) => {
+                let size = match o.spec {
+                    ObjectSpec::Cylinder { radius, half_length } => format!("cylinder radius={radius} half_length={half_length}"),
+                    ObjectSpec::Sphere { radius } => format!("sphere radius={radius}"),
+                    ObjectSpec::Box { half_extents: [t, w, h] } => format!("box half_extents={t}/{w}/{h}"),
+                };
+                match (o.position, o.rpy) {
+                    (Some(p), r) => {
+                        let r = r.unwrap_or([0.0; 3]);
+                        format!("object {size} position={}/{}/{} rpy={}/{}/{}", p[0], p[1], p[2], r[0], r[1], r[2])
+                    }
+                    (None, _) => format!("object {size} (placement policy)"),
+                }
+            }
+        }
+    }
+}
+
+/// `start` | `release` | `hold` (surrounding white space and case ignored).
+pub fn parse_grasp(text: &str) -> Result<RuntimeCommand, String> {
+    let g = match text.trim().to_ascii_lowercase().as_str() {
+        "start" => GraspCommand::Start,
+        "release" => GraspCommand::Release,
+        "hold" => GraspCommand::Hold,
+        _ => return Err(format!("'{}': expected start, release or hold", text.escape_debug())),
+    };
+    Ok(RuntimeCommand::Grasp(g))
+}
+
+/// A profile path: read and validated now, so a bad file changes nothing.
+pub fn parse_profile(text: &str) -> Result<RuntimeCommand, String> {
+    let path = text.trim();
+    if path.is_empty() {
+        return Err("empty profile path".into());
+    }
+    let profile = Profile::load(path).map_err(|e| e.to_string())?;
+    Ok(RuntimeCommand::SwitchProfile {
+        path: PathBuf::from(path),
+        profile: Box::new(profile),
+    })
+}
+
+fn check_placement(o: ObjectPlacement) -> Result<RuntimeCommand, String> {
+    o.spec.validate().map_err(|e| e.to_string())?;
+    let sizes: &[f64] = match &o.spec {
+        ObjectSpec::Cylinder { radius, half_length } => &[*radius, *half_length],
+        ObjectSpec::Sphere { radius } => std::slice::from_ref(radius),
+        ObjectSpec::Box { half_extents } => half_extents,
+    };
+    if let Some(v) = sizes.iter().find(|v| **v > MAX_OBJECT_SIZE_M) {
+        return Err(format!("size {v} m is larger than {MAX_OBJECT_SIZE_M} m"));
+    }
+    if let Some(p) = o.position {
+        if p.iter().any(|v| !v.is_finite()) {
+            return Err(format!("position {p:?} is not finite"));
+        }
+        let d = (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt();
+        if d > MAX_OBJECT_DISTANCE_M {
+            return Err(format!(
+                "position {p:?} is {d:.3} m from the hand, more than {MAX_OBJECT_DISTANCE_M} m"
+            ));
+        }
+    }
+    if let Some(r) = o.rpy {
+        if r.iter().any(|v| !v.is_finite()) {
+            return Err(format!("rpy {r:?} is not finite"));
+        }
+    }
+    Ok(RuntimeCommand::SetObject(o))
+}
+
+/// The object as `std_msgs/Float64MultiArray`. `data` (after `layout.data_offset` elements) is
+///
+/// | length | meaning (m, rad) |
+/// |---|---|
+/// | 1 / 7 | sphere: `[radius]` / `[radius, x, y, z, roll, pitch, yaw]` |
+/// | 2 / 8 | cylinder (axis = object x): `[radius, half_length]` / `[…, x, y, z, roll, pitch, yaw]` |
+/// | 3 / 9 | box: `[half_t, half_w, half_h]` / `[…, x, y, z, roll, pitch, yaw]` |
+///
+/// Without the six pose values the controller's placement policy places the object. If
+/// `layout.dim[0].label` is `sphere`, `cylinder` or `box` it must agree with the length.
+pub fn parse_object_array(m: &Float64MultiArray) -> Result<RuntimeCommand, String> {
+    let offset = m.layout.data_offset as usize;
+    let data = m
+        .data
+        .get(offset..)
+        .ok_or_else(|| format!("data_offset {offset} is beyond the {} data values", m.data.len()))?;
+    let (n_size, posed) = match data.len() {
+        n @ 1..=3 => (n, false),
+        n @ 7..=9 => (n - 6, true),
+        n => {
+            return Err(format!(
+                "{n} values: expected [size…] or [size…, x, y, z, roll, pitch, yaw] with 1 (sphere), 2 (cylinder) or 3 (box) size values"
+            ))
+        }
+    };
+    if let Some(i) = data.iter().position(|v| !v.is_finite()) {
+        return Err(format!("value {i} is not finite ({})", data[i]));
+    }
+    let spec = match n_size {
+        1 => ObjectSpec::Sphere { radius: data[0] },
+        2 => ObjectSpec::Cylinder {
+            radius: data[0],
+            half_length: data[1],
+        },
+        _ => ObjectSpec::Box {
+            half_extents: [data[0], data[1], data[2]],
+        },
+    };
+    if let Some(label) = m.layout.dim.first().map(|d| d.label.trim()).filter(|l| !l.is_empty()) {
+        if ["sphere", "cylinder", "box"].contains(&label) && label != spec.kind() {
+            return Err(format!("label '{label}' but {} size values mean a {}", n_size, spec.kind()));
+        }
+    }
+    let (position, rpy) = if posed {
+        let p = &data[n_size..];
+        (Some([p[0], p[1], p[2]]), Some([p[3], p[4], p[5]]))
+    } else {
+        (None, None)
+    };
+    check_placement(ObjectPlacement { spec, position, rpy })
+}
+
+/// The object in the command line's `--object` syntax, e.g.
+/// `cylinder:radius=0.03,half_length=0.1,position=0.02/0/0.1,rpy=0/0/0`.
+pub fn parse_object_spec(text: &str) -> Result<RuntimeCommand, String> {
+    let o = ObjectPlacement::parse(text.trim()).map_err(|e| e.to_string())?;
+    check_placement(o)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ros::msg::{MultiArrayDimension, MultiArrayLayout};
+
+    fn array(data: &[f64]) -> Float64MultiArray {
+        Float64MultiArray {
+            layout: MultiArrayLayout::default(),
+            data: data.to_vec(),
+        }
+    }
+
+    #[test]
+    fn grasp_words() {
+        assert!(matches!(parse_grasp("start"), Ok(RuntimeCommand::Grasp(GraspCommand::Start))));
+        assert!(matches!(
+            parse_grasp(" Release\n"),
+            Ok(RuntimeCommand::Grasp(GraspCommand::Release))
+        ));
+        assert!(matches!(parse_grasp("HOLD"), Ok(RuntimeCommand::Grasp(GraspCommand::Hold))));
+        for bad in ["", "go", "start now", "stop"] {
+            let e = parse_grasp(bad).unwrap_err();
+            assert!(e.contains("expected start, release or hold"), "{bad}: {e}");
+        }
+    }
+
+    #[test]
+    fn profile_is_loaded_and_validated() {
+        let path = vm_grasp::project_path("configs/hand-centric_power-sphere.toml");
+        match parse_profile(path.to_str().unwrap()).unwrap() {
+            RuntimeCommand::SwitchProfile { profile, .. } => {
+                assert_eq!(profile.config.params.kind().to_string(), "hand-centric power-sphere")
+            }
+            other => panic!("{other:?}"),
+        }
+        let e = parse_profile("no/such/profile.toml").unwrap_err();
+        assert!(e.contains("no/such/profile.toml"), "{e}");
+        assert!(parse_profile("  ").unwrap_err().contains("empty"));
+        let dir = std::env::temp_dir().join(format!("hd-ros-cmd-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let broken = dir.join("broken.toml");
+        std::fs::write(&broken, "[controller]\nstrategy = \"sideways\"\n").unwrap();
+        assert!(parse_profile(broken.to_str().unwrap()).is_err());
+        std::fs::remove_dir_all(&dir).ok();
+    }
+
+    #[test]
+    fn object_array_layouts() {
+        match parse_object_array(&array(&[0.04])).unwrap() {
+            RuntimeCommand::SetObject(o) => {
+                assert_eq!(o.spec, ObjectSpec::Sphere { radius: 0.04 });
+                assert_eq!(o.position, None);
+            }
+            other => panic!("{other:?}"),
+        }
+        match parse_object_array(&array(&[0.03, 0.1, 0.01, 0.02, 0.1, 0.0, 0.0, 1.57])).unwrap() {
+            RuntimeCommand::SetObject(o) => {
+                assert_eq!(
+                    o.spec,
+                    ObjectSpec::Cylinder {
+                        radius: 0.03,
+                        half_length: 0.1
+                    }
+                );
+                assert_eq!(o.position, Some([0.01, 0.02, 0.1]));
+                assert_eq!(o.rpy, Some([0.0, 0.0, 1.57]));
+            }
+            other => panic!("{other:?}"),
+        }
+        match parse_object_array(&array(&[0.015, 0.065, 0.05, 0.0, 0.0, 0.1, 0.0, 0.0, 0.0])).unwrap() {
+            RuntimeCommand::SetObject(o) => assert_eq!(
+                o.spec,
+                ObjectSpec::Box {
+                    half_extents: [0.015, 0.065, 0.05]
+                }
+            ),
+            other => panic!("{other:?}"),
+        }
+        // data_offset skips padding.
+        let mut padded = array(&[9.0, 0.04]);
+        padded.layout.data_offset = 1;
+        assert!(parse_object_array(&padded).is_ok());
+    }
+
+    #[test]
+    fn bad_objects_are_rejected_with_a_reason() {
+        for (data, why) in [
+            (&[][..], "0 values"),
+            (&[0.1, 0.2, 0.3, 0.4][..], "4 values"),
+            (&[-0.04][..], "radius"),
+            (&[0.0, 0.1][..], "radius"),
+            (&[f64::NAN][..], "not finite"),
+            (&[0.04, 0.0, 0.0, f64::INFINITY, 0.0, 0.0, 0.0][..], "not finite"),
+            (&[0.9][..], "larger than"),
+            (&[0.04, 5.0, 0.0, 0.0, 0.0, 0.0, 0.0][..], "from the hand"),
+        ] {
+            let e = parse_object_array(&array(data)).unwrap_err();
+            assert!(e.contains(why), "{data:?}: {e}");
+        }
+        let mut labelled = array(&[0.04]);
+        labelled.layout.dim.push(MultiArrayDimension {
+            label: "box".into(),
+            size: 1,
+            stride: 1,
+        });
+        assert!(parse_object_array(&labelled).unwrap_err().contains("label 'box'"));
+        let mut offset = array(&[0.04]);
+        offset.layout.data_offset = 5;
+        assert!(parse_object_array(&offset).unwrap_err().contains("data_offset"));
+    }
+
+    #[test]
+    fn object_spec_strings() {
+        match parse_object_spec("sphere:radius=0.04,position=0.03/-0.01/0.08").unwrap() {
+            RuntimeCommand::SetObject(o) => {
+                assert_eq!(o.spec, ObjectSpec::Sphere { radius: 0.04 });
+                assert_eq!(o.position, Some([0.03, -0.01, 0.08]));
+            }
+            other => panic!("{other:?}"),
+        }
+        assert!(parse_object_spec("cone:radius=1").unwrap_err().contains("cone"));
+        assert!(parse_object_spec("sphere:radius=-1").is_err());
+        assert!(parse_object_spec("sphere:radius=0.04,position=9/0/0")
+            .unwrap_err()
+            .contains("from the hand"));
+    }
+
+    #[test]
+    fn descriptions() {
+        let c = parse_object_spec("box:half_extents=0.01/0.02/0.03").unwrap();
+        assert_eq!(c.describe(), "object box half_extents=0.01/0.02/0.03 (placement policy)");
+        assert_eq!(parse_grasp("hold").unwrap().describe(), "grasp hold");
+    }
+}

@@ -1,0 +1,58 @@
+//! The ROS 2 (DDS) hand backend: ros2-client 0.12 on RustDDS 0.15, no ROS install needed.
+//!
+//! * [`msg`]: hand-written message structs in IDL field order (CDR is positional).
+//! * [`config`]: the `[ros2]` section of `configs/daemon.toml` ([`RosConfig`]).
+//! * [`node`]: participant (domain id, loopback-only), node and typed topics.
+//! * [`port`]: [`RosPort`], a [`crate::io::HandPort`] over DDS, driven by the I/O thread.
+//! * [`commands`]: run-time commands ([`RuntimeCommand`]) parsed and validated off the
+//!   control thread.
+//!
+//! Topics (defaults; every name is configurable):
+//!
+//! | topic | type | direction | QoS |
+//! |---|---|---|---|
+//! | `/joint_states` | `sensor_msgs/JointState` | in | best-effort, keep-last 5 |
+//! | `/sh_rh_<j>_position_controller/command` ×20 (style `shadow`) | `std_msgs/Float64` | out | reliable, keep-last 10 |
+//! | `/<forward_controller>/commands` (style `forward`) | `std_msgs/Float64MultiArray` | out | reliable |
+//! | `trajectory_topic` (style `trajectory`) | `trajectory_msgs/JointTrajectory` | out | reliable |
+//! | `/hand_daemon/virtual_joint_states` | `sensor_msgs/JointState` | out | reliable |
+//! | `/hand_daemon/loop_stats` | `std_msgs/Float64MultiArray` ([`LOOP_STATS_LAYOUT`]) | out | reliable |
+//! | `/hand_daemon/grasp`, `/hand_daemon/profile`, `/hand_daemon/object_spec` | `std_msgs/String` | in | reliable |
+//! | `/hand_daemon/object` | `std_msgs/Float64MultiArray` | in | reliable |
+//! | `/hand_daemon/command_result` | `std_msgs/String` | out | reliable |
+
+pub mod commands;
+pub mod config;
+pub mod msg;
+pub mod node;
+pub mod port;
+
+pub use commands::{GraspCommand, RuntimeCommand};
+pub use config::{CommandStyle, QosConfig, Reliability, RosConfig};
+pub use port::{map_joint_state, CommandQueue, PortStats, PortWaker, RosPort, StatsHandle, LOOP_STATS_LABEL, LOOP_STATS_LAYOUT};
+
+use vm_grasp::ShadowHand;
+
+/// What can go wrong setting up ROS 2.
+#[derive(Debug, thiserror::Error)]
+pub enum RosError {
+    /// A bad `[ros2]` value (names the key).
+    #[error("ros2 config: {0}")]
+    Config(String),
+    /// DDS could not be set up.
+    #[error("dds: {0}")]
+    Dds(String),
+}
+
+/// Opens the DDS hand port (see [`RosPort::open`]) behind the [`crate::io::HandPort`] trait.
+/// Use [`open_port_with_commands`] (or [`RosPort::open`]) to also get the run-time commands.
+pub fn open_port(config: &RosConfig, hand: &ShadowHand) -> Result<Box<dyn crate::io::HandPort>, RosError> {
+    Ok(Box::new(RosPort::open(config, hand)?))
+}
+
+/// [`open_port`] plus the run-time command queue (consume it on any one thread).
+pub fn open_port_with_commands(config: &RosConfig, hand: &ShadowHand) -> Result<(Box<dyn crate::io::HandPort>, CommandQueue), RosError> {
+    let mut port = RosPort::open(config, hand)?;
+    let queue = port.command_queue().expect("a new port has its queue");
+    Ok((Box::new(port), queue))
+}

@@ -1,0 +1,523 @@
+//! The safety supervisor: everything between the controller's output and the hand.
+//!
+//! Per tick, in this order:
+//! 1. **Input checks** ([`Supervisor::check_state`], [`Supervisor::note_input_faults`]): no
+//!    joint state yet, a stale one (older than `stale_periods` control periods), a non-finite
+//!    one, or a message the port dropped (NaN/inf, missing or unknown joints, malformed) since
+//!    the previous tick → counted, and the commands are **held** this tick.
+//! 2. **Latched stops**: the controller's total energy above `energy_bound_j`
+//!    ([`Supervisor::check_energy`]) or a controller error / non-finite output → the grasp is
+//!    stopped and the commands are held until the daemon is restarted.
+//! 3. **Filter** ([`Supervisor::filter`]): disabled actuators get their held value; every
+//!    command is clamped to its actuator range (J0 = J1 + J2 ranges summed); every command
+//!    moves at most `slew_rad_s` × period from the previous one.
+//!
+//! Holding = sending the last safe command again. Before the first command the reference is
+//! the measured posture ([`Supervisor::begin`]), so even the first command obeys the slew
+//! limit. The start-up ([`StartUp`]) moves from the measured posture to the pre-shape along a
+//! minimum-jerk path no faster than 80 % of the slew limit.
+
+use serde::Serialize;
+use vm_grasp::{Commands, DisabledActuators, ShadowHand, N_ACTUATORS, N_JOINTS};
+
+use crate::config::SafetyConfig;
+use crate::io::{fault, InputFault, MeasuredState};
+
+/// What the supervisor has counted.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct FaultCounts {
+    /// Ticks before the first joint state.
+    pub no_state_ticks: u64,
+    /// Ticks with a stale joint state.
+    pub stale_ticks: u64,
+    /// Dropped messages with a NaN/inf value.
+    pub non_finite: u64,
+    /// Dropped messages missing a hand joint.
+    pub missing_joint: u64,
+    /// Dropped messages naming an unknown joint.
+    pub unknown_joint: u64,
+    /// Dropped undecodable messages.
+    pub malformed: u64,
+    /// Times the energy bound stopped the grasp (0 or 1: it latches).
+    pub energy_stops: u64,
+    /// Controller errors or non-finite outputs (latches).
+    pub controller_faults: u64,
+    /// Ticks on which a command was clamped to its range.
+    pub clamped_ticks: u64,
+    /// Ticks on which a command was slew-rate limited.
+    pub slew_limited_ticks: u64,
+    /// Ticks on which the commands were held (any reason).
+    pub hold_ticks: u64,
+}
+
+impl FaultCounts {
+    /// Dropped input messages of every kind.
+    pub fn input_faults(&self) -> u64 {
+        self.non_finite + self.missing_joint + self.unknown_joint + self.malformed
+    }
+}
+
+/// The supervisor's state.
+pub struct Supervisor {
+    params: SafetyConfig,
+    period_s: f64,
+    lower: Commands,
+    upper: Commands,
+    disabled: [Option<f64>; N_ACTUATORS],
+    last: Option<Commands>,
+    latched: u32,
+    input_totals: [u64; 4],
+    counts: FaultCounts,
+}
+
+impl Supervisor {
+    /// A supervisor for `hand` running at `period_s`; `disabled` = (actuator name, held value).
+    pub fn new(hand: &ShadowHand, disabled: &[(String, f64)], params: SafetyConfig, period_s: f64) -> vm_grasp::Result<Self> {
+        let mut lower = [0.0; N_ACTUATORS];
+        let mut upper = [0.0; N_ACTUATORS];
+        for (k, a) in hand.actuators().iter().enumerate() {
+            lower[k] = a.lower;
+            upper[k] = a.upper;
+        }
+        let mut held = [None; N_ACTUATORS];
+        let mut check = DisabledActuators::default();
+        for (name, value) in disabled {
+            check.hold(hand, name, *value)?;
+            held[hand.actuator_index(name).expect("checked")] = Some(*value);
+        }
+        Ok(Supervisor {
+            params,
+            period_s,
+            lower,
+            upper,
+            disabled: held,
+            last: None,
+            latched: 0,
+            input_totals: [0; 4],
+            counts: FaultCounts::default(),
+        })
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &SafetyConfig {
+        &self.params
+    }
+
+    /// What has been counted.
+    pub fn counts(&self) -> &FaultCounts {
+        &self.counts
+    }
+
+    /// The latched stop bits ([`fault::ENERGY`], [`fault::CONTROLLER`]); 0 while running.
+    pub fn latched(&self) -> u32 {
+        self.latched
+    }
+
+    /// The last safe command (what a hold sends), if any.
+    pub fn last_command(&self) -> Option<&Commands> {
+        self.last.as_ref()
+    }
+
+    /// Sets the slew reference to the measured actuator positions before the first command.
+    pub fn begin(&mut self, measured_actuators: Commands) {
+        self.last = Some(measured_actuators);
+    }
+
+    /// The latest joint state, if usable: `Err(bits)` for none yet ([`fault::NO_STATE`]), stale
+    /// (older than `stale_periods` × period at `now_s`, [`fault::STALE`]) or non-finite
+    /// ([`fault::INPUT`], counted as a dropped message).
+    pub fn check_state(&mut self, now_s: f64, latest: Option<MeasuredState>) -> Result<MeasuredState, u32> {
+        let Some(state) = latest else {
+            self.counts.no_state_ticks += 1;
+            return Err(fault::NO_STATE);
+        };
+        if state.position.iter().chain(&state.velocity).any(|v| !v.is_finite()) || !state.stamp_s.is_finite() {
+            self.counts.non_finite += 1;
+            return Err(fault::INPUT);
+        }
+        // (1 ns of slack for the rounding of the two clocks' sums.)
+        if now_s - state.stamp_s > self.params.stale_periods as f64 * self.period_s + 1e-9 {
+            self.counts.stale_ticks += 1;
+            return Err(fault::STALE);
+        }
+        Ok(state)
+    }
+
+    /// Takes the port's running totals of dropped messages by [`InputFault::kind_index`];
+    /// returns [`fault::INPUT`] if any were dropped since the previous call, else 0.
+    pub fn note_input_faults(&mut self, totals: [u64; 4]) -> u32 {
+        let mut new = false;
+        for (kind, (&total, seen)) in totals.iter().zip(self.input_totals.iter_mut()).enumerate() {
+            if total > *seen {
+                let n = total - *seen;
+                match kind {
+                    0 => self.counts.non_finite += n,
+                    1 => self.counts.missing_joint += n,
+                    2 => self.counts.unknown_joint += n,
+                    _ => self.counts.malformed += n,
+                }
+                *seen = total;
+                new = true;
+            }
+        }
+        if new {
+            fault::INPUT
+        } else {
+            0
+        }
+    }
+
+    /// Counts one dropped message directly (for ports driven in the control thread).
+    pub fn note_input_fault(&mut self, f: InputFault) -> u32 {
+        let mut totals = self.input_totals;
+        totals[f.kind_index()] += 1;
+        self.note_input_faults(totals)
+    }
+
+    /// Latches [`fault::ENERGY`] if `total_j` exceeds the bound (or is not finite); returns the
+    /// latched bits.
+    pub fn check_energy(&mut self, total_j: f64) -> u32 {
+        if self.latched & fault::ENERGY == 0 && (total_j.is_nan() || total_j > self.params.energy_bound_j) {
+            self.counts.energy_stops += 1;
+            self.latched |= fault::ENERGY;
+        }
+        self.latched
+    }
+
+    /// Latches [`fault::CONTROLLER`] (a controller error).
+    pub fn controller_failed(&mut self) {
+        if self.latched & fault::CONTROLLER == 0 {
+            self.counts.controller_faults += 1;
+            self.latched |= fault::CONTROLLER;
+        }
+    }
+
+    /// Whether the grasp is stopped (a latched fault).
+    pub fn stopped(&self) -> bool {
+        self.latched != 0
+    }
+
+    /// The command to send for the controller's `target` given this tick's `hold` bits:
+    /// the last safe command when holding (any [`fault::HOLDING`] bit, or a latched stop);
+    /// otherwise `target` with disabled actuators held, clamped to the ranges and slew-limited.
+    /// Returns the command and this tick's fault bits; `None` before [`Supervisor::begin`].
+    /// Allocation-free.
+    pub fn filter(&mut self, target: &Commands, hold: u32) -> Option<(Commands, u32)> {
+        let previous = self.last?;
+        let mut bits = hold | self.latched;
+        if bits & fault::HOLDING == 0 && target.iter().any(|c| !c.is_finite()) {
+            self.controller_failed();
+            bits |= self.latched;
+        }
+        if bits & fault::HOLDING != 0 {
+            self.counts.hold_ticks += 1;
+            return Some((previous, bits));
+        }
+        let max_step = self.params.slew_rad_s * self.period_s;
+        let mut out = *target;
+        for k in 0..N_ACTUATORS {
+            if let Some(v) = self.disabled[k] {
+                out[k] = v;
+            }
+            let clamped = out[k].clamp(self.lower[k], self.upper[k]);
+            if clamped != out[k] {
+                bits |= fault::CLAMPED;
+            }
+            let step = clamped - previous[k];
+            let limited = step.clamp(-max_step, max_step);
+            if limited != step {
+                bits |= fault::SLEW;
+            }
+            out[k] = previous[k] + limited;
+        }
+        if bits & fault::CLAMPED != 0 {
+            self.counts.clamped_ticks += 1;
+        }
+        if bits & fault::SLEW != 0 {
+            self.counts.slew_limited_ticks += 1;
+        }
+        self.last = Some(out);
+        Some((out, bits))
+    }
+
+    /// Holds from now on (shutdown): the last safe command with [`fault::SHUTDOWN`].
+    pub fn hold_for_shutdown(&mut self) -> Option<(Commands, u32)> {
+        let last = self.last?;
+        Some((last, fault::SHUTDOWN | self.latched))
+    }
+}
+
+/// The start-up: from the measured posture to the pre-shape along a minimum-jerk path
+/// s(τ) = 10τ³ − 15τ⁴ + 6τ⁵ (zero speed and acceleration at both ends).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StartUp {
+    /// The measured posture (rad, joint order), clamped to the limits.
+    pub from: [f64; N_JOINTS],
+    /// The pre-shape.
+    pub to: [f64; N_JOINTS],
+    /// How long it takes (s).
+    pub duration_s: f64,
+}
+
+impl StartUp {
+    /// Plans the move: at least `params.startup_s`, and long enough that no actuator command
+    /// moves faster than 80 % of the slew limit (the path's peak speed is 1.875 × distance /
+    /// duration).
+    pub fn plan(hand: &ShadowHand, measured: &[f64; N_JOINTS], pre_shape: &[f64; N_JOINTS], params: &SafetyConfig) -> Self {
+        let mut from = *measured;
+        for (q, j) in from.iter_mut().zip(hand.joints()) {
+            *q = q.clamp(j.limits.lower, j.limits.upper);
+        }
+        let none = DisabledActuators::default();
+        let (mut a, mut b) = ([0.0; N_ACTUATORS], [0.0; N_ACTUATORS]);
+        hand.commands(&from, &none, &mut a);
+        hand.commands(pre_shape, &none, &mut b);
+        let distance = a.iter().zip(&b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
+        let duration_s = params.startup_s.max(1.875 * distance / (0.8 * params.slew_rad_s));
+        StartUp {
+            from,
+            to: *pre_shape,
+            duration_s,
+        }
+    }
+
+    /// The posture `t` seconds into the start-up (the pre-shape from `duration_s` on).
+    pub fn posture(&self, t: f64) -> [f64; N_JOINTS] {
+        let tau = if self.duration_s > 0.0 {
+            (t / self.duration_s).clamp(0.0, 1.0)
+        } else {
+            1.0
+        };
+        let s = tau * tau * tau * (10.0 + tau * (-15.0 + 6.0 * tau));
+        std::array::from_fn(|i| self.from[i] + s * (self.to[i] - self.from[i]))
+    }
+
+    /// Whether the start-up is over at `t`.
+    pub fn done(&self, t: f64) -> bool {
+        t >= self.duration_s
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const PERIOD: f64 = 0.008;
+
+    fn hand() -> ShadowHand {
+        ShadowHand::project_default().unwrap()
+    }
+
+    fn params() -> SafetyConfig {
+        SafetyConfig {
+            slew_rad_s: 2.0,
+            stale_periods: 5,
+            energy_bound_j: 0.1,
+            startup_s: 0.5,
+        }
+    }
+
+    fn state(stamp_s: f64) -> MeasuredState {
+        MeasuredState {
+            stamp_s,
+            position: [0.0; 24],
+            velocity: [0.0; 24],
+        }
+    }
+
+    fn started(hand: &ShadowHand) -> Supervisor {
+        let mut s = Supervisor::new(hand, &[], params(), PERIOD).unwrap();
+        s.begin([0.0; 20]);
+        s
+    }
+
+    #[test]
+    fn clamps_to_the_joint_limits() {
+        let h = hand();
+        let mut s = Supervisor::new(
+            &h,
+            &[],
+            SafetyConfig {
+                slew_rad_s: 1e6,
+                ..params()
+            },
+            PERIOD,
+        )
+        .unwrap();
+        s.begin([0.0; 20]);
+        let ff0 = h.actuator_index("FFJ0").unwrap();
+        let th5 = h.actuator_index("THJ5").unwrap();
+        let mut target = [0.0; 20];
+        target[ff0] = 4.0; // beyond J1 + J2 = π
+        target[th5] = -5.0;
+        let (out, bits) = s.filter(&target, 0).unwrap();
+        assert_eq!(out[ff0], h.actuators()[ff0].upper);
+        assert!((out[ff0] - std::f64::consts::PI).abs() < 1e-12);
+        assert_eq!(out[th5], h.actuators()[th5].lower);
+        assert!(bits & fault::CLAMPED != 0);
+        assert_eq!(s.counts().clamped_ticks, 1);
+    }
+
+    #[test]
+    fn limits_the_slew_rate_per_actuator() {
+        let h = hand();
+        let mut s = started(&h);
+        let k = h.actuator_index("MFJ3").unwrap();
+        let mut target = [0.0; 20];
+        target[k] = 1.0;
+        let mut previous = 0.0;
+        for tick in 1..=100 {
+            let (out, bits) = s.filter(&target, 0).unwrap();
+            assert!(out[k] - previous <= 2.0 * PERIOD + 1e-12);
+            previous = out[k];
+            if tick < 62 {
+                assert!(bits & fault::SLEW != 0, "tick {tick}");
+                assert!((out[k] - tick as f64 * 2.0 * PERIOD).abs() < 1e-12);
+            }
+        }
+        assert_eq!(previous, 1.0, "reaches the target");
+        assert_eq!(s.counts().slew_limited_ticks, 62);
+    }
+
+    #[test]
+    fn a_stale_state_holds_the_last_safe_command() {
+        let h = hand();
+        let mut s = started(&h);
+        let k = h.actuator_index("FFJ3").unwrap();
+        let mut target = [0.0; 20];
+        target[k] = 0.01;
+        assert!(s.check_state(1.0, Some(state(1.0 - 5.0 * PERIOD))).is_ok(), "5 periods old: fine");
+        let (sent, _) = s.filter(&target, 0).unwrap();
+        let stale = s.check_state(1.0, Some(state(1.0 - 5.1 * PERIOD))).unwrap_err();
+        assert_eq!(stale, fault::STALE);
+        target[k] = 0.5;
+        let (held, bits) = s.filter(&target, stale).unwrap();
+        assert_eq!(held, sent, "holds");
+        assert!(bits & fault::STALE != 0);
+        assert_eq!(s.counts().stale_ticks, 1);
+        assert_eq!(s.counts().hold_ticks, 1);
+        // A fresh state again: moves on (slew-limited) from the held command.
+        assert!(s.check_state(2.0, Some(state(2.0))).is_ok());
+        let (out, _) = s.filter(&target, 0).unwrap();
+        assert!(out[k] > held[k]);
+        // Before any state: NO_STATE.
+        assert_eq!(s.check_state(0.0, None), Err(fault::NO_STATE));
+    }
+
+    #[test]
+    fn bad_messages_are_dropped_counted_and_held() {
+        let h = hand();
+        let mut s = started(&h);
+        let (sent, _) = s.filter(&[0.01; 20], 0).unwrap();
+        // The port dropped one NaN message and two with a missing joint since the last tick.
+        let bits = s.note_input_faults([1, 2, 0, 0]);
+        assert_eq!(bits, fault::INPUT);
+        let (held, out_bits) = s.filter(&[0.5; 20], bits).unwrap();
+        assert_eq!(held, sent);
+        assert!(out_bits & fault::INPUT != 0);
+        assert_eq!(s.note_input_faults([1, 2, 0, 0]), 0, "nothing new");
+        assert_eq!(s.note_input_fault(InputFault::Unknown), fault::INPUT);
+        assert_eq!(s.note_input_fault(InputFault::Malformed), fault::INPUT);
+        // A state with NaN that reached the supervisor anyway is rejected too.
+        let mut bad = state(1.0);
+        bad.position[3] = f64::NAN;
+        assert_eq!(s.check_state(1.0, Some(bad)), Err(fault::INPUT));
+        bad.position[3] = 0.0;
+        bad.velocity[7] = f64::INFINITY;
+        assert_eq!(s.check_state(1.0, Some(bad)), Err(fault::INPUT));
+        let c = s.counts();
+        assert_eq!((c.non_finite, c.missing_joint, c.unknown_joint, c.malformed), (3, 2, 1, 1));
+        assert_eq!(c.input_faults(), 7);
+    }
+
+    #[test]
+    fn the_energy_bound_stops_the_grasp_and_holds() {
+        let h = hand();
+        let mut s = started(&h);
+        assert_eq!(s.check_energy(0.05), 0);
+        let (sent, _) = s.filter(&[0.01; 20], 0).unwrap();
+        assert_eq!(s.check_energy(0.2), fault::ENERGY);
+        assert!(s.stopped());
+        for _ in 0..10 {
+            let (out, bits) = s.filter(&[0.5; 20], 0).unwrap();
+            assert_eq!(out, sent, "held for good");
+            assert!(bits & fault::ENERGY != 0);
+        }
+        assert_eq!(s.check_energy(0.0), fault::ENERGY, "latched");
+        assert_eq!(s.counts().energy_stops, 1);
+        // NaN energy also stops.
+        let mut s = started(&h);
+        assert_eq!(s.check_energy(f64::NAN), fault::ENERGY);
+    }
+
+    #[test]
+    fn a_non_finite_controller_output_stops_and_holds() {
+        let h = hand();
+        let mut s = started(&h);
+        let (sent, _) = s.filter(&[0.01; 20], 0).unwrap();
+        let mut target = [0.02; 20];
+        target[4] = f64::NAN;
+        let (out, bits) = s.filter(&target, 0).unwrap();
+        assert_eq!(out, sent);
+        assert!(bits & fault::CONTROLLER != 0);
+        assert_eq!(s.counts().controller_faults, 1);
+        assert!(s.filter(&[0.02; 20], 0).unwrap().0 == sent, "latched");
+    }
+
+    #[test]
+    fn disabled_actuators_are_held() {
+        let h = hand();
+        let mut s = Supervisor::new(
+            &h,
+            &[("rh_RFJ0".into(), 0.0)],
+            SafetyConfig {
+                slew_rad_s: 1e6,
+                ..params()
+            },
+            PERIOD,
+        )
+        .unwrap();
+        s.begin([0.0; 20]);
+        let rf0 = h.actuator_index("RFJ0").unwrap();
+        let (out, _) = s.filter(&[1.0; 20], 0).unwrap();
+        assert_eq!(out[rf0], 0.0);
+        assert_eq!(out[h.actuator_index("MFJ0").unwrap()], 1.0);
+        assert!(Supervisor::new(&h, &[("rh_XXJ0".into(), 0.0)], params(), PERIOD).is_err());
+    }
+
+    #[test]
+    fn nothing_is_sent_before_begin() {
+        let h = hand();
+        let mut s = Supervisor::new(&h, &[], params(), PERIOD).unwrap();
+        assert!(s.filter(&[0.0; 20], 0).is_none());
+        assert!(s.hold_for_shutdown().is_none());
+        s.begin([0.1; 20]);
+        assert_eq!(s.hold_for_shutdown().unwrap(), ([0.1; 20], fault::SHUTDOWN));
+    }
+
+    #[test]
+    fn start_up_is_smooth_and_never_faster_than_the_slew_limit() {
+        let h = hand();
+        let mut measured = [0.0; 24];
+        measured[h.joint_index("FFJ3").unwrap()] = 1.2;
+        measured[h.joint_index("THJ4").unwrap()] = 0.1;
+        let mut pre = [0.0; 24];
+        pre[h.joint_index("THJ4").unwrap()] = 1.2;
+        let plan = StartUp::plan(&h, &measured, &pre, &params());
+        // 1.875 · 1.2 rad / (0.8 · 2 rad/s) = 1.41 s > the 0.5 s minimum.
+        assert!((plan.duration_s - 1.875 * 1.2 / 1.6).abs() < 1e-12);
+        assert_eq!(plan.posture(0.0), measured);
+        assert_eq!(plan.posture(plan.duration_s), pre);
+        assert!(plan.done(plan.duration_s) && !plan.done(0.0));
+        let mut previous = plan.posture(0.0);
+        let mut t = 0.0;
+        while t < plan.duration_s + 0.1 {
+            t += PERIOD;
+            let q = plan.posture(t);
+            for i in 0..24 {
+                assert!((q[i] - previous[i]).abs() <= 0.8 * 2.0 * PERIOD + 1e-12);
+            }
+            previous = q;
+        }
+    }
+}

@@ -1,0 +1,477 @@
+//! End to end over real DDS on loopback: `hand-daemon fake-hand` in its own process, the
+//! daemon side (the ROS port and a grasp controller) in this one. Every test has its own DDS
+//! domain (UDP ports 7400 + 250·domain), so they can run in parallel with each other and with
+//! anything on the default domain. Children are killed if a test fails.
+
+mod dds_support;
+
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+
+use dds_support::{controller_tick, drive, repo_root, ChildGuard};
+use hand_daemon::io::{HandPort, InputFault};
+use hand_daemon::ros::msg::{Float64MultiArray, Header, JointState, StringMsg};
+use hand_daemon::ros::node::RosNode;
+use hand_daemon::ros::{CommandStyle, GraspCommand, QosConfig, RosConfig, RosPort, RuntimeCommand};
+use vm_grasp::{ShadowHand, JOINT_NAMES, N_ACTUATORS};
+
+fn fake_hand(domain: u16, style: Option<&str>, duration_s: f64) -> ChildGuard {
+    let mut args: Vec<String> = [
+        "fake-hand",
+        "--json",
+        "--domain-id",
+        &domain.to_string(),
+        "--duration",
+        &duration_s.to_string(),
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    if let Some(s) = style {
+        args.extend(["--style".to_string(), s.to_string()]);
+    }
+    ChildGuard::spawn(&PathBuf::from(env!("CARGO_BIN_EXE_hand-daemon")), &args, &repo_root(), "fake-hand")
+}
+
+fn config(domain: u16, style: CommandStyle) -> RosConfig {
+    RosConfig {
+        domain_id: domain,
+        command_style: style,
+        ..RosConfig::default()
+    }
+}
+
+fn summary(child: ChildGuard, timeout: Duration) -> serde_json::Value {
+    let (ok, out, err) = child.wait(timeout);
+    assert!(ok, "fake-hand failed:\n{out}\n{err}");
+    serde_json::from_str(&out).unwrap_or_else(|e| panic!("{e}: {out}\n{err}"))
+}
+
+fn named(v: &serde_json::Value, key: &str, name: &str) -> f64 {
+    v[key][name].as_f64().unwrap_or_else(|| panic!("no {key}.{name} in {v}"))
+}
+
+/// The grasp: an object-centric power sphere runs against the fake hand over the 20 Shadow
+/// controller topics. The commands arrive (every topic, to the last value sent), the hand's
+/// published joint states follow the commanded posture, and the grasp closes the hand.
+#[test]
+fn a_grasp_runs_against_the_fake_hand_over_dds() {
+    let domain = 23;
+    let hand = ShadowHand::project_default().unwrap();
+    let profile = vm_grasp::Profile::load(repo_root().join("configs/object-centric_power-sphere.toml")).unwrap();
+    let mut controller = profile.controller(&hand).unwrap();
+    let child = fake_hand(domain, Some("shadow"), 12.0);
+    let mut port = RosPort::open(&config(domain, CommandStyle::Shadow), &hand).unwrap();
+    let report = drive(&mut port, Duration::from_secs(7), profile.tick_s, controller_tick(&mut controller));
+    let stats = port.stats();
+    drop(port);
+    child.interrupt();
+    let s = summary(child, Duration::from_secs(10));
+
+    assert!(report.states > 400, "joint states over ~6 s at 125 Hz: {report:?}");
+    assert!(report.faults.is_empty(), "{:?}", report.faults);
+    assert_eq!(stats.dropped, [0; 4], "{stats:?}");
+    assert_eq!(stats.outputs_published, report.outputs, "{stats:?}");
+    assert_eq!(stats.publish_failures, 0, "{stats:?}");
+    let shadow = s["commands_received"]["shadow"].as_u64().unwrap();
+    assert!(shadow >= 20 * 300, "Float64 commands received: {shadow} ({s})");
+    assert_eq!(s["commands_received"]["forward"].as_u64(), Some(0));
+    // The last command sent on every topic is the fake hand's target (reliable QoS).
+    for (k, a) in hand.actuators().iter().enumerate() {
+        let got = named(&s, "final_commands", a.name);
+        assert!(
+            (got - report.commands[k]).abs() < 1e-12,
+            "{}: sent {}, fake hand has {got}",
+            a.name,
+            report.commands[k]
+        );
+    }
+    // The measured hand followed: at the end it is close to the commanded posture, and it
+    // moved a long way from where it started (all zeros) toward it.
+    let first = report.first.unwrap().position;
+    let last = report.last.unwrap().position;
+    let mut target = [0.0; 24];
+    hand.joint_targets(&report.commands, &mut target);
+    let dist = |a: &[f64; 24], b: &[f64; 24]| a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum::<f64>().sqrt();
+    let (start_err, end_err) = (dist(&first, &target), dist(&last, &target));
+    assert!(start_err > 0.5, "the grasp posture is far from the start: {start_err}");
+    assert!(
+        end_err < 0.1 * start_err,
+        "tracking: {end_err} rad at the end vs {start_err} at the start"
+    );
+    // The grasp closed the fingers (power sphere: the MCP flexions J3 move toward the object).
+    for j in ["rh_FFJ3", "rh_MFJ3", "rh_RFJ3"] {
+        let i = hand.joint_index(j).unwrap();
+        assert!(last[i] > 0.2, "{j} = {} rad: the finger did not close", last[i]);
+    }
+    assert!(s["latency"]["count"].as_u64().unwrap() > 100, "{s}");
+}
+
+/// The daemon itself (`hand-daemon run --hand ros2`, its fixed-rate loop and safety
+/// supervisor) and the fake hand as two processes over DDS: the start-up move and the grasp
+/// run, the commands arrive (the final hold included), and the measured hand follows.
+#[test]
+fn the_daemon_runs_a_grasp_against_the_fake_hand() {
+    let domain = 27;
+    let dir = std::env::temp_dir().join(format!("hand-daemon-dds-e2e-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let config = dir.join("daemon.toml");
+    std::fs::write(&config, format!("[ros2]\ndomain_id = {domain}\n")).unwrap();
+    let child = fake_hand(domain, None, 20.0);
+    let args: Vec<String> = [
+        "run",
+        "--profile",
+        "configs/object-centric_power-sphere.toml",
+        "--hand",
+        "ros2",
+        "--config",
+        config.to_str().unwrap(),
+        "--duration",
+        "6",
+        "--json",
+        "--quiet",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    let daemon = ChildGuard::spawn(
+        &PathBuf::from(env!("CARGO_BIN_EXE_hand-daemon")),
+        &args,
+        &repo_root(),
+        "hand-daemon run",
+    );
+    let (ok, out, err) = daemon.wait(Duration::from_secs(30));
+    assert!(ok, "hand-daemon run --hand ros2 failed:\n{out}\n{err}");
+    child.interrupt();
+    let fake = summary(child, Duration::from_secs(10));
+    std::fs::remove_dir_all(&dir).ok();
+    let run: serde_json::Value = serde_json::from_str(&out).unwrap_or_else(|e| panic!("{e}: {out}\n{err}"));
+
+    assert_eq!(run["hand"], "ros2", "{run}");
+    assert_eq!(run["phase"], "running", "the grasp was not stopped: {run}");
+    assert!(run["states_received"].as_u64().unwrap() > 300, "{run}");
+    assert!(run["outputs_sent"].as_u64().unwrap() > 300, "{run}");
+    assert_eq!(run["flushed"], true, "{run}");
+    for kind in ["non_finite", "missing_joint", "unknown_joint", "malformed"] {
+        assert_eq!(run["faults"][kind].as_u64(), Some(0), "{kind}: {run}");
+    }
+    let shadow = fake["commands_received"]["shadow"].as_u64().unwrap();
+    assert!(shadow >= 20 * 300, "Float64 commands received by the fake hand: {shadow}");
+    let hand = ShadowHand::project_default().unwrap();
+    let mut commanded = [0.0; N_ACTUATORS];
+    for (k, a) in hand.actuators().iter().enumerate() {
+        commanded[k] = named(&run, "commanded", a.name);
+        // The last command sent (the shutdown hold) is the fake hand's target.
+        let got = named(&fake, "final_commands", a.name);
+        assert!(
+            (got - commanded[k]).abs() < 1e-9,
+            "{}: daemon sent {}, fake hand has {got}",
+            a.name,
+            commanded[k]
+        );
+    }
+    let mut target = [0.0; 24];
+    hand.joint_targets(&commanded, &mut target);
+    for (i, j) in JOINT_NAMES.iter().enumerate() {
+        let q = named(&run, "measured", j);
+        assert!((q - target[i]).abs() < 0.05, "{j}: measured {q}, commanded {}", target[i]);
+    }
+    for j in ["rh_FFJ3", "rh_MFJ3", "rh_RFJ3"] {
+        assert!(named(&run, "measured", j) > 0.2, "{j}: the finger did not close ({run})");
+    }
+}
+
+/// A fixed target posture sent in `style` reaches the fake hand and the hand gets there.
+fn fixed_target_reaches_the_hand(domain: u16, style: CommandStyle, style_name: &str) {
+    let hand = ShadowHand::project_default().unwrap();
+    let child = fake_hand(domain, None, 10.0);
+    let mut port = RosPort::open(&config(domain, style), &hand).unwrap();
+    let mut target = [0.0; N_ACTUATORS];
+    for (k, a) in hand.actuators().iter().enumerate() {
+        target[k] = a.lower + 0.3 * (a.upper - a.lower);
+    }
+    let report = drive(&mut port, Duration::from_secs(3), 0.008, |_, _, commands, _| *commands = target);
+    drop(port);
+    child.interrupt();
+    let s = summary(child, Duration::from_secs(10));
+    assert!(report.states > 150, "{report:?}");
+    let received = s["commands_received"][style_name].as_u64().unwrap();
+    assert!(received > 100, "{style_name}: {received} messages ({s})");
+    for (k, a) in hand.actuators().iter().enumerate() {
+        assert!((named(&s, "final_commands", a.name) - target[k]).abs() < 1e-12, "{}: {s}", a.name);
+    }
+    assert!(s["final_tracking_error_rad"].as_f64().unwrap() < 0.02, "{s}");
+    assert_eq!(s["commands_rejected"].as_u64(), Some(0), "{s}");
+}
+
+#[test]
+fn forward_controller_style_reaches_the_fake_hand() {
+    fixed_target_reaches_the_hand(24, CommandStyle::Forward, "forward");
+}
+
+#[test]
+fn trajectory_style_reaches_the_fake_hand() {
+    fixed_target_reaches_the_hand(25, CommandStyle::Trajectory, "trajectory");
+}
+
+fn good_state() -> JointState {
+    JointState {
+        header: Header::default(),
+        name: JOINT_NAMES.iter().rev().map(|s| s.to_string()).collect(),
+        position: vec![0.1; 24],
+        velocity: vec![0.0; 24],
+        effort: vec![],
+    }
+}
+
+/// Waits for the next port event (state or fault), up to `timeout`.
+fn next_event(port: &mut RosPort, timeout: Duration) -> Option<Result<hand_daemon::io::MeasuredState, InputFault>> {
+    let deadline = Instant::now() + timeout;
+    while Instant::now() < deadline {
+        if let Some(e) = port.poll(Duration::from_millis(20)) {
+            return Some(e);
+        }
+    }
+    None
+}
+
+/// Bad joint states (NaN, missing joint, unknown joint, arrays that disagree, undecodable
+/// bytes) are dropped, reported as the matching fault and counted; good ones still pass.
+#[test]
+fn bad_joint_states_are_dropped_and_counted() {
+    let domain = 31;
+    let hand = ShadowHand::project_default().unwrap();
+    let mut port = RosPort::open(&config(domain, CommandStyle::Forward), &hand).unwrap();
+    let mut node = RosNode::new(domain, true, "bad_publisher").unwrap();
+    let publisher = node.publisher::<JointState>("/joint_states", &QosConfig::RELIABLE).unwrap();
+    // Until discovery has matched the two, publish good states.
+    let deadline = Instant::now() + Duration::from_secs(10);
+    loop {
+        publisher.publish(good_state()).unwrap();
+        if let Some(Ok(s)) = port.poll(Duration::from_millis(50)) {
+            assert!((s.position[0] - 0.1).abs() < 1e-12);
+            break;
+        }
+        assert!(Instant::now() < deadline, "no joint state arrived over DDS within 10 s");
+    }
+    while port.poll(Duration::from_millis(100)).is_some() {}
+    let before = port.stats();
+
+    let mut nan = good_state();
+    nan.position[2] = f64::NAN; // rh_THJ3 (reversed order)
+    let mut missing = good_state();
+    missing.name.pop();
+    missing.position.pop();
+    missing.velocity.pop();
+    let mut unknown = good_state();
+    unknown.name[0] = "rh_XXJ1".into();
+    let mut ragged = good_state();
+    ragged.position.pop();
+    let cases = [
+        (nan, InputFault::NonFinite { joint: "rh_THJ3" }),
+        (missing, InputFault::Missing { joint: "rh_WRJ2" }),
+        (unknown, InputFault::Unknown),
+        (ragged, InputFault::Malformed),
+    ];
+    for (m, want) in cases.iter().cloned() {
+        publisher.publish(m).unwrap();
+        match next_event(&mut port, Duration::from_secs(5)) {
+            Some(Err(f)) => assert_eq!(f, want),
+            other => panic!("expected {want:?}, got {other:?}"),
+        }
+    }
+    // Bytes that do not decode as a JointState (a Float64MultiArray under the JointState type name).
+    #[derive(Debug, serde::Serialize, serde::Deserialize)]
+    struct NotAJointState {
+        data: u8,
+    }
+    impl hand_daemon::ros::msg::RosMessage for NotAJointState {
+        const TYPE: (&'static str, &'static str) = ("sensor_msgs", "JointState");
+    }
+    let mut node2 = RosNode::new(domain, true, "garbage_publisher").unwrap();
+    let garbage = node2.publisher::<NotAJointState>("/joint_states", &QosConfig::RELIABLE).unwrap();
+    let deadline = Instant::now() + Duration::from_secs(10);
+    let got = loop {
+        garbage.publish(NotAJointState { data: 7 }).unwrap();
+        if let Some(e) = port.poll(Duration::from_millis(50)) {
+            break e;
+        }
+        assert!(Instant::now() < deadline, "the undecodable message never arrived");
+    };
+    assert_eq!(got, Err(InputFault::Malformed));
+    while port.poll(Duration::from_millis(100)).is_some() {}
+    // And a good one still passes.
+    publisher.publish(good_state()).unwrap();
+    assert!(matches!(next_event(&mut port, Duration::from_secs(5)), Some(Ok(_))));
+
+    let after = port.stats();
+    assert_eq!(after.dropped[0] - before.dropped[0], 1, "non-finite: {after:?}");
+    assert_eq!(after.dropped[1] - before.dropped[1], 1, "missing: {after:?}");
+    assert_eq!(after.dropped[2] - before.dropped[2], 1, "unknown: {after:?}");
+    assert!(
+        after.dropped[3] - before.dropped[3] >= 2,
+        "malformed (ragged + undecodable): {after:?}"
+    );
+}
+
+/// Run-time commands over DDS with standard types: good ones reach `take_command`, bad ones are
+/// rejected (counted, reported on /hand_daemon/command_result) and never reach the queue.
+#[test]
+fn runtime_commands_arrive_and_bad_ones_are_rejected() {
+    let domain = 33;
+    let hand = ShadowHand::project_default().unwrap();
+    let mut port = RosPort::open(&config(domain, CommandStyle::Forward), &hand).unwrap();
+    let mut node = RosNode::new(domain, true, "ros2_topic_pub").unwrap();
+    let q = QosConfig::RELIABLE;
+    let grasp = node.publisher::<StringMsg>("/hand_daemon/grasp", &q).unwrap();
+    let profile = node.publisher::<StringMsg>("/hand_daemon/profile", &q).unwrap();
+    let object = node.publisher::<Float64MultiArray>("/hand_daemon/object", &q).unwrap();
+    let object_spec = node.publisher::<StringMsg>("/hand_daemon/object_spec", &q).unwrap();
+    let results = node.subscription::<StringMsg>("/hand_daemon/command_result", &q).unwrap();
+    let path = |p: &str| repo_root().join(p).display().to_string();
+    // Wait for discovery: publish a good command on each topic until the port has it.
+    let s = |t: &str| StringMsg { data: t.into() };
+    let deadline = Instant::now() + Duration::from_secs(10);
+    let mut matched = [false; 4];
+    while matched.contains(&false) {
+        assert!(Instant::now() < deadline, "command topics not matched within 10 s: {matched:?}");
+        if !matched[0] {
+            grasp.publish(s("hold")).unwrap();
+        }
+        if !matched[1] {
+            profile.publish(s(&path("configs/hand-centric_power-sphere.toml"))).unwrap();
+        }
+        if !matched[2] {
+            object.publish(Float64MultiArray::vector("sphere", vec![0.04])).unwrap();
+        }
+        if !matched[3] {
+            object_spec.publish(s("box:half_extents=0.01/0.05/0.05")).unwrap();
+        }
+        // Commands are taken from DDS while the I/O thread polls.
+        let _ = port.poll(Duration::from_millis(50));
+        while let Some(c) = port.take_command() {
+            match c {
+                RuntimeCommand::Grasp(_) => matched[0] = true,
+                RuntimeCommand::SwitchProfile { .. } => matched[1] = true,
+                RuntimeCommand::SetObject(o) if o.spec.kind() == "sphere" => matched[2] = true,
+                RuntimeCommand::SetObject(_) => matched[3] = true,
+            }
+        }
+    }
+    let _ = port.poll(Duration::from_millis(300));
+    while port.take_command().is_some() {}
+    let before = port.stats();
+    while let Ok(Some(_)) = results.take() {}
+    grasp.publish(s("start")).unwrap();
+    grasp.publish(s("squeeze")).unwrap();
+    profile.publish(s(&path("configs/object-centric_medium-wrap.toml"))).unwrap();
+    profile.publish(s(&path("configs/no-such-profile.toml"))).unwrap();
+    object
+        .publish(Float64MultiArray::vector("cylinder", vec![0.03, 0.1, 0.0, 0.0, 0.1, 0.0, 0.0, 0.0]))
+        .unwrap();
+    object.publish(Float64MultiArray::vector("", vec![-0.03])).unwrap();
+    object_spec.publish(s("sphere:radius=0.04,position=0.05/0/0.1")).unwrap();
+    object_spec.publish(s("cone:radius=0.04")).unwrap();
+    grasp.publish(s("release")).unwrap();
+
+    let mut got = Vec::new();
+    let deadline = Instant::now() + Duration::from_secs(10);
+    while got.len() < 5 && Instant::now() < deadline {
+        match port.take_command() {
+            Some(c) => got.push(c),
+            None => {
+                let _ = port.poll(Duration::from_millis(10));
+            }
+        }
+    }
+    let _ = port.poll(Duration::from_millis(200));
+    assert!(port.take_command().is_none(), "only the good commands are queued");
+    assert_eq!(got.len(), 5, "{got:?}");
+    // Commands of one topic keep their order.
+    let grasps: Vec<GraspCommand> = got
+        .iter()
+        .filter_map(|c| match c {
+            RuntimeCommand::Grasp(g) => Some(*g),
+            _ => None,
+        })
+        .collect();
+    assert_eq!(grasps, [GraspCommand::Start, GraspCommand::Release], "{got:?}");
+    assert!(got.iter().any(|c| matches!(c, RuntimeCommand::SwitchProfile { profile, .. } if profile.config.params.kind().to_string() == "object-centric medium-wrap")));
+    assert!(got
+        .iter()
+        .any(|c| matches!(c, RuntimeCommand::SetObject(o) if o.position == Some([0.0, 0.0, 0.1]))));
+    assert!(got
+        .iter()
+        .any(|c| matches!(c, RuntimeCommand::SetObject(o) if o.position == Some([0.05, 0.0, 0.1]))));
+    let stats = port.stats();
+    assert_eq!(
+        (
+            stats.commands_accepted - before.commands_accepted,
+            stats.commands_rejected - before.commands_rejected
+        ),
+        (5, 4),
+        "{stats:?}"
+    );
+    let mut reports = Vec::new();
+    let deadline = Instant::now() + Duration::from_secs(5);
+    while reports.len() < 9 && Instant::now() < deadline {
+        match results.take() {
+            Ok(Some((m, _))) => reports.push(m.data),
+            _ => std::thread::sleep(Duration::from_millis(10)),
+        }
+    }
+    assert!(
+        reports.iter().any(|r| r.starts_with("rejected /hand_daemon/grasp 'squeeze'")),
+        "{reports:?}"
+    );
+    assert!(reports.iter().any(|r| r.contains("no-such-profile")), "{reports:?}");
+    assert!(reports.iter().any(|r| r.starts_with("accepted grasp start")), "{reports:?}");
+    assert!(
+        reports.iter().any(|r| r.starts_with("rejected /hand_daemon/object_spec 'cone")),
+        "{reports:?}"
+    );
+    assert!(
+        reports.iter().any(|r| r.starts_with("rejected /hand_daemon/object '[-0.03]'")),
+        "{reports:?}"
+    );
+}
+
+/// `PortWaker::wake` from another thread makes a blocked `poll` return at once (so a new
+/// output can be sent without waiting for the poll timeout or the next joint state).
+#[test]
+fn a_waker_interrupts_a_blocked_poll() {
+    let hand = ShadowHand::project_default().unwrap();
+    let mut port = RosPort::open(&config(35, CommandStyle::Forward), &hand).unwrap();
+    let waker = port.waker();
+    let t = std::thread::spawn(move || {
+        std::thread::sleep(Duration::from_millis(200));
+        waker.wake();
+    });
+    let start = Instant::now();
+    assert!(port.poll(Duration::from_secs(10)).is_none());
+    let waited = start.elapsed();
+    t.join().unwrap();
+    assert!(
+        waited >= Duration::from_millis(150) && waited < Duration::from_secs(3),
+        "{waited:?}"
+    );
+}
+
+#[test]
+fn fake_hand_rejects_bad_arguments() {
+    let run = |args: &[&str]| {
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_hand-daemon"))
+            .arg("fake-hand")
+            .args(args)
+            .current_dir(repo_root())
+            .output()
+            .unwrap();
+        (out.status.success(), String::from_utf8_lossy(&out.stderr).into_owned())
+    };
+    let (ok, err) = run(&["--domain-id", "300", "--duration", "1"]);
+    assert!(!ok && err.contains("domain_id"), "{err}");
+    let (ok, err) = run(&["--style", "telepathy"]);
+    assert!(!ok && err.contains("shadow, forward or trajectory"), "{err}");
+    let (ok, err) = run(&["--config", "no/such/daemon.toml", "--duration", "1"]);
+    assert!(!ok && err.contains("no/such/daemon.toml"), "{err}");
+}

@@ -1,0 +1,175 @@
+//! No allocation on the control thread: a counting global allocator counts, per thread, every
+//! alloc / realloc / dealloc while a thread has counting switched on. The real control loop
+//! ([`ControlLoop::run`]: absolute-deadline sleeping, the tick body with start-up, controller
+//! steps, the safety filter, holds on stale and dropped messages, publishing, and the final
+//! shutdown hold) runs ≥ 10 000 ticks on the test thread with counting on, while the sim hand
+//! runs on an I/O thread (not counted) behind a port that also injects bad messages and gaps.
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::Duration;
+
+use hand_daemon::config::{DaemonConfig, SafetyConfig};
+use hand_daemon::control::{io_loop, poll_timeout, ControlLoop, Phase, Shared};
+use hand_daemon::io::{HandPort, InputFault, MeasuredState, Output};
+use hand_daemon::sim_hand::{SimHand, SimHandParams, SimPort};
+
+struct Counting;
+
+thread_local! {
+    static COUNTING: Cell<bool> = const { Cell::new(false) };
+    static COUNT: Cell<u64> = const { Cell::new(0) };
+}
+
+fn note() {
+    let _ = COUNTING.try_with(|on| {
+        if on.get() {
+            let _ = COUNT.try_with(|c| c.set(c.get() + 1));
+        }
+    });
+}
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        note();
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
+        note();
+        unsafe { System.alloc_zeroed(layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        note();
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        note();
+        unsafe { System.dealloc(ptr, layout) }
+    }
+}
+
+#[global_allocator]
+static ALLOCATOR: Counting = Counting;
+
+/// Allocations (and frees) made by `f` on this thread.
+fn allocations<R>(f: impl FnOnce() -> R) -> (u64, R) {
+    COUNT.with(|c| c.set(0));
+    COUNTING.with(|on| on.set(true));
+    let r = f();
+    COUNTING.with(|on| on.set(false));
+    (COUNT.with(|c| c.get()), r)
+}
+
+#[test]
+fn the_counter_sees_allocations() {
+    let (n, v) = allocations(|| std::hint::black_box(vec![1u8; 10]));
+    assert!(n >= 1, "the counting allocator must see a Vec");
+    drop(v);
+    let (n, _) = allocations(|| std::hint::black_box(String::from("x")).len());
+    assert!(n >= 2, "and a String's alloc and free");
+    let (n, _) = allocations(|| std::hint::black_box(3 + 4));
+    assert_eq!(n, 0);
+}
+
+/// The sim port, plus a bad message every 97th poll and a 40 ms gap in the joint states
+/// (stale) after 1.5 s.
+struct FaultyPort {
+    inner: SimPort,
+    polls: u64,
+    gap: (f64, f64),
+}
+
+impl HandPort for FaultyPort {
+    fn poll(&mut self, timeout: Duration) -> Option<Result<MeasuredState, InputFault>> {
+        let r = self.inner.poll(timeout)?;
+        self.polls += 1;
+        let now = hand_daemon::rt::now_s();
+        if now > self.gap.0 && now < self.gap.1 {
+            return None;
+        }
+        if self.polls.is_multiple_of(97) {
+            return Some(Err(if self.polls.is_multiple_of(2) {
+                InputFault::NonFinite { joint: "rh_FFJ3" }
+            } else {
+                InputFault::Missing { joint: "rh_THJ1" }
+            }));
+        }
+        Some(r)
+    }
+    fn send(&mut self, output: &Output) {
+        self.inner.send(output)
+    }
+}
+
+#[test]
+fn the_control_loop_does_not_allocate_over_10000_ticks() {
+    const TICKS: u64 = 10_000;
+    const RATE: f64 = 4000.0;
+    let mut profile = vm_grasp::Profile::load(vm_grasp::project_path("configs/object-centric_medium-wrap.toml")).unwrap();
+    let mut config = DaemonConfig::default();
+    config.control.rate_hz = Some(RATE);
+    config.control.substeps = Some(2);
+    config.control.command_decimation = 2;
+    config.safety = SafetyConfig {
+        slew_rad_s: 50.0,
+        startup_s: 0.25,
+        stale_periods: 20,
+        ..SafetyConfig::default()
+    };
+    hand_daemon::daemon::apply_timing(&mut profile, &config);
+    let shared = Arc::new(Shared::default());
+    let mut control = ControlLoop::from_profile(&profile, &config, shared.clone()).unwrap();
+    let hand = profile.hand().unwrap();
+    let (spec, pose) = control.controller().object().unwrap();
+    let sim = SimHand::new(&hand, [0.0; 24], SimHandParams::default())
+        .with_obstacle(spec, pose)
+        .unwrap();
+    let t0 = hand_daemon::rt::now_s();
+    let mut port = FaultyPort {
+        inner: SimPort::new(sim, RATE),
+        polls: 0,
+        gap: (t0 + 1.5, t0 + 1.54),
+    };
+    let io = {
+        let shared = shared.clone();
+        std::thread::spawn(move || io_loop(&mut port, &shared, poll_timeout(1.0 / RATE)))
+    };
+    let stop = AtomicBool::new(false);
+    let (n, ticks) = allocations(|| control.run(&stop, Some(TICKS)));
+    shared.io_stop.store(true, Ordering::Release);
+    io.join().unwrap();
+    assert_eq!(ticks, TICKS);
+    assert_eq!(n, 0, "the control loop allocated or freed {n} times in {TICKS} ticks");
+    // It went through every path: start-up, running, holds on stale and dropped messages.
+    assert!(matches!(control.phase(), Phase::Running { .. }), "{:?}", control.phase());
+    let counts = *control.supervisor().counts();
+    assert!(counts.non_finite > 0 && counts.missing_joint > 0, "{counts:?}");
+    assert!(counts.stale_ticks > 0, "{counts:?}");
+    assert!(counts.hold_ticks > 0, "{counts:?}");
+    let ffj3 = hand.joint_index("FFJ3").unwrap();
+    assert!(control.controller().virtual_posture()[ffj3] > 0.02, "the controller ran");
+}
+
+#[test]
+fn the_sim_hand_with_an_obstacle_does_not_allocate() {
+    let profile = vm_grasp::Profile::load(vm_grasp::project_path("configs/object-centric_medium-wrap.toml")).unwrap();
+    let hand = profile.hand().unwrap();
+    let controller = profile.controller(&hand).unwrap();
+    let (spec, pose) = controller.object().unwrap();
+    let mut sim = SimHand::new(&hand, *controller.pre_shape(), SimHandParams::default())
+        .with_obstacle(spec, pose)
+        .unwrap();
+    let mut commands = [0.0; 20];
+    for (k, a) in hand.actuators().iter().enumerate() {
+        commands[k] = a.upper;
+    }
+    let (n, _) = allocations(|| {
+        for _ in 0..500 {
+            sim.step(&commands, 0.008);
+        }
+    });
+    assert_eq!(n, 0);
+    assert!(sim.rejected_moves() > 0, "the obstacle path ran");
+}
