@@ -1,8 +1,10 @@
 //! A running grasp controller: compiled virtual-mechanism system + schedule + output mapping.
 
-use vm_core::{control_step_with, Data, Energy, Model, Settings};
+use vm_core::{
+    control_step_with, BoundsHandle, ConstantHandle, Data, Energy, JointOriginHandle, Model, Settings, ShapeHandle, ShapeSize, Vec3,
+};
 
-use crate::controllers::{self, Built, HandParams, ObjectModel};
+use crate::controllers::{self, Built, ContactPlan, HandParams, ObjectModel};
 use crate::error::{GraspError, Result};
 use crate::hand::{Commands, DisabledActuators, ShadowHand, JOINT_NAMES, N_JOINTS};
 use crate::object::ObjectSpec;
@@ -172,12 +174,83 @@ struct ObjectRuntime {
     model: ObjectModel,
     barrier_ids: Vec<usize>,
     clearance_ids: Vec<usize>,
+    /// Every shape-distance coordinate's shape (barriers, then clearances).
+    shapes: Vec<ShapeHandle>,
+    /// The barrier dampers' gates.
+    dampers: Vec<BoundsHandle>,
+    contacts: ContactHandles,
+}
+
+/// Run-time handles that move the contact sub-mechanisms with the object.
+enum ContactHandles {
+    Wrap(Vec<(JointOriginHandle, JointOriginHandle, Vec3)>),
+    Sphere(Vec<(JointOriginHandle, JointOriginHandle)>),
+    Box {
+        contacts: Vec<BoxContact>,
+        margin: f64,
+        ext_corner: ConstantHandle,
+        int_corner: ConstantHandle,
+        box_position: ConstantHandle,
+    },
+}
+
+struct BoxContact {
+    base: JointOriginHandle,
+    face: JointOriginHandle,
+    side: f64,
+    /// Deadzone bounds of the two sliders: (lower, upper) constants along y, then z.
+    sliders: [(ConstantHandle, ConstantHandle); 2],
+}
+
+impl ContactHandles {
+    fn resolve(model: &Model, plan: &ContactPlan) -> Result<Self> {
+        Ok(match plan {
+            ContactPlan::None => ContactHandles::Sphere(Vec::new()),
+            ContactPlan::Wrap(list) => ContactHandles::Wrap(
+                list.iter()
+                    .map(|(root, tip, point)| Ok((model.joint_origin_handle(root)?, model.joint_origin_handle(tip)?, *point)))
+                    .collect::<Result<_>>()?,
+            ),
+            ContactPlan::Sphere(list) => ContactHandles::Sphere(
+                list.iter()
+                    .map(|(root, tip)| Ok((model.joint_origin_handle(root)?, model.joint_origin_handle(tip)?)))
+                    .collect::<Result<_>>()?,
+            ),
+            ContactPlan::Box { contacts, margin } => {
+                let slider = |k: usize, name: &str| -> Result<(ConstantHandle, ConstantHandle)> {
+                    let coord = format!("prism_joint_{k}_{name}");
+                    Ok((
+                        model.constant_handle(&format!("lb_{coord}"))?,
+                        model.constant_handle(&format!("ub_{coord}"))?,
+                    ))
+                };
+                ContactHandles::Box {
+                    contacts: contacts
+                        .iter()
+                        .map(|(name, side)| {
+                            Ok(BoxContact {
+                                base: model.joint_origin_handle(&format!("base_joint_{name}"))?,
+                                face: model.joint_origin_handle(&format!("rigid_joint_{name}"))?,
+                                side: *side,
+                                sliders: [slider(1, name)?, slider(2, name)?],
+                            })
+                        })
+                        .collect::<Result<_>>()?,
+                    margin: *margin,
+                    ext_corner: model.constant_handle("ext corner")?,
+                    int_corner: model.constant_handle("int corner")?,
+                    box_position: model.constant_handle("box position")?,
+                }
+            }
+        })
+    }
 }
 
 /// A compiled grasp controller. `step(t, measured)` advances the virtual mechanism by one tick;
 /// the virtual hand's joint positions, mapped by name to the 20 actuators, are the commands.
 pub struct Controller {
     kind: ControllerKind,
+    params: ControllerParams,
     hand: ShadowHand,
     model: Model,
     data: Data,
@@ -247,9 +320,24 @@ impl Controller {
             Some(m) => {
                 let ids =
                     |list: &[(String, String)]| -> Result<Vec<usize>> { list.iter().map(|(_, c)| Ok(model.coordinate_id(c)?)).collect() };
+                let shapes = m
+                    .barriers
+                    .iter()
+                    .chain(&m.clearances)
+                    .map(|(_, c)| Ok(model.shape_handle(c)?))
+                    .collect::<Result<_>>()?;
+                let kind = m.spec.kind();
+                let dampers = m
+                    .barriers
+                    .iter()
+                    .map(|(n, _)| Ok(model.bounds_handle(&format!("{n} {kind} damper"))?))
+                    .collect::<Result<_>>()?;
                 Some(ObjectRuntime {
                     barrier_ids: ids(&m.barriers)?,
                     clearance_ids: ids(&m.clearances)?,
+                    shapes,
+                    dampers,
+                    contacts: ContactHandles::resolve(&model, &m.contacts)?,
                     model: m,
                 })
             }
@@ -258,6 +346,7 @@ impl Controller {
         let nr = model.n_robot_dof();
         let mut controller = Controller {
             kind,
+            params: config.params.clone(),
             hand: hand.clone(),
             model,
             data,
@@ -354,6 +443,124 @@ impl Controller {
     /// The object the controller models, with its pose.
     pub fn object(&self) -> Option<(ObjectSpec, vm_core::Pose)> {
         self.object.as_ref().map(|o| (o.model.spec, o.model.pose))
+    }
+
+    /// Replaces the object the controller models, while it runs: its size and its pose in the
+    /// hand's world frame (e.g. from a camera). The shape must be the primitive this controller
+    /// grasps. The barriers, the damper gates and the sliding contact points follow at once;
+    /// the contact points keep their joint positions (they slide on from where they are).
+    /// Allocation-free. A contact sphere's small regularising inertia keeps its compile-time
+    /// value.
+    pub fn set_object(&mut self, spec: ObjectSpec, pose: vm_core::Pose) -> Result<()> {
+        let Some(o) = self.object.as_mut() else {
+            return Err(GraspError::Object {
+                message: format!("the {} controller has no object model", self.kind),
+            });
+        };
+        if spec.kind() != o.model.spec.kind() {
+            return Err(GraspError::Object {
+                message: format!(
+                    "the {} controller models a {}, not a {}",
+                    self.kind,
+                    o.model.spec.kind(),
+                    spec.kind()
+                ),
+            });
+        }
+        spec.validate()?;
+        let (size, shape_size) = match spec {
+            ObjectSpec::Cylinder { radius, half_length } => (
+                radius,
+                ShapeSize::Cylinder {
+                    radius,
+                    half_height: half_length,
+                },
+            ),
+            ObjectSpec::Sphere { radius } => (radius, ShapeSize::Ball { radius }),
+            ObjectSpec::Box { half_extents } => (
+                half_extents[0],
+                ShapeSize::Cuboid {
+                    half_extents: Vec3::from(half_extents),
+                },
+            ),
+        };
+        if let (ContactHandles::Box { margin, .. }, ObjectSpec::Box { half_extents: [_, w, h] }) = (&o.contacts, spec) {
+            if w <= *margin || h <= *margin {
+                return Err(GraspError::Object {
+                    message: format!("box half width {w} m and half height {h} m must exceed the slider margin {margin} m"),
+                });
+            }
+        }
+        let data = &mut self.data;
+        let shape_pose = spec.shape_pose(&pose);
+        for &h in &o.shapes {
+            data.set_shape_size(h, shape_size)?;
+            data.set_shape_pose(h, shape_pose)?;
+        }
+        for &h in &o.dampers {
+            data.set_bounds(h, -size, (o.model.gate_factor - 1.0) * size)?;
+        }
+        match &o.contacts {
+            ContactHandles::Wrap(list) => {
+                let axis = pose.rotation * Vec3::x();
+                for (root, tip, hand_point) in list {
+                    let axial = axis.dot(&(hand_point - pose.translation));
+                    data.set_joint_origin(
+                        *root,
+                        vm_core::Pose {
+                            rotation: pose.rotation,
+                            translation: pose.translation + axial * axis,
+                        },
+                    )?;
+                    data.set_joint_origin(*tip, vm_core::Pose::from_translation(Vec3::new(0.0, 0.0, size)))?;
+                }
+            }
+            ContactHandles::Sphere(list) => {
+                for (root, tip) in list {
+                    data.set_joint_origin(*root, pose)?;
+                    data.set_joint_origin(*tip, vm_core::Pose::from_translation(Vec3::new(0.0, 0.0, size)))?;
+                }
+            }
+            ContactHandles::Box {
+                contacts,
+                margin,
+                ext_corner,
+                int_corner,
+                box_position,
+            } => {
+                let ObjectSpec::Box { half_extents: [t, w, h] } = spec else {
+                    unreachable!("checked above")
+                };
+                for c in contacts {
+                    data.set_joint_origin(c.base, pose)?;
+                    data.set_joint_origin(c.face, vm_core::Pose::from_translation(Vec3::new(c.side * t, 0.0, 0.0)))?;
+                    for ((lower, upper), half) in c.sliders.iter().zip([w, h]) {
+                        data.set_constant_scalar(*lower, -half + margin)?;
+                        data.set_constant_scalar(*upper, half - margin)?;
+                    }
+                }
+                data.set_constant(*ext_corner, pose.transform_point(&Vec3::new(-t, w, -h)).as_slice())?;
+                data.set_constant(*int_corner, pose.transform_point(&Vec3::new(-t, -w, -h)).as_slice())?;
+                data.set_constant(*box_position, pose.translation.as_slice())?;
+            }
+        }
+        o.model.spec = spec;
+        o.model.pose = pose;
+        Ok(())
+    }
+
+    /// Where this controller's placement policy puts `spec` (allocates: call it off the control
+    /// thread, then [`Controller::set_object`]).
+    pub fn object_placement(&self, spec: &ObjectSpec) -> Result<vm_core::Pose> {
+        use crate::controllers::{oc_lateral_pinch, oc_medium_wrap, oc_power_sphere};
+        match (&self.params, spec) {
+            (ControllerParams::OcMediumWrap(p), ObjectSpec::Cylinder { radius, .. }) => oc_medium_wrap::placement(&self.hand, p, *radius),
+            (ControllerParams::OcPowerSphere(p), ObjectSpec::Sphere { radius }) => Ok(oc_power_sphere::placement(p, *radius)),
+            (ControllerParams::OcLateralPinch(p), ObjectSpec::Box { half_extents }) => Ok(oc_lateral_pinch::placement(p, *half_extents)),
+            _ => Err(GraspError::Object {
+                message: format!("the {} controller has no placement for a {}", self.kind, spec.kind()),
+            }),
+        }
     }
 
     /// The smallest signed distance of any repulsed point to the object (m; negative =

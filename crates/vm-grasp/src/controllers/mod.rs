@@ -35,6 +35,25 @@ pub(crate) struct ObjectModel {
     /// (point name, shape-distance coordinate) of every attracted hand point (not used by any
     /// component: evaluated for reporting only).
     pub clearances: Vec<(String, String)>,
+    /// The damper gate factor and the size it is relative to (radius, half thickness).
+    pub gate_factor: f64,
+    /// How the contact sub-mechanisms follow the object when it changes at run time.
+    pub contacts: ContactPlan,
+}
+
+/// The joints that place the sliding contact points on the object (set when the object moves
+/// or changes size; see [`crate::Controller::set_object`]).
+#[derive(Clone, Debug, Default)]
+pub(crate) enum ContactPlan {
+    /// No object.
+    #[default]
+    None,
+    /// Cylinder: (root joint, fixed radius joint, the hand point it follows at the pre-shape).
+    Wrap(Vec<(String, String, Vec3)>),
+    /// Sphere: (first revolute joint at the centre, fixed radius joint).
+    Sphere(Vec<(String, String)>),
+    /// Box: (contact name, side ±1: index face −1, thumb face +1) and the slider margin.
+    Box { contacts: Vec<(String, f64)>, margin: f64 },
 }
 
 /// Parameters of the virtual hand shared by every controller.
@@ -231,6 +250,8 @@ pub(crate) fn add_object_barriers(
         pose: *pose,
         barriers,
         clearances,
+        gate_factor: barrier.gate_factor,
+        contacts: ContactPlan::None,
     }
 }
 

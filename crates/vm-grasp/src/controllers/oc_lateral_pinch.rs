@@ -288,7 +288,11 @@ pub(crate) fn build(
         gate_factor: params.damper_gate_factor,
         size: t,
     };
-    let object = add_object_barriers(&mut system, object, &pose, barrier, &repulsed, &attracted);
+    let mut object = add_object_barriers(&mut system, object, &pose, barrier, &repulsed, &attracted);
+    object.contacts = super::ContactPlan::Box {
+        contacts: ATTRACTED.iter().map(|(n, _, side)| (n.to_string(), *side)).collect(),
+        margin: params.slider_margin,
+    };
     Ok(Built {
         system,
         pre_shape: pre_shape(),

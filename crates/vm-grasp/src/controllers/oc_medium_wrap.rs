@@ -142,8 +142,11 @@ pub(crate) fn build(
     }
     // Sliding contact points: centre → prismatic (axial) → revolute (about the axis) → radius.
     let axis = pose.rotation * Vec3::x();
+    let mut plan = Vec::new();
     for (name, hand_coord, _, _) in ATTRACTED_14 {
-        let axial = axis.dot(&(kinematics.point(hand_coord)? - pose.translation));
+        let hand_point = kinematics.point(hand_coord)?;
+        plan.push((format!("root_joint_{name}"), format!("fixed_joint_{name}"), hand_point));
+        let axial = axis.dot(&(hand_point - pose.translation));
         let (center, prism, revo, ee) = (
             format!("center_frame_{name}"),
             format!("prism_frame_{name}"),
@@ -220,7 +223,8 @@ pub(crate) fn build(
         gate_factor: params.damper_gate_factor,
         size: radius,
     };
-    let object = add_object_barriers(&mut system, object, &pose, barrier, &repulsed, &attracted);
+    let mut object = add_object_barriers(&mut system, object, &pose, barrier, &repulsed, &attracted);
+    object.contacts = super::ContactPlan::Wrap(plan);
     Ok(Built {
         system,
         pre_shape,

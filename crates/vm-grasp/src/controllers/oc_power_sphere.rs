@@ -204,7 +204,13 @@ pub(crate) fn build(
         gate_factor: params.damper_gate_factor,
         size: radius,
     };
-    let object = add_object_barriers(&mut system, object, &pose, barrier, &repulsed, &attracted);
+    let mut object = add_object_barriers(&mut system, object, &pose, barrier, &repulsed, &attracted);
+    object.contacts = super::ContactPlan::Sphere(
+        ATTRACTED_14
+            .iter()
+            .map(|(n, _, _, _)| (format!("revo_joint_1_{n}"), format!("fixed_joint_{n}")))
+            .collect(),
+    );
     Ok(Built {
         system,
         pre_shape: pre_shape(),
