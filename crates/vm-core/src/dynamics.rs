@@ -8,7 +8,7 @@ use crate::error::{Error, Result};
 use crate::integrator::MassSolver;
 use crate::kinematics::{active_kinematics, update_active_coordinates};
 use crate::math::{Mat3, Vec3};
-use crate::model::{is_inertance, Model};
+use crate::model::Model;
 use crate::sparse::{dense_cholesky, dense_cholesky_solve};
 
 /// Kinematics, coordinates, forces, mass matrix and the virtual accelerations q̈ᵛ = M⁻¹ f at
@@ -331,11 +331,8 @@ pub fn mass_matrix(model: &Model, data: &mut Data) {
     assert_eq!(data.model_id, model.id, "workspace of another model");
     data.mass_values.fill(0.0);
     composite_bodies(model, data);
-    for &ci in &model.active_components {
+    for &ci in &model.generic_inertances {
         let info = &model.components[ci];
-        if !is_inertance(&info.kind) || info.rigid_body {
-            continue;
-        }
         let c = &model.coords[info.coord];
         let n = c.ncols();
         let jac = &data.jac[c.jac..c.jac + c.len * n];

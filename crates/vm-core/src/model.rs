@@ -108,8 +108,8 @@ pub struct Model {
     pub(crate) z_active_len: usize,
     pub(crate) jac_len: usize,
     pub(crate) components: Vec<ComponentInfo>,
-    /// Indices of the virtual and system components (those the step evaluates).
-    pub(crate) active_components: Vec<usize>,
+    /// Active inertances outside the composite-body pass (Σ JᵀmJ path).
+    pub(crate) generic_inertances: Vec<usize>,
     /// The active components, packed for the force loop (same order).
     pub(crate) hot_components: Vec<crate::component::ActiveComponent>,
     pub(crate) default_params: Vec<f64>,
@@ -351,6 +351,11 @@ impl Compiler {
             }
         }
         let z_active_len = coords[..n_active_coords].iter().map(|c| c.len).sum();
+        let generic_inertances: Vec<usize> = active_components
+            .iter()
+            .copied()
+            .filter(|&i| is_inertance(&components[i].kind) && !components[i].rigid_body)
+            .collect();
         let hot_components = active_components
             .iter()
             .map(|&i| {
@@ -413,7 +418,7 @@ impl Compiler {
             z_active_len,
             jac_len: layout.jac_len,
             components,
-            active_components,
+            generic_inertances,
             hot_components,
             default_params: layout.params,
             default_shapes: layout.shapes,
