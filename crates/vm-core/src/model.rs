@@ -299,9 +299,21 @@ impl Compiler {
                 stack.extend(inputs[i].iter().copied());
             }
         }
-        let mut eval_order: Vec<usize> = order.iter().copied().filter(|&i| active[i]).collect();
+        // Evaluate in layers of equal depth (inputs are always shallower), each layer grouped by
+        // kind: the step's dispatch then runs long stretches of the same operation, which the
+        // branch predictor follows (mixed kinds cost an indirect mispredict per coordinate).
+        let mut depth = vec![0usize; declared.len()];
+        for &i in &order {
+            depth[i] = inputs[i].iter().map(|&k| depth[k] + 1).max().unwrap_or(0);
+        }
+        let layered = |keep: &dyn Fn(usize) -> bool| {
+            let mut part: Vec<usize> = order.iter().copied().filter(|&i| keep(i)).collect();
+            part.sort_by_key(|&i| (depth[i], coordinate_rank(declared[i].2)));
+            part
+        };
+        let mut eval_order = layered(&|i| active[i]);
         let n_active_coords = eval_order.len();
-        eval_order.extend(order.iter().copied().filter(|&i| !active[i]));
+        eval_order.extend(layered(&|i| !active[i]));
         let mut new_index = vec![0usize; declared.len()];
         for (k, &i) in eval_order.iter().enumerate() {
             new_index[i] = k;
@@ -356,7 +368,7 @@ impl Compiler {
             .copied()
             .filter(|&i| is_inertance(&components[i].kind) && !components[i].rigid_body)
             .collect();
-        let hot_components = active_components
+        let mut hot_components: Vec<crate::component::ActiveComponent> = active_components
             .iter()
             .map(|&i| {
                 let c = &components[i];
@@ -369,6 +381,7 @@ impl Compiler {
                 }
             })
             .collect();
+        hot_components.sort_by_key(component_rank);
 
         let (mass, mass_scatter, composite) = self.mass_structure(
             n_robot_dof,
@@ -1020,6 +1033,46 @@ fn unit_axis(axis: &Vec3, item: &str) -> Result<Vec3> {
         ));
     }
     Ok(axis / n)
+}
+
+/// Groups coordinates of one kind together in the evaluation order.
+fn coordinate_rank(c: &Coordinate) -> u8 {
+    match c {
+        Coordinate::FrameOrigin { .. } => 0,
+        Coordinate::FramePoint { .. } => 1,
+        Coordinate::FrameAngularVelocity { .. } => 2,
+        Coordinate::JointSubspace { .. } => 3,
+        Coordinate::Constant { .. } => 4,
+        Coordinate::Difference { .. } => 5,
+        Coordinate::Sum { .. } => 6,
+        Coordinate::Stack { .. } => 7,
+        Coordinate::Slice { .. } => 8,
+        Coordinate::Norm { .. } => 9,
+        Coordinate::Rotated { .. } => 10,
+        Coordinate::ShapeDistance { .. } => 11,
+    }
+}
+
+/// Groups components of one kind together in the force loop (and the weightless point masses
+/// apart from the others).
+fn component_rank(c: &crate::component::ActiveComponent) -> (u8, bool) {
+    let kind = match c.kind {
+        ComponentKind::LinearSpring { offset: Some(_), .. } => 0,
+        ComponentKind::LinearSpring { .. } => 1,
+        ComponentKind::TanhSpring => 2,
+        ComponentKind::GaussianSpring => 3,
+        ComponentKind::ReluSpring { offset: Some(_), .. } => 4,
+        ComponentKind::ReluSpring { .. } => 5,
+        ComponentKind::GravityCompensator => 6,
+        ComponentKind::LinearDamper { .. } => 7,
+        ComponentKind::TanhDamper => 8,
+        ComponentKind::RectifiedDamper { .. } => 9,
+        ComponentKind::ExponentialDamper { .. } => 10,
+        ComponentKind::PointMass => 11,
+        ComponentKind::Inertia { .. } => 12,
+        ComponentKind::LinearInerter => 13,
+    };
+    (kind, c.weightless)
 }
 
 /// Depth-first topological order of the coordinate DAG (inputs before users).
