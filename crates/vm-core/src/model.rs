@@ -558,15 +558,21 @@ impl Compiler {
                 });
             }
         }
-        // Walk order: breadth-first from the root, children in joint insertion order.
-        let mut queue = std::collections::VecDeque::from([root]);
-        while let Some(frame) = queue.pop_front() {
-            for j in first_joint..self.joints.len() {
-                if self.joints[j].parent == frame {
-                    self.walk.push(j);
-                    queue.push_back(self.joints[j].child);
-                }
-            }
+        // Walk order: level by level from the root (every parent before its children); within
+        // a level, joints of one kind together, so the kinematics' dispatch predicts well.
+        let mut level = vec![root];
+        while !level.is_empty() {
+            let mut joints: Vec<usize> = (first_joint..self.joints.len())
+                .filter(|&j| level.contains(&self.joints[j].parent))
+                .collect();
+            joints.sort_by_key(|&j| match self.joints[j].op {
+                JointOp::Rigid => 0,
+                JointOp::Revolute { .. } => 1,
+                JointOp::Prismatic { .. } => 2,
+                JointOp::Rail { .. } => 3,
+            });
+            level = joints.iter().map(|&j| self.joints[j].child).collect();
+            self.walk.extend(joints);
         }
         Ok(())
     }
