@@ -54,6 +54,9 @@ pub struct LoopConfig {
     pub low_latency: bool,
     /// Wake this many µs before each deadline and spin the rest (0 = sleep all the way).
     pub spin_us: u32,
+    /// After the start-up, wait at the pre-shape for a run-time `start` command (ROS 2
+    /// `/hand_daemon/grasp`) instead of starting the grasp at once (the default).
+    pub start_on_command: bool,
 }
 
 impl Default for LoopConfig {
@@ -66,6 +69,7 @@ impl Default for LoopConfig {
             cpu: None,
             low_latency: true,
             spin_us: 0,
+            start_on_command: false,
         }
     }
 }

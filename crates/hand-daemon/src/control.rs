@@ -18,6 +18,17 @@
 //! last good measurement (its schedule stays on the tick clock) and the hand gets the held
 //! command; when the input is good again the commands move on from the held one within the slew
 //! limit. A latched stop (energy bound, controller fault) stops the stepping.
+//!
+//! Run-time commands ([`crate::runtime`], taken between ticks from a lock-free ring, so the
+//! tick stays allocation-free): `hold` holds the last safe command ([`fault::COMMANDED_HOLD`])
+//! and freezes the phase (controller and schedule time stop); `start` resumes it, or starts
+//! the grasp from the pre-shape when released / idle; `release` moves the virtual hand back to
+//! the pre-shape along a [`StartUp`] path from where it is ([`Phase::Releasing`]) and waits
+//! there ([`Phase::Idle`]) for `start`; a profile switch swaps the controller in (the old one
+//! goes back to the command thread to be dropped) and runs the start-up from the measured
+//! posture to the new pre-shape, then the grasp if it was started; an object goes to
+//! [`Controller::set_object`]. With `[loop] start_on_command` the loop waits at the
+//! pre-shape after the start-up for `start`.
 
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Arc;
@@ -27,7 +38,9 @@ use vm_grasp::{Commands, Controller, DisabledActuators, N_ACTUATORS};
 
 use crate::config::{DaemonConfig, SafetyConfig};
 use crate::io::{fault, HandPort, InputFault, Latest, MeasuredState, Output, OutputWaker};
+use crate::ros::commands::GraspCommand;
 use crate::rt;
+use crate::runtime::{ControlCommand, Mailboxes};
 use crate::safety::{StartUp, Supervisor};
 use crate::stats::LoopStats;
 
@@ -90,6 +103,24 @@ pub enum Phase {
         /// First running tick.
         tick0: u64,
     },
+    /// `release`: moving from the virtual posture back to the pre-shape, since tick `tick0`.
+    Releasing {
+        /// The move.
+        plan: StartUp,
+        /// Tick at which it began.
+        tick0: u64,
+    },
+    /// At the pre-shape, waiting for `start` (after `release`, or with `start_on_command`).
+    Idle,
+}
+
+impl Phase {
+    fn shift(&mut self, ticks: u64) {
+        match self {
+            Phase::StartUp { tick0, .. } | Phase::Running { tick0 } | Phase::Releasing { tick0, .. } => *tick0 += ticks,
+            Phase::Waiting | Phase::Idle => {}
+        }
+    }
 }
 
 /// The control loop's state: controller, supervisor and the hand-off slots.
@@ -109,6 +140,13 @@ pub struct ControlLoop {
     startup_s: Option<f64>,
     spin_ns: u64,
     waker: Option<OutputWaker>,
+    mail: Option<Arc<Mailboxes>>,
+    /// Run the grasp after the start-up / a release (false: wait at the pre-shape).
+    go: bool,
+    /// Tick at which a `hold` command began.
+    held_since: Option<u64>,
+    /// A replaced controller the retired ring had no room for (retried each tick).
+    retired: Option<Box<Controller>>,
 }
 
 impl ControlLoop {
@@ -139,6 +177,10 @@ impl ControlLoop {
             startup_s: None,
             spin_ns: 0,
             waker: None,
+            mail: None,
+            go: true,
+            held_since: None,
+            retired: None,
         })
     }
 
@@ -155,6 +197,7 @@ impl ControlLoop {
             shared,
         )?;
         control.set_spin_us(config.control.spin_us);
+        control.set_start_on_command(config.control.start_on_command);
         Ok(control)
     }
 
@@ -166,6 +209,22 @@ impl ControlLoop {
     /// Called after each published output ([`HandPort::output_waker`]).
     pub fn set_output_waker(&mut self, waker: Option<OutputWaker>) {
         self.waker = waker;
+    }
+
+    /// Takes run-time commands from `mail` between ticks ([`crate::runtime::CommandHandler`]
+    /// fills it).
+    pub fn set_mailboxes(&mut self, mail: Option<Arc<Mailboxes>>) {
+        self.mail = mail;
+    }
+
+    /// Waits at the pre-shape after the start-up for a `start` command.
+    pub fn set_start_on_command(&mut self, on: bool) {
+        self.go = !on;
+    }
+
+    /// Whether a `hold` command holds the commands now.
+    pub fn held(&self) -> bool {
+        self.held_since.is_some()
     }
 
     /// The controller.
@@ -223,12 +282,16 @@ impl ControlLoop {
                 false
             }
         };
+        self.take_commands(n);
         if self.phase == Phase::Waiting {
             // Start only from a good, fresh measurement; until then nothing is sent.
             let m = match self.last_measured {
                 Some(m) if fresh && hold == 0 => m,
                 _ => return None,
             };
+            if self.held_since.is_some() {
+                self.held_since = Some(n);
+            }
             let hand = self.controller.hand();
             let plan = StartUp::plan(hand, &m.position, self.controller.pre_shape(), self.supervisor.params());
             let mut measured_actuators = [0.0; N_ACTUATORS];
@@ -239,19 +302,32 @@ impl ControlLoop {
         }
         let mut target: Commands = [0.0; N_ACTUATORS];
         let mut extra = 0;
+        if self.held_since.is_some() {
+            hold |= fault::COMMANDED_HOLD;
+        }
         match self.phase {
+            _ if self.held_since.is_some() => {}
             Phase::StartUp { plan, tick0 } => {
-                let ts = (n - tick0) as f64 * self.period_s;
+                let ts = n.saturating_sub(tick0) as f64 * self.period_s;
                 self.controller.reset_to(&plan.posture(ts));
                 extra |= fault::STARTUP;
                 if plan.done(ts) {
-                    self.phase = Phase::Running { tick0: n + 1 };
+                    self.phase = if self.go { Phase::Running { tick0: n + 1 } } else { Phase::Idle };
                 }
             }
+            Phase::Releasing { plan, tick0 } => {
+                let ts = n.saturating_sub(tick0) as f64 * self.period_s;
+                self.controller.reset_to(&plan.posture(ts));
+                extra |= fault::RELEASED;
+                if plan.done(ts) {
+                    self.phase = if self.go { Phase::Running { tick0: n + 1 } } else { Phase::Idle };
+                }
+            }
+            Phase::Idle => extra |= fault::RELEASED,
             Phase::Running { tick0 } => {
                 if !self.supervisor.stopped() {
                     let m = self.last_measured.expect("a state before running");
-                    let t = (n - tick0) as f64 * self.period_s;
+                    let t = n.saturating_sub(tick0) as f64 * self.period_s;
                     match self.controller.step(t, &m.position, &m.velocity) {
                         Ok(()) => {
                             self.supervisor.check_energy(self.controller.energy().total());
@@ -264,10 +340,88 @@ impl ControlLoop {
         }
         self.controller.commands(&mut target);
         let (commands, bits) = self.supervisor.filter(&target, hold)?;
+        if let Some(mail) = &self.mail {
+            mail.stopped.store(self.supervisor.stopped(), Ordering::Relaxed);
+        }
         if !n.is_multiple_of(self.decimation) {
             return None;
         }
         Some(self.publish(n, commands, bits | extra))
+    }
+
+    /// Applies the run-time commands queued since the previous tick, in order; gives replaced
+    /// controllers back. Allocation-free (a replaced controller is moved, never dropped here).
+    fn take_commands(&mut self, n: u64) {
+        let Some(mail) = self.mail.clone() else { return };
+        if let Some(old) = self.retired.take() {
+            self.retired = mail.retired.push(old).err();
+        }
+        while let Some(command) = mail.commands.pop() {
+            match command {
+                ControlCommand::Grasp(g) => self.grasp(g, n),
+                ControlCommand::SetObject(spec, pose) => {
+                    if self.controller.set_object(spec, pose).is_err() {
+                        mail.object_failures.fetch_add(1, Ordering::Relaxed);
+                    }
+                }
+                ControlCommand::Switch(mut next) => {
+                    std::mem::swap(&mut self.controller, &mut *next);
+                    if self.retired.is_none() {
+                        self.retired = mail.retired.push(next).err();
+                    } else {
+                        // Not reached while the command thread keeps to MAX_SWITCHES_IN_FLIGHT.
+                        // Leaked rather than freed here: the control thread never frees.
+                        std::mem::forget(next);
+                    }
+                    if self.held_since.take().is_some() {
+                        self.go = true;
+                    }
+                    if let (Some(m), true) = (self.last_measured, self.phase != Phase::Waiting) {
+                        let plan = StartUp::plan(
+                            self.controller.hand(),
+                            &m.position,
+                            self.controller.pre_shape(),
+                            self.supervisor.params(),
+                        );
+                        self.phase = Phase::StartUp { plan, tick0: n };
+                    }
+                }
+            }
+            mail.applied.fetch_add(1, Ordering::Relaxed);
+        }
+        // Dropping `mail` (an Arc clone) only decrements the count: `self.mail` holds it.
+    }
+
+    fn grasp(&mut self, g: GraspCommand, n: u64) {
+        match g {
+            GraspCommand::Hold => {
+                if self.held_since.is_none() {
+                    self.held_since = Some(n);
+                }
+            }
+            GraspCommand::Start => {
+                if let Some(h) = self.held_since.take() {
+                    self.phase.shift(n.saturating_sub(h));
+                }
+                self.go = true;
+                if self.phase == Phase::Idle {
+                    self.phase = Phase::Running { tick0: n };
+                }
+            }
+            GraspCommand::Release => {
+                self.held_since = None;
+                self.go = false;
+                if matches!(self.phase, Phase::Running { .. } | Phase::Idle) {
+                    let plan = StartUp::plan(
+                        self.controller.hand(),
+                        &self.controller.virtual_posture(),
+                        self.controller.pre_shape(),
+                        self.supervisor.params(),
+                    );
+                    self.phase = Phase::Releasing { plan, tick0: n };
+                }
+            }
+        }
     }
 
     fn publish(&mut self, n: u64, commands: Commands, faults: u32) -> Output {
@@ -578,6 +732,213 @@ mod tests {
         assert_eq!(published, vec![0, 4, 8]);
         assert_eq!(ctl.shared().outputs.published(), 3);
         assert_eq!(wakes.load(Ordering::Relaxed), 3, "the I/O thread is woken once per output");
+    }
+
+    /// A loop with run-time commands (no DDS): the command handler on the test thread, the sim
+    /// hand stepped in lock-step with the ticks.
+    struct Rig {
+        ctl: ControlLoop,
+        sim: SimPort,
+        handler: crate::runtime::CommandHandler,
+        n: u64,
+    }
+
+    impl Rig {
+        fn new(name: &str) -> Rig {
+            let mut ctl = control_loop(name, safety(), &[]);
+            let mail = Arc::new(Mailboxes::default());
+            ctl.set_mailboxes(Some(mail.clone()));
+            let handler = crate::runtime::CommandHandler::new(profile(name), DaemonConfig::default(), mail).unwrap();
+            let hand = ctl.controller().hand().clone();
+            let sim = SimPort::new(SimHand::new(&hand, [0.0; N_JOINTS], SimHandParams::default()), 1.0 / PERIOD);
+            Rig { ctl, sim, handler, n: 0 }
+        }
+
+        fn step(&mut self) -> Output {
+            if let Some(o) = self.ctl.last_output() {
+                self.sim.send(o);
+            }
+            let mut m = self.sim.step_now();
+            m.stamp_s = self.n as f64 * PERIOD;
+            self.ctl.shared().measured.publish(m);
+            let out = self.ctl.tick(self.n, self.n as f64 * PERIOD).unwrap();
+            self.n += 1;
+            out
+        }
+
+        /// `ticks` ticks; asserts no command moves more than the slew limit per tick.
+        fn run(&mut self, ticks: u64) -> Output {
+            let mut previous = self.ctl.last_output().map(|o| o.commands);
+            let mut out = None;
+            for _ in 0..ticks {
+                let o = self.step();
+                if let Some(p) = previous {
+                    for (k, (c, p)) in o.commands.iter().zip(&p).enumerate() {
+                        assert!((c - p).abs() <= 2.0 * PERIOD + 1e-12, "tick {}, actuator {k}: a jump", self.n);
+                    }
+                }
+                previous = Some(o.commands);
+                out = Some(o);
+            }
+            out.unwrap()
+        }
+
+        /// Runs the start-up, then `ticks` more.
+        fn run_grasp(&mut self, ticks: u64) -> Output {
+            while !matches!(self.ctl.phase(), Phase::Running { .. }) {
+                assert!(self.n < 2000, "no start-up end");
+                self.run(1);
+            }
+            self.run(ticks)
+        }
+
+        fn send(&mut self, command: crate::ros::RuntimeCommand) -> Result<String, String> {
+            self.handler.handle(command)
+        }
+    }
+
+    fn grasp(g: GraspCommand) -> crate::ros::RuntimeCommand {
+        crate::ros::RuntimeCommand::Grasp(g)
+    }
+
+    fn object(text: &str) -> crate::ros::RuntimeCommand {
+        crate::ros::commands::parse_object_spec(text).unwrap()
+    }
+
+    /// `hold` freezes the commands and the controller; `start` resumes within the slew limit.
+    #[test]
+    fn hold_freezes_and_start_resumes() {
+        let mut rig = Rig::new("object-centric_medium-wrap");
+        rig.run_grasp(60);
+        assert!(matches!(rig.ctl.phase(), Phase::Running { .. }));
+        rig.send(grasp(GraspCommand::Hold)).unwrap();
+        let held = rig.step();
+        assert!(held.faults & fault::COMMANDED_HOLD != 0);
+        let virtual_q = rig.ctl.controller().virtual_posture();
+        for _ in 0..30 {
+            let o = rig.step();
+            assert_eq!(o.commands, held.commands, "held");
+            assert!(o.faults & fault::COMMANDED_HOLD != 0);
+        }
+        assert_eq!(rig.ctl.controller().virtual_posture(), virtual_q, "the controller is frozen");
+        assert!(rig.ctl.held());
+        rig.send(grasp(GraspCommand::Start)).unwrap();
+        let o = rig.run(30);
+        assert_eq!(o.faults & fault::HOLDING, 0);
+        assert!(!rig.ctl.held());
+        assert_ne!(rig.ctl.controller().virtual_posture(), virtual_q, "it steps again");
+    }
+
+    /// `release` moves back to the pre-shape without a jump and stays there; `start` grasps again.
+    #[test]
+    fn release_returns_smoothly_to_the_pre_shape() {
+        let mut rig = Rig::new("object-centric_medium-wrap");
+        rig.run_grasp(120);
+        let pre = *rig.ctl.controller().pre_shape();
+        let ffj3 = rig.ctl.controller().hand().joint_index("FFJ3").unwrap();
+        assert!(rig.ctl.controller().virtual_posture()[ffj3] > pre[ffj3] + 0.02, "grasping");
+        rig.send(grasp(GraspCommand::Release)).unwrap();
+        rig.run(1);
+        assert!(matches!(rig.ctl.phase(), Phase::Releasing { .. }));
+        let o = rig.run(200);
+        assert_eq!(rig.ctl.phase(), Phase::Idle);
+        assert!(o.faults & fault::RELEASED != 0);
+        assert_eq!(rig.ctl.controller().virtual_posture(), pre, "at the pre-shape");
+        let mut expected = [0.0; N_ACTUATORS];
+        rig.ctl.controller().commands(&mut expected);
+        assert_eq!(o.commands, expected, "the hand is commanded to the pre-shape");
+        let o2 = rig.run(20);
+        assert_eq!(o2.commands, o.commands, "and stays there");
+        rig.send(grasp(GraspCommand::Start)).unwrap();
+        rig.run(60);
+        assert!(matches!(rig.ctl.phase(), Phase::Running { .. }));
+        assert!(rig.ctl.controller().virtual_posture()[ffj3] > pre[ffj3], "grasping again");
+    }
+
+    /// A profile switch swaps the controller without a command jump, runs the start-up to the
+    /// new pre-shape and then the new grasp; the old controller goes back to the command thread.
+    #[test]
+    fn switching_profile_swaps_the_controller_smoothly() {
+        let mut rig = Rig::new("object-centric_medium-wrap");
+        rig.run(80);
+        let path = vm_grasp::project_path("configs/hand-centric_power-sphere.toml");
+        let c = crate::ros::commands::parse_profile(path.to_str().unwrap()).unwrap();
+        rig.send(c).unwrap();
+        rig.run(1);
+        assert_eq!(rig.ctl.controller().kind().to_string(), "hand-centric power-sphere");
+        assert!(matches!(rig.ctl.phase(), Phase::StartUp { .. }));
+        rig.run(200);
+        assert!(matches!(rig.ctl.phase(), Phase::Running { .. }));
+        assert_eq!(rig.handler.mailboxes().retired.len(), 1, "the old controller is back");
+        rig.handler.collect();
+        assert!(rig.handler.mailboxes().retired.is_empty());
+        let summary = crate::daemon::summary(
+            &rig.ctl,
+            &profile("object-centric_medium-wrap"),
+            &DaemonConfig::default(),
+            crate::daemon::HandKind::Sim,
+            Default::default(),
+            "duration",
+            1.0,
+            rig.handler.counts(),
+        );
+        assert_eq!(summary.controller, "hand-centric power-sphere");
+        assert_eq!(summary.runtime_commands.accepted, 1);
+    }
+
+    /// An object replaces the controller's (the placement policy when no pose is given); a
+    /// wrong primitive, an object for a controller without one, or a bad profile are rejected
+    /// with a reason and change nothing.
+    #[test]
+    fn objects_are_set_and_bad_commands_change_nothing() {
+        let mut rig = Rig::new("object-centric_medium-wrap");
+        rig.run(40);
+        let before = rig.ctl.controller().object().unwrap();
+        rig.send(object("cylinder:radius=0.035,half_length=0.09")).unwrap();
+        rig.run(1);
+        let (spec, pose) = rig.ctl.controller().object().unwrap();
+        assert_eq!(
+            spec,
+            vm_grasp::ObjectSpec::Cylinder {
+                radius: 0.035,
+                half_length: 0.09
+            }
+        );
+        assert_ne!(pose, before.1, "placed by the policy for the new radius");
+        rig.send(object("cylinder:radius=0.03,half_length=0.1,position=0.01/0/0.1"))
+            .unwrap();
+        rig.run(1);
+        assert!((rig.ctl.controller().object().unwrap().1.translation.z - 0.1).abs() < 1e-12);
+        let now = rig.ctl.controller().object().unwrap();
+        let e = rig.send(object("sphere:radius=0.04")).unwrap_err();
+        assert!(e.starts_with("rejected object sphere") && e.contains("cylinder"), "{e}");
+        let e = rig.send(object("box:half_extents=0.01/0.05/0.05")).unwrap_err();
+        assert!(e.contains("box"), "{e}");
+        assert!(crate::ros::commands::parse_profile("configs/no-such-profile.toml").is_err());
+        assert!(rig.handler.mailboxes().commands.is_empty(), "nothing reaches the loop");
+        rig.run(5);
+        assert_eq!(rig.ctl.controller().object().unwrap(), now, "unchanged");
+        assert_eq!(rig.handler.counts().rejected, 2);
+        assert_eq!(rig.handler.mailboxes().object_failures.load(Ordering::Relaxed), 0);
+        // A controller without an object model.
+        let mut rig = Rig::new("hand-centric_power-sphere");
+        rig.run(5);
+        let e = rig.send(object("sphere:radius=0.04")).unwrap_err();
+        assert!(e.contains("no object model"), "{e}");
+        assert!(rig.ctl.controller().object().is_none());
+    }
+
+    /// With `start_on_command` the loop waits at the pre-shape after the start-up.
+    #[test]
+    fn start_on_command_waits_at_the_pre_shape() {
+        let mut rig = Rig::new("hand-centric_power-sphere");
+        rig.ctl.set_start_on_command(true);
+        rig.run(150);
+        assert_eq!(rig.ctl.phase(), Phase::Idle);
+        assert_eq!(rig.ctl.controller().virtual_posture(), *rig.ctl.controller().pre_shape());
+        rig.send(grasp(GraspCommand::Start)).unwrap();
+        rig.run(2);
+        assert!(matches!(rig.ctl.phase(), Phase::Running { .. }));
     }
 
     /// The real loop with sleeping, against the sim port on an I/O thread: absolute deadlines

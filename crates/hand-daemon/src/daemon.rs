@@ -5,6 +5,13 @@
 //! calling thread, which prints progress once a second and waits for the end (the tick count
 //! of `--duration`, or `stop` — SIGINT/SIGTERM in the binary). At the end the control thread
 //! publishes a final hold, the I/O thread flushes it, and the summary is built.
+//!
+//! With `--hand ros2` there is a fourth thread, **commands**: it takes the run-time commands
+//! the ROS port parsed, prepares them ([`CommandHandler`]: controllers for profile switches
+//! are built there, objects checked there) and hands them to the control thread through
+//! lock-free rings; each verdict is logged on stderr and published on the command-result
+//! topic. The port's waker is the control loop's output waker, so each new output is sent
+//! at once.
 
 use std::fmt;
 use std::path::PathBuf;
@@ -20,6 +27,7 @@ use crate::config::DaemonConfig;
 use crate::control::{io_loop, poll_timeout, ControlLoop, Phase, Shared};
 use crate::io::HandPort;
 use crate::rt::{self, RtStatus};
+use crate::runtime::{CommandCounts, CommandHandler, Mailboxes};
 use crate::safety::FaultCounts;
 use crate::sim_hand::{SimHand, SimPort};
 use crate::stats::Percentiles;
@@ -104,8 +112,11 @@ pub struct RunSummary {
     pub realtime: RtStatus,
     /// Length of the start-up move (s), once a joint state arrived.
     pub startup_s: Option<f64>,
-    /// "waiting", "start-up", "running" or "stopped" (energy bound or controller fault).
+    /// "waiting", "start-up", "running", "releasing", "idle" (at the pre-shape, waiting for
+    /// `start`), "held" (a `hold` command) or "stopped" (energy bound or controller fault).
     pub phase: &'static str,
+    /// Run-time commands (ROS 2): accepted and applied, rejected (with a logged reason).
+    pub runtime_commands: CommandCounts,
     /// Joint states received from the hand.
     pub states_received: u64,
     /// Outputs published by the control thread (the last is the shutdown hold).
@@ -143,11 +154,16 @@ pub fn open_port(
 
 /// The ROS 2 DDS port from `[ros2]` ([`crate::ros::open_port`]).
 fn open_ros2_port(config: &DaemonConfig, hand: &vm_grasp::ShadowHand) -> Result<Box<dyn HandPort>, String> {
+    let ros = ros2_config(config)?;
+    crate::ros::open_port(&ros, hand).map_err(|e| format!("--hand ros2: {e}"))
+}
+
+fn ros2_config(config: &DaemonConfig) -> Result<crate::ros::RosConfig, String> {
     let ros: crate::ros::RosConfig = toml::Value::Table(config.ros2.clone())
         .try_into()
         .map_err(|e: toml::de::Error| format!("[ros2]: {e}"))?;
     ros.validate().map_err(|e| e.to_string())?;
-    crate::ros::open_port(&ros, hand).map_err(|e| format!("--hand ros2: {e}"))
+    Ok(ros)
 }
 
 /// The built-in simulated hand for a controller: open (all joints 0, the Shadow hand's rest),
@@ -205,7 +221,17 @@ pub fn run(request: &RunRequest, stop: &AtomicBool) -> Result<RunSummary, String
     let hand = profile.hand().map_err(|e| e.to_string())?;
     let controller = profile.controller(&hand).map_err(|e| e.to_string())?;
     let period_s = profile.tick_s;
-    let port = open_port(request.hand, &config, &hand, &controller, period_s)?;
+    let mut commands = None;
+    let port: Box<dyn HandPort> = match request.hand {
+        HandKind::Sim => open_port(request.hand, &config, &hand, &controller, period_s)?,
+        HandKind::Ros2 => {
+            let ros = ros2_config(&config)?;
+            let mut port = crate::ros::RosPort::open(&ros, &hand).map_err(|e| format!("--hand ros2: {e}"))?;
+            let (queue, results) = port.command_queue_with_results().expect("a new port has its queue");
+            commands = Some((queue, results, port.stats_handle()));
+            Box::new(port)
+        }
+    };
     let shared = Arc::new(Shared::default());
     let mut control = ControlLoop::new(
         controller,
@@ -217,7 +243,39 @@ pub fn run(request: &RunRequest, stop: &AtomicBool) -> Result<RunSummary, String
     )
     .map_err(|e| e.to_string())?;
     control.set_spin_us(config.control.spin_us);
+    control.set_start_on_command(config.control.start_on_command);
     control.set_output_waker(port.output_waker());
+    let command_stop = Arc::new(AtomicBool::new(false));
+    let command_thread = match commands {
+        Some((queue, results, port_stats)) => {
+            let mail = Arc::new(Mailboxes::default());
+            control.set_mailboxes(Some(mail.clone()));
+            let mut handler = CommandHandler::new(profile.clone(), config.clone(), mail)?;
+            let command_stop = command_stop.clone();
+            let thread = std::thread::Builder::new()
+                .name("hand-commands".into())
+                .spawn(move || {
+                    while !command_stop.load(Ordering::Relaxed) {
+                        handler.collect();
+                        let Some(command) = queue.wait_command(Duration::from_millis(20)) else {
+                            continue;
+                        };
+                        let line = match handler.handle(command) {
+                            Ok(line) | Err(line) => line,
+                        };
+                        eprintln!("hand-daemon: command: {line}");
+                        results.send(line);
+                    }
+                    handler.collect();
+                    let mut counts = handler.counts();
+                    counts.rejected += port_stats.stats().commands_rejected;
+                    counts
+                })
+                .map_err(|e| format!("cannot start the command thread: {e}"))?;
+            Some(thread)
+        }
+        None => None,
+    };
     let low_latency = config.control.low_latency.then(rt::LowLatency::request);
     let max_ticks = request.duration_s.map(|d| ((d / period_s).round() as u64).max(1));
     let control_stop = Arc::new(AtomicBool::new(false));
@@ -271,6 +329,11 @@ pub fn run(request: &RunRequest, stop: &AtomicBool) -> Result<RunSummary, String
     }
     drop(low_latency);
     let wall_time_s = started.elapsed().as_secs_f64();
+    command_stop.store(true, Ordering::Relaxed);
+    let runtime_commands = match command_thread {
+        Some(t) => t.join().map_err(|_| "the command thread panicked".to_string())?,
+        None => CommandCounts::default(),
+    };
     shared.io_stop.store(true, Ordering::Release);
     io.join().map_err(|_| "the I/O thread panicked".to_string())?;
     if stop.load(Ordering::Relaxed) {
@@ -284,6 +347,7 @@ pub fn run(request: &RunRequest, stop: &AtomicBool) -> Result<RunSummary, String
         realtime,
         stopped_by,
         wall_time_s,
+        runtime_commands,
     ))
 }
 
@@ -292,6 +356,7 @@ fn named(names: impl Iterator<Item = &'static str>, values: &[f64]) -> NamedValu
 }
 
 /// The summary of a finished loop.
+#[allow(clippy::too_many_arguments)] // one value per summary section
 pub fn summary(
     control: &ControlLoop,
     profile: &Profile,
@@ -300,17 +365,22 @@ pub fn summary(
     realtime: RtStatus,
     stopped_by: &'static str,
     wall_time_s: f64,
+    runtime_commands: CommandCounts,
 ) -> RunSummary {
     let shared = control.shared();
     let stats = &shared.stats;
     let actuator_names = || control.controller().hand().actuators().iter().map(|a| a.name);
     let phase = if control.supervisor().stopped() {
         "stopped"
+    } else if control.held() {
+        "held"
     } else {
         match control.phase() {
             Phase::Waiting => "waiting",
             Phase::StartUp { .. } => "start-up",
             Phase::Running { .. } => "running",
+            Phase::Releasing { .. } => "releasing",
+            Phase::Idle => "idle",
         }
     };
     RunSummary {
@@ -334,6 +404,7 @@ pub fn summary(
         realtime,
         startup_s: control.startup_s(),
         phase,
+        runtime_commands,
         states_received: shared.states_received.load(Ordering::Relaxed),
         outputs_published: shared.outputs.published(),
         outputs_sent: shared.outputs_sent.load(Ordering::Relaxed),
@@ -415,6 +486,11 @@ impl fmt::Display for RunSummary {
             f,
             "                  energy stops {}, controller faults {}, held {} ticks, clamped {} ticks, slew-limited {} ticks",
             c.energy_stops, c.controller_faults, c.hold_ticks, c.clamped_ticks, c.slew_limited_ticks
+        )?;
+        writeln!(
+            f,
+            "run-time commands {} accepted, {} rejected",
+            self.runtime_commands.accepted, self.runtime_commands.rejected
         )?;
         writeln!(f, "energy            {:.6} J", self.energy_j)?;
         writeln!(f, "\n{:<10} {:>10}   {:<10} {:>10}", "joint", "measured", "actuator", "commanded")?;

@@ -56,8 +56,13 @@ pub mod fault {
     pub const SHUTDOWN: u32 = 1 << 7;
     /// In the start-up phase (moving from the measured posture to the pre-shape).
     pub const STARTUP: u32 = 1 << 8;
+    /// Held by a run-time `hold` command (until `start` or `release`).
+    pub const COMMANDED_HOLD: u32 = 1 << 9;
+    /// Released by a run-time `release` command: moving back to the pre-shape, or waiting
+    /// there for `start`.
+    pub const RELEASED: u32 = 1 << 10;
     /// Any of the bits that mean "the commands are held".
-    pub const HOLDING: u32 = NO_STATE | STALE | INPUT | ENERGY | CONTROLLER | SHUTDOWN;
+    pub const HOLDING: u32 = NO_STATE | STALE | INPUT | ENERGY | CONTROLLER | SHUTDOWN | COMMANDED_HOLD;
 }
 
 /// What the control thread publishes.

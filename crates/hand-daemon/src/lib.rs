@@ -19,6 +19,7 @@ pub mod fake_hand;
 pub mod io;
 pub mod ros;
 pub mod rt;
+pub mod runtime;
 pub mod safety;
 pub mod sim_hand;
 pub mod stats;

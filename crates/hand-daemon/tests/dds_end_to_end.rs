@@ -181,6 +181,101 @@ fn the_daemon_runs_a_grasp_against_the_fake_hand() {
     }
 }
 
+/// Run-time commands to the running daemon (`hand-daemon run --hand ros2`) over DDS:
+/// `release` then `hold` are applied (reported on the command-result topic, the final phase
+/// is "held"), and an object of the wrong primitive for the controller is rejected with a
+/// reason and counted.
+#[test]
+fn the_daemon_applies_and_rejects_run_time_commands() {
+    let domain = 41;
+    let dir = std::env::temp_dir().join(format!("hand-daemon-dds-cmd-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let config = dir.join("daemon.toml");
+    std::fs::write(&config, format!("[ros2]\ndomain_id = {domain}\n")).unwrap();
+    let child = fake_hand(domain, None, 30.0);
+    let args: Vec<String> = [
+        "run",
+        "--profile",
+        "configs/object-centric_power-sphere.toml",
+        "--hand",
+        "ros2",
+        "--config",
+        config.to_str().unwrap(),
+        "--duration",
+        "10",
+        "--json",
+        "--quiet",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    let daemon = ChildGuard::spawn(
+        &PathBuf::from(env!("CARGO_BIN_EXE_hand-daemon")),
+        &args,
+        &repo_root(),
+        "hand-daemon run",
+    );
+    let mut node = RosNode::new(domain, true, "ros2_topic_pub").unwrap();
+    let q = QosConfig::RELIABLE;
+    let grasp = node.publisher::<StringMsg>("/hand_daemon/grasp", &q).unwrap();
+    let object = node.publisher::<Float64MultiArray>("/hand_daemon/object", &q).unwrap();
+    let results = node.subscription::<StringMsg>("/hand_daemon/command_result", &q).unwrap();
+    let mut reports: Vec<String> = Vec::new();
+    // Publish each command until its verdict arrives (the first ones may precede discovery).
+    let mut until = |publish: &dyn Fn(), verdict: &str| {
+        let deadline = Instant::now() + Duration::from_secs(8);
+        let mut next = Instant::now();
+        loop {
+            assert!(Instant::now() < deadline, "no '{verdict}' within 8 s: {reports:?}");
+            if Instant::now() >= next {
+                publish();
+                next = Instant::now() + Duration::from_millis(300);
+            }
+            match results.take() {
+                Ok(Some((m, _))) => {
+                    let done = m.data.starts_with(verdict);
+                    reports.push(m.data);
+                    if done {
+                        break;
+                    }
+                }
+                _ => std::thread::sleep(Duration::from_millis(10)),
+            }
+        }
+    };
+    let s = |t: &str| StringMsg { data: t.into() };
+    until(&|| grasp.publish(s("release")).unwrap(), "accepted grasp release");
+    std::thread::sleep(Duration::from_millis(500));
+    until(&|| grasp.publish(s("hold")).unwrap(), "accepted grasp hold");
+    until(
+        &|| object.publish(Float64MultiArray::vector("cylinder", vec![0.03, 0.1])).unwrap(),
+        "rejected object cylinder",
+    );
+    let (ok, out, err) = daemon.wait(Duration::from_secs(40));
+    assert!(ok, "hand-daemon run --hand ros2 failed:\n{out}\n{err}");
+    child.interrupt();
+    let _ = summary(child, Duration::from_secs(10));
+    std::fs::remove_dir_all(&dir).ok();
+    let run: serde_json::Value = serde_json::from_str(&out).unwrap_or_else(|e| panic!("{e}: {out}\n{err}"));
+    let rejected = reports.iter().find(|r| r.starts_with("rejected object cylinder")).unwrap();
+    assert!(rejected.contains("models a sphere, not a cylinder"), "{rejected}");
+    assert!(err.contains("rejected object cylinder"), "logged on stderr: {err}");
+    assert_eq!(run["phase"], "held", "{run}");
+    let accepted = run["runtime_commands"]["accepted"].as_u64().unwrap();
+    let rejected = run["runtime_commands"]["rejected"].as_u64().unwrap();
+    assert!(accepted >= 2, "{run}");
+    assert!(rejected >= 1, "{run}");
+    assert_eq!(run["flushed"], true, "{run}");
+    assert!(run["faults"]["hold_ticks"].as_u64().unwrap() > 0, "{run}");
+    // Released before the hold: the virtual hand went back towards the open pre-shape.
+    let hand = ShadowHand::project_default().unwrap();
+    let profile = vm_grasp::Profile::load(repo_root().join("configs/object-centric_power-sphere.toml")).unwrap();
+    let pre = *profile.controller(&hand).unwrap().pre_shape();
+    let ffj3 = hand.joint_index("FFJ3").unwrap();
+    let v = named(&run, "virtual_q", "rh_FFJ3");
+    assert!(v <= pre[ffj3] + 0.3, "FFJ3 virtual {v}, pre-shape {}", pre[ffj3]);
+}
+
 /// A fixed target posture sent in `style` reaches the fake hand and the hand gets there.
 fn fixed_target_reaches_the_hand(domain: u16, style: CommandStyle, style_name: &str) {
     let hand = ShadowHand::project_default().unwrap();

@@ -173,3 +173,69 @@ fn the_sim_hand_with_an_obstacle_does_not_allocate() {
     assert_eq!(n, 0);
     assert!(sim.rejected_moves() > 0, "the obstacle path ran");
 }
+
+/// The run-time command path on the control thread (hold, start, set-object, a profile switch
+/// with the controller swapped in and the old one handed back, release) allocates and frees
+/// nothing there: the commands are prepared on another thread while the loop runs.
+#[test]
+fn run_time_commands_do_not_allocate_on_the_control_thread() {
+    use hand_daemon::ros::commands::{parse_grasp, parse_object_spec, parse_profile};
+    use hand_daemon::runtime::{CommandHandler, Mailboxes};
+    const RATE: f64 = 2000.0;
+    const TICKS: u64 = 3000;
+    let mut profile = vm_grasp::Profile::load(vm_grasp::project_path("configs/object-centric_medium-wrap.toml")).unwrap();
+    let mut config = DaemonConfig::default();
+    config.control.rate_hz = Some(RATE);
+    config.control.substeps = Some(2);
+    config.safety = SafetyConfig {
+        slew_rad_s: 50.0,
+        startup_s: 0.1,
+        stale_periods: 20,
+        ..SafetyConfig::default()
+    };
+    hand_daemon::daemon::apply_timing(&mut profile, &config);
+    let shared = Arc::new(Shared::default());
+    let mut control = ControlLoop::from_profile(&profile, &config, shared.clone()).unwrap();
+    let mail = Arc::new(Mailboxes::default());
+    control.set_mailboxes(Some(mail.clone()));
+    let mut handler = CommandHandler::new(profile.clone(), config.clone(), mail.clone()).unwrap();
+    let hand = profile.hand().unwrap();
+    let mut port = SimPort::new(SimHand::new(&hand, [0.0; 24], SimHandParams::default()), RATE);
+    let io = {
+        let shared = shared.clone();
+        std::thread::spawn(move || io_loop(&mut port, &shared, poll_timeout(1.0 / RATE)))
+    };
+    let other = vm_grasp::project_path("configs/object-centric_power-sphere.toml");
+    let commander = std::thread::spawn(move || {
+        let at = |s: f64| std::thread::sleep(Duration::from_secs_f64(s));
+        let mut send = |c| handler.handle(c).unwrap();
+        at(0.35);
+        send(parse_grasp("hold").unwrap());
+        at(0.05);
+        send(parse_grasp("start").unwrap());
+        send(parse_object_spec("cylinder:radius=0.035,half_length=0.09").unwrap());
+        at(0.1);
+        send(parse_profile(other.to_str().unwrap()).unwrap());
+        at(0.3);
+        send(parse_grasp("release").unwrap());
+        at(0.2);
+        handler.collect();
+        handler
+    });
+    let stop = AtomicBool::new(false);
+    let (n, ticks) = allocations(|| control.run(&stop, Some(TICKS)));
+    shared.io_stop.store(true, Ordering::Release);
+    io.join().unwrap();
+    let handler = commander.join().unwrap();
+    assert_eq!(ticks, TICKS);
+    assert_eq!(n, 0, "the control loop allocated or freed {n} times with run-time commands");
+    assert_eq!(mail.applied.load(Ordering::Relaxed), 5, "every command was applied");
+    assert_eq!(handler.counts().accepted, 5);
+    assert_eq!(control.controller().kind().to_string(), "object-centric power-sphere");
+    assert!(
+        matches!(control.phase(), Phase::Releasing { .. } | Phase::Idle),
+        "{:?}",
+        control.phase()
+    );
+    assert_eq!(mail.object_failures.load(Ordering::Relaxed), 0);
+}

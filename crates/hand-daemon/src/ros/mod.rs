@@ -29,7 +29,9 @@ pub mod port;
 
 pub use commands::{GraspCommand, RuntimeCommand};
 pub use config::{CommandStyle, QosConfig, Reliability, RosConfig};
-pub use port::{map_joint_state, CommandQueue, PortStats, PortWaker, RosPort, StatsHandle, LOOP_STATS_LABEL, LOOP_STATS_LAYOUT};
+pub use port::{
+    map_joint_state, CommandQueue, PortStats, PortWaker, ResultSender, RosPort, StatsHandle, LOOP_STATS_LABEL, LOOP_STATS_LAYOUT,
+};
 
 use vm_grasp::ShadowHand;
 

@@ -175,6 +175,23 @@ impl CommandQueue {
     }
 }
 
+/// Publishes lines on the command-result topic from another thread (the command thread's
+/// verdicts); the port's I/O thread publishes them inside [`HandPort::poll`].
+#[derive(Clone)]
+pub struct ResultSender {
+    tx: SyncSender<String>,
+    waker: Arc<Waker>,
+}
+
+impl ResultSender {
+    /// Queues `line` for the command-result topic (dropped if 64 are already waiting).
+    pub fn send(&self, line: String) {
+        if self.tx.try_send(line).is_ok() {
+            let _ = self.waker.wake();
+        }
+    }
+}
+
 /// Wakes a [`RosPort`] blocked in [`HandPort::poll`] (which then returns `None`). Cloneable,
 /// usable from any thread, allocation-free (one `write(2)` to an eventfd).
 #[derive(Clone)]
@@ -234,6 +251,10 @@ pub struct RosPort {
     object_spec_topic: String,
     command_tx: SyncSender<RuntimeCommand>,
     commands: Option<CommandQueue>,
+    result_tx: SyncSender<String>,
+    result_rx: Receiver<String>,
+    /// The queue's consumer reports accepted commands itself (only parse rejections here).
+    consumer_reports: bool,
     counters: Arc<Counters>,
     // Last: dropped after every entity created on it.
     _node: RosNode,
@@ -276,6 +297,7 @@ impl RosPort {
         reg(registry.register(&mut object_spec, TOKEN_COMMANDS, Interest::READABLE))?;
         let waker = Arc::new(Waker::new(registry, TOKEN_WAKE).map_err(|e| RosError::Dds(format!("mio waker: {e}")))?);
         let (command_tx, command_rx) = sync_channel(COMMAND_QUEUE);
+        let (result_tx, result_rx) = sync_channel(COMMAND_QUEUE);
         Ok(RosPort {
             poll,
             events: Events::with_capacity(16),
@@ -304,6 +326,9 @@ impl RosPort {
             object_spec_topic: config.object_spec_topic.clone(),
             command_tx,
             commands: Some(CommandQueue { rx: command_rx }),
+            result_tx,
+            result_rx,
+            consumer_reports: false,
             counters: Arc::new(Counters::default()),
             _node: node,
         })
@@ -318,6 +343,29 @@ impl RosPort {
     /// Moves the run-time command queue out, to consume it on another thread (once).
     pub fn command_queue(&mut self) -> Option<CommandQueue> {
         self.commands.take()
+    }
+
+    /// Moves the run-time command queue out (once) with a [`ResultSender`]: the consumer then
+    /// reports each command's outcome on the command-result topic itself ("accepted …" /
+    /// "rejected …: reason"); the port reports only the commands it could not parse.
+    pub fn command_queue_with_results(&mut self) -> Option<(CommandQueue, ResultSender)> {
+        let queue = self.commands.take()?;
+        self.consumer_reports = true;
+        Some((
+            queue,
+            ResultSender {
+                tx: self.result_tx.clone(),
+                waker: self.waker.clone(),
+            },
+        ))
+    }
+
+    fn publish_results(&mut self) {
+        while let Ok(line) = self.result_rx.try_recv() {
+            if self.result_pub.publish(StringMsg { data: line }).is_err() {
+                inc(&self.counters.publish_failures);
+            }
+        }
     }
 
     /// A handle that interrupts a blocked [`HandPort::poll`] from any thread.
@@ -469,6 +517,10 @@ impl RosPort {
                 Ok(command) => {
                     let what = command.describe();
                     match self.command_tx.try_send(command) {
+                        Ok(()) if self.consumer_reports => {
+                            inc(&self.counters.commands_accepted);
+                            continue;
+                        }
                         Ok(()) => {
                             inc(&self.counters.commands_accepted);
                             format!("accepted {what}")
@@ -498,6 +550,7 @@ impl HandPort for RosPort {
         loop {
             // Edge-triggered sources: whatever woke us (or not), drain until `None`.
             self.drain_joint_states();
+            self.publish_results();
             if self.commands_ready || self.last_sweep.elapsed() >= COMMAND_SWEEP {
                 self.commands_ready = false;
                 self.last_sweep = Instant::now();
@@ -534,6 +587,13 @@ impl HandPort for RosPort {
 
     fn send(&mut self, output: &Output) {
         self.publish(output);
+    }
+
+    fn output_waker(&self) -> Option<crate::io::OutputWaker> {
+        let waker = self.waker.clone();
+        Some(Arc::new(move || {
+            let _ = waker.wake();
+        }))
     }
 }
 

@@ -1,0 +1,338 @@
+//! Run-time commands between a command thread and the control thread.
+//!
+//! The ROS 2 port parses and validates the messages ([`crate::ros::commands`]); a command
+//! thread ([`CommandHandler`], allocation allowed) prepares each [`RuntimeCommand`] for the
+//! control loop and hands it over through a lock-free single-producer/single-consumer
+//! [`Ring`]:
+//! * `start` / `hold` / `release` go as they are ([`ControlCommand::Grasp`]);
+//! * a profile switch: the new [`Controller`] is built here (`Profile::controller`, with the
+//!   daemon's rate and sub-steps) and moved, boxed, to the control thread, which swaps it in
+//!   between ticks and gives the old one back through a second ring, to be dropped here;
+//! * an object: checked here against a throwaway copy of the running controller (placement
+//!   policy when no pose is given, then the very `set_object` checks), so that the control
+//!   thread's own allocation-free `set_object` cannot fail in practice.
+//!
+//! A rejected command is reported with its reason (stderr and the command-result topic) and
+//! never reaches the control loop. Nothing on the control thread's side allocates, frees or
+//! locks.
+
+use std::cell::UnsafeCell;
+use std::mem::MaybeUninit;
+use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
+use std::sync::Arc;
+
+use serde::Serialize;
+use vm_grasp::{Controller, ObjectSpec, Profile};
+
+use crate::config::DaemonConfig;
+use crate::ros::commands::{GraspCommand, RuntimeCommand};
+
+/// A lock-free, wait-free, fixed-capacity single-producer/single-consumer queue. Neither side
+/// allocates after [`Ring::new`]; items still queued are dropped with the ring.
+pub struct Ring<T> {
+    slots: Box<[UnsafeCell<MaybeUninit<T>>]>,
+    /// Next slot to read (consumer-owned), counted without wrapping.
+    head: AtomicUsize,
+    /// Next slot to write (producer-owned), counted without wrapping.
+    tail: AtomicUsize,
+}
+
+// SAFETY: slot `i % cap` is written only by the producer while `tail == i` and `i - head < cap`,
+// and read only by the consumer while `head == i < tail`; the Release store of `tail` (`head`)
+// publishes the write (the read) to the other side's Acquire load. One producer and one
+// consumer at a time (the owners of the two ends) is the caller's contract.
+unsafe impl<T: Send> Sync for Ring<T> {}
+unsafe impl<T: Send> Send for Ring<T> {}
+
+impl<T> Ring<T> {
+    /// An empty ring holding up to `capacity` items.
+    pub fn new(capacity: usize) -> Self {
+        let capacity = capacity.max(1);
+        Ring {
+            slots: (0..capacity).map(|_| UnsafeCell::new(MaybeUninit::uninit())).collect(),
+            head: AtomicUsize::new(0),
+            tail: AtomicUsize::new(0),
+        }
+    }
+
+    /// Queues `item` (producer side); gives it back when the ring is full.
+    pub fn push(&self, item: T) -> Result<(), T> {
+        let tail = self.tail.load(Ordering::Relaxed);
+        let head = self.head.load(Ordering::Acquire);
+        if tail - head == self.slots.len() {
+            return Err(item);
+        }
+        // SAFETY: see the impl of Sync: this slot is free and only the producer writes it.
+        unsafe { (*self.slots[tail % self.slots.len()].get()).write(item) };
+        self.tail.store(tail + 1, Ordering::Release);
+        Ok(())
+    }
+
+    /// The oldest item (consumer side).
+    pub fn pop(&self) -> Option<T> {
+        let head = self.head.load(Ordering::Relaxed);
+        let tail = self.tail.load(Ordering::Acquire);
+        if head == tail {
+            return None;
+        }
+        // SAFETY: the slot was written before `tail` was published; only the consumer reads it.
+        let item = unsafe { (*self.slots[head % self.slots.len()].get()).assume_init_read() };
+        self.head.store(head + 1, Ordering::Release);
+        Some(item)
+    }
+
+    /// Items queued now.
+    pub fn len(&self) -> usize {
+        self.tail.load(Ordering::Acquire) - self.head.load(Ordering::Acquire)
+    }
+
+    /// Whether nothing is queued.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+}
+
+impl<T> Drop for Ring<T> {
+    fn drop(&mut self) {
+        while self.pop().is_some() {}
+    }
+}
+
+/// What the control thread receives.
+pub enum ControlCommand {
+    /// Start, hold or release.
+    Grasp(GraspCommand),
+    /// Replace the controller's object (already checked against the running controller).
+    SetObject(ObjectSpec, vm_core::Pose),
+    /// Swap in this controller (built on the command thread); the old one comes back through
+    /// [`Mailboxes::retired`].
+    Switch(Box<Controller>),
+}
+
+/// Capacity of [`Mailboxes::commands`].
+pub const COMMAND_CAPACITY: usize = 16;
+/// Profile switches in flight (sent, old controller not yet back) at most.
+pub const MAX_SWITCHES_IN_FLIGHT: usize = 2;
+
+/// The two rings between the command thread and the control thread, plus counters.
+pub struct Mailboxes {
+    /// Command thread → control thread.
+    pub commands: Ring<ControlCommand>,
+    /// Control thread → command thread: replaced controllers, to be dropped there.
+    pub retired: Ring<Box<Controller>>,
+    /// Set by the control thread each tick: the grasp is stopped (latched fault).
+    pub stopped: AtomicBool,
+    /// `set_object` calls that failed on the control thread (should stay 0: they are checked
+    /// first on the command thread).
+    pub object_failures: AtomicU64,
+    /// Commands applied by the control thread.
+    pub applied: AtomicU64,
+}
+
+impl Default for Mailboxes {
+    fn default() -> Self {
+        Mailboxes {
+            commands: Ring::new(COMMAND_CAPACITY),
+            retired: Ring::new(MAX_SWITCHES_IN_FLIGHT + 2),
+            stopped: AtomicBool::new(false),
+            object_failures: AtomicU64::new(0),
+            applied: AtomicU64::new(0),
+        }
+    }
+}
+
+/// Run-time command totals (summary `runtime_commands`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+pub struct CommandCounts {
+    /// Commands accepted and handed to the control loop.
+    pub accepted: u64,
+    /// Commands rejected (by the port's parsing or by the command thread's checks).
+    pub rejected: u64,
+}
+
+/// The command thread's side: turns [`RuntimeCommand`]s into [`ControlCommand`]s.
+pub struct CommandHandler {
+    config: DaemonConfig,
+    /// The profile of the controller the control loop runs (or will, once the last switch
+    /// sent is swapped in), with the daemon's timing applied.
+    profile: Profile,
+    /// A copy of that controller (for the placement policy and the object checks).
+    probe: Controller,
+    mail: Arc<Mailboxes>,
+    switches_in_flight: usize,
+    counts: CommandCounts,
+}
+
+impl CommandHandler {
+    /// A handler for a loop that runs `profile` (timing applied) under `config`.
+    pub fn new(profile: Profile, config: DaemonConfig, mail: Arc<Mailboxes>) -> Result<Self, String> {
+        let hand = profile.hand().map_err(|e| e.to_string())?;
+        let probe = profile.controller(&hand).map_err(|e| e.to_string())?;
+        Ok(CommandHandler {
+            config,
+            profile,
+            probe,
+            mail,
+            switches_in_flight: 0,
+            counts: CommandCounts::default(),
+        })
+    }
+
+    /// The mailboxes shared with the control loop.
+    pub fn mailboxes(&self) -> &Arc<Mailboxes> {
+        &self.mail
+    }
+
+    /// The profile the loop runs (after the switches sent so far).
+    pub fn profile(&self) -> &Profile {
+        &self.profile
+    }
+
+    /// Totals so far (this handler's decisions only).
+    pub fn counts(&self) -> CommandCounts {
+        self.counts
+    }
+
+    /// Drops the controllers the control thread gave back.
+    pub fn collect(&mut self) {
+        while let Some(old) = self.mail.retired.pop() {
+            drop(old);
+            self.switches_in_flight = self.switches_in_flight.saturating_sub(1);
+        }
+    }
+
+    /// Prepares and sends one command; `Ok(report)` or `Err(reason)` (nothing changed). The
+    /// caller logs and publishes the result. Counts either way.
+    pub fn handle(&mut self, command: RuntimeCommand) -> Result<String, String> {
+        self.collect();
+        let what = command.describe();
+        let result = self.prepare(command).and_then(|c| {
+            self.mail
+                .commands
+                .push(c)
+                .map_err(|_| "the control loop's command queue is full".to_string())
+        });
+        match result {
+            Ok(()) => {
+                self.counts.accepted += 1;
+                Ok(format!("accepted {what}"))
+            }
+            Err(reason) => {
+                self.counts.rejected += 1;
+                Err(format!("rejected {what}: {reason}"))
+            }
+        }
+    }
+
+    fn prepare(&mut self, command: RuntimeCommand) -> Result<ControlCommand, String> {
+        if self.mail.stopped.load(Ordering::Relaxed) {
+            return Err("the grasp is stopped (energy bound or controller fault): restart the daemon".into());
+        }
+        if self.mail.commands.len() >= COMMAND_CAPACITY {
+            return Err("the control loop's command queue is full".into());
+        }
+        match command {
+            RuntimeCommand::Grasp(g) => Ok(ControlCommand::Grasp(g)),
+            RuntimeCommand::SwitchProfile { profile, .. } => {
+                if self.switches_in_flight >= MAX_SWITCHES_IN_FLIGHT {
+                    return Err("the previous profile switch is still in progress".into());
+                }
+                let mut profile = *profile;
+                crate::daemon::apply_timing(&mut profile, &self.config);
+                if profile.tick_s != self.profile.tick_s {
+                    return Err(format!(
+                        "its tick {} s differs from the running loop's {} s (set [loop] rate_hz)",
+                        profile.tick_s, self.profile.tick_s
+                    ));
+                }
+                let hand = profile.hand().map_err(|e| e.to_string())?;
+                if hand
+                    .actuators()
+                    .iter()
+                    .zip(self.probe.hand().actuators())
+                    .any(|(a, b)| a.lower != b.lower || a.upper != b.upper)
+                {
+                    return Err("its hand description differs from the running one".into());
+                }
+                let controller = profile.controller(&hand).map_err(|e| e.to_string())?;
+                let probe = profile.controller(&hand).map_err(|e| e.to_string())?;
+                self.profile = profile;
+                self.probe = probe;
+                self.switches_in_flight += 1;
+                Ok(ControlCommand::Switch(Box::new(controller)))
+            }
+            RuntimeCommand::SetObject(placement) => {
+                match self.probe.object() {
+                    None => return Err(format!("the {} controller has no object model", self.probe.kind())),
+                    Some((spec, _)) if spec.kind() != placement.spec.kind() => {
+                        return Err(format!(
+                            "the {} controller models a {}, not a {}",
+                            self.probe.kind(),
+                            spec.kind(),
+                            placement.spec.kind()
+                        ))
+                    }
+                    Some(_) => {}
+                }
+                let pose = match placement.pose() {
+                    Some(p) => p,
+                    None => self.probe.object_placement(&placement.spec).map_err(|e| e.to_string())?,
+                };
+                // The same checks the control thread's call makes, on the copy.
+                self.probe.set_object(placement.spec, pose).map_err(|e| e.to_string())?;
+                if let Ok(p) = self.profile.with_object(placement) {
+                    self.profile = p;
+                }
+                Ok(ControlCommand::SetObject(placement.spec, pose))
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ring_is_fifo_and_bounded() {
+        let r = Ring::new(3);
+        assert!(r.pop().is_none());
+        for i in 0..3 {
+            r.push(i).unwrap();
+        }
+        assert_eq!(r.push(9), Err(9));
+        assert_eq!(r.pop(), Some(0));
+        r.push(3).unwrap();
+        assert_eq!((r.pop(), r.pop(), r.pop(), r.pop()), (Some(1), Some(2), Some(3), None));
+    }
+
+    #[test]
+    fn ring_across_threads() {
+        let r = Arc::new(Ring::new(4));
+        let w = {
+            let r = r.clone();
+            std::thread::spawn(move || {
+                for i in 0..100_000u64 {
+                    let mut item = Box::new(i);
+                    loop {
+                        match r.push(item) {
+                            Ok(()) => break,
+                            Err(back) => {
+                                item = back;
+                                std::hint::spin_loop();
+                            }
+                        }
+                    }
+                }
+            })
+        };
+        let mut next = 0;
+        while next < 100_000 {
+            if let Some(v) = r.pop() {
+                assert_eq!(*v, next);
+                next += 1;
+            }
+        }
+        w.join().unwrap();
+    }
+}
