@@ -57,6 +57,23 @@ pub struct LoopConfig {
     /// After the start-up, wait at the pre-shape for a run-time `start` command (ROS 2
     /// `/hand_daemon/grasp`) instead of starting the grasp at once (the default).
     pub start_on_command: bool,
+    /// What starts a tick: `clock` (every period, on absolute deadlines) or `joint-states`
+    /// (each new measured state, within half a period after its deadline at the latest, so a
+    /// silent hand still ticks and its staleness is noticed). Solver time is tick × period
+    /// either way; `joint-states` removes the wait between a state's arrival and the command
+    /// computed from it.
+    pub trigger: Trigger,
+}
+
+/// What starts a control tick ([`LoopConfig::trigger`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Trigger {
+    /// Absolute deadlines every period.
+    #[default]
+    Clock,
+    /// The arrival of a new joint state.
+    JointStates,
 }
 
 impl Default for LoopConfig {
@@ -70,6 +87,7 @@ impl Default for LoopConfig {
             low_latency: true,
             spin_us: 0,
             start_on_command: false,
+            trigger: Trigger::Clock,
         }
     }
 }

@@ -124,6 +124,9 @@ impl Phase {
 }
 
 /// The control loop's state: controller, supervisor and the hand-off slots.
+/// How often a joint-state-triggered loop looks for a new state (ns).
+const STATE_POLL_NS: u64 = 20_000;
+
 pub struct ControlLoop {
     controller: Controller,
     supervisor: Supervisor,
@@ -139,6 +142,8 @@ pub struct ControlLoop {
     last_period_ns: u64,
     startup_s: Option<f64>,
     spin_ns: u64,
+    /// Tick on each new joint state instead of on the clock.
+    trigger_on_states: bool,
     waker: Option<OutputWaker>,
     mail: Option<Arc<Mailboxes>>,
     /// Run the grasp after the start-up / a release (false: wait at the pre-shape).
@@ -176,6 +181,7 @@ impl ControlLoop {
             last_period_ns: 0,
             startup_s: None,
             spin_ns: 0,
+            trigger_on_states: false,
             waker: None,
             mail: None,
             go: true,
@@ -204,6 +210,12 @@ impl ControlLoop {
     /// Wakes `spin_us` before each deadline and spins the rest ([`rt::sleep_until_ns_spin`]).
     pub fn set_spin_us(&mut self, spin_us: u32) {
         self.spin_ns = spin_us as u64 * 1000;
+    }
+
+    /// Tick on each new joint state (within half a period after the deadline at the latest)
+    /// instead of on the clock; see [`crate::config::Trigger`].
+    pub fn set_trigger_on_joint_states(&mut self, on: bool) {
+        self.trigger_on_states = on;
     }
 
     /// Called after each published output ([`HandPort::output_waker`]).
@@ -462,9 +474,20 @@ impl ControlLoop {
         let mut n = 0u64;
         let mut executed = 0u64;
         let mut previous_wake: Option<u64> = None;
+        let mut seen_state = self.shared.measured.published();
         while !stop.load(Ordering::Relaxed) && max_ticks.is_none_or(|m| executed < m) {
             let deadline = start + n * period;
-            rt::sleep_until_ns_spin(deadline, self.spin_ns);
+            if self.trigger_on_states {
+                // Short sleeps, not a spin: a spinning thread starves the DDS threads on small
+                // machines. Give up half a period after the deadline (a silent hand).
+                let give_up = deadline + period / 2;
+                while self.shared.measured.published() == seen_state && rt::now_ns() < give_up && !stop.load(Ordering::Relaxed) {
+                    rt::sleep_until_ns(rt::now_ns() + STATE_POLL_NS);
+                }
+                seen_state = self.shared.measured.published();
+            } else {
+                rt::sleep_until_ns_spin(deadline, self.spin_ns);
+            }
             let wake = rt::now_ns();
             let stats = &self.shared.stats;
             stats.wake_latency.record(wake.saturating_sub(deadline));
@@ -484,6 +507,11 @@ impl ControlLoop {
             stats.ticks.store(executed, Ordering::Relaxed);
             stats.time_s_bits.store((n as f64 * self.period_s).to_bits(), Ordering::Relaxed);
             let mut next = n + 1;
+            if self.trigger_on_states {
+                // Ticks follow the states; the deadlines only bound the wait.
+                n = next.max((end.saturating_sub(start)) / period);
+                continue;
+            }
             if end > start + next * period {
                 stats.misses.fetch_add(1, Ordering::Relaxed);
                 let current = (end - start) / period;
@@ -980,5 +1008,45 @@ mod tests {
         assert_eq!(last.seq, shared.outputs.published());
         assert!(shared.states_received.load(Ordering::Relaxed) > 50);
         assert!(port.hand().position().iter().all(|q| q.is_finite()));
+    }
+}
+
+#[cfg(test)]
+mod trigger_tests {
+    use super::*;
+    use crate::config::DaemonConfig;
+    use std::sync::atomic::AtomicBool;
+
+    /// With `trigger = joint-states` a tick follows each new state, not the clock: five states
+    /// 2 ms apart give five ticks in ≈ 10 ms although the period is 200 ms.
+    #[test]
+    fn joint_state_trigger_ticks_on_arrival() {
+        let profile = vm_grasp::Profile::load(vm_grasp::project_path("configs/object-centric_medium-wrap.toml")).unwrap();
+        let mut config = DaemonConfig::default();
+        config.control.rate_hz = Some(5.0);
+        let shared = Arc::new(Shared::default());
+        let mut control = ControlLoop::from_profile(&profile, &config, shared.clone()).unwrap();
+        control.set_trigger_on_joint_states(true);
+        let stop = AtomicBool::new(false);
+        let pre_shape = *control.controller().pre_shape();
+        let started = std::time::Instant::now();
+        let ticks = std::thread::scope(|s| {
+            let looper = s.spawn(|| control.run(&stop, Some(5)));
+            for _ in 0..5 {
+                std::thread::sleep(std::time::Duration::from_millis(2));
+                shared.measured.publish(MeasuredState {
+                    stamp_s: crate::io::now_s(),
+                    position: pre_shape,
+                    velocity: [0.0; 24],
+                });
+            }
+            looper.join().unwrap()
+        });
+        assert_eq!(ticks, 5);
+        assert!(
+            started.elapsed() < std::time::Duration::from_millis(150),
+            "ticks waited for the clock: {:?}",
+            started.elapsed()
+        );
     }
 }
