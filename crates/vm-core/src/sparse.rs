@@ -8,7 +8,9 @@
 //! once at compile time; the numeric factorisation and the solves run in preallocated buffers.
 //!
 //! The numeric kernel is the up-looking LDLᵀ of QDLDL (Stellato, Banjac, Goulart et al., 2020),
-//! on the upper triangle of the permuted matrix in compressed-column form.
+//! on the upper triangle of the permuted matrix in compressed-column form; its structural steps
+//! (the elimination-tree reach of each row, where each entry of L goes) are recorded once at
+//! compile time, so the numeric factorisation only does arithmetic.
 
 use crate::error::{Error, Result};
 
@@ -23,24 +25,24 @@ pub struct SparseLdlSymbolic {
     pub col_ptr: Vec<usize>,
     /// Row indices (sorted within each column, the diagonal last).
     pub row_index: Vec<usize>,
-    /// Elimination tree parent of each column (NONE at roots).
-    etree: Vec<usize>,
     /// Column pointers of the strictly lower factor L.
     l_ptr: Vec<usize>,
+    /// Row indices of L (fixed by the pattern).
+    l_index: Vec<usize>,
+    /// For each row k (`row_ptr`), the columns c < k with L(k, c) ≠ 0 in the order the
+    /// up-looking factorisation eliminates them, with the position of L(k, c) in `l_value`.
+    /// Recorded once here, so the numeric factorisation walks no elimination tree.
+    row_ops: Vec<(usize, usize)>,
+    row_ptr: Vec<usize>,
 }
 
 /// Numeric factor and scratch space (lives in the workspace).
 #[derive(Clone, Debug)]
 pub struct SparseLdlNumeric {
-    l_index: Vec<usize>,
     l_value: Vec<f64>,
     d: Vec<f64>,
     d_inv: Vec<f64>,
     y_value: Vec<f64>,
-    y_used: Vec<bool>,
-    y_index: Vec<usize>,
-    elimination: Vec<usize>,
-    next_in_column: Vec<usize>,
 }
 
 impl SparseLdlSymbolic {
@@ -74,12 +76,49 @@ impl SparseLdlSymbolic {
         for i in 0..n {
             l_ptr[i + 1] = l_ptr[i] + l_count[i];
         }
+        // The numeric kernel's structural steps, once: the reach of each row in the
+        // elimination tree and where each entry of L lands.
+        let mut l_index = vec![0usize; l_ptr[n]];
+        let mut next_in_column: Vec<usize> = l_ptr[..n].to_vec();
+        let mut used = vec![false; n];
+        let mut reach = Vec::with_capacity(n);
+        let mut path = Vec::with_capacity(n);
+        let mut row_ops = Vec::new();
+        let mut row_ptr = vec![0usize; n + 1];
+        for k in 0..n {
+            reach.clear();
+            for &row in &row_index[col_ptr[k]..col_ptr[k + 1]] {
+                if row == k || used[row] {
+                    continue;
+                }
+                used[row] = true;
+                path.clear();
+                path.push(row);
+                let mut next = etree[row];
+                while next != NONE && next < k && !used[next] {
+                    used[next] = true;
+                    path.push(next);
+                    next = etree[next];
+                }
+                reach.extend(path.iter().rev());
+            }
+            for &c in reach.iter().rev() {
+                let q = next_in_column[c];
+                l_index[q] = k;
+                next_in_column[c] += 1;
+                row_ops.push((c, q));
+                used[c] = false;
+            }
+            row_ptr[k + 1] = row_ops.len();
+        }
         Ok(SparseLdlSymbolic {
             n,
             col_ptr,
             row_index,
-            etree,
             l_ptr,
+            l_index,
+            row_ops,
+            row_ptr,
         })
     }
 
@@ -99,78 +138,45 @@ impl SparseLdlSymbolic {
         let n = self.n;
         let nl = self.factor_nnz();
         SparseLdlNumeric {
-            l_index: vec![0; nl],
             l_value: vec![0.0; nl],
             d: vec![0.0; n],
             d_inv: vec![0.0; n],
             y_value: vec![0.0; n],
-            y_used: vec![false; n],
-            y_index: vec![0; n],
-            elimination: vec![0; n],
-            next_in_column: vec![0; n],
         }
     }
 
     /// Numeric factorisation of the matrix whose upper-triangle values are `values` (in the
     /// order of `row_index`). Fails with the column index if a pivot is not positive.
     pub fn factor(&self, values: &[f64], num: &mut SparseLdlNumeric) -> std::result::Result<(), usize> {
-        let n = self.n;
-        for i in 0..n {
-            num.y_used[i] = false;
-            num.y_value[i] = 0.0;
-            num.next_in_column[i] = self.l_ptr[i];
-        }
-        for k in 0..n {
-            let mut nnz_y = 0;
-            num.d[k] = 0.0;
+        // `y_value` is all zeros between rows (each used entry is reset below).
+        for k in 0..self.n {
+            let mut d = 0.0;
             let column = self.col_ptr[k]..self.col_ptr[k + 1];
             for (&row, &value) in self.row_index[column.clone()].iter().zip(&values[column]) {
                 if row == k {
-                    num.d[k] = value;
-                    continue;
-                }
-                num.y_value[row] = value;
-                if !num.y_used[row] {
-                    // Walk up the elimination tree to find the rows that this entry fills.
-                    num.y_used[row] = true;
-                    num.elimination[0] = row;
-                    let mut n_elim = 1;
-                    let mut next = self.etree[row];
-                    while next != NONE && next < k {
-                        if num.y_used[next] {
-                            break;
-                        }
-                        num.y_used[next] = true;
-                        num.elimination[n_elim] = next;
-                        n_elim += 1;
-                        next = self.etree[next];
-                    }
-                    while n_elim > 0 {
-                        n_elim -= 1;
-                        num.y_index[nnz_y] = num.elimination[n_elim];
-                        nnz_y += 1;
-                    }
+                    d = value;
+                } else {
+                    num.y_value[row] = value;
                 }
             }
-            for i in (0..nnz_y).rev() {
-                let c = num.y_index[i];
-                let end = num.next_in_column[c];
+            for &(c, q) in &self.row_ops[self.row_ptr[k]..self.row_ptr[k + 1]] {
                 let y_c = num.y_value[c];
-                for j in self.l_ptr[c]..end {
-                    num.y_value[num.l_index[j]] -= num.l_value[j] * y_c;
+                for j in self.l_ptr[c]..q {
+                    num.y_value[self.l_index[j]] -= num.l_value[j] * y_c;
                 }
-                num.l_index[end] = k;
                 let l = y_c * num.d_inv[c];
-                num.l_value[end] = l;
-                num.d[k] -= y_c * l;
-                num.next_in_column[c] += 1;
+                num.l_value[q] = l;
+                d -= y_c * l;
                 num.y_value[c] = 0.0;
-                num.y_used[c] = false;
             }
-            if num.d[k] <= 0.0 || !num.d[k].is_finite() {
+            if d <= 0.0 || !d.is_finite() {
+                for v in num.y_value.iter_mut() {
+                    *v = 0.0;
+                }
                 return Err(k);
             }
-            num.d_inv[k] = 1.0 / num.d[k];
+            num.d[k] = d;
+            num.d_inv[k] = 1.0 / d;
         }
         Ok(())
     }
@@ -181,7 +187,7 @@ impl SparseLdlSymbolic {
         for i in 0..n {
             let xi = x[i];
             for j in self.l_ptr[i]..self.l_ptr[i + 1] {
-                x[num.l_index[j]] -= num.l_value[j] * xi;
+                x[self.l_index[j]] -= num.l_value[j] * xi;
             }
         }
         for (xi, d_inv) in x.iter_mut().zip(&num.d_inv) {
@@ -190,7 +196,7 @@ impl SparseLdlSymbolic {
         for i in (0..n).rev() {
             let mut xi = x[i];
             for j in self.l_ptr[i]..self.l_ptr[i + 1] {
-                xi -= num.l_value[j] * x[num.l_index[j]];
+                xi -= num.l_value[j] * x[self.l_index[j]];
             }
             x[i] = xi;
         }
@@ -205,7 +211,7 @@ impl SparseLdlNumeric {
 
     /// Entries of the strictly lower factor as (row, col, value).
     pub fn l_entries<'a>(&'a self, sym: &'a SparseLdlSymbolic) -> impl Iterator<Item = (usize, usize, f64)> + 'a {
-        (0..sym.n).flat_map(move |c| (sym.l_ptr[c]..sym.l_ptr[c + 1]).map(move |j| (self.l_index[j], c, self.l_value[j])))
+        (0..sym.n).flat_map(move |c| (sym.l_ptr[c]..sym.l_ptr[c + 1]).map(move |j| (sym.l_index[j], c, self.l_value[j])))
     }
 }
 
