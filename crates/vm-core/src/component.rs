@@ -28,11 +28,7 @@ impl From<f64> for Gain {
 impl Gain {
     /// Number of parameter slots the gain occupies.
     pub(crate) fn slots(&self) -> usize {
-        match self {
-            Gain::Scalar(_) => 1,
-            Gain::Diagonal(_) => 3,
-            Gain::Matrix(_) => 9,
-        }
+        self.layout().slots()
     }
 
     pub(crate) fn layout(&self) -> GainLayout {
@@ -105,6 +101,17 @@ pub enum GainLayout {
     Diagonal,
     /// Nine slots, row-major.
     Matrix,
+}
+
+impl GainLayout {
+    /// Number of parameter slots.
+    pub(crate) fn slots(self) -> usize {
+        match self {
+            GainLayout::Scalar => 1,
+            GainLayout::Diagonal => 3,
+            GainLayout::Matrix => 9,
+        }
+    }
 }
 
 /// A component, as declared in a [`crate::Mechanism`] or [`crate::System`].

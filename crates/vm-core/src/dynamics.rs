@@ -267,7 +267,7 @@ fn component_force(model: &Model, data: &Data, info: &ActiveComponent, force: &m
             energy.dissipated_power += dot(zd, f);
         }
         ComponentKind::ExponentialDamper { gain } => {
-            let decay = p[gain_slots(gain)];
+            let decay = p[gain.slots()];
             let fade = (-decay * dot(z, z).sqrt()).exp();
             gain_times(gain, p, zd, f);
             for fi in f.iter_mut() {
@@ -305,14 +305,6 @@ fn component_force(model: &Model, data: &Data, info: &ActiveComponent, force: &m
             }
             energy.kinetic += 0.5 * m * dot(zd, zd);
         }
-    }
-}
-
-fn gain_slots(layout: GainLayout) -> usize {
-    match layout {
-        GainLayout::Scalar => 1,
-        GainLayout::Diagonal => 3,
-        GainLayout::Matrix => 9,
     }
 }
 

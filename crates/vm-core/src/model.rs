@@ -347,7 +347,7 @@ impl Compiler {
         }
         let mut active_components: Vec<usize> = (0..components.len()).filter(|&i| components[i].side != Side::Robot).collect();
         fold_gravity_compensation(&mut components, &mut active_components, &layout.params);
-        let (bodies, _) = rigid_bodies(&coords, &mut components, &active_components, &layout.params);
+        let bodies = rigid_bodies(&coords, &mut components, &active_components, &layout.params);
         for &i in &active_components {
             if is_inertance(&components[i].kind) && !components[i].rigid_body {
                 coords[components[i].coord].needs_jacobian = true;
@@ -942,13 +942,8 @@ fn fold_gravity_compensation(components: &mut [ComponentInfo], active: &mut Vec<
 }
 
 /// Merges the active inertances that ride a single frame into one rigid body per frame and
-/// marks them; returns the bodies and, per frame, its body index.
-fn rigid_bodies(
-    coords: &[CoordInfo],
-    components: &mut [ComponentInfo],
-    active: &[usize],
-    params: &[f64],
-) -> (Vec<RigidBody>, HashMap<usize, usize>) {
+/// marks them.
+fn rigid_bodies(coords: &[CoordInfo], components: &mut [ComponentInfo], active: &[usize], params: &[f64]) -> Vec<RigidBody> {
     let mut bodies: Vec<RigidBody> = Vec::new();
     let mut by_frame: HashMap<usize, usize> = HashMap::new();
     for &ci in active {
@@ -990,7 +985,7 @@ fn rigid_bodies(
         }
         components[ci].rigid_body = true;
     }
-    (bodies, by_frame)
+    bodies
 }
 
 pub(crate) fn is_inertance(kind: &ComponentKind) -> bool {

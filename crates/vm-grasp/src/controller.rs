@@ -183,6 +183,8 @@ struct ObjectRuntime {
 
 /// Run-time handles that move the contact sub-mechanisms with the object.
 enum ContactHandles {
+    /// No contact sub-mechanisms to move.
+    None,
     Wrap(Vec<(JointOriginHandle, JointOriginHandle, Vec3)>),
     Sphere(Vec<(JointOriginHandle, JointOriginHandle)>),
     Box {
@@ -205,7 +207,7 @@ struct BoxContact {
 impl ContactHandles {
     fn resolve(model: &Model, plan: &ContactPlan) -> Result<Self> {
         Ok(match plan {
-            ContactPlan::None => ContactHandles::Sphere(Vec::new()),
+            ContactPlan::None => ContactHandles::None,
             ContactPlan::Wrap(list) => ContactHandles::Wrap(
                 list.iter()
                     .map(|(root, tip, point)| Ok((model.joint_origin_handle(root)?, model.joint_origin_handle(tip)?, *point)))
@@ -501,6 +503,7 @@ impl Controller {
             data.set_bounds(h, -size, (o.model.gate_factor - 1.0) * size)?;
         }
         match &o.contacts {
+            ContactHandles::None => {}
             ContactHandles::Wrap(list) => {
                 let axis = pose.rotation * Vec3::x();
                 for (root, tip, hand_point) in list {
