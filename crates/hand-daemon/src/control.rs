@@ -42,6 +42,7 @@ use crate::ros::commands::GraspCommand;
 use crate::rt;
 use crate::runtime::{ControlCommand, Mailboxes};
 use crate::safety::{StartUp, Supervisor};
+use crate::state_record::{self, StateRecord, Tap, MAX_TAPS};
 use crate::stats::LoopStats;
 
 /// Running totals of the messages a port dropped, by [`InputFault::kind_index`] (written by
@@ -152,6 +153,10 @@ pub struct ControlLoop {
     held_since: Option<u64>,
     /// A replaced controller the retired ring had no room for (retried each tick).
     retired: Option<Box<Controller>>,
+    /// Where each tick's [`StateRecord`] goes.
+    taps: [Option<Arc<Tap>>; MAX_TAPS],
+    /// The record of the latest tick.
+    record: StateRecord,
 }
 
 impl ControlLoop {
@@ -187,6 +192,8 @@ impl ControlLoop {
             go: true,
             held_since: None,
             retired: None,
+            taps: Default::default(),
+            record: StateRecord::default(),
         })
     }
 
@@ -227,6 +234,23 @@ impl ControlLoop {
     /// fills it).
     pub fn set_mailboxes(&mut self, mail: Option<Arc<Mailboxes>>) {
         self.mail = mail;
+    }
+
+    /// Feeds each tick's [`StateRecord`] into `tap` (set up before the loop runs). Fails when
+    /// [`MAX_TAPS`] taps are attached already.
+    pub fn add_tap(&mut self, tap: Arc<Tap>) -> Result<(), String> {
+        match self.taps.iter_mut().find(|t| t.is_none()) {
+            Some(slot) => {
+                *slot = Some(tap);
+                Ok(())
+            }
+            None => Err(format!("at most {MAX_TAPS} state-record taps")),
+        }
+    }
+
+    /// The record of the latest tick.
+    pub fn record(&self) -> &StateRecord {
+        &self.record
     }
 
     /// Waits at the pre-shape after the start-up for a `start` command.
@@ -280,10 +304,53 @@ impl ControlLoop {
     }
 
     /// One tick `n` (solver time n·period) at `now_s` on the [`rt`] clock: everything but the
-    /// sleeping. Returns the output if one was published. Allocation-free.
+    /// sleeping. Returns the output if one was published, and offers the tick's
+    /// [`StateRecord`] to the taps. Allocation-free.
     pub fn tick(&mut self, n: u64, now_s: f64) -> Option<Output> {
-        let mut hold = self.supervisor.note_input_faults(self.shared.input_faults.totals());
-        let latest = self.shared.measured.read().map(|(_, s)| s);
+        let input_faults = self.shared.input_faults.totals();
+        let latest = self.shared.measured.read();
+        let output = self.tick_with(n, now_s, input_faults, latest.map(|(_, s)| s));
+        self.fill_record(n, now_s, input_faults, latest, output.is_some());
+        for tap in self.taps.iter().flatten() {
+            tap.offer(&self.record);
+        }
+        output
+    }
+
+    fn fill_record(&mut self, n: u64, now_s: f64, input_faults: [u64; 4], latest: Option<(u64, MeasuredState)>, published: bool) {
+        let r = &mut self.record;
+        r.seq += 1;
+        r.tick = n;
+        r.time_s = n as f64 * self.period_s;
+        r.clock_s = now_s;
+        r.phase = match self.phase {
+            Phase::Waiting => state_record::phase::WAITING,
+            Phase::StartUp { .. } => state_record::phase::START_UP,
+            Phase::Running { .. } => state_record::phase::RUNNING,
+            Phase::Releasing { .. } => state_record::phase::RELEASING,
+            Phase::Idle => state_record::phase::IDLE,
+        };
+        if let Some((version, state)) = latest {
+            r.measured_version = version;
+            r.measured_stamp_s = state.stamp_s;
+            r.measured_q = state.position;
+            r.measured_qd = state.velocity;
+        }
+        r.virtual_q = self.controller.virtual_posture();
+        if let Some(o) = &self.last_output {
+            r.commands = o.commands;
+        }
+        r.published = published as u32;
+        r.energy_j = self.controller.energy().total();
+        r.period_s = self.last_period_ns as f64 * 1e-9;
+        r.exec_s = self.last_exec_ns as f64 * 1e-9;
+        r.input_faults = input_faults;
+    }
+
+    /// [`ControlLoop::tick`] with its inputs given: the input-fault totals and the latest
+    /// joint state (what replay feeds from a recording).
+    pub fn tick_with(&mut self, n: u64, now_s: f64, input_faults: [u64; 4], latest: Option<MeasuredState>) -> Option<Output> {
+        let mut hold = self.supervisor.note_input_faults(input_faults);
         let fresh = match self.supervisor.check_state(now_s, latest) {
             Ok(s) => {
                 self.last_measured = Some(s);
@@ -294,6 +361,7 @@ impl ControlLoop {
                 false
             }
         };
+        self.record.faults = hold;
         self.take_commands(n);
         if self.phase == Phase::Waiting {
             // Start only from a good, fresh measurement; until then nothing is sent.
@@ -352,6 +420,7 @@ impl ControlLoop {
         }
         self.controller.commands(&mut target);
         let (commands, bits) = self.supervisor.filter(&target, hold)?;
+        self.record.faults = bits | extra;
         if let Some(mail) = &self.mail {
             mail.stopped.store(self.supervisor.stopped(), Ordering::Relaxed);
         }

@@ -10,6 +10,8 @@
 //! * [`safety`] — the safety supervisor and the start-up move.
 //! * [`control`] — the control loop and the I/O loop.
 //! * [`stats`] — lock-free timing histograms.
+//! * [`state_record`] — the per-tick [`state_record::StateRecord`] and the taps that carry it
+//!   to the shared-memory publisher and the recorder.
 //! * [`daemon`] — `hand-daemon run` (threads, progress, summary).
 
 pub mod config;
@@ -22,6 +24,7 @@ pub mod rt;
 pub mod runtime;
 pub mod safety;
 pub mod sim_hand;
+pub mod state_record;
 pub mod stats;
 
 use std::fmt::Write;
