@@ -600,6 +600,13 @@ impl ControlLoop {
 /// counted), send each new output; after [`Shared::io_stop`] one more pass flushes the last
 /// output (the shutdown hold).
 pub fn io_loop(port: &mut dyn HandPort, shared: &Shared, poll_timeout: Duration) {
+    io_loop_tapped(port, shared, poll_timeout, None)
+}
+
+/// [`io_loop`] that also hands each received joint state (with its version, the one the
+/// control loop's [`StateRecord::measured_version`] names) and each sent output to `tap` (the
+/// recorder; non-blocking, allocation-free: a full tap drops and counts).
+pub fn io_loop_tapped(port: &mut dyn HandPort, shared: &Shared, poll_timeout: Duration, tap: Option<&crate::recording::IoTap>) {
     let mut last_sent = 0;
     loop {
         let stopping = shared.io_stop.load(Ordering::Acquire);
@@ -607,6 +614,9 @@ pub fn io_loop(port: &mut dyn HandPort, shared: &Shared, poll_timeout: Duration)
             Some(Ok(state)) => {
                 shared.measured.publish(state);
                 shared.states_received.fetch_add(1, Ordering::Relaxed);
+                if let Some(tap) = tap {
+                    tap.offer_state(shared.measured.published(), &state);
+                }
             }
             Some(Err(f)) => shared.input_faults.count(f),
             None => {}
@@ -614,6 +624,9 @@ pub fn io_loop(port: &mut dyn HandPort, shared: &Shared, poll_timeout: Duration)
         if let Some((version, output)) = shared.outputs.read() {
             if version != last_sent {
                 port.send(&output);
+                if let Some(tap) = tap {
+                    tap.offer_output(rt::now_ns(), &output);
+                }
                 last_sent = version;
                 shared.outputs_sent.fetch_add(1, Ordering::Relaxed);
                 shared.last_sent.store(output.seq, Ordering::Relaxed);

@@ -24,8 +24,9 @@ use vm_grasp::sim::NamedValues;
 use vm_grasp::{Profile, JOINT_NAMES, N_JOINTS};
 
 use crate::config::DaemonConfig;
-use crate::control::{io_loop, poll_timeout, ControlLoop, Phase, Shared};
+use crate::control::{io_loop_tapped, poll_timeout, ControlLoop, Phase, Shared};
 use crate::io::HandPort;
+use crate::recording::{Recorder, RecordingSetup, RecordingSummary};
 use crate::rt::{self, RtStatus};
 use crate::runtime::{CommandCounts, CommandHandler, Mailboxes};
 use crate::safety::FaultCounts;
@@ -69,6 +70,8 @@ pub struct RunRequest {
     pub substeps: Option<usize>,
     /// Print a progress line on stderr every second.
     pub progress: bool,
+    /// Record an MCAP file ([`crate::recording`]).
+    pub record: Option<PathBuf>,
 }
 
 /// The end-of-run summary.
@@ -136,6 +139,8 @@ pub struct RunSummary {
     pub faults: FaultCounts,
     /// The controller's total energy at the end (J).
     pub energy_j: f64,
+    /// What `--record` wrote (messages, dropped records, errors).
+    pub recording: Option<RecordingSummary>,
 }
 
 /// Builds the hand port for `kind`.
@@ -246,10 +251,21 @@ pub fn run(request: &RunRequest, stop: &AtomicBool) -> Result<RunSummary, String
     control.set_trigger_on_joint_states(config.control.trigger == crate::config::Trigger::JointStates);
     control.set_start_on_command(config.control.start_on_command);
     control.set_output_waker(port.output_waker());
+    let recorder = match &request.record {
+        Some(path) => {
+            let recorder = Recorder::start(recording_setup(request, path, &config, &profile, &hand)?)?;
+            control.add_tap(recorder.record_tap())?;
+            Some(recorder)
+        }
+        None => None,
+    };
+    let io_tap = recorder.as_ref().map(|r| r.io_tap());
+    let mut mailboxes = None;
     let command_stop = Arc::new(AtomicBool::new(false));
     let command_thread = match commands {
         Some((queue, results, port_stats)) => {
             let mail = Arc::new(Mailboxes::default());
+            mailboxes = Some(mail.clone());
             control.set_mailboxes(Some(mail.clone()));
             let mut handler = CommandHandler::new(profile.clone(), config.clone(), mail)?;
             let command_stop = command_stop.clone();
@@ -287,7 +303,7 @@ pub fn run(request: &RunRequest, stop: &AtomicBool) -> Result<RunSummary, String
         let mut port = port;
         std::thread::Builder::new()
             .name("hand-io".into())
-            .spawn(move || io_loop(port.as_mut(), &shared, poll_timeout(period_s)))
+            .spawn(move || io_loop_tapped(port.as_mut(), &shared, poll_timeout(period_s), io_tap.as_deref()))
             .map_err(|e| format!("cannot start the I/O thread: {e}"))?
     };
     let priority = (config.control.realtime_priority > 0).then_some(config.control.realtime_priority);
@@ -340,7 +356,9 @@ pub fn run(request: &RunRequest, stop: &AtomicBool) -> Result<RunSummary, String
     if stop.load(Ordering::Relaxed) {
         stopped_by = "signal";
     }
-    Ok(summary(
+    let applied = mailboxes.map_or(0, |m| m.applied.load(Ordering::Relaxed));
+    let recording = recorder.map(|r| r.finish(applied));
+    let mut summary = summary(
         &control,
         &profile,
         &config,
@@ -349,7 +367,38 @@ pub fn run(request: &RunRequest, stop: &AtomicBool) -> Result<RunSummary, String
         stopped_by,
         wall_time_s,
         runtime_commands,
-    ))
+    );
+    summary.recording = recording;
+    Ok(summary)
+}
+
+/// What the recorder writes up front: the profile's text, the effective configuration (with
+/// the command-line overrides) as TOML, topics and loop settings.
+fn recording_setup(
+    request: &RunRequest,
+    path: &std::path::Path,
+    config: &DaemonConfig,
+    profile: &Profile,
+    hand: &vm_grasp::ShadowHand,
+) -> Result<RecordingSetup, String> {
+    let profile_text = std::fs::read_to_string(&request.profile).map_err(|e| format!("{}: cannot read: {e}", request.profile.display()))?;
+    let config_text = toml::to_string(config).map_err(|e| format!("cannot serialise the daemon configuration: {e}"))?;
+    let ros = ros2_config(config).unwrap_or_default();
+    Ok(RecordingSetup {
+        path: path.to_owned(),
+        profile_path: request.profile.display().to_string(),
+        profile_text,
+        config_path: config.path.as_ref().map_or_else(|| "defaults".into(), |p| p.display().to_string()),
+        config_text,
+        joint_states_topic: ros.joint_states_topic,
+        virtual_joint_states_topic: ros.virtual_joint_states_topic,
+        controller: profile.kind.to_string(),
+        hand: request.hand.as_str().into(),
+        rate_hz: 1.0 / profile.tick_s,
+        substeps: profile.config.settings.substeps,
+        command_decimation: config.control.command_decimation,
+        actuator_names: hand.actuators().iter().map(|a| a.name.to_string()).collect(),
+    })
 }
 
 fn named(names: impl Iterator<Item = &'static str>, values: &[f64]) -> NamedValues {
@@ -417,6 +466,7 @@ pub fn summary(
         virtual_q: named(JOINT_NAMES.iter().copied(), &control.controller().virtual_posture()),
         faults: *control.supervisor().counts(),
         energy_j: control.controller().energy().total(),
+        recording: None,
     }
 }
 
@@ -494,6 +544,21 @@ impl fmt::Display for RunSummary {
             self.runtime_commands.accepted, self.runtime_commands.rejected
         )?;
         writeln!(f, "energy            {:.6} J", self.energy_j)?;
+        if let Some(r) = &self.recording {
+            writeln!(
+                f,
+                "recording         {}: {} state records, {} joint states, {} commands, {} bytes; dropped {} records, {} joint states, {} outputs{}",
+                r.file,
+                r.state_records,
+                r.joint_states,
+                r.commands,
+                r.bytes,
+                r.dropped_state_records,
+                r.dropped_joint_states,
+                r.dropped_outputs,
+                r.error.as_ref().map_or(String::new(), |e| format!("; ERROR {e}"))
+            )?;
+        }
         writeln!(f, "\n{:<10} {:>10}   {:<10} {:>10}", "joint", "measured", "actuator", "commanded")?;
         let empty = NamedValues::default();
         let measured = self.measured.as_ref().unwrap_or(&empty);

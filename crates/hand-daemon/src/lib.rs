@@ -13,12 +13,16 @@
 //! * [`state_record`] — the per-tick [`state_record::StateRecord`] and the taps that carry it
 //!   to the shared-memory publisher and the recorder.
 //! * [`daemon`] — `hand-daemon run` (threads, progress, summary).
+//! * [`recording`] — `run --record`: the MCAP recorder thread and the recording reader.
+//! * [`replay`] — `hand-daemon replay`: a recording through the same controller code.
 
 pub mod config;
 pub mod control;
 pub mod daemon;
 pub mod fake_hand;
 pub mod io;
+pub mod recording;
+pub mod replay;
 pub mod ros;
 pub mod rt;
 pub mod runtime;

@@ -53,6 +53,31 @@ enum Command {
         /// No progress lines on stderr.
         #[arg(long)]
         quiet: bool,
+        /// Record the run to an MCAP file (ROS 2 profile): measured joint states, published
+        /// commands, virtual joint states and every tick's state record, with the profile and
+        /// the daemon configuration attached; replay it with `hand-daemon replay`.
+        #[arg(long, value_name = "FILE.mcap")]
+        record: Option<PathBuf>,
+    },
+    /// Replay a recording (`run --record`) through the same controller code: the recorded
+    /// joint states, with their recorded times, tick by tick, with the loop rebuilt from the
+    /// recorded profile and daemon configuration. Prints what was replayed and whether the
+    /// commands equal the recorded ones bit for bit.
+    Replay {
+        /// The recording (MCAP, as written by `hand-daemon run --record`).
+        #[arg(value_name = "FILE.mcap")]
+        file: PathBuf,
+        /// Exit non-zero on the first command (or phase, fault bits, virtual hand) that differs
+        /// from the recording bit for bit, naming the tick and the actuator.
+        #[arg(long)]
+        verify: bool,
+        /// Check that the recording was made with this profile (TOML): any differing key is
+        /// an error [default: use the recorded profile].
+        #[arg(long, value_name = "FILE")]
+        profile: Option<PathBuf>,
+        /// Print the summary as JSON instead of text.
+        #[arg(long)]
+        json: bool,
     },
     /// Run a grasp profile's controller in free motion (virtual hand only, no physics) and
     /// print a summary.
@@ -147,6 +172,7 @@ fn main() -> ExitCode {
             substeps,
             json,
             quiet,
+            record,
         } => {
             let stop = hand_daemon::rt::install_stop_signals();
             let request = hand_daemon::daemon::RunRequest {
@@ -157,6 +183,7 @@ fn main() -> ExitCode {
                 rate_hz,
                 substeps,
                 progress: !quiet,
+                record,
             };
             hand_daemon::daemon::run(&request, stop).map(|summary| {
                 if json {
@@ -166,6 +193,23 @@ fn main() -> ExitCode {
                 }
             })
         }
+        Command::Replay {
+            file,
+            verify,
+            profile,
+            json,
+        } => hand_daemon::replay::replay(&hand_daemon::replay::ReplayRequest { file, profile, verify }).and_then(|summary| {
+            let text = if json {
+                serde_json::to_string_pretty(&summary).expect("the summary serialises") + "\n"
+            } else {
+                summary.to_string()
+            };
+            if summary.identical || !verify {
+                Ok(text)
+            } else {
+                Err(format!("replay differs: {text}"))
+            }
+        }),
         Command::Sim {
             profile,
             object,

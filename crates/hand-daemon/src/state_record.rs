@@ -11,6 +11,8 @@
 
 use std::sync::atomic::{AtomicU64, Ordering};
 
+use serde::{Deserialize, Serialize};
+
 use vm_grasp::{N_ACTUATORS, N_JOINTS};
 
 use crate::runtime::Ring;
@@ -39,8 +41,10 @@ pub mod phase {
 /// Fixed layout (`#[repr(C)]`, no padding: every field is 8 bytes or a pair of 4-byte fields),
 /// little-endian on the machines this runs on. Joint arrays are in [`vm_grasp::JOINT_NAMES`]
 /// order, actuator arrays in [`vm_grasp::hand::ACTUATOR_JOINTS`] order.
+/// Serialised (serde, fields in declaration order) it is the CDR payload of
+/// `hand_daemon_msgs/msg/StateRecord` in recordings ([`crate::recording::schemas`]).
 #[repr(C)]
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct StateRecord {
     /// [`STATE_RECORD_VERSION`].
     pub version: u32,
