@@ -12,3 +12,6 @@ if ! command -v cc >/dev/null 2>&1; then
     apt-get update && apt-get install -y --no-install-recommends build-essential
 fi
 cargo fetch --locked
+# Python readers for the MCAP interop test (crates/hand-daemon/tests/recording.rs runs
+# crates/hand-daemon/tests/decode_recording.py).
+python3 -m pip install --quiet mcap==1.6.0 mcap-ros2-support==0.6.0

@@ -123,23 +123,15 @@ impl Recording {
         }
     }
 
+    /// Walks the top-level records (lengths bounded by the file size), decompresses each chunk
+    /// itself (size bounded, CRC checked) and walks its records: corrupt lengths cannot make
+    /// it allocate without bound.
     fn decode(&mut self, bytes: &[u8]) -> Result<(), RecordingError> {
-        use mcap::read::Options;
+        use mcap::read::{LinearReader, Options};
         use mcap::records::Record;
-        let options = Options::IgnoreEndMagic | Options::ValidateChunkCrcs;
-        let reader = mcap::read::ChunkFlattener::new_with_options(bytes, options).map_err(|e| self.error(e.to_string()))?;
-        let mut schemas: HashMap<u16, (String, String)> = HashMap::new();
-        let mut channels: HashMap<u16, (Kind, String)> = HashMap::new();
-        let mut footer = false;
-        let mut header_seen = false;
-        let start = |rec: &Recording, key: &str, default: &str| {
-            rec.metadata
-                .get(START_METADATA)
-                .and_then(|m| m.get(key))
-                .cloned()
-                .unwrap_or_else(|| default.to_string())
-        };
-        for record in reader {
+        let top = LinearReader::new_with_options(bytes, Options::IgnoreEndMagic.into()).map_err(|e| self.error(e.to_string()))?;
+        let mut st = DecodeState::default();
+        'records: for record in top {
             let record = match record {
                 Ok(r) => r,
                 Err(e) => {
@@ -147,99 +139,131 @@ impl Recording {
                     break;
                 }
             };
-            match record {
-                Record::Header(h) => {
-                    header_seen = true;
-                    if h.profile != "ros2" {
-                        return Err(self.error(format!("header profile is '{}', expected 'ros2'", h.profile)));
+            if let Record::Chunk { header, data } = record {
+                let inner = match unchunk(&header, &data) {
+                    Ok(inner) => inner,
+                    Err(e) => {
+                        self.truncated = Some(e);
+                        break;
+                    }
+                };
+                for r in LinearReader::sans_magic(&inner) {
+                    match r {
+                        Ok(r) => self.handle(r, &mut st)?,
+                        Err(e) => {
+                            self.truncated = Some(format!("inside a chunk: {e}"));
+                            break 'records;
+                        }
                     }
                 }
-                Record::Schema { header, .. } => {
-                    schemas.insert(header.id, (header.name, header.encoding));
-                }
-                Record::Channel(c) => {
-                    let joint_states = start(self, "joint_states_topic", "/joint_states");
-                    let virtual_topic = start(self, "virtual_joint_states_topic", "/hand_daemon/virtual_joint_states");
-                    let (kind, expected) = match c.topic.as_str() {
-                        t if t == joint_states => (Kind::JointStates, JOINT_STATE),
-                        t if t == virtual_topic => (Kind::Virtual, JOINT_STATE),
-                        COMMANDS_TOPIC => (Kind::Commands, FLOAT64_MULTI_ARRAY),
-                        STATE_RECORD_TOPIC => (Kind::Records, STATE_RECORD),
-                        _ => (Kind::Other, ""),
-                    };
-                    if kind != Kind::Other {
-                        let (name, encoding) = schemas.get(&c.schema_id).cloned().unwrap_or_default();
-                        if name != expected {
-                            return Err(self.error(format!("channel {}: unexpected schema '{name}' (expected '{expected}')", c.topic)));
-                        }
-                        if encoding != "ros2msg" || c.message_encoding != "cdr" {
-                            return Err(self.error(format!(
-                                "channel {}: schema encoding '{encoding}' / message encoding '{}' (expected 'ros2msg' / 'cdr')",
-                                c.topic, c.message_encoding
-                            )));
-                        }
-                    }
-                    channels.insert(c.id, (kind, c.topic));
-                }
-                Record::Message { header, data } => {
-                    let Some((kind, topic)) = channels.get(&header.channel_id) else {
-                        return Err(self.error(format!("a message on unknown channel id {}", header.channel_id)));
-                    };
-                    let bad = |e: String| format!("channel {topic}: message {}: {e}", header.sequence);
-                    match kind {
-                        Kind::JointStates | Kind::Virtual => {
-                            let m: JointState = schemas::decode(&data).map_err(|e| self.error(bad(e)))?;
-                            let sample = joint_sample(header.sequence as u64, header.log_time, &m).map_err(|e| self.error(bad(e)))?;
-                            if *kind == Kind::JointStates {
-                                self.joint_states.push(sample);
-                            } else {
-                                self.virtual_joint_states.push(sample);
-                            }
-                        }
-                        Kind::Commands => {
-                            let m: Float64MultiArray = schemas::decode(&data).map_err(|e| self.error(bad(e)))?;
-                            let commands: [f64; N_ACTUATORS] = m
-                                .data
-                                .as_slice()
-                                .try_into()
-                                .map_err(|_| self.error(bad(format!("{} commands, expected {N_ACTUATORS}", m.data.len()))))?;
-                            self.commands.push(CommandSample {
-                                seq: header.sequence as u64,
-                                log_time_ns: header.log_time,
-                                commands,
-                            });
-                        }
-                        Kind::Records => {
-                            let r: StateRecord = schemas::decode(&data).map_err(|e| self.error(bad(e)))?;
-                            if r.version != STATE_RECORD_VERSION {
-                                return Err(self.error(bad(format!(
-                                    "StateRecord layout version {}, this build reads {STATE_RECORD_VERSION}",
-                                    r.version
-                                ))));
-                            }
-                            self.state_records.push(r);
-                        }
-                        Kind::Other => {}
-                    }
-                }
-                Record::Attachment { header, data, .. } => {
-                    self.attachments.insert(header.name, data.into_owned());
-                }
-                Record::Metadata(m) => {
-                    self.metadata.insert(m.name, m.metadata);
-                }
-                Record::Footer(_) => footer = true,
-                _ => {}
+            } else {
+                self.handle(record, &mut st)?;
             }
         }
-        if !header_seen {
+        if !st.header_seen {
             return Err(self.error("no MCAP header record".into()));
         }
-        if !footer && self.truncated.is_none() {
+        if !st.footer && self.truncated.is_none() {
             self.truncated = Some("no footer (the file ends before the end of the recording)".into());
         }
-        self.topics = channels.into_values().map(|(_, t)| t).collect();
+        self.topics = st.channels.into_values().map(|(_, t)| t).collect();
         self.topics.sort();
+        Ok(())
+    }
+
+    fn handle(&mut self, record: mcap::records::Record<'_>, st: &mut DecodeState) -> Result<(), RecordingError> {
+        use mcap::records::Record;
+        let start = |rec: &Recording, key: &str, default: &str| {
+            rec.metadata
+                .get(START_METADATA)
+                .and_then(|m| m.get(key))
+                .cloned()
+                .unwrap_or_else(|| default.to_string())
+        };
+        match record {
+            Record::Header(h) => {
+                st.header_seen = true;
+                if h.profile != "ros2" {
+                    return Err(self.error(format!("header profile is '{}', expected 'ros2'", h.profile)));
+                }
+            }
+            Record::Schema { header, .. } => {
+                st.schemas.insert(header.id, (header.name, header.encoding));
+            }
+            Record::Channel(c) => {
+                let joint_states = start(self, "joint_states_topic", "/joint_states");
+                let virtual_topic = start(self, "virtual_joint_states_topic", "/hand_daemon/virtual_joint_states");
+                let (kind, expected) = match c.topic.as_str() {
+                    t if t == joint_states => (Kind::JointStates, JOINT_STATE),
+                    t if t == virtual_topic => (Kind::Virtual, JOINT_STATE),
+                    COMMANDS_TOPIC => (Kind::Commands, FLOAT64_MULTI_ARRAY),
+                    STATE_RECORD_TOPIC => (Kind::Records, STATE_RECORD),
+                    _ => (Kind::Other, ""),
+                };
+                if kind != Kind::Other {
+                    let (name, encoding) = st.schemas.get(&c.schema_id).cloned().unwrap_or_default();
+                    if name != expected {
+                        return Err(self.error(format!("channel {}: unexpected schema '{name}' (expected '{expected}')", c.topic)));
+                    }
+                    if encoding != "ros2msg" || c.message_encoding != "cdr" {
+                        return Err(self.error(format!(
+                            "channel {}: schema encoding '{encoding}' / message encoding '{}' (expected 'ros2msg' / 'cdr')",
+                            c.topic, c.message_encoding
+                        )));
+                    }
+                }
+                st.channels.insert(c.id, (kind, c.topic));
+            }
+            Record::Message { header, data } => {
+                let Some((kind, topic)) = st.channels.get(&header.channel_id) else {
+                    return Err(self.error(format!("a message on unknown channel id {}", header.channel_id)));
+                };
+                let bad = |e: String| format!("channel {topic}: message {}: {e}", header.sequence);
+                match kind {
+                    Kind::JointStates | Kind::Virtual => {
+                        let m: JointState = schemas::decode(&data).map_err(|e| self.error(bad(e)))?;
+                        let sample = joint_sample(header.sequence as u64, header.log_time, &m).map_err(|e| self.error(bad(e)))?;
+                        if *kind == Kind::JointStates {
+                            self.joint_states.push(sample);
+                        } else {
+                            self.virtual_joint_states.push(sample);
+                        }
+                    }
+                    Kind::Commands => {
+                        let m: Float64MultiArray = schemas::decode(&data).map_err(|e| self.error(bad(e)))?;
+                        let commands: [f64; N_ACTUATORS] = m
+                            .data
+                            .as_slice()
+                            .try_into()
+                            .map_err(|_| self.error(bad(format!("{} commands, expected {N_ACTUATORS}", m.data.len()))))?;
+                        self.commands.push(CommandSample {
+                            seq: header.sequence as u64,
+                            log_time_ns: header.log_time,
+                            commands,
+                        });
+                    }
+                    Kind::Records => {
+                        let r: StateRecord = schemas::decode(&data).map_err(|e| self.error(bad(e)))?;
+                        if r.version != STATE_RECORD_VERSION {
+                            return Err(self.error(bad(format!(
+                                "StateRecord layout version {}, this build reads {STATE_RECORD_VERSION}",
+                                r.version
+                            ))));
+                        }
+                        self.state_records.push(r);
+                    }
+                    Kind::Other => {}
+                }
+            }
+            Record::Attachment { header, data, .. } => {
+                self.attachments.insert(header.name, data.into_owned());
+            }
+            Record::Metadata(m) => {
+                self.metadata.insert(m.name, m.metadata);
+            }
+            Record::Footer(_) => st.footer = true,
+            _ => {}
+        }
         Ok(())
     }
 
@@ -312,6 +336,40 @@ impl Recording {
         }
         std::str::from_utf8(data).map_err(|e| self.error(format!("attachment {name}: not UTF-8: {e}")))
     }
+}
+
+#[derive(Default)]
+struct DecodeState {
+    schemas: HashMap<u16, (String, String)>,
+    channels: HashMap<u16, (Kind, String)>,
+    footer: bool,
+    header_seen: bool,
+}
+
+/// Largest chunk this reader decompresses (the recorder writes ≈ 64 KiB chunks).
+const MAX_CHUNK: u64 = 256 << 20;
+
+/// A chunk's records, decompressed and CRC-checked.
+fn unchunk(header: &mcap::records::ChunkHeader, data: &[u8]) -> Result<Vec<u8>, String> {
+    if header.uncompressed_size > MAX_CHUNK {
+        return Err(format!("corrupt chunk: uncompressed size {} bytes", header.uncompressed_size));
+    }
+    let inner = match header.compression.as_str() {
+        "" => data.to_vec(),
+        "zstd" => zstd::bulk::decompress(data, header.uncompressed_size as usize).map_err(|e| format!("corrupt zstd chunk: {e}"))?,
+        other => return Err(format!("chunk compression '{other}' is not supported (hand-daemon writes zstd)")),
+    };
+    if inner.len() as u64 != header.uncompressed_size {
+        return Err(format!(
+            "corrupt chunk: {} bytes decompressed, header says {}",
+            inner.len(),
+            header.uncompressed_size
+        ));
+    }
+    if header.uncompressed_crc != 0 && super::crc32(&inner) != header.uncompressed_crc {
+        return Err("corrupt chunk: CRC mismatch".into());
+    }
+    Ok(inner)
 }
 
 fn joint_sample(sequence: u64, log_time_ns: u64, m: &JointState) -> Result<JointStateSample, String> {
