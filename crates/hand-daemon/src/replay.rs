@@ -28,13 +28,13 @@ use std::sync::Arc;
 
 use serde::Serialize;
 use vm_grasp::sim::NamedValues;
-use vm_grasp::{N_ACTUATORS, N_JOINTS};
+use vm_grasp::N_ACTUATORS;
 
 use crate::config::DaemonConfig;
 use crate::control::{ControlLoop, Phase, Shared};
 use crate::io::MeasuredState;
 use crate::recording::reader::{CommandSample, JointStateSample};
-use crate::recording::{Recording, COMMANDS_TOPIC, CONFIG_ATTACHMENT, END_METADATA, PROFILE_ATTACHMENT, STATE_RECORD_TOPIC};
+use crate::recording::{Recording, CONFIG_ATTACHMENT, END_METADATA, PROFILE_ATTACHMENT, STATE_RECORD_TOPIC};
 use crate::state_record::{phase, StateRecord};
 
 /// What `hand-daemon replay` was asked to do.
@@ -217,7 +217,7 @@ pub fn replay_recording(rec: &Recording, request: &ReplayRequest) -> Result<Repl
             }
         }
     }
-    let (mut ctl, profile) = control_loop(rec, request.profile.as_deref())?;
+    let (mut ctl, _profile) = control_loop(rec, request.profile.as_deref())?;
     let mut records: Vec<&StateRecord> = rec.state_records.iter().collect();
     records.sort_by_key(|r| r.seq);
     if records.is_empty() {
@@ -342,7 +342,6 @@ pub fn replay_recording(rec: &Recording, request: &ReplayRequest) -> Result<Repl
             )?;
         }
     }
-    let _ = N_JOINTS;
     Ok(ReplaySummary {
         file,
         controller: ctl.controller().kind().to_string(),
@@ -358,10 +357,5 @@ pub fn replay_recording(rec: &Recording, request: &ReplayRequest) -> Result<Repl
         final_commands: ctl
             .last_output()
             .map(|o| NamedValues(actuators.iter().zip(&o.commands).map(|(n, v)| (n.to_string(), *v)).collect())),
-    })
-    .map(|s| {
-        let _ = &profile;
-        let _ = COMMANDS_TOPIC;
-        s
     })
 }

@@ -336,6 +336,22 @@ fn run_help_documents_every_flag() {
         ("--substeps", "sub-steps per tick"),
         ("--json", "JSON"),
         ("--quiet", "progress"),
+        ("--record", "MCAP file"),
+    ] {
+        assert!(text.contains(flag) && text.contains(doc), "{flag}: {text}");
+    }
+}
+
+#[test]
+fn replay_help_documents_every_flag() {
+    let out = hand_daemon().args(["replay", "--help"]).output().unwrap();
+    assert!(out.status.success());
+    let text = String::from_utf8(out.stdout).unwrap();
+    for (flag, doc) in [
+        ("FILE.mcap", "run --record"),
+        ("--verify", "bit for bit"),
+        ("--profile", "recording was made with this profile"),
+        ("--json", "JSON"),
     ] {
         assert!(text.contains(flag) && text.contains(doc), "{flag}: {text}");
     }

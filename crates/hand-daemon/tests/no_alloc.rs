@@ -239,3 +239,84 @@ fn run_time_commands_do_not_allocate_on_the_control_thread() {
     );
     assert_eq!(mail.object_failures.load(Ordering::Relaxed), 0);
 }
+
+/// With the MCAP recorder attached (its state-record tap on the control loop, its I/O tap on
+/// the I/O loop, the writer thread writing a real file) the control thread still does not
+/// allocate; the recording holds every tick, and it replays bit for bit although the port
+/// dropped bad messages and went silent for a while (input-fault totals and stale states are
+/// replayed from the records).
+#[test]
+fn the_control_loop_with_the_recorder_attached_does_not_allocate() {
+    use hand_daemon::recording::{Recorder, Recording, RecordingSetup};
+    const TICKS: u64 = 4_000;
+    const RATE: f64 = 2000.0;
+    let path = vm_grasp::project_path("configs/object-centric_medium-wrap.toml");
+    let mut profile = vm_grasp::Profile::load(&path).unwrap();
+    let mut config = DaemonConfig::default();
+    config.control.rate_hz = Some(RATE);
+    config.control.substeps = Some(2);
+    config.safety = SafetyConfig {
+        slew_rad_s: 50.0,
+        startup_s: 0.25,
+        stale_periods: 20,
+        ..SafetyConfig::default()
+    };
+    hand_daemon::daemon::apply_timing(&mut profile, &config);
+    let shared = Arc::new(Shared::default());
+    let mut control = ControlLoop::from_profile(&profile, &config, shared.clone()).unwrap();
+    let hand = profile.hand().unwrap();
+    let file = std::env::temp_dir().join(format!("hand-daemon-no-alloc-{}.mcap", std::process::id()));
+    let recorder = Recorder::start(RecordingSetup {
+        path: file.clone(),
+        profile_path: path.display().to_string(),
+        profile_text: std::fs::read_to_string(&path).unwrap(),
+        config_path: "defaults".into(),
+        config_text: toml::to_string(&config).unwrap(),
+        joint_states_topic: "/joint_states".into(),
+        virtual_joint_states_topic: "/hand_daemon/virtual_joint_states".into(),
+        controller: profile.kind.to_string(),
+        hand: "sim".into(),
+        rate_hz: 1.0 / profile.tick_s,
+        substeps: profile.config.settings.substeps,
+        command_decimation: config.control.command_decimation,
+        actuator_names: hand.actuators().iter().map(|a| a.name.to_string()).collect(),
+    })
+    .unwrap();
+    control.add_tap(recorder.record_tap()).unwrap();
+    let sim = SimHand::new(&hand, [0.0; 24], SimHandParams::default());
+    let t0 = hand_daemon::rt::now_s();
+    let mut port = FaultyPort {
+        inner: SimPort::new(sim, RATE),
+        polls: 0,
+        gap: (t0 + 1.0, t0 + 1.04),
+    };
+    let io = {
+        let shared = shared.clone();
+        let tap = recorder.io_tap();
+        std::thread::spawn(move || hand_daemon::control::io_loop_tapped(&mut port, &shared, poll_timeout(1.0 / RATE), Some(&tap)))
+    };
+    let stop = AtomicBool::new(false);
+    let (n, ticks) = allocations(|| control.run(&stop, Some(TICKS)));
+    shared.io_stop.store(true, Ordering::Release);
+    io.join().unwrap();
+    let summary = recorder.finish(0);
+    assert_eq!(ticks, TICKS);
+    assert_eq!(
+        n, 0,
+        "the control loop allocated or freed {n} times in {TICKS} ticks with the recorder attached"
+    );
+    assert_eq!(summary.dropped(), 0, "{summary:?}");
+    assert_eq!(summary.state_records, TICKS, "{summary:?}");
+    assert!(summary.error.is_none(), "{summary:?}");
+    let counts = *control.supervisor().counts();
+    assert!(counts.non_finite > 0 && counts.stale_ticks > 0, "{counts:?}");
+    let rec = Recording::read(&file).unwrap();
+    let request = hand_daemon::replay::ReplayRequest {
+        file: file.clone(),
+        profile: None,
+        verify: true,
+    };
+    let replayed = hand_daemon::replay::replay_recording(&rec, &request).unwrap_or_else(|e| panic!("{e}"));
+    assert!(replayed.identical && replayed.ticks == TICKS, "{replayed}");
+    let _ = std::fs::remove_file(&file);
+}
