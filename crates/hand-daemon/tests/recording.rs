@@ -169,7 +169,7 @@ fn a_recording_cut_off_by_sigkill_is_readable_up_to_its_last_chunk() {
         .stderr(std::process::Stdio::null())
         .spawn()
         .unwrap();
-    std::thread::sleep(Duration::from_millis(2500));
+    std::thread::sleep(Duration::from_millis(3000));
     unsafe { libc::kill(child.id() as i32, libc::SIGKILL) };
     let _ = child.wait();
     let rec = Recording::read_recovering(&path).unwrap();
@@ -189,6 +189,18 @@ fn a_recording_cut_off_by_sigkill_is_readable_up_to_its_last_chunk() {
 /// Copies a recording record by record, leaving out `skip_topic`, renaming `rename_schema`
 /// (old → new) and replacing the profile attachment's text with `profile_text`.
 fn rewrite(src: &Path, dst: &Path, skip_topic: Option<&str>, rename_schema: Option<(&str, &str)>, profile_text: Option<&str>) {
+    rewrite_with(src, dst, skip_topic, rename_schema, profile_text, |_| {})
+}
+
+/// [`rewrite`], also passing each metadata record through `edit`.
+fn rewrite_with(
+    src: &Path,
+    dst: &Path,
+    skip_topic: Option<&str>,
+    rename_schema: Option<(&str, &str)>,
+    profile_text: Option<&str>,
+    edit: impl Fn(&mut mcap::records::Metadata),
+) {
     use mcap::records::{MessageHeader, Record};
     let bytes = std::fs::read(src).unwrap();
     let mut w = mcap::WriteOptions::new()
@@ -235,7 +247,10 @@ fn rewrite(src: &Path, dst: &Path, skip_topic: Option<&str>, rename_schema: Opti
                 })
                 .unwrap();
             }
-            Record::Metadata(m) => w.write_metadata(&m).unwrap(),
+            Record::Metadata(mut m) => {
+                edit(&mut m);
+                w.write_metadata(&m).unwrap()
+            }
             _ => {}
         }
     }
@@ -347,5 +362,41 @@ fn damage_anywhere_never_panics() {
             };
             let _ = hand_daemon::replay::replay_recording(&rec, &request);
         }
+    }
+}
+
+/// Run-time commands are not recorded: a recording in which some were applied is refused.
+#[test]
+fn a_recording_with_applied_runtime_commands_is_refused() {
+    let (path, _) = recorded();
+    let commanded = dir().join("commanded.mcap");
+    rewrite_with(path, &commanded, None, None, None, |m| {
+        if m.name == "hand_daemon_end" {
+            m.metadata.insert("runtime_commands_applied".into(), "2".into());
+        }
+    });
+    fails(&commanded, &["--verify"], &["2 run-time command(s)", "cannot reproduce"]);
+}
+
+/// A file that cannot be written is a clear error before the loop starts.
+#[test]
+fn an_unwritable_record_file_is_a_clear_error() {
+    for (file, expected) in [("/dev/full", "/dev/full"), ("/no/such/dir/x.mcap", "cannot create")] {
+        let o = hand_daemon()
+            .args([
+                "run",
+                "--profile",
+                "configs/hand-centric_power-sphere.toml",
+                "--duration",
+                "0.5",
+                "--quiet",
+                "--record",
+                file,
+            ])
+            .output()
+            .unwrap();
+        let (out, err) = text(&o);
+        assert!(!o.status.success(), "{out}");
+        assert!(err.contains(expected) && !err.contains("panicked"), "{err}");
     }
 }
