@@ -189,7 +189,7 @@ fn a_recording_cut_off_by_sigkill_is_readable_up_to_its_last_chunk() {
 /// Copies a recording record by record, leaving out `skip_topic`, renaming `rename_schema`
 /// (old → new) and replacing the profile attachment's text with `profile_text`.
 fn rewrite(src: &Path, dst: &Path, skip_topic: Option<&str>, rename_schema: Option<(&str, &str)>, profile_text: Option<&str>) {
-    rewrite_with(src, dst, skip_topic, rename_schema, profile_text, |_| {})
+    rewrite_with(src, dst, skip_topic, rename_schema, profile_text, |_| {}, |_, _, _| {})
 }
 
 /// [`rewrite`], also passing each metadata record through `edit`.
@@ -200,7 +200,9 @@ fn rewrite_with(
     rename_schema: Option<(&str, &str)>,
     profile_text: Option<&str>,
     edit: impl Fn(&mut mcap::records::Metadata),
+    edit_message: impl Fn(&str, u32, &mut Vec<u8>),
 ) {
+    let mut topics = BTreeMap::new();
     use mcap::records::{MessageHeader, Record};
     let bytes = std::fs::read(src).unwrap();
     let mut w = mcap::WriteOptions::new()
@@ -226,9 +228,13 @@ fn rewrite_with(
                 let sid = w.add_schema(&name, encoding, data).unwrap();
                 let id = w.add_channel(sid, &c.topic, &c.message_encoding, &c.metadata).unwrap();
                 channels.insert(c.id, id);
+                topics.insert(id, c.topic.clone());
+                topics.insert(id, c.topic.clone());
             }
             Record::Message { header, data } => {
                 if let Some(&id) = channels.get(&header.channel_id) {
+                    let mut data = data.into_owned();
+                    edit_message(&topics[&id], header.sequence, &mut data);
                     w.write_to_known_channel(&MessageHeader { channel_id: id, ..header }, &data)
                         .unwrap();
                 }
@@ -370,11 +376,19 @@ fn damage_anywhere_never_panics() {
 fn a_recording_with_applied_runtime_commands_is_refused() {
     let (path, _) = recorded();
     let commanded = dir().join("commanded.mcap");
-    rewrite_with(path, &commanded, None, None, None, |m| {
-        if m.name == "hand_daemon_end" {
-            m.metadata.insert("runtime_commands_applied".into(), "2".into());
-        }
-    });
+    rewrite_with(
+        path,
+        &commanded,
+        None,
+        None,
+        None,
+        |m| {
+            if m.name == "hand_daemon_end" {
+                m.metadata.insert("runtime_commands_applied".into(), "2".into());
+            }
+        },
+        |_, _, _| {},
+    );
     fails(&commanded, &["--verify"], &["2 run-time command(s)", "cannot reproduce"]);
 }
 
@@ -399,4 +413,45 @@ fn an_unwritable_record_file_is_a_clear_error() {
         assert!(!o.status.success(), "{out}");
         assert!(err.contains(expected) && !err.contains("panicked"), "{err}");
     }
+}
+
+/// `--verify` names the first tick and actuator whose command differs, even by one ulp.
+#[test]
+fn verify_names_the_first_differing_tick_and_actuator() {
+    use hand_daemon::recording::schemas;
+    use hand_daemon::state_record::StateRecord;
+    let (path, _) = recorded();
+    let rec = Recording::read(path).unwrap();
+    let target = rec.state_records.iter().find(|r| r.seq >= 200 && r.published == 1).unwrap();
+    let (seq, tick) = (target.seq, target.tick);
+    let edited = dir().join("one-ulp.mcap");
+    rewrite_with(
+        path,
+        &edited,
+        None,
+        None,
+        None,
+        |_| {},
+        |topic, sequence, data| {
+            if topic == STATE_RECORD_TOPIC && sequence as u64 == seq {
+                let mut r: StateRecord = schemas::decode(data).unwrap();
+                r.commands[3] = f64::from_bits(r.commands[3].to_bits() + 1);
+                schemas::encode(&r, data).unwrap();
+            }
+        },
+    );
+    let actuator = rec.start_key("actuator_names").unwrap().split(',').nth(3).unwrap().to_string();
+    fails(
+        &edited,
+        &["--verify"],
+        &[&format!("tick {tick} (seq {seq})"), &format!("commands of {actuator}")],
+    );
+    // Without --verify it reports the difference and exits 0.
+    let (ok, out, err) = replay(&["--json"], &edited);
+    assert!(ok, "{err}");
+    let s: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(s["identical"], false);
+    assert_eq!(s["mismatches"], 1, "{s}");
+    assert_eq!(s["first_mismatch"]["tick"], tick);
+    assert_eq!(s["first_mismatch"]["name"], actuator.as_str());
 }

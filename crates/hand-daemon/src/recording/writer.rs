@@ -117,7 +117,7 @@ struct Channels {
 type McapWriter = mcap::Writer<BufWriter<File>>;
 
 fn mcap_err(path: &Path, what: &str, e: mcap::McapError) -> String {
-    format!("{}: cannot write {what}: {e}", path.display())
+    format!("--record {}: cannot write {what}: {e}", path.display())
 }
 
 fn open(setup: &RecordingSetup) -> Result<(McapWriter, Channels), String> {
