@@ -11,4 +11,11 @@ fi
 if ! command -v cc >/dev/null 2>&1; then
     apt-get update && apt-get install -y --no-install-recommends build-essential
 fi
+# libclang for bindgen: iceoryx2 (hand-daemon's `shm` feature) generates its POSIX bindings at
+# build time. The runtime library and clang's headers suffice (libclang-dev is 240 MB more).
+if ! ldconfig -p | grep -q 'libclang-[0-9.]*\.so'; then
+    apt-get update
+    apt-get install -y --no-install-recommends libclang1-14 libclang-common-14-dev \
+        || apt-get install -y --no-install-recommends libclang-dev
+fi
 cargo fetch --locked

@@ -1,4 +1,5 @@
-//! The daemon configuration, `configs/daemon.toml`: `[loop]`, `[safety]`, `[sim]` and `[ros2]`.
+//! The daemon configuration, `configs/daemon.toml`: `[loop]`, `[safety]`, `[sim]`, `[shm]` and
+//! `[ros2]`.
 //!
 //! Every section and key is optional (the defaults are below); unknown keys are errors that
 //! name the key. `[ros2]` is kept as a raw table and decoded by the ROS 2 backend.
@@ -23,6 +24,8 @@ pub struct DaemonConfig {
     pub safety: SafetyConfig,
     /// `[sim]`: the built-in simulated hand (`--hand sim`).
     pub sim: SimConfig,
+    /// `[shm]`: the state records in shared memory (iceoryx2).
+    pub shm: ShmConfig,
     /// `[ros2]`: the ROS 2 backend's settings (decoded by `crate::ros`).
     pub ros2: toml::Table,
     /// The file it came from (not a key).
@@ -157,6 +160,39 @@ impl SimConfig {
     }
 }
 
+/// The default shared-memory service name.
+pub const DEFAULT_SHM_SERVICE: &str = "hand_daemon/state";
+
+/// `[shm]`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ShmConfig {
+    /// Publish every tick's state record on the iceoryx2 service (needs the `shm` feature).
+    pub enabled: bool,
+    /// The iceoryx2 service name (1–255 bytes, not starting with `iox2://`).
+    pub service: String,
+}
+
+impl Default for ShmConfig {
+    fn default() -> Self {
+        ShmConfig {
+            enabled: true,
+            service: DEFAULT_SHM_SERVICE.into(),
+        }
+    }
+}
+
+impl ShmConfig {
+    /// Checks the service name; the message names the key.
+    pub fn validate(&self) -> Result<(), String> {
+        let s = &self.service;
+        if s.is_empty() || s.len() > 255 || s.starts_with("iox2://") {
+            return Err(format!("shm.service must be 1–255 bytes and not start with 'iox2://', got '{s}'"));
+        }
+        Ok(())
+    }
+}
+
 impl DaemonConfig {
     /// Reads and validates a configuration file; errors name the file and the key.
     pub fn load(path: &Path) -> Result<Self, String> {
@@ -231,6 +267,7 @@ impl DaemonConfig {
             }
         }
         self.sim.hand().validate().map_err(|e| format!("sim.{e}"))?;
+        self.shm.validate()?;
         Ok(())
     }
 }
@@ -270,10 +307,22 @@ mod tests {
             ("[safety]\nstale_periods = 0\n", "safety.stale_periods"),
             ("[sim]\ntime_constant_s = -1.0\n", "sim.time_constant_s"),
             ("[bogus]\n", "bogus"),
+            ("[shm]\nservice = \"\"\n", "shm.service"),
+            ("[shm]\nservice = \"iox2://x\"\n", "shm.service"),
+            ("[shm]\nenable = true\n", "enable"),
         ] {
             let e = DaemonConfig::parse(text).unwrap_err();
             assert!(e.contains(key), "{text}: {e}");
         }
+        let c = DaemonConfig::parse("[shm]\nenabled = false\nservice = \"x/y\"\n").unwrap();
+        assert_eq!(
+            c.shm,
+            ShmConfig {
+                enabled: false,
+                service: "x/y".into()
+            }
+        );
+        assert_eq!(DaemonConfig::default().shm.service, "hand_daemon/state");
         // [ros2] is the ROS 2 backend's: anything goes here.
         let c = DaemonConfig::parse("[ros2]\ndomain_id = 7\n").unwrap();
         assert_eq!(c.ros2["domain_id"].as_integer(), Some(7));

@@ -12,6 +12,8 @@
 //! * [`stats`] — lock-free timing histograms.
 //! * [`state_record`] — the per-tick [`state_record::StateRecord`] and the taps that carry it
 //!   to the shared-memory publisher and the recorder.
+//! * [`shm`] (feature `shm`, on by default) — the state records on an iceoryx2 service: the
+//!   publisher thread and a subscriber for other processes (`hand-daemon watch`).
 //! * [`daemon`] — `hand-daemon run` (threads, progress, summary).
 
 pub mod config;
@@ -23,6 +25,8 @@ pub mod ros;
 pub mod rt;
 pub mod runtime;
 pub mod safety;
+#[cfg(feature = "shm")]
+pub mod shm;
 pub mod sim_hand;
 pub mod state_record;
 pub mod stats;

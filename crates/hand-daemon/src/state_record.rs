@@ -18,6 +18,10 @@ use crate::runtime::Ring;
 /// Layout version of [`StateRecord`]: bump it whenever a field changes (readers check it).
 pub const STATE_RECORD_VERSION: u32 = 1;
 
+/// The record's type name for readers in other processes and languages (the iceoryx2
+/// payload type name, [`crate::shm`]); it names the layout of [`STATE_RECORD_VERSION`].
+pub const STATE_RECORD_TYPE_NAME: &str = "hand_daemon::StateRecord";
+
 /// [`StateRecord::phase`] values.
 pub mod phase {
     /// No joint state yet: nothing is sent.
@@ -112,6 +116,16 @@ const _: () = assert!(
     std::mem::size_of::<StateRecord>() == 8 * (1 + 6 + 3 * N_JOINTS + N_ACTUATORS + 1 + 3 + 4),
     "StateRecord must have no padding"
 );
+
+// SAFETY: `#[repr(C)]`, only integers, floats and arrays of them (self-contained, no
+// pointers or handles), no padding (asserted above); the type name is fixed so that other
+// processes and languages can declare the same layout under the same name.
+#[cfg(feature = "shm")]
+unsafe impl iceoryx2::prelude::ZeroCopySend for StateRecord {
+    unsafe fn type_name() -> &'static str {
+        STATE_RECORD_TYPE_NAME
+    }
+}
 
 /// A bounded queue of [`StateRecord`]s from the control thread to one consumer thread.
 ///
