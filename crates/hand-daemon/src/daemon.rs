@@ -69,6 +69,27 @@ pub struct RunRequest {
     pub substeps: Option<usize>,
     /// Print a progress line on stderr every second.
     pub progress: bool,
+    /// Overrides `[shm] service`.
+    pub shm_service: Option<String>,
+    /// Do not publish in shared memory (overrides `[shm] enabled`).
+    pub no_shm: bool,
+}
+
+/// What the shared-memory publisher did ([`crate::shm`]).
+#[derive(Clone, Debug, Default, PartialEq, Eq, Serialize)]
+pub struct ShmSummary {
+    /// The iceoryx2 service name.
+    pub service: String,
+    /// Records published on it.
+    pub published: u64,
+    /// Records the control thread could not queue for the publisher (its tap was full).
+    pub dropped: u64,
+    /// Records iceoryx2 failed to send.
+    pub send_errors: u64,
+    /// Stale resources of dead iceoryx2 nodes (crashed processes) removed.
+    pub dead_nodes_cleaned: u64,
+    /// Why nothing was published (the service could not be opened), if so.
+    pub error: Option<String>,
 }
 
 /// The end-of-run summary.
@@ -136,6 +157,8 @@ pub struct RunSummary {
     pub faults: FaultCounts,
     /// The controller's total energy at the end (J).
     pub energy_j: f64,
+    /// The shared-memory state publisher; `None` when off.
+    pub shm: Option<ShmSummary>,
 }
 
 /// Builds the hand port for `kind`.
@@ -198,6 +221,12 @@ pub fn load(request: &RunRequest) -> Result<(DaemonConfig, Profile), String> {
     if request.substeps.is_some() {
         config.control.substeps = request.substeps;
     }
+    if let Some(service) = &request.shm_service {
+        config.shm.service = service.clone();
+    }
+    if request.no_shm {
+        config.shm.enabled = false;
+    }
     config
         .validate()
         .map_err(|e| format!("{e} (from the command line or the configuration)"))?;
@@ -246,6 +275,7 @@ pub fn run(request: &RunRequest, stop: &AtomicBool) -> Result<RunSummary, String
     control.set_trigger_on_joint_states(config.control.trigger == crate::config::Trigger::JointStates);
     control.set_start_on_command(config.control.start_on_command);
     control.set_output_waker(port.output_waker());
+    let shm = start_shm(&config, &mut control, period_s)?;
     let command_stop = Arc::new(AtomicBool::new(false));
     let command_thread = match commands {
         Some((queue, results, port_stats)) => {
@@ -330,6 +360,7 @@ pub fn run(request: &RunRequest, stop: &AtomicBool) -> Result<RunSummary, String
     }
     drop(low_latency);
     let wall_time_s = started.elapsed().as_secs_f64();
+    let shm = shm.map(|s| s.finish());
     command_stop.store(true, Ordering::Relaxed);
     let runtime_commands = match command_thread {
         Some(t) => t.join().map_err(|_| "the command thread panicked".to_string())?,
@@ -340,7 +371,7 @@ pub fn run(request: &RunRequest, stop: &AtomicBool) -> Result<RunSummary, String
     if stop.load(Ordering::Relaxed) {
         stopped_by = "signal";
     }
-    Ok(summary(
+    let mut summary = summary(
         &control,
         &profile,
         &config,
@@ -349,7 +380,86 @@ pub fn run(request: &RunRequest, stop: &AtomicBool) -> Result<RunSummary, String
         stopped_by,
         wall_time_s,
         runtime_commands,
-    ))
+    );
+    summary.shm = shm;
+    Ok(summary)
+}
+
+/// The shared-memory publisher of a run and the tap that feeds it (or why it is off).
+struct ShmRun {
+    service: String,
+    #[cfg(feature = "shm")]
+    publisher: Option<(crate::shm::ShmPublisher, Arc<crate::state_record::Tap>)>,
+    error: Option<String>,
+}
+
+impl ShmRun {
+    /// Stops the publisher (after the control thread) and counts.
+    fn finish(self) -> ShmSummary {
+        #[cfg_attr(not(feature = "shm"), allow(unused_mut))]
+        let mut summary = ShmSummary {
+            service: self.service,
+            error: self.error,
+            ..ShmSummary::default()
+        };
+        #[cfg(feature = "shm")]
+        if let Some((publisher, tap)) = self.publisher {
+            let stats = publisher.stop();
+            summary.published = stats.published;
+            summary.dropped = tap.dropped();
+            summary.send_errors = stats.send_errors;
+            summary.dead_nodes_cleaned = stats.dead_nodes_cleaned;
+        }
+        summary
+    }
+}
+
+/// Records the tap between the control thread and the shared-memory publisher holds: one
+/// second of ticks, at least 1024.
+pub fn shm_tap_capacity(period_s: f64) -> usize {
+    ((1.0 / period_s).ceil() as usize).max(1024)
+}
+
+/// Starts the shared-memory publisher when `[shm] enabled` (and the `shm` feature is built).
+/// A service that cannot be opened (e.g. another daemon publishes on that name) does not stop
+/// the daemon: it runs without shared memory, says so on stderr and in the summary.
+#[cfg_attr(not(feature = "shm"), allow(unused_variables))]
+fn start_shm(config: &DaemonConfig, control: &mut ControlLoop, period_s: f64) -> Result<Option<ShmRun>, String> {
+    if !config.shm.enabled {
+        return Ok(None);
+    }
+    let service = config.shm.service.clone();
+    #[cfg(feature = "shm")]
+    {
+        let tap = Arc::new(crate::state_record::Tap::new(shm_tap_capacity(period_s)));
+        match crate::shm::ShmPublisher::start(&service, tap.clone(), crate::shm::poll_interval(period_s)) {
+            Ok(publisher) => {
+                control.add_tap(tap.clone())?;
+                Ok(Some(ShmRun {
+                    service,
+                    publisher: Some((publisher, tap)),
+                    error: None,
+                }))
+            }
+            Err(e) => {
+                eprintln!("hand-daemon: shared memory off: {e} (choose another name with --shm-service NAME, or --no-shm)");
+                Ok(Some(ShmRun {
+                    service,
+                    publisher: None,
+                    error: Some(e.to_string()),
+                }))
+            }
+        }
+    }
+    #[cfg(not(feature = "shm"))]
+    {
+        let error = "built without the shm feature".to_string();
+        eprintln!("hand-daemon: shared memory off: {error}");
+        Ok(Some(ShmRun {
+            service,
+            error: Some(error),
+        }))
+    }
 }
 
 fn named(names: impl Iterator<Item = &'static str>, values: &[f64]) -> NamedValues {
@@ -417,6 +527,7 @@ pub fn summary(
         virtual_q: named(JOINT_NAMES.iter().copied(), &control.controller().virtual_posture()),
         faults: *control.supervisor().counts(),
         energy_j: control.controller().energy().total(),
+        shm: None,
     }
 }
 
@@ -493,6 +604,17 @@ impl fmt::Display for RunSummary {
             "run-time commands {} accepted, {} rejected",
             self.runtime_commands.accepted, self.runtime_commands.rejected
         )?;
+        match &self.shm {
+            Some(ShmSummary {
+                service, error: Some(e), ..
+            }) => writeln!(f, "shared memory     {service}: off ({e})")?,
+            Some(s) => writeln!(
+                f,
+                "shared memory     {}: {} records published, {} dropped by the tap, {} send errors, {} dead nodes cleaned",
+                s.service, s.published, s.dropped, s.send_errors, s.dead_nodes_cleaned
+            )?,
+            None => writeln!(f, "shared memory     off")?,
+        }
         writeln!(f, "energy            {:.6} J", self.energy_j)?;
         writeln!(f, "\n{:<10} {:>10}   {:<10} {:>10}", "joint", "measured", "actuator", "commanded")?;
         let empty = NamedValues::default();

@@ -32,7 +32,7 @@ enum Command {
         /// ROS 2 DDS: the Shadow driver, ros2_control, or hand-daemon fake-hand).
         #[arg(long, value_name = "HAND", default_value = "sim", value_parser = hand_kind)]
         hand: hand_daemon::daemon::HandKind,
-        /// Daemon configuration ([loop], [safety], [sim], [ros2])
+        /// Daemon configuration ([loop], [safety], [sim], [shm], [ros2])
         /// [default: configs/daemon.toml if it exists, else built-in defaults].
         #[arg(long, value_name = "FILE")]
         config: Option<PathBuf>,
@@ -53,6 +53,31 @@ enum Command {
         /// No progress lines on stderr.
         #[arg(long)]
         quiet: bool,
+        /// Publish the state records on this iceoryx2 service (overrides [shm] service)
+        /// [default: hand_daemon/state].
+        #[arg(long, value_name = "NAME")]
+        shm_service: Option<String>,
+        /// Do not publish the state records in shared memory (overrides [shm] enabled).
+        #[arg(long)]
+        no_shm: bool,
+    },
+    /// Print the live state a running daemon publishes in shared memory (iceoryx2): a line per
+    /// update at most 5 times a second (time, phase, energy, loop period and execution time,
+    /// faults, a few measured joints), or one JSON object per record.
+    Watch {
+        /// The iceoryx2 service (as given to run --shm-service) [default: hand_daemon/state].
+        #[arg(long, value_name = "NAME", default_value = "hand_daemon/state")]
+        service: String,
+        /// Exit after the first record.
+        #[arg(long)]
+        once: bool,
+        /// One JSON object per record (every record received; fields as in the README).
+        #[arg(long)]
+        json: bool,
+        /// Stop when no record arrived for S seconds: exit status 1 if none arrived at all
+        /// [default: wait for ever].
+        #[arg(long, value_name = "S", value_parser = positive_seconds, allow_negative_numbers = true)]
+        timeout: Option<f64>,
     },
     /// Run a grasp profile's controller in free motion (virtual hand only, no physics) and
     /// print a summary.
@@ -134,6 +159,25 @@ fn positive_seconds(s: &str) -> Result<f64, String> {
     }
 }
 
+#[cfg(feature = "shm")]
+fn watch(service: String, once: bool, json: bool, timeout: Option<f64>) -> Result<String, String> {
+    let request = hand_daemon::shm::WatchRequest {
+        service,
+        once,
+        json,
+        timeout_s: timeout,
+        ..Default::default()
+    };
+    hand_daemon::shm::watch(&request, &mut std::io::stdout().lock())
+        .map(|_| String::new())
+        .map_err(|e| e.to_string())
+}
+
+#[cfg(not(feature = "shm"))]
+fn watch(_: String, _: bool, _: bool, _: Option<f64>) -> Result<String, String> {
+    Err("built without the shm feature".into())
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
@@ -147,6 +191,8 @@ fn main() -> ExitCode {
             substeps,
             json,
             quiet,
+            shm_service,
+            no_shm,
         } => {
             let stop = hand_daemon::rt::install_stop_signals();
             let request = hand_daemon::daemon::RunRequest {
@@ -157,6 +203,8 @@ fn main() -> ExitCode {
                 rate_hz,
                 substeps,
                 progress: !quiet,
+                shm_service,
+                no_shm,
             };
             hand_daemon::daemon::run(&request, stop).map(|summary| {
                 if json {
@@ -166,6 +214,12 @@ fn main() -> ExitCode {
                 }
             })
         }
+        Command::Watch {
+            service,
+            once,
+            json,
+            timeout,
+        } => watch(service, once, json, timeout),
         Command::Sim {
             profile,
             object,

@@ -336,6 +336,8 @@ fn run_help_documents_every_flag() {
         ("--substeps", "sub-steps per tick"),
         ("--json", "JSON"),
         ("--quiet", "progress"),
+        ("--shm-service", "iceoryx2 service"),
+        ("--no-shm", "shared memory"),
     ] {
         assert!(text.contains(flag) && text.contains(doc), "{flag}: {text}");
     }
@@ -348,6 +350,9 @@ fn run_stops_cleanly_on_sigint_and_sigterm() {
     for (signal, name) in [(libc::SIGINT, "SIGINT"), (libc::SIGTERM, "SIGTERM")] {
         let mut child = hand_daemon()
             .args(["run", "--profile", "configs/hand-centric_power-sphere.toml", "--json"])
+            // Its own shared-memory service: a daemon of a parallel test on the default one
+            // would make this one say "shared memory off" before its first progress line.
+            .args(["--shm-service", &format!("hand_daemon_test/{}/sigint-{name}", std::process::id())])
             .stdout(std::process::Stdio::piped())
             .stderr(std::process::Stdio::piped())
             .spawn()
