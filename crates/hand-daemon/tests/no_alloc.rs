@@ -239,3 +239,65 @@ fn run_time_commands_do_not_allocate_on_the_control_thread() {
     );
     assert_eq!(mail.object_failures.load(Ordering::Relaxed), 0);
 }
+
+/// With the shared-memory publisher attached (its tap fed by the control thread, a publisher
+/// thread sending every record over iceoryx2, a subscriber reading in this process) the
+/// control thread still allocates and frees nothing, and every record is published.
+#[cfg(feature = "shm")]
+#[test]
+fn the_control_loop_with_the_shm_publisher_does_not_allocate() {
+    use hand_daemon::shm::{ShmPublisher, StateSubscriber, SubscriberOptions};
+    use hand_daemon::state_record::Tap;
+    const RATE: f64 = 2000.0;
+    const TICKS: u64 = 4000;
+    let mut profile = vm_grasp::Profile::load(vm_grasp::project_path("configs/object-centric_medium-wrap.toml")).unwrap();
+    let mut config = DaemonConfig::default();
+    config.control.rate_hz = Some(RATE);
+    config.control.substeps = Some(2);
+    config.safety = SafetyConfig {
+        slew_rad_s: 50.0,
+        startup_s: 0.25,
+        stale_periods: 20,
+        ..SafetyConfig::default()
+    };
+    hand_daemon::daemon::apply_timing(&mut profile, &config);
+    let shared = Arc::new(Shared::default());
+    let mut control = ControlLoop::from_profile(&profile, &config, shared.clone()).unwrap();
+    let service = format!("hand_daemon_test/{}/no-alloc", std::process::id());
+    let tap = Arc::new(Tap::new(hand_daemon::daemon::shm_tap_capacity(1.0 / RATE)));
+    let publisher = ShmPublisher::start(&service, tap.clone(), hand_daemon::shm::poll_interval(1.0 / RATE)).unwrap();
+    control.add_tap(tap.clone()).unwrap();
+    let reader_stop = Arc::new(AtomicBool::new(false));
+    let reader = {
+        let (service, reader_stop) = (service.clone(), reader_stop.clone());
+        std::thread::spawn(move || {
+            let sub = StateSubscriber::open(&service, SubscriberOptions::default()).unwrap();
+            let mut n = 0u64;
+            while !reader_stop.load(Ordering::Relaxed) {
+                while sub.try_recv().unwrap().is_some() {
+                    n += 1;
+                }
+                std::thread::sleep(Duration::from_millis(2));
+            }
+            n
+        })
+    };
+    let hand = profile.hand().unwrap();
+    let mut port = SimPort::new(SimHand::new(&hand, [0.0; 24], SimHandParams::default()), RATE);
+    let io = {
+        let shared = shared.clone();
+        std::thread::spawn(move || io_loop(&mut port, &shared, poll_timeout(1.0 / RATE)))
+    };
+    let stop = AtomicBool::new(false);
+    let (n, ticks) = allocations(|| control.run(&stop, Some(TICKS)));
+    shared.io_stop.store(true, Ordering::Release);
+    io.join().unwrap();
+    let stats = publisher.stop();
+    reader_stop.store(true, Ordering::Relaxed);
+    let received = reader.join().unwrap();
+    assert_eq!(ticks, TICKS);
+    assert_eq!(n, 0, "the control loop allocated or freed {n} times with the shm publisher");
+    assert_eq!(tap.offered(), TICKS);
+    assert_eq!((stats.published, tap.dropped(), stats.send_errors), (TICKS, 0, 0));
+    assert!(received > 0, "the subscriber received records");
+}
