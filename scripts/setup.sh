@@ -18,4 +18,10 @@ if ! ldconfig -p | grep -q 'libclang-[0-9.]*\.so'; then
     apt-get install -y --no-install-recommends libclang1-14 libclang-common-14-dev \
         || apt-get install -y --no-install-recommends libclang-dev
 fi
+# Python reader of the shared-memory state (scripts/shm_read.py, tested by
+# crates/hand-daemon/tests/shm.rs): PyPI iceoryx2, the same version as the Rust crate.
+if command -v python3 >/dev/null 2>&1 \
+    && ! python3 -c "import importlib.metadata as m; assert m.version('iceoryx2') == '0.10.0'" 2>/dev/null; then
+    python3 -m pip install --quiet --root-user-action=ignore iceoryx2==0.10.0
+fi
 cargo fetch --locked

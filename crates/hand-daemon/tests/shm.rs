@@ -319,3 +319,39 @@ fn watch_help_documents_every_flag() {
     let text = String::from_utf8(out.stdout).unwrap();
     assert!(text.contains("watch") && text.contains("shared memory"), "{text}");
 }
+
+/// Python (PyPI iceoryx2 0.10.0, `scripts/shm_read.py`: a ctypes mirror of the record under
+/// the same type name) receives the daemon's records. Skipped, saying so, when that Python
+/// package is not installed (`scripts/setup.sh` installs it); `HAND_DAEMON_PYTHON` picks the
+/// interpreter (default `python3`).
+#[test]
+fn python_reads_the_records_with_pypi_iceoryx2() {
+    let python = std::env::var("HAND_DAEMON_PYTHON").unwrap_or_else(|_| "python3".into());
+    let probe = Command::new(&python)
+        .args([
+            "-c",
+            "import importlib.metadata as m, iceoryx2; assert m.version('iceoryx2') == '0.10.0'",
+        ])
+        .output();
+    if !probe.as_ref().is_ok_and(|o| o.status.success()) {
+        eprintln!("skipped: {python} has no iceoryx2 0.10.0 (pip install iceoryx2==0.10.0)");
+        return;
+    }
+    let service = unique_service("python");
+    let daemon = run(&service, "3");
+    let out = Command::new(&python)
+        .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
+        .args(["scripts/shm_read.py", "--service", &service, "--count", "5", "--timeout", "20"])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "shm_read.py: {}", String::from_utf8_lossy(&out.stderr));
+    let text = String::from_utf8(out.stdout).unwrap();
+    let records: Vec<serde_json::Value> = text.lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+    assert_eq!(records.len(), 5, "{text}");
+    for r in &records {
+        assert_valid_record(r);
+    }
+    let seqs: Vec<u64> = records.iter().map(|r| r["seq"].as_u64().unwrap()).collect();
+    assert!(seqs.windows(2).all(|w| w[1] > w[0]), "{seqs:?}");
+    assert_every_tick_published(&summary(daemon), 375);
+}
