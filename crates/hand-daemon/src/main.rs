@@ -65,9 +65,10 @@ enum Command {
     /// update at most 5 times a second (time, phase, energy, loop period and execution time,
     /// faults, a few measured joints), or one JSON object per record.
     Watch {
-        /// The iceoryx2 service (as given to run --shm-service) [default: hand_daemon/state].
-        #[arg(long, value_name = "NAME", default_value = "hand_daemon/state")]
-        service: String,
+        /// The iceoryx2 service (as given to run --shm-service) [default: [shm] service of
+        /// configs/daemon.toml if it exists, else hand_daemon/state].
+        #[arg(long, value_name = "NAME")]
+        service: Option<String>,
         /// Exit after the first record.
         #[arg(long)]
         once: bool,
@@ -160,7 +161,11 @@ fn positive_seconds(s: &str) -> Result<f64, String> {
 }
 
 #[cfg(feature = "shm")]
-fn watch(service: String, once: bool, json: bool, timeout: Option<f64>) -> Result<String, String> {
+fn watch(service: Option<String>, once: bool, json: bool, timeout: Option<f64>) -> Result<String, String> {
+    let service = match service {
+        Some(s) => s,
+        None => hand_daemon::config::DaemonConfig::load_default()?.shm.service,
+    };
     let request = hand_daemon::shm::WatchRequest {
         service,
         once,
@@ -174,7 +179,7 @@ fn watch(service: String, once: bool, json: bool, timeout: Option<f64>) -> Resul
 }
 
 #[cfg(not(feature = "shm"))]
-fn watch(_: String, _: bool, _: bool, _: Option<f64>) -> Result<String, String> {
+fn watch(_: Option<String>, _: bool, _: bool, _: Option<f64>) -> Result<String, String> {
     Err("built without the shm feature".into())
 }
 

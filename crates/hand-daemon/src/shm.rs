@@ -607,6 +607,12 @@ mod tests {
         assert!(service_name("").is_err() && service_name("iox2://x").is_err());
     }
 
+    #[test]
+    fn a_subscriber_can_move_between_threads() {
+        fn send<T: Send>() {}
+        send::<StateSubscriber>();
+    }
+
     /// The offsets the README documents (readers in other languages declare them).
     #[test]
     fn the_documented_layout() {
