@@ -163,7 +163,7 @@ fn watch_started_before_the_daemon_prints_human_lines() {
     let service = unique_service("watch-first");
     let mut watch = Guard::spawn(
         hand_daemon()
-            .args(["watch", "--service", &service, "--timeout", "5"])
+            .args(["watch", "--service", &service, "--timeout", "60"])
             .stdout(Stdio::piped())
             .stderr(Stdio::piped()),
     );
@@ -171,7 +171,10 @@ fn watch_started_before_the_daemon_prints_human_lines() {
     let daemon = run(&service, "1.5");
     let s = summary(daemon);
     assert_every_tick_published(&s, 188);
-    let _ = watch.child();
+    // SIGINT ends it (exit status 0).
+    std::thread::sleep(Duration::from_millis(100));
+    // SAFETY: signalling our own child by pid.
+    assert_eq!(unsafe { libc::kill(watch.child().id() as libc::pid_t, libc::SIGINT) }, 0);
     let (ok, out, err) = watch.wait(Duration::from_secs(20));
     assert!(ok, "watch: {err}");
     let lines: Vec<&str> = out.lines().collect();
