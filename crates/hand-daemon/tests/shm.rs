@@ -324,9 +324,9 @@ fn watch_help_documents_every_flag() {
 }
 
 /// Python (PyPI iceoryx2 0.10.0, `scripts/shm_read.py`: a ctypes mirror of the record under
-/// the same type name) receives the daemon's records. Skipped, saying so, when that Python
-/// package is not installed (`scripts/setup.sh` installs it); `HAND_DAEMON_PYTHON` picks the
-/// interpreter (default `python3`).
+/// the same type name) receives the daemon's records. Fails, saying what to install, when
+/// that Python package is missing (`scripts/setup.sh` installs it); `HAND_DAEMON_PYTHON`
+/// picks the interpreter (default `python3`).
 #[test]
 fn python_reads_the_records_with_pypi_iceoryx2() {
     let python = std::env::var("HAND_DAEMON_PYTHON").unwrap_or_else(|_| "python3".into());
@@ -336,10 +336,10 @@ fn python_reads_the_records_with_pypi_iceoryx2() {
             "import importlib.metadata as m, iceoryx2; assert m.version('iceoryx2') == '0.10.0'",
         ])
         .output();
-    if !probe.as_ref().is_ok_and(|o| o.status.success()) {
-        eprintln!("skipped: {python} has no iceoryx2 0.10.0 (pip install iceoryx2==0.10.0)");
-        return;
-    }
+    assert!(
+        probe.as_ref().is_ok_and(|o| o.status.success()),
+        "{python} has no iceoryx2 0.10.0: run scripts/setup.sh (pip install iceoryx2==0.10.0)"
+    );
     let service = unique_service("python");
     let daemon = run(&service, "3");
     let out = Command::new(&python)
