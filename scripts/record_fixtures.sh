@@ -26,7 +26,7 @@ for profile in configs/*_*.toml; do
     "$bin" fake-hand --domain-id "$domain" --duration 60 --json > "$tmp/fake-$name.json" &
     fake=$!
     "$bin" run --profile "$profile" --hand ros2 --config "$tmp/daemon.toml" --duration "$duration" \
-        --record "$out/$name.mcap" --quiet --json > "$tmp/run-$name.json"
+        --record "$out/$name.mcap" --quiet --no-shm --json > "$tmp/run-$name.json"
     kill -INT "$fake"
     wait "$fake" || true
     phase=$(python3 -c 'import json,sys; s=json.load(open(sys.argv[1])); print(s["phase"], s["recording"]["dropped_state_records"] + s["recording"]["dropped_joint_states"] + s["recording"]["dropped_outputs"])' "$tmp/run-$name.json")

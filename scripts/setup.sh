@@ -11,7 +11,23 @@ fi
 if ! command -v cc >/dev/null 2>&1; then
     apt-get update && apt-get install -y --no-install-recommends build-essential
 fi
+# libclang for bindgen: iceoryx2 (hand-daemon's `shm` feature) generates its POSIX bindings at
+# build time. The runtime library and clang's headers suffice (libclang-dev is 240 MB more).
+if ! ldconfig -p | grep -q 'libclang-[0-9.]*\.so'; then
+    apt-get update
+    apt-get install -y --no-install-recommends libclang1-14 libclang-common-14-dev \
+        || apt-get install -y --no-install-recommends libclang-dev
+fi
+# Python reader of the shared-memory state (scripts/shm_read.py, tested by
+# crates/hand-daemon/tests/shm.rs): PyPI iceoryx2, the same version as the Rust crate.
+if command -v python3 >/dev/null 2>&1 \
+    && ! python3 -c "import importlib.metadata as m; assert m.version('iceoryx2') == '0.10.0'" 2>/dev/null; then
+    python3 -m pip install --quiet --root-user-action=ignore iceoryx2==0.10.0
+fi
 cargo fetch --locked
 # Python readers for the MCAP interop test (crates/hand-daemon/tests/recording.rs runs
 # crates/hand-daemon/tests/decode_recording.py).
-python3 -m pip install --quiet mcap==1.6.0 mcap-ros2-support==0.6.0
+if command -v python3 >/dev/null 2>&1 \
+    && ! python3 -c "import importlib.metadata as m; assert m.version('mcap') == '1.6.0' and m.version('mcap-ros2-support') == '0.6.0'" 2>/dev/null; then
+    python3 -m pip install --quiet --root-user-action=ignore mcap==1.6.0 mcap-ros2-support==0.6.0
+fi

@@ -45,6 +45,7 @@ fn recorded() -> &'static (PathBuf, serde_json::Value) {
                 "--duration",
                 "2.5",
                 "--quiet",
+                "--no-shm",
                 "--json",
             ])
             .arg("--record")
@@ -162,7 +163,7 @@ fn the_python_reference_readers_decode_the_recording() {
 fn a_recording_cut_off_by_sigkill_is_readable_up_to_its_last_chunk() {
     let path = dir().join("killed.mcap");
     let mut child = hand_daemon()
-        .args(["run", "--profile", "configs/hand-centric_power-sphere.toml", "--quiet"])
+        .args(["run", "--profile", "configs/hand-centric_power-sphere.toml", "--quiet", "--no-shm"])
         .arg("--record")
         .arg(&path)
         .stdout(std::process::Stdio::null())
@@ -404,6 +405,7 @@ fn an_unwritable_record_file_is_a_clear_error() {
                 "--duration",
                 "0.5",
                 "--quiet",
+                "--no-shm",
                 "--record",
                 file,
             ])
