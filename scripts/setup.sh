@@ -25,3 +25,9 @@ if command -v python3 >/dev/null 2>&1 \
     python3 -m pip install --quiet --root-user-action=ignore iceoryx2==0.10.0
 fi
 cargo fetch --locked
+# Python readers for the MCAP interop test (crates/hand-daemon/tests/recording.rs runs
+# crates/hand-daemon/tests/decode_recording.py).
+if command -v python3 >/dev/null 2>&1 \
+    && ! python3 -c "import importlib.metadata as m; assert m.version('mcap') == '1.6.0' and m.version('mcap-ros2-support') == '0.6.0'" 2>/dev/null; then
+    python3 -m pip install --quiet --root-user-action=ignore mcap==1.6.0 mcap-ros2-support==0.6.0
+fi

@@ -15,12 +15,16 @@
 //! * [`shm`] (feature `shm`, on by default) — the state records on an iceoryx2 service: the
 //!   publisher thread and a subscriber for other processes (`hand-daemon watch`).
 //! * [`daemon`] — `hand-daemon run` (threads, progress, summary).
+//! * [`recording`] — `run --record`: the MCAP recorder thread and the recording reader.
+//! * [`replay`] — `hand-daemon replay`: a recording through the same controller code.
 
 pub mod config;
 pub mod control;
 pub mod daemon;
 pub mod fake_hand;
 pub mod io;
+pub mod recording;
+pub mod replay;
 pub mod ros;
 pub mod rt;
 pub mod runtime;
