@@ -66,6 +66,12 @@ pub struct LoopConfig {
     /// either way; `joint-states` removes the wait between a state's arrival and the command
     /// computed from it.
     pub trigger: Trigger,
+    /// Step the controller for the next tick right after each tick, so a tick only checks its
+    /// joint state, filters and publishes (shortest state-to-command latency, best with
+    /// `trigger = "joint-states"`). Bit for bit the same commands; only for controllers that do
+    /// not read the measured state (not `feedback`), others step in the tick as usual. A
+    /// run-time command arriving between the two takes effect one tick later.
+    pub precompute: bool,
 }
 
 /// What starts a control tick ([`LoopConfig::trigger`]).
@@ -91,6 +97,7 @@ impl Default for LoopConfig {
             spin_us: 0,
             start_on_command: false,
             trigger: Trigger::Clock,
+            precompute: false,
         }
     }
 }

@@ -157,6 +157,11 @@ pub struct ControlLoop {
     taps: [Option<Arc<Tap>>; MAX_TAPS],
     /// The record of the latest tick.
     record: StateRecord,
+    /// Step the controller for the next tick right after a tick ([`ControlLoop::prepare`]).
+    precompute: bool,
+    /// The tick the controller was already stepped for by [`ControlLoop::prepare`], and
+    /// whether that step succeeded.
+    prepared: Option<(u64, bool)>,
 }
 
 impl ControlLoop {
@@ -194,6 +199,8 @@ impl ControlLoop {
             retired: None,
             taps: Default::default(),
             record: StateRecord::default(),
+            precompute: false,
+            prepared: None,
         })
     }
 
@@ -211,6 +218,8 @@ impl ControlLoop {
         )?;
         control.set_spin_us(config.control.spin_us);
         control.set_start_on_command(config.control.start_on_command);
+        control.set_trigger_on_joint_states(config.control.trigger == crate::config::Trigger::JointStates);
+        control.set_precompute(config.control.precompute);
         Ok(control)
     }
 
@@ -223,6 +232,13 @@ impl ControlLoop {
     /// instead of on the clock; see [`crate::config::Trigger`].
     pub fn set_trigger_on_joint_states(&mut self, on: bool) {
         self.trigger_on_states = on;
+    }
+
+    /// Steps the controller for the next tick as soon as a tick is done, so that the next tick
+    /// only has to check its joint state, filter and publish ([`ControlLoop::prepare`];
+    /// [`crate::config::LoopConfig::precompute`]).
+    pub fn set_precompute(&mut self, on: bool) {
+        self.precompute = on;
     }
 
     /// Called after each published output ([`HandPort::output_waker`]).
@@ -382,6 +398,9 @@ impl ControlLoop {
         }
         let mut target: Commands = [0.0; N_ACTUATORS];
         let mut extra = 0;
+        // A step prepared for this tick counts only if the loop still runs (a hold, release or
+        // switch since then discards it).
+        let prepared = self.prepared.take();
         if self.held_since.is_some() {
             hold |= fault::COMMANDED_HOLD;
         }
@@ -406,13 +425,19 @@ impl ControlLoop {
             Phase::Idle => extra |= fault::RELEASED,
             Phase::Running { tick0 } => {
                 if !self.supervisor.stopped() {
-                    let m = self.last_measured.expect("a state before running");
-                    let t = n.saturating_sub(tick0) as f64 * self.period_s;
-                    match self.controller.step(t, &m.position, &m.velocity) {
-                        Ok(()) => {
-                            self.supervisor.check_energy(self.controller.energy().total());
+                    let stepped = match prepared {
+                        // Already stepped for this tick between the ticks.
+                        Some((_, ok)) => ok,
+                        None => {
+                            let m = self.last_measured.expect("a state before running");
+                            let t = n.saturating_sub(tick0) as f64 * self.period_s;
+                            self.controller.step(t, &m.position, &m.velocity).is_ok()
                         }
-                        Err(_) => self.supervisor.controller_failed(),
+                    };
+                    if stepped {
+                        self.supervisor.check_energy(self.controller.energy().total());
+                    } else {
+                        self.supervisor.controller_failed();
                     }
                 }
             }
@@ -505,6 +530,28 @@ impl ControlLoop {
         }
     }
 
+    /// With [`ControlLoop::set_precompute`] on: steps the controller now for tick `n` (the next
+    /// one), between the ticks, so that tick `n` publishes as soon as its joint state is
+    /// checked — the controller's ≈ 0.1 ms leave the state-to-command path. Only while the
+    /// grasp runs (not held, not stopped, no run-time command waiting) and only for controllers
+    /// that do not read the measured state ([`Controller::reads_measured_state`]): their step
+    /// does not depend on the joint state tick `n` will read, so the commands are bit for bit
+    /// those of stepping inside tick `n`. A run-time command that arrives after the prepared
+    /// step takes effect one tick later. Replay calls it exactly as the loop does.
+    /// Allocation-free.
+    pub fn prepare(&mut self, n: u64) {
+        self.prepared = None;
+        let Phase::Running { tick0 } = self.phase else { return };
+        let pending = self.mail.as_ref().is_some_and(|m| !m.commands.is_empty());
+        if !self.precompute || pending || self.held_since.is_some() || self.supervisor.stopped() || self.controller.reads_measured_state() {
+            return;
+        }
+        let Some(m) = self.last_measured else { return };
+        let t = n.saturating_sub(tick0) as f64 * self.period_s;
+        let ok = self.controller.step(t, &m.position, &m.velocity).is_ok();
+        self.prepared = Some((n, ok));
+    }
+
     fn publish(&mut self, n: u64, commands: Commands, faults: u32) -> Output {
         self.seq += 1;
         let output = Output {
@@ -530,6 +577,14 @@ impl ControlLoop {
     pub fn shutdown(&mut self, n: u64) -> Option<Output> {
         let (commands, bits) = self.supervisor.hold_for_shutdown()?;
         Some(self.publish(n, commands, bits))
+    }
+
+    fn prepare_timed(&mut self, n: u64) {
+        if self.precompute {
+            let begin = rt::now_ns();
+            self.prepare(n);
+            self.shared.stats.prepare.record(rt::now_ns() - begin);
+        }
     }
 
     /// The control thread's loop: ticks on absolute deadlines until `stop` is set (or
@@ -579,6 +634,7 @@ impl ControlLoop {
             if self.trigger_on_states {
                 // Ticks follow the states; the deadlines only bound the wait.
                 n = next.max((end.saturating_sub(start)) / period);
+                self.prepare_timed(n);
                 continue;
             }
             if end > start + next * period {
@@ -590,6 +646,7 @@ impl ControlLoop {
                 }
             }
             n = next;
+            self.prepare_timed(n);
         }
         self.shutdown(n);
         executed
@@ -1090,6 +1147,35 @@ mod tests {
         assert_eq!(last.seq, shared.outputs.published());
         assert!(shared.states_received.load(Ordering::Relaxed) > 50);
         assert!(port.hand().position().iter().all(|q| q.is_finite()));
+    }
+
+    /// `precompute`: the controller stepped between the ticks gives bit for bit the outputs of
+    /// stepping inside them (object-centric: the step does not read the joint state); a
+    /// feedback controller is never stepped ahead.
+    #[test]
+    fn precomputed_steps_publish_the_same_commands() {
+        let mut plain = Rig::new("object-centric_power-sphere");
+        let mut ahead = Rig::new("object-centric_power-sphere");
+        ahead.ctl.set_precompute(true);
+        let mut prepared = 0;
+        for _ in 0..400 {
+            let (a, b) = (plain.step(), ahead.step());
+            assert_eq!(a, b, "tick {}", plain.n);
+            assert_eq!(plain.ctl.record(), ahead.ctl.record(), "tick {}", plain.n);
+            ahead.ctl.prepare(ahead.n);
+            prepared += ahead.ctl.prepared.is_some() as u32;
+        }
+        assert!(matches!(ahead.ctl.phase(), Phase::Running { .. }));
+        assert!(prepared > 200, "only {prepared} ticks prepared");
+
+        let mut feedback = Rig::new("feedback_medium-wrap");
+        feedback.ctl.set_precompute(true);
+        for _ in 0..200 {
+            feedback.step();
+            feedback.ctl.prepare(feedback.n);
+            assert!(feedback.ctl.prepared.is_none(), "a feedback controller stepped ahead");
+        }
+        assert!(matches!(feedback.ctl.phase(), Phase::Running { .. }));
     }
 }
 

@@ -132,6 +132,9 @@ pub struct RunSummary {
     pub wake_latency_us: Percentiles,
     /// Execution time of a tick (µs).
     pub exec_us: Percentiles,
+    /// Time of the controller step prepared after each tick with `[loop] precompute` (µs);
+    /// `None` when it is off.
+    pub prepare_us: Option<Percentiles>,
     /// Real-time scheduling granted to the control thread.
     pub realtime: RtStatus,
     /// Length of the start-up move (s), once a joint state arrived.
@@ -278,6 +281,7 @@ pub fn run(request: &RunRequest, stop: &AtomicBool) -> Result<RunSummary, String
     .map_err(|e| e.to_string())?;
     control.set_spin_us(config.control.spin_us);
     control.set_trigger_on_joint_states(config.control.trigger == crate::config::Trigger::JointStates);
+    control.set_precompute(config.control.precompute);
     control.set_start_on_command(config.control.start_on_command);
     control.set_output_waker(port.output_waker());
     let recorder = match &request.record {
@@ -560,6 +564,7 @@ pub fn summary(
         period_error_us: stats.period_error.percentiles(),
         wake_latency_us: stats.wake_latency.percentiles(),
         exec_us: stats.exec.percentiles(),
+        prepare_us: config.control.precompute.then(|| stats.prepare.percentiles()),
         realtime,
         startup_s: control.startup_s(),
         phase,
@@ -618,6 +623,13 @@ impl fmt::Display for RunSummary {
             ("execution", &self.exec_us),
         ] {
             writeln!(f, "{name:<17} {:>9.1} {:>9.1} {:>9.1} {:>9.1}", p.p50, p.p99, p.p999, p.max)?;
+        }
+        if let Some(p) = &self.prepare_us {
+            writeln!(
+                f,
+                "{:<17} {:>9.1} {:>9.1} {:>9.1} {:>9.1}",
+                "precompute", p.p50, p.p99, p.p999, p.max
+            )?;
         }
         if let Some(s) = self.startup_s {
             writeln!(f, "start-up          {s:.3} s from the measured posture to the pre-shape")?;

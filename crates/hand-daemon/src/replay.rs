@@ -274,7 +274,7 @@ pub fn replay_recording(rec: &Recording, request: &ReplayRequest) -> Result<Repl
             recorded: y,
         })
     };
-    for r in &records {
+    for (i, r) in records.iter().enumerate() {
         let latest = match r.measured_version {
             0 => None,
             v => {
@@ -329,6 +329,8 @@ pub fn replay_recording(rec: &Recording, request: &ReplayRequest) -> Result<Repl
                 )?;
             }
         }
+        // As the loop does between ticks (a no-op unless the recorded `[loop] precompute` is on).
+        ctl.prepare(records.get(i + 1).map_or(r.tick + 1, |next| next.tick));
     }
     let last_tick = records.last().map_or(0, |r| r.tick);
     let next_seq = ctl.last_output().map_or(1, |o| o.seq + 1);

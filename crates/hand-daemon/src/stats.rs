@@ -137,6 +137,8 @@ pub struct LoopStats {
     pub wake_latency: Histogram,
     /// Work of one tick, wake to done (ns).
     pub exec: Histogram,
+    /// Work of [`crate::control::ControlLoop::prepare`] after each tick, with `precompute` (ns).
+    pub prepare: Histogram,
     /// Ticks run.
     pub ticks: AtomicU64,
     /// Ticks that finished after the next tick's deadline.

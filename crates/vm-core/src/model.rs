@@ -92,6 +92,8 @@ pub struct Model {
     /// The part of `walk` the controller step needs: the robot tree is skipped when no active
     /// coordinate looks at a robot frame.
     pub(crate) active_walk: Vec<usize>,
+    /// Whether an active coordinate depends on the robot's (measured) state.
+    pub(crate) reads_robot_state: bool,
     pub(crate) n_robot_dof: usize,
     pub(crate) n_virtual_dof: usize,
     /// Joint of each global dof.
@@ -400,6 +402,10 @@ impl Compiler {
             | CoordOp::Rotated { frame, .. } => self.frames[frame].side == Side::Robot,
             _ => false,
         });
+        let reads_robot_state = robot_frames_needed
+            || coords[..n_active_coords]
+                .iter()
+                .any(|c| matches!(c.op, CoordOp::JointSubspace { dof } if dof < n_robot_dof));
         let active_walk: Vec<usize> = self
             .walk
             .iter()
@@ -418,6 +424,7 @@ impl Compiler {
             joints: self.joints,
             walk: self.walk,
             active_walk,
+            reads_robot_state,
             n_robot_dof,
             n_virtual_dof,
             dof_joint: self.dof_joint,
@@ -1300,6 +1307,13 @@ impl Model {
     /// Degrees of freedom of the robot (measured).
     pub fn n_robot_dof(&self) -> usize {
         self.n_robot_dof
+    }
+    /// Whether a step depends on the robot's state (`q_robot`, `q̇_robot` of
+    /// [`crate::control_step`]): some active coordinate looks at a robot frame or joint.
+    /// When false, the virtual mechanism evolves the same whatever the robot measures, so a
+    /// step may be computed before the measurement arrives.
+    pub fn reads_robot_state(&self) -> bool {
+        self.reads_robot_state
     }
     /// Degrees of freedom of the virtual mechanism (integrated).
     pub fn n_virtual_dof(&self) -> usize {

@@ -384,6 +384,14 @@ impl Controller {
         Ok(())
     }
 
+    /// Whether [`Controller::step`] depends on the measured joint state. Only the controllers
+    /// with position feedback read it; the others integrate the same virtual mechanism whatever
+    /// the hand measures, so a daemon may compute their next step before the next joint state
+    /// arrives.
+    pub fn reads_measured_state(&self) -> bool {
+        self.model.reads_robot_state()
+    }
+
     /// Puts the virtual hand at `posture` (rad, [`JOINT_NAMES`] order), at rest, and re-evaluates
     /// the kinematics; the controller's other virtual joints (rails, contact points) keep their
     /// state. A daemon uses it to start the virtual hand at the measured posture and move it to

@@ -851,3 +851,23 @@ fn non_feedback_controllers_ignore_the_measured_hand() {
         assert_eq!(a.virtual_posture(), b.virtual_posture(), "t = {:.3}", tick_time(k + 1));
     }
 }
+
+/// Only the medium wrap with position feedback reads the measured hand (the daemon's
+/// `precompute` relies on this to step the other six ahead of the next joint state).
+#[test]
+fn only_the_feedback_controller_reads_the_measured_state() {
+    use vm_grasp::{ControllerKind, Grasp, Strategy};
+    for strategy in [Strategy::HandCentric, Strategy::ObjectCentric, Strategy::Feedback] {
+        for grasp in [Grasp::MediumWrap, Grasp::PowerSphere, Grasp::LateralPinch] {
+            let kind = ControllerKind { strategy, grasp };
+            let Ok(params) = ControllerParams::defaults(kind) else { continue };
+            let object = (strategy == Strategy::ObjectCentric).then_some(match grasp {
+                Grasp::MediumWrap => cylinder(0.03),
+                Grasp::PowerSphere => ObjectSpec::Sphere { radius: 0.035 },
+                Grasp::LateralPinch => box_of(0.0125),
+            });
+            let c = build(&config(params, object, explicit_euler()));
+            assert_eq!(c.reads_measured_state(), strategy == Strategy::Feedback, "{kind}");
+        }
+    }
+}
