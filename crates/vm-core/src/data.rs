@@ -193,6 +193,13 @@ impl Data {
         (self.omega[id], self.vel[id])
     }
 
+    /// World motion of dof `d` per unit q̇ from the last forward kinematics: (angular,
+    /// linear at the world origin), so that a point x fixed in a frame the dof moves has
+    /// velocity `angular × x + linear` per unit q̇ (rad/s and m/s per rad/s or m/s).
+    pub fn dof_motion(&self, d: usize) -> (Vec3, Vec3) {
+        (self.dof_ang[d], self.dof_lin[d])
+    }
+
     /// Value z of coordinate `id` (valid after the last evaluation that covered it).
     pub fn coordinate_value<'a>(&'a self, model: &Model, id: usize) -> &'a [f64] {
         let c = &model.coords[id];

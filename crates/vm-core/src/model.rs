@@ -1412,4 +1412,10 @@ impl Model {
     pub fn coordinate_has_configuration(&self, id: usize) -> bool {
         self.coords[id].has_configuration
     }
+
+    /// The sorted global dofs that move frame `id` (the columns of its frame Jacobian).
+    pub fn frame_support(&self, id: usize) -> &[usize] {
+        let (a, b) = self.frames[id].support;
+        &self.support[a..b]
+    }
 }
