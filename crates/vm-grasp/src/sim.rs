@@ -155,6 +155,24 @@ fn object_summary(spec: &ObjectSpec, pose: Option<&vm_core::Pose>, placement: &'
 
 /// Builds the profile's controller on `hand` and runs it in free motion.
 pub fn run(profile: &Profile, hand: &ShadowHand, options: &SimOptions) -> Result<Summary> {
+    run_observed(profile, hand, options, |_| {})
+}
+
+/// What [`run_observed`] shows its observer after every tick.
+pub struct Tick<'a> {
+    /// Index of the tick (0 first).
+    pub k: usize,
+    /// Controller time of the tick (s): the `t` passed to [`Controller::step`], k · tick_s.
+    pub t: f64,
+    /// The controller, after the tick's step.
+    pub controller: &'a Controller,
+    /// The actuator commands of the tick (rad, actuator order).
+    pub commands: &'a Commands,
+}
+
+/// [`run`], calling `observe` after every tick (e.g. to record a time series); the run and its
+/// summary are the same as [`run`]'s.
+pub fn run_observed(profile: &Profile, hand: &ShadowHand, options: &SimOptions, observe: impl FnMut(&Tick)) -> Result<Summary> {
     let duration = options.duration_s.unwrap_or_else(|| profile.natural_duration());
     if !(duration.is_finite() && duration > 0.0) {
         return Err(vm_core::Error::Invalid {
@@ -167,7 +185,7 @@ pub fn run(profile: &Profile, hand: &ShadowHand, options: &SimOptions) -> Result
     let mut controller = profile.controller(hand)?;
     let build_time_s = t0.elapsed().as_secs_f64();
     let steps = ((duration / profile.tick_s).round() as usize).max(1);
-    let mut summary = run_controller(&mut controller, profile.tick_s, steps)?;
+    let mut summary = run_controller_observed(&mut controller, profile.tick_s, steps, observe)?;
     summary.build_time_s = build_time_s;
     summary.profile = profile.path.display().to_string();
     summary.disabled_actuators = NamedValues(profile.config.disabled.clone());
@@ -184,6 +202,11 @@ pub fn run(profile: &Profile, hand: &ShadowHand, options: &SimOptions) -> Result
 /// Runs a built controller for `steps` ticks of `tick_s` from its current state (t = 0 at the
 /// first tick), against the ideal position-controlled hand.
 pub fn run_controller(controller: &mut Controller, tick_s: f64, steps: usize) -> Result<Summary> {
+    run_controller_observed(controller, tick_s, steps, |_| {})
+}
+
+/// [`run_controller`], calling `observe` after every tick.
+pub fn run_controller_observed(controller: &mut Controller, tick_s: f64, steps: usize, mut observe: impl FnMut(&Tick)) -> Result<Summary> {
     let hand = controller.hand().clone();
     let mut q_measured = *controller.pre_shape();
     let mut qd_measured = [0.0; N_JOINTS];
@@ -204,6 +227,12 @@ pub fn run_controller(controller: &mut Controller, tick_s: f64, steps: usize) ->
             last_moving = Some(k + 1);
         }
         controller.commands(&mut commands);
+        observe(&Tick {
+            k,
+            t: k as f64 * tick_s,
+            controller,
+            commands: &commands,
+        });
         hand.joint_targets(&commands, &mut next);
         for i in 0..N_JOINTS {
             qd_measured[i] = (next[i] - q_measured[i]) / tick_s;
