@@ -154,10 +154,7 @@ fn points_arg(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<Vec3>> {
         .try_iter()
         .map_err(|_| PyTypeError::new_err(format!("{name}: expected a (k, 3) array or a sequence of 3-vectors")))?
         .collect::<PyResult<_>>()?;
-    rows.iter()
-        .enumerate()
-        .map(|(i, r)| vec3(r, &format!("{name}[{i}]")))
-        .collect()
+    rows.iter().enumerate().map(|(i, r)| vec3(r, &format!("{name}[{i}]"))).collect()
 }
 
 /// An object-model shape for `Coordinate.shape_distance` (sizes in m).
@@ -327,7 +324,11 @@ impl PyCoordinate {
     #[staticmethod]
     #[pyo3(signature = (point, shape, xyz = None, rpy = None))]
     fn shape_distance(point: &str, shape: &PyShape, xyz: Option<&Bound<'_, PyAny>>, rpy: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {
-        Ok(coord(vm_core::Coordinate::shape_distance(point, shape.inner.clone(), pose(xyz, rpy)?)))
+        Ok(coord(vm_core::Coordinate::shape_distance(
+            point,
+            shape.inner.clone(),
+            pose(xyz, rpy)?,
+        )))
     }
 
     fn __repr__(&self) -> String {
@@ -574,10 +575,7 @@ impl PyMechanism {
 
     /// {joint: (lower, upper)} of every joint with limits (rad or m).
     fn joint_limits(&self) -> Vec<(String, (f64, f64))> {
-        self.inner
-            .joint_limits()
-            .map(|(n, l)| (n.to_owned(), (l.lower, l.upper)))
-            .collect()
+        self.inner.joint_limits().map(|(n, l)| (n.to_owned(), (l.lower, l.upper))).collect()
     }
 
     fn __repr__(&self) -> String {
@@ -597,9 +595,7 @@ impl PyMechanism {
 #[pyfunction]
 fn read_urdf(path: PathBuf) -> PyResult<PyMechanism> {
     let robot = vm_core::read_urdf_file(&path, &vm_core::PackageDirs::default()).map_err(core_err)?;
-    Ok(PyMechanism {
-        inner: robot.mechanism,
-    })
+    Ok(PyMechanism { inner: robot.mechanism })
 }
 
 /// A robot (measured) + a virtual mechanism (integrated) + system-level coordinates and
@@ -696,7 +692,11 @@ impl PySystem {
         let solver = match solver {
             "sparse" => vm_core::MassSolver::Sparse,
             "dense" => vm_core::MassSolver::Dense,
-            other => return Err(PyValueError::new_err(format!("solver: expected 'sparse' or 'dense', got '{other}'"))),
+            other => {
+                return Err(PyValueError::new_err(format!(
+                    "solver: expected 'sparse' or 'dense', got '{other}'"
+                )))
+            }
         };
         let settings = vm_core::Settings {
             integrator: integrator_arg(integrator)?,
@@ -725,7 +725,10 @@ impl PyModel {
             return if i < self.inner.n_frames() {
                 Ok(i)
             } else {
-                Err(PyIndexError::new_err(format!("frame index {i} out of range ({} frames)", self.inner.n_frames())))
+                Err(PyIndexError::new_err(format!(
+                    "frame index {i} out of range ({} frames)",
+                    self.inner.n_frames()
+                )))
             };
         }
         let name: &str = frame
@@ -1000,7 +1003,11 @@ impl PyData {
 
     /// World pose of a frame (name or index): (rotation (3, 3), origin (3,) m), from the last
     /// forward kinematics.
-    fn frame_pose<'py>(&self, py: Python<'py>, frame: &Bound<'py, PyAny>) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray1<f64>>)> {
+    fn frame_pose<'py>(
+        &self,
+        py: Python<'py>,
+        frame: &Bound<'py, PyAny>,
+    ) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray1<f64>>)> {
         let f = self.model.get().frame(frame)?;
         let (r, p) = self.inner.frame_pose(f);
         let rows = mat3_rows(&r).iter().map(|r| r.to_vec()).collect::<Vec<_>>();
@@ -1014,7 +1021,11 @@ impl PyData {
     }
 
     /// World twist of a frame at its origin: (ω (3, rad/s), v (3, m/s)).
-    fn frame_twist<'py>(&self, py: Python<'py>, frame: &Bound<'py, PyAny>) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>)> {
+    fn frame_twist<'py>(
+        &self,
+        py: Python<'py>,
+        frame: &Bound<'py, PyAny>,
+    ) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>)> {
         let f = self.model.get().frame(frame)?;
         let (w, v) = self.inner.frame_twist(f);
         Ok((PyArray1::from_slice(py, w.as_slice()), PyArray1::from_slice(py, v.as_slice())))
@@ -1025,7 +1036,12 @@ impl PyData {
     /// angular velocity (rad/s per unit q̇), as Pinocchio's LOCAL_WORLD_ALIGNED. From the last
     /// forward kinematics.
     #[pyo3(signature = (frame, point = None))]
-    fn frame_jacobian<'py>(&self, py: Python<'py>, frame: &Bound<'py, PyAny>, point: Option<&Bound<'py, PyAny>>) -> PyResult<Bound<'py, PyAny>> {
+    fn frame_jacobian<'py>(
+        &self,
+        py: Python<'py>,
+        frame: &Bound<'py, PyAny>,
+        point: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Bound<'py, PyAny>> {
         let model = &self.model.get().inner;
         let f = self.model.get().frame(frame)?;
         let p = match point {

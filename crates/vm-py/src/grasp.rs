@@ -274,9 +274,7 @@ impl PyController {
         self.inner.commands(&mut self.commands);
         match out {
             Some(out) => {
-                let mut view = out
-                    .try_readwrite()
-                    .map_err(|e| PyValueError::new_err(format!("out: {e}")))?;
+                let mut view = out.try_readwrite().map_err(|e| PyValueError::new_err(format!("out: {e}")))?;
                 match view.as_slice_mut() {
                     Ok(s) => s.copy_from_slice(&self.commands),
                     Err(_) => {
@@ -484,23 +482,19 @@ fn _simulate<'py>(
             return Err(PyValueError::new_err(format!("duration: must be finite and > 0 s, got {d}")));
         }
     }
-    let (summary, time, q, commands, energy) = py.detach(|| -> vm_grasp::Result<_> {
-        let hand = profile.hand()?;
-        let (mut time, mut q, mut commands, mut energy) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
-        let summary = vm_grasp::sim::run_observed(
-            &profile,
-            &hand,
-            &vm_grasp::sim::SimOptions { duration_s: duration },
-            |tick| {
+    let (summary, time, q, commands, energy) = py
+        .detach(|| -> vm_grasp::Result<_> {
+            let hand = profile.hand()?;
+            let (mut time, mut q, mut commands, mut energy) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+            let summary = vm_grasp::sim::run_observed(&profile, &hand, &vm_grasp::sim::SimOptions { duration_s: duration }, |tick| {
                 time.push(tick.t);
                 q.extend_from_slice(&tick.controller.virtual_posture());
                 commands.extend_from_slice(tick.commands);
                 energy.push(tick.controller.energy().total());
-            },
-        )?;
-        Ok((summary, time, q, commands, energy))
-    })
-    .map_err(grasp_err)?;
+            })?;
+            Ok((summary, time, q, commands, energy))
+        })
+        .map_err(grasp_err)?;
     let n = time.len();
     let json = serde_json::to_string(&summary).map_err(|e| PyValueError::new_err(e.to_string()))?;
     Ok((

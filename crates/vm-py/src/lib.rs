@@ -68,10 +68,7 @@ pub(crate) fn with_f64s<R>(
     let check = |values: &[f64]| -> PyResult<()> {
         if let Some(n) = len {
             if values.len() != n {
-                return Err(PyValueError::new_err(format!(
-                    "{name}: expected {n} values, got {}",
-                    values.len()
-                )));
+                return Err(PyValueError::new_err(format!("{name}: expected {n} values, got {}", values.len())));
             }
         }
         if finite {
@@ -82,9 +79,7 @@ pub(crate) fn with_f64s<R>(
         Ok(())
     };
     if let Ok(array) = obj.cast::<PyArray1<f64>>() {
-        let view = array
-            .try_readonly()
-            .map_err(|e| PyValueError::new_err(format!("{name}: {e}")))?;
+        let view = array.try_readonly().map_err(|e| PyValueError::new_err(format!("{name}: {e}")))?;
         return match view.as_slice() {
             Ok(values) => {
                 check(values)?;
@@ -113,11 +108,7 @@ pub(crate) fn with_f64s<R>(
         return Err(PyTypeError::new_err(format!("{name}: expected a sequence of numbers, got str")));
     }
     let values: Vec<f64> = obj.extract().map_err(|_| {
-        let type_name = obj
-            .get_type()
-            .name()
-            .map(|n| n.to_string())
-            .unwrap_or_else(|_| "?".into());
+        let type_name = obj.get_type().name().map(|n| n.to_string()).unwrap_or_else(|_| "?".into());
         PyTypeError::new_err(format!(
             "{name}: expected a 1-D float64 array or a sequence of numbers, got {type_name}"
         ))
@@ -140,9 +131,7 @@ pub(crate) fn vec3(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<vm_core::Vec3
 /// A 3×3 matrix from a (3, 3) array or nested sequences.
 pub(crate) fn mat3(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<vm_core::Mat3> {
     let rows: Vec<Vec<f64>> = if let Ok(array) = obj.cast::<numpy::PyArray2<f64>>() {
-        let view = array
-            .try_readonly()
-            .map_err(|e| PyValueError::new_err(format!("{name}: {e}")))?;
+        let view = array.try_readonly().map_err(|e| PyValueError::new_err(format!("{name}: {e}")))?;
         view.as_array().rows().into_iter().map(|r| r.to_vec()).collect()
     } else if let Ok(array) = obj.cast::<PyUntypedArray>() {
         if array.ndim() != 2 {
