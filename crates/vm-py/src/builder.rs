@@ -916,6 +916,9 @@ fn write_frame_jacobian(model: &vm_core::Model, data: &vm_core::Data, frame: usi
     }
 }
 
+/// Two Python objects returned together.
+type Pair<'py, A, B> = (Bound<'py, A>, Bound<'py, B>);
+
 fn mat3_rows(m: &Mat3) -> [[f64; 3]; 3] {
     std::array::from_fn(|r| std::array::from_fn(|c| m[(r, c)]))
 }
@@ -1003,11 +1006,7 @@ impl PyData {
 
     /// World pose of a frame (name or index): (rotation (3, 3), origin (3,) m), from the last
     /// forward kinematics.
-    fn frame_pose<'py>(
-        &self,
-        py: Python<'py>,
-        frame: &Bound<'py, PyAny>,
-    ) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray1<f64>>)> {
+    fn frame_pose<'py>(&self, py: Python<'py>, frame: &Bound<'py, PyAny>) -> PyResult<Pair<'py, PyArray2<f64>, PyArray1<f64>>> {
         let f = self.model.get().frame(frame)?;
         let (r, p) = self.inner.frame_pose(f);
         let rows = mat3_rows(&r).iter().map(|r| r.to_vec()).collect::<Vec<_>>();
@@ -1021,11 +1020,7 @@ impl PyData {
     }
 
     /// World twist of a frame at its origin: (ω (3, rad/s), v (3, m/s)).
-    fn frame_twist<'py>(
-        &self,
-        py: Python<'py>,
-        frame: &Bound<'py, PyAny>,
-    ) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>)> {
+    fn frame_twist<'py>(&self, py: Python<'py>, frame: &Bound<'py, PyAny>) -> PyResult<Pair<'py, PyArray1<f64>, PyArray1<f64>>> {
         let f = self.model.get().frame(frame)?;
         let (w, v) = self.inner.frame_twist(f);
         Ok((PyArray1::from_slice(py, w.as_slice()), PyArray1::from_slice(py, v.as_slice())))

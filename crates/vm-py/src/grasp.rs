@@ -301,6 +301,28 @@ impl PyController {
         Ok(t + q[0] + qd[0])
     }
 
+    /// `step` that also returns the seconds spent in Rust's controller step and command
+    /// mapping, for measuring the binding's per-call overhead: (commands, seconds).
+    #[pyo3(signature = (t, q_measured, qd_measured = None))]
+    fn _step_timed<'py>(
+        &mut self,
+        py: Python<'py>,
+        t: f64,
+        q_measured: &Bound<'py, PyAny>,
+        qd_measured: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<(Bound<'py, PyArray1<f64>>, f64)> {
+        let q = joints_arg(q_measured, "q_measured")?;
+        let qd = match qd_measured {
+            Some(v) => joints_arg(v, "qd_measured")?,
+            None => [0.0; N_JOINTS],
+        };
+        let start = std::time::Instant::now();
+        self.inner.step(t, &q, &qd).map_err(grasp_err)?;
+        self.inner.commands(&mut self.commands);
+        let seconds = start.elapsed().as_secs_f64();
+        Ok((PyArray1::from_slice(py, &self.commands), seconds))
+    }
+
     /// The commands of the current virtual posture (rad, 20, `actuator_names` order).
     fn commands<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         let mut c = [0.0; N_ACTUATORS];

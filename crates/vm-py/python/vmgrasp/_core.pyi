@@ -120,6 +120,10 @@ class Controller:
         (rad, ``actuator_names`` order), new or written into ``out`` (float64, 20)."""
     def _step_args_only(self, t: float, q_measured: ArrayLike, qd_measured: Optional[ArrayLike] = None) -> float:
         """The argument checks of ``step`` without the solve (benchmark baseline)."""
+    def _step_timed(
+        self, t: float, q_measured: ArrayLike, qd_measured: Optional[ArrayLike] = None
+    ) -> Tuple[npt.NDArray[np.float64], float]:
+        """``step`` plus the seconds spent in Rust (benchmark of the per-call overhead)."""
     def commands(self) -> npt.NDArray[np.float64]:
         """Commands of the current virtual posture (20, rad)."""
     @property
