@@ -3,13 +3,37 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/setup.sh
+PYTHON=${PYTHON:-python3}
 cargo build --workspace --all-targets --locked
 log=$(mktemp)
-trap 'rm -f "$log"' EXIT
+pylog=$(mktemp)
+trap 'rm -f "$log" "$pylog"' EXIT
 status=0
 cargo test --workspace --locked 2>&1 | tee "$log" || status=$?
-# One closing line for the whole run (cargo prints one per test binary, the last often a
-# doc-test binary with nothing in it).
+# The Python package (release build of crates/vm-py, installed into $PYTHON's environment) and
+# its tests. They compare with target/debug/hand-daemon and the pinch example built above.
+pystatus=0
+if "$PYTHON" -m pip install --quiet --no-build-isolation ./crates/vm-py; then
+    VMGRASP_REQUIRE_DAEMON=1 VMGRASP_HAND_DAEMON="$(pwd)/target/debug/hand-daemon" MPLBACKEND=Agg \
+        "$PYTHON" -m pytest crates/vm-py/tests -p no:cacheprovider 2>&1 | tee "$pylog" || pystatus=$?
+else
+    pystatus=$?
+    echo "test.sh: pip install ./crates/vm-py failed" | tee "$pylog"
+    echo "1 failed" >>"$pylog"
+fi
+[ "$status" -ne 0 ] || status=$pystatus
+# One closing line for the whole run: cargo prints one `test result:` line per test binary
+# (the last often a doc-test binary with nothing in it), pytest one summary line.
 awk '/^test result:/ { for (i = 1; i <= NF; i++) { if ($(i) ~ /^passed;?$/) p += $(i-1); if ($(i) ~ /^failed;?$/) f += $(i-1) } }
-     END { printf "tests: %d passed, %d failed\n", p, f }' "$log"
+     END { printf "%d %d\n", p, f }' "$log" >"$log.counts"
+read -r cp cf <"$log.counts"
+rm -f "$log.counts"
+pyline=$(grep -E '^(=+ )?.*[0-9]+ (passed|failed|error)' "$pylog" | tail -1 || true)
+pp=$(echo "$pyline" | grep -oE '[0-9]+ passed' | grep -oE '[0-9]+' || echo 0)
+pf=$(echo "$pyline" | grep -oE '[0-9]+ failed' | grep -oE '[0-9]+' || echo 0)
+pe=$(echo "$pyline" | grep -oE '[0-9]+ errors?' | grep -oE '[0-9]+' || echo 0)
+# A pytest run that failed without a summary line (it crashed) counts as one failure.
+if [ "$pystatus" -ne 0 ] && [ $((pf + pe)) -eq 0 ]; then pe=1; fi
+echo "cargo: $cp passed, $cf failed; pytest: $pp passed, $((pf + pe)) failed"
+echo "tests: $((cp + pp)) passed, $((cf + pf + pe)) failed"
 exit "$status"
