@@ -731,9 +731,10 @@ impl PyModel {
                 )))
             };
         }
-        let name: &str = frame
-            .extract()
-            .map_err(|_| PyTypeError::new_err("frame: expected a name (str) or an index (int)"))?;
+        let name: &str = frame.extract().map_err(|_| match frame.extract::<i64>() {
+            Ok(i) => PyIndexError::new_err(format!("frame index {i} out of range")),
+            Err(_) => PyTypeError::new_err("frame: expected a name (str) or an index (int)"),
+        })?;
         self.inner.frame_id(name).map_err(core_err)
     }
 
@@ -748,9 +749,10 @@ impl PyModel {
                 )))
             };
         }
-        let name: &str = c
-            .extract()
-            .map_err(|_| PyTypeError::new_err("coordinate: expected a name (str) or an index (int)"))?;
+        let name: &str = c.extract().map_err(|_| match c.extract::<i64>() {
+            Ok(i) => PyIndexError::new_err(format!("coordinate index {i} out of range")),
+            Err(_) => PyTypeError::new_err("coordinate: expected a name (str) or an index (int)"),
+        })?;
         self.inner.coordinate_id(name).map_err(core_err)
     }
 

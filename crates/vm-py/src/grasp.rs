@@ -157,7 +157,7 @@ impl PyProfile {
             .transpose()
     }
 
-    /// Actuators held at a fixed command: {actuator name: command (rad)}.
+    /// Actuators held at a fixed command: (actuator name, command (rad)) pairs.
     #[getter]
     fn disabled_actuators(&self) -> Vec<(String, f64)> {
         self.inner.config.disabled.clone()

@@ -125,6 +125,10 @@ def test_data_checks():
         d1.qd = np.zeros(1, dtype=np.int64)
     with pytest.raises(IndexError):
         d1.frame_position(99)
+    with pytest.raises(IndexError):
+        d1.frame_position(-1)
+    with pytest.raises(TypeError):
+        d1.frame_position(1.5)
     with pytest.raises(vmgrasp.ModelError, match="unknown frame"):
         d1.frame_position("nope")
     with pytest.raises(ValueError, match="q_robot"):
