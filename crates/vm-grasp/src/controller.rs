@@ -307,6 +307,9 @@ impl Controller {
             robot_dofs[i] = model.dof_id(&vm_core::robot(name))?;
             data.q_mut()[virtual_dofs[i]] = built.pre_shape[i];
         }
+        for (joint, value) in &built.contact_start {
+            data.q_mut()[model.dof_id(&vm_core::virtual_mechanism(joint))?] = *value;
+        }
         vm_core::update_all(&model, &mut data);
         let schedule = match &built.schedule {
             ScheduleSpec::None => Schedule::None,

@@ -1064,6 +1064,13 @@ fn check_oc_medium_wrap(r: &Rules, p: &oc_medium_wrap::Params) -> std::result::R
         placement_margin,
         small_radius,
         small_offset,
+        small_placement_y: _, // m, a world y coordinate
+        contact_damping,
+        wrap_only_thumb: _, // an enum: serde rejects anything but "attracted" | "free"
+        contact_start: _,   // an enum: "top" | "nearest"
+        contact_anchor_stiffness,
+        thumb_posture_stiffness,
+        distal_coupling_stiffness,
     } = p;
     r.ge0("object_stiffness", *object_stiffness, N_M)?;
     r.ge0("object_damping", *object_damping, NS_M)?;
@@ -1083,7 +1090,11 @@ fn check_oc_medium_wrap(r: &Rules, p: &oc_medium_wrap::Params) -> std::result::R
     r.ge0("joint_limit_stiffness", *joint_limit_stiffness, NM_RAD)?;
     r.ge0("placement_margin", *placement_margin, M)?;
     r.ge0("small_radius", *small_radius, M)?;
-    r.ge0("small_offset", *small_offset, M)
+    r.ge0("small_offset", *small_offset, M)?;
+    r.ge0("contact_damping", *contact_damping, NS_M)?;
+    r.ge0("contact_anchor_stiffness", *contact_anchor_stiffness, N_M)?;
+    r.ge0("thumb_posture_stiffness", *thumb_posture_stiffness, NM_RAD)?;
+    r.ge0("distal_coupling_stiffness", *distal_coupling_stiffness, NM_RAD)
 }
 
 fn check_oc_power_sphere(r: &Rules, p: &oc_power_sphere::Params) -> std::result::Result<(), Bad> {
@@ -1111,6 +1122,11 @@ fn check_oc_power_sphere(r: &Rules, p: &oc_power_sphere::Params) -> std::result:
         placement_height: _, // m, a world z coordinate
         placement_gap,
         small_placement_y: _, // m, a world y coordinate
+        contact_damping,
+        contact_start: _, // an enum: "top" | "nearest"
+        contact_anchor_stiffness,
+        thumb_posture_stiffness,
+        distal_coupling_stiffness,
     } = p;
     r.ge0("object_stiffness", *object_stiffness, N_M)?;
     r.ge0("object_damping", *object_damping, NS_M)?;
@@ -1130,7 +1146,11 @@ fn check_oc_power_sphere(r: &Rules, p: &oc_power_sphere::Params) -> std::result:
     r.ge0("wrist_stiffness", *wrist_stiffness, NM_RAD)?;
     r.ge0("joint_limit_stiffness", *joint_limit_stiffness, NM_RAD)?;
     r.ge0("small_radius", *small_radius, M)?;
-    r.ge0("placement_gap", *placement_gap, M)
+    r.ge0("placement_gap", *placement_gap, M)?;
+    r.ge0("contact_damping", *contact_damping, NS_M)?;
+    r.ge0("contact_anchor_stiffness", *contact_anchor_stiffness, N_M)?;
+    r.ge0("thumb_posture_stiffness", *thumb_posture_stiffness, NM_RAD)?;
+    r.ge0("distal_coupling_stiffness", *distal_coupling_stiffness, NM_RAD)
 }
 
 fn check_oc_lateral_pinch(r: &Rules, p: &oc_lateral_pinch::Params) -> std::result::Result<(), Bad> {

@@ -75,6 +75,7 @@ pub(crate) fn build(hand: &ShadowHand, hand_params: &HandParams, p: &Params) -> 
         system.add_deadzone_springs(p.feedback_stiffness, (-p.feedback_band, p.feedback_band), &diff);
     }
     Ok(Built {
+        contact_start: Vec::new(),
         system,
         pre_shape: [0.0; 24],
         schedule: ScheduleSpec::TpMediumWrap(p.wrap.schedule.clone()),

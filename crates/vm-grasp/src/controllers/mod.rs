@@ -21,6 +21,9 @@ pub(crate) struct Built {
     pub system: System,
     /// Initial virtual-hand posture, by joint in [`JOINT_NAMES`] order (rad).
     pub pre_shape: [f64; 24],
+    /// Initial positions of other virtual-mechanism joints (the contact sub-mechanisms), by
+    /// joint name (rad or m); every joint not listed starts at 0.
+    pub contact_start: Vec<(String, f64)>,
     pub schedule: crate::controller::ScheduleSpec,
     pub object: Option<ObjectModel>,
 }
@@ -54,6 +57,20 @@ pub(crate) enum ContactPlan {
     Sphere(Vec<(String, String)>),
     /// Box: (contact name, side ±1: index face −1, thumb face +1) and the slider margin.
     Box { contacts: Vec<(String, f64)>, margin: f64 },
+}
+
+/// Where the sliding contact points of the wrap and the sphere start.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ContactStart {
+    /// The thesis code: every contact point starts at its sub-mechanism's zero, the top of the
+    /// object (world +z of the object frame), and has to travel over the surface to its hand
+    /// point, dragging the hand with it.
+    Top,
+    /// Each contact point starts at the surface point nearest its hand point at the pre-shape
+    /// (the projection onto the cylinder's surface about the axis, onto the sphere from the
+    /// centre), so the contact springs pull the hand straight onto the object from the start.
+    Nearest,
 }
 
 /// Parameters of the virtual hand shared by every controller.
@@ -342,6 +359,38 @@ pub(crate) fn add_finger_spacing(system: &mut System, angle: f64, stiffness: f64
         let e = format!("{pair} j4 angular error");
         system.add_component(format!("{pair} j4 angular spring"), Component::linear_spring(e.clone(), stiffness));
         system.add_component(format!("{pair} j4 angular damper"), Component::linear_damper(e, damping));
+    }
+}
+
+/// Springs holding THJ1–THJ5 toward their pre-shape values (`stiffness` N·m/rad; none if 0).
+pub(crate) fn add_thumb_posture(system: &mut System, pre_shape: &[f64; 24], stiffness: f64) {
+    if stiffness <= 0.0 {
+        return;
+    }
+    for (i, joint) in ["rh_THJ1", "rh_THJ2", "rh_THJ3", "rh_THJ4", "rh_THJ5"].into_iter().enumerate() {
+        let target = format!("th j{} posture", i + 1);
+        let q0 = pre_shape[JOINT_NAMES.iter().position(|n| *n == joint).expect("thumb joint")];
+        system.add_coordinate(target.clone(), Coordinate::constant(q0));
+        joint_target(system, &target, joint, &target, stiffness, None);
+    }
+}
+
+/// Springs on J1 − J2 of FF/MF/RF/LF (`stiffness` N·m/rad; none if 0): the real hand drives
+/// both with one J0 actuator.
+pub(crate) fn add_distal_coupling(system: &mut System, stiffness: f64) {
+    if stiffness <= 0.0 {
+        return;
+    }
+    for f in ["FF", "MF", "RF", "LF"] {
+        let diff = format!("{} j1 j2 diff", f.to_lowercase());
+        system.add_coordinate(
+            diff.clone(),
+            Coordinate::difference(vm(&format!("rh_{f}J1_coord")), vm(&format!("rh_{f}J2_coord"))),
+        );
+        system.add_component(
+            format!("{} j1 j2 coupling spring", f.to_lowercase()),
+            Component::linear_spring(diff, stiffness),
+        );
     }
 }
 

@@ -296,6 +296,7 @@ pub(crate) fn build(
     Ok(Built {
         system,
         pre_shape: pre_shape(),
+        contact_start: Vec::new(),
         schedule: ScheduleSpec::None,
         object: Some(object),
     })

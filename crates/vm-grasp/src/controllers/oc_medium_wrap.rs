@@ -5,7 +5,7 @@ use vm_core::{Component, Coordinate, Joint, JointKind, Pose, Vec3};
 
 use super::{
     add_contact_springs, add_object_barriers, finish, grid_contacts, hand_pair, joint_spring, posture, wrap_points, Barrier, Built,
-    HandParams, PostureKinematics, ATTRACTED_14,
+    ContactStart, HandParams, PostureKinematics, ATTRACTED_14,
 };
 use crate::controller::ScheduleSpec;
 use crate::error::{GraspError, Result};
@@ -56,6 +56,44 @@ pub struct Params {
     pub small_radius: f64,
     /// In that case, the cylinder's top sits this far below the index knuckle (m). Code: 7 mm.
     pub small_offset: f64,
+    /// In that case, the world y of the cylinder's axis (m). Code value −0.03.
+    pub small_placement_y: f64,
+    /// Damping of each sliding contact point's own motion over the cylinder, in the world frame
+    /// (N·s/m; a linear damper on the contact point's position). Not in the thesis (0 = off):
+    /// there the contact points turn freely about the axis, so the hand can roll around the
+    /// object along a family of equally good grasps and creeps along it for seconds.
+    pub contact_damping: f64,
+    /// The thumb in the wrap-only branch (radius < `small_radius`): the thesis (§5.2.2) grasps a
+    /// tube thinner than 3 cm with the four fingers alone; its code still attracts the thumb.
+    pub wrap_only_thumb: WrapOnlyThumb,
+    /// Where each sliding contact point starts: `top` (the thesis code: angle 0, the top of
+    /// the cylinder) or `nearest` (about the axis, level with its hand point at the pre-shape).
+    pub contact_start: ContactStart,
+    /// Stiffness of a spring pulling each sliding contact point back toward the surface point
+    /// nearest its hand point at the pre-shape (N/m; world frame), the angular counterpart of
+    /// the axial comeback spring. Not in the thesis (0 = off). The anchors keep their
+    /// build-time positions when [`crate::Controller::set_object`] moves the object.
+    pub contact_anchor_stiffness: f64,
+    /// Springs holding each thumb joint (THJ1–THJ5) toward its pre-shape value (N·m/rad). Not in
+    /// the thesis (0 = off): there nothing but the two contact springs acts on the five thumb
+    /// joints, so three thumb motions that keep thdistal and thmiddle on the surface cost
+    /// nothing and the thumb drifts along them.
+    pub thumb_posture_stiffness: f64,
+    /// Springs on J1 − J2 of FF/MF/RF/LF (N·m/rad), as the real hand's coupled distal joints
+    /// (one J0 actuator for both). Not in the thesis (0 = off): there J1 and J2 are free to
+    /// trade against each other while both phalanges stay on the surface.
+    pub distal_coupling_stiffness: f64,
+}
+
+/// Whether the thumb's two contact springs exist in the wrap-only branch.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum WrapOnlyThumb {
+    /// The thesis code: thdistal and thmiddle are attracted at every size.
+    Attracted,
+    /// The thesis text: below `small_radius` the thumb has no contact springs (and no thumb
+    /// damper); it keeps its pre-shape, still repulsed by the object.
+    Free,
 }
 
 impl Default for Params {
@@ -80,6 +118,13 @@ impl Default for Params {
             placement_margin: 0.01,
             small_radius: 0.015,
             small_offset: 0.007,
+            small_placement_y: -0.03,
+            contact_damping: 0.0,
+            wrap_only_thumb: WrapOnlyThumb::Attracted,
+            contact_start: ContactStart::Top,
+            contact_anchor_stiffness: 0.0,
+            thumb_posture_stiffness: 0.0,
+            distal_coupling_stiffness: 0.0,
         }
     }
 }
@@ -95,7 +140,7 @@ pub fn placement(hand: &ShadowHand, params: &Params, radius: f64) -> Result<Pose
     let k = PostureKinematics::new(hand, &pre_shape())?;
     let centre = if radius < params.small_radius {
         let knuckle = k.frame("rh_ffknuckle")?;
-        Vec3::new(0.0, -0.03, knuckle.z - radius - params.small_offset)
+        Vec3::new(0.0, params.small_placement_y, knuckle.z - radius - params.small_offset)
     } else {
         let yz = |v: Vec3| [v.y, v.z];
         let c = circle_center_tangent_to_lines(
@@ -142,11 +187,19 @@ pub(crate) fn build(
     }
     // Sliding contact points: centre → prismatic (axial) → revolute (about the axis) → radius.
     let axis = pose.rotation * Vec3::x();
+    let thumb_free = radius < params.small_radius && params.wrap_only_thumb == WrapOnlyThumb::Free;
+    let is_attracted = |name: &str| !(thumb_free && name.starts_with("th"));
     let mut plan = Vec::new();
-    for (name, hand_coord, _, _) in ATTRACTED_14 {
+    let mut contact_start = Vec::new();
+    for (name, hand_coord, _, _) in ATTRACTED_14.into_iter().filter(|(n, _, _, _)| is_attracted(n)) {
         let hand_point = kinematics.point(hand_coord)?;
         plan.push((format!("root_joint_{name}"), format!("fixed_joint_{name}"), hand_point));
         let axial = axis.dot(&(hand_point - pose.translation));
+        if params.contact_start == ContactStart::Nearest {
+            // The revolute turns (0, 0, r) about x: (0, −r·sin θ, r·cos θ) in the object frame.
+            let v = pose.rotation.transpose() * (hand_point - pose.translation);
+            contact_start.push((format!("revo_joint_{name}"), (-v.y).atan2(v.z)));
+        }
         let (center, prism, revo, ee) = (
             format!("center_frame_{name}"),
             format!("prism_frame_{name}"),
@@ -178,7 +231,29 @@ pub(crate) fn build(
         );
         let ee_position = format!("{name} ee position");
         virtual_hand.add_coordinate(ee_position.clone(), Coordinate::frame_origin(ee));
-        virtual_hand.add_component(format!("{name} ee mass"), Component::point_mass(ee_position, params.contact_mass));
+        if params.contact_anchor_stiffness > 0.0 {
+            let offset = hand_point - pose.translation;
+            let radial = offset - axis.dot(&offset) * axis;
+            let nearest = pose.translation + axis.dot(&offset) * axis + radius * radial / radial.norm();
+            let anchor = format!("{name} ee anchor");
+            virtual_hand.add_coordinate(anchor.clone(), Coordinate::constant_vec3(nearest));
+            let error = format!("{name} ee anchor error");
+            virtual_hand.add_coordinate(error.clone(), Coordinate::difference(ee_position.clone(), anchor));
+            virtual_hand.add_component(
+                format!("{name} ee anchor spring"),
+                Component::linear_spring(error, params.contact_anchor_stiffness),
+            );
+        }
+        virtual_hand.add_component(
+            format!("{name} ee mass"),
+            Component::point_mass(ee_position.clone(), params.contact_mass),
+        );
+        if params.contact_damping > 0.0 {
+            virtual_hand.add_component(
+                format!("{name} ee damper"),
+                Component::linear_damper(ee_position, params.contact_damping),
+            );
+        }
         let slider = format!("prism_joint_{name}");
         virtual_hand.add_coordinate(slider.clone(), Coordinate::joint_subspace(slider.clone()));
         virtual_hand.add_component(format!("{slider} damper"), Component::linear_damper(slider, params.slider_damping));
@@ -192,7 +267,8 @@ pub(crate) fn build(
         );
     }
     let mut system = finish("object-centric medium wrap", robot, virtual_hand);
-    let contacts = grid_contacts(params.base_stiffness, params.phalanx_ratio, params.finger_ratio);
+    let mut contacts = grid_contacts(params.base_stiffness, params.phalanx_ratio, params.finger_ratio);
+    contacts.retain(|(n, _, _)| is_attracted(n));
     add_contact_springs(
         &mut system,
         &contacts,
@@ -200,10 +276,16 @@ pub(crate) fn build(
         params.max_exponential_damping,
         params.exponential_decay,
     );
-    system.add_component(
-        "thmiddle massive damper",
-        Component::linear_damper("ee thmiddle diff", params.thumb_damping),
-    );
+    if !thumb_free {
+        system.add_component(
+            "thmiddle massive damper",
+            Component::linear_damper("ee thmiddle diff", params.thumb_damping),
+        );
+    }
+    if !thumb_free {
+        super::add_thumb_posture(&mut system, &pre_shape, params.thumb_posture_stiffness);
+    }
+    super::add_distal_coupling(&mut system, params.distal_coupling_stiffness);
     joint_spring(&mut system, "wr j1 angular spring", "rh_WRJ1", params.wrist_stiffness);
     joint_spring(&mut system, "wr j2 angular spring", "rh_WRJ2", params.wrist_stiffness);
     if params.knuckle_stiffness > 0.0 {
@@ -216,7 +298,8 @@ pub(crate) fn build(
             );
         }
     }
-    let (repulsed, attracted) = wrap_points(&mut system);
+    let (repulsed, mut attracted) = wrap_points(&mut system);
+    attracted.retain(|(n, _)| is_attracted(n));
     let barrier = Barrier {
         stiffness: params.object_stiffness,
         damping: params.object_damping,
@@ -228,6 +311,7 @@ pub(crate) fn build(
     Ok(Built {
         system,
         pre_shape,
+        contact_start,
         schedule: ScheduleSpec::None,
         object: Some(object),
     })

@@ -5,7 +5,7 @@ use vm_core::{virtual_mechanism as vm, Component, Coordinate, Joint, JointKind, 
 
 use super::{
     add_contact_springs, add_finger_spacing, add_object_barriers, finish, grid_contacts, hand_pair, joint_spring, posture, wrap_points,
-    Barrier, Built, HandParams, ATTRACTED_14,
+    Barrier, Built, ContactStart, HandParams, PostureKinematics, ATTRACTED_14,
 };
 use crate::controller::ScheduleSpec;
 use crate::error::{GraspError, Result};
@@ -64,6 +64,27 @@ pub struct Params {
     pub placement_gap: f64,
     /// Centre y of a small ball (m).
     pub small_placement_y: f64,
+    /// Damping of each contact point's own motion over the sphere, in the world frame (N·s/m;
+    /// a linear damper on the contact point's position). Not in the thesis (0 = off): there
+    /// the contact points slide freely, so the hand can roll over the ball along a family of
+    /// equally good grasps.
+    pub contact_damping: f64,
+    /// Where each contact point starts: `top` (the thesis code: both angles 0, the top of the
+    /// ball) or `nearest` (on the ray from the centre to its hand point at the pre-shape).
+    pub contact_start: ContactStart,
+    /// Stiffness of a spring pulling each contact point back toward the surface point nearest
+    /// its hand point at the pre-shape (N/m; world frame). Not in the thesis (0 = off). The
+    /// anchors keep their build-time positions when [`crate::Controller::set_object`] moves the
+    /// object.
+    pub contact_anchor_stiffness: f64,
+    /// Springs holding each thumb joint (THJ1–THJ5) toward its pre-shape value (N·m/rad). Not in
+    /// the thesis (0 = off): besides the THJ4 opposition spring nothing but the two contact
+    /// springs acts on the five thumb joints, so the thumb drifts along the motions that keep
+    /// both thumb points on the ball.
+    pub thumb_posture_stiffness: f64,
+    /// Springs on J1 − J2 of FF/MF/RF/LF (N·m/rad), as the real hand's coupled distal joints.
+    /// Not in the thesis (0 = off).
+    pub distal_coupling_stiffness: f64,
 }
 
 impl Default for Params {
@@ -92,6 +113,11 @@ impl Default for Params {
             placement_height: 0.33,
             placement_gap: 0.021,
             small_placement_y: -0.11,
+            contact_damping: 0.0,
+            contact_start: ContactStart::Top,
+            contact_anchor_stiffness: 0.0,
+            thumb_posture_stiffness: 0.0,
+            distal_coupling_stiffness: 0.0,
         }
     }
 }
@@ -142,7 +168,17 @@ pub(crate) fn build(
         virtual_hand.add_coordinate(frame, Coordinate::frame_origin(frame));
     }
     // Contact points on the sphere: two revolutes (z, then x) at the centre, then the radius.
-    for (name, _, _, _) in ATTRACTED_14 {
+    let kinematics = PostureKinematics::new(hand, &pre_shape())?;
+    let mut contact_start = Vec::new();
+    for (name, hand_coord, _, _) in ATTRACTED_14 {
+        // Rz(a)·Rx(b)·(0, 0, R) = R·(sin b sin a, −sin b cos a, cos b) in the object frame.
+        let v = pose.rotation.transpose() * (kinematics.point(hand_coord)? - pose.translation);
+        let u = v / v.norm();
+        let nearest = pose.transform_point(&(radius * u));
+        if params.contact_start == ContactStart::Nearest {
+            contact_start.push((format!("revo_joint_1_{name}"), u.x.atan2(-u.y)));
+            contact_start.push((format!("revo_joint_2_{name}"), u.z.clamp(-1.0, 1.0).acos()));
+        }
         let (r1, r2, ee) = (
             format!("revo_frame_1_{name}"),
             format!("revo_frame_2_{name}"),
@@ -165,7 +201,26 @@ pub(crate) fn build(
         );
         let ee_position = format!("{name} ee position");
         virtual_hand.add_coordinate(ee_position.clone(), Coordinate::frame_origin(ee.clone()));
-        virtual_hand.add_component(format!("{name} ee mass"), Component::point_mass(ee_position, params.contact_mass));
+        if params.contact_anchor_stiffness > 0.0 {
+            let anchor = format!("{name} ee anchor");
+            virtual_hand.add_coordinate(anchor.clone(), Coordinate::constant_vec3(nearest));
+            let error = format!("{name} ee anchor error");
+            virtual_hand.add_coordinate(error.clone(), Coordinate::difference(ee_position.clone(), anchor));
+            virtual_hand.add_component(
+                format!("{name} ee anchor spring"),
+                Component::linear_spring(error, params.contact_anchor_stiffness),
+            );
+        }
+        virtual_hand.add_component(
+            format!("{name} ee mass"),
+            Component::point_mass(ee_position.clone(), params.contact_mass),
+        );
+        if params.contact_damping > 0.0 {
+            virtual_hand.add_component(
+                format!("{name} ee damper"),
+                Component::linear_damper(ee_position, params.contact_damping),
+            );
+        }
         let w = format!("__FrameAngularVelocity_{ee}");
         virtual_hand.add_coordinate(w.clone(), Coordinate::frame_angular_velocity(ee));
         virtual_hand.add_component(
@@ -197,6 +252,8 @@ pub(crate) fn build(
         "th j4 angular spring",
         Component::linear_spring("th j4 error", params.thumb_opposition_stiffness),
     );
+    super::add_thumb_posture(&mut system, &pre_shape(), params.thumb_posture_stiffness);
+    super::add_distal_coupling(&mut system, params.distal_coupling_stiffness);
     let (repulsed, attracted) = wrap_points(&mut system);
     let barrier = Barrier {
         stiffness: params.object_stiffness,
@@ -214,6 +271,7 @@ pub(crate) fn build(
     Ok(Built {
         system,
         pre_shape: pre_shape(),
+        contact_start,
         schedule: ScheduleSpec::None,
         object: Some(object),
     })

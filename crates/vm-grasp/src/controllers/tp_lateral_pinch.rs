@@ -139,6 +139,7 @@ pub(crate) fn build(hand: &ShadowHand, hand_params: &HandParams, p: &Params) -> 
     system.add_coordinate("ff j2 angle target", Coordinate::constant(p.ffj2_target));
     joint_target(&mut system, "ff j2", "rh_FFJ2", "ff j2 angle target", 0.0, None);
     Ok(Built {
+        contact_start: Vec::new(),
         system,
         pre_shape: pre_shape(),
         schedule: ScheduleSpec::TpLateralPinch(p.clone()),

@@ -207,6 +207,7 @@ pub(crate) fn build_system(hand: &ShadowHand, hand_params: &HandParams, params: 
 
 pub(crate) fn build(hand: &ShadowHand, hand_params: &HandParams, params: &Params) -> Result<Built> {
     Ok(Built {
+        contact_start: Vec::new(),
         system: build_system(hand, hand_params, params, "hand-centric medium wrap")?,
         // The thesis' virtual hand starts at zero; the THJ4 spring extends the thumb before
         // the closing window (the "pre-shaping").

@@ -146,6 +146,7 @@ pub(crate) fn build(hand: &ShadowHand, hand_params: &HandParams, p: &Params) -> 
         );
     }
     Ok(Built {
+        contact_start: Vec::new(),
         system,
         pre_shape: [0.0; 24],
         schedule: ScheduleSpec::TpPowerSphere(p.clone()),
