@@ -21,6 +21,19 @@ fn configs() -> Vec<PathBuf> {
     files
 }
 
+/// The tuned object-centric profiles (`configs/tuned/`): the same controllers with documented
+/// departures from Appendix C.
+fn tuned_configs() -> Vec<PathBuf> {
+    let dir = vm_grasp::project_path("configs/tuned");
+    let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .collect();
+    files.sort();
+    files
+}
+
 fn config(name: &str) -> PathBuf {
     vm_grasp::project_path(&format!("configs/{name}"))
 }
@@ -65,6 +78,74 @@ fn there_is_one_profile_per_controller() {
         "object-centric_power-sphere.toml",
     ] {
         assert!(names.iter().any(|n| n == expected), "missing configs/{expected}: {names:?}");
+    }
+}
+
+/// `configs/tuned/` holds the three object-centric controllers; each lists every parameter with
+/// a comment, keeps the thesis' hand and timing, and its header comment names every parameter
+/// whose value differs from the default (Appendix C), of which there is at least one.
+#[test]
+fn every_tuned_profile_loads_lists_every_parameter_and_names_its_changes() {
+    let hand = ShadowHand::project_default().unwrap();
+    let names: Vec<String> = tuned_configs()
+        .iter()
+        .map(|p| p.file_name().unwrap().to_string_lossy().into_owned())
+        .collect();
+    assert_eq!(
+        names,
+        [
+            "object-centric_lateral-pinch.toml",
+            "object-centric_medium-wrap.toml",
+            "object-centric_power-sphere.toml"
+        ]
+    );
+    for path in tuned_configs() {
+        let profile = Profile::load(&path).unwrap_or_else(|e| panic!("{e}"));
+        let stem = path.file_stem().unwrap().to_string_lossy().into_owned();
+        assert_eq!(stem, format!("{}_{}", profile.kind.strategy.as_str(), profile.kind.grasp.as_str()));
+        assert_eq!(profile.kind.strategy, Strategy::ObjectCentric, "{}", path.display());
+        let text = std::fs::read_to_string(&path).unwrap();
+        let doc: toml::Table = toml::from_str(&text).unwrap();
+        let defaults = ControllerParams::defaults(profile.kind).unwrap();
+        let (default_table, tuned_table) = (default_params_table(&defaults), default_params_table(&profile.config.params));
+        let (mut want, mut have) = (Vec::new(), Vec::new());
+        leaf_keys(&default_table, "", &mut want);
+        leaf_keys(doc["parameters"].as_table().expect("[parameters]"), "", &mut have);
+        for key in &want {
+            assert!(have.contains(key), "{}: parameters.{key} is not listed", path.display());
+        }
+        let header: String = text
+            .lines()
+            .take_while(|l| !l.trim_start().starts_with('['))
+            .filter(|l| l.trim_start().starts_with('#'))
+            .collect::<Vec<_>>()
+            .join("\n");
+        let changed: Vec<&String> = want.iter().filter(|k| default_table.get(*k) != tuned_table.get(*k)).collect();
+        assert!(!changed.is_empty(), "{}: nothing differs from Appendix C", path.display());
+        for key in changed {
+            assert!(
+                header.contains(key.as_str()),
+                "{}: parameters.{key} differs from the default but the header comment does not say so",
+                path.display()
+            );
+        }
+        for line in text.lines().map(str::trim) {
+            if !line.is_empty() && !line.starts_with('#') && !line.starts_with('[') && line.contains('=') {
+                assert!(line.contains('#'), "{}: `{line}` has no comment", path.display());
+            }
+        }
+        assert_eq!(
+            profile.config.hand,
+            vm_grasp::controllers::HandParams::default(),
+            "{}",
+            path.display()
+        );
+        assert_eq!(profile.tick_s, 0.008);
+        assert_eq!(profile.substeps(), 10);
+        assert_eq!(profile.integrator(), vm_core::Integrator::ExplicitEuler);
+        assert!(profile.object.is_some(), "{}", path.display());
+        let controller = profile.controller(&hand).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        assert_eq!(controller.kind(), profile.kind);
     }
 }
 
@@ -525,7 +606,7 @@ fn sections_set_the_config() {
 #[test]
 fn every_negative_parameter_is_caught_or_harmless() {
     let hand = ShadowHand::project_default().unwrap();
-    for path in configs() {
+    for path in configs().into_iter().chain(tuned_configs()) {
         let text = std::fs::read_to_string(&path).unwrap();
         let profile = Profile::load(&path).unwrap();
         let mut keys = Vec::new();
