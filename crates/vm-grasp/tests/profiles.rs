@@ -285,6 +285,34 @@ fn bad_profiles_name_the_file_and_the_key() {
             hc("power-sphere", "[parameters]\nthj5_ramp = \"faithful\""),
             "parameters.thj5_ramp",
         ),
+        (
+            "unknown wrap-only thumb",
+            oc_mw("[parameters]\nwrap_only_thumb = \"held\""),
+            "parameters.wrap_only_thumb",
+        ),
+        (
+            "unknown contact start",
+            oc(
+                "power-sphere",
+                "shape = \"sphere\"\nradius = 0.04",
+                "[parameters]\ncontact_start = \"bottom\"",
+            ),
+            "parameters.contact_start",
+        ),
+        (
+            "negative contact damping",
+            oc_mw("[parameters]\ncontact_damping = -0.1"),
+            "parameters.contact_damping",
+        ),
+        (
+            "negative distal coupling",
+            oc(
+                "power-sphere",
+                "shape = \"sphere\"\nradius = 0.04",
+                "[parameters]\ndistal_coupling_stiffness = -0.1",
+            ),
+            "parameters.distal_coupling_stiffness",
+        ),
         ("section as a value", format!("{}controller = 3\n", ""), "controller"),
         // Negative or zero gains, masses, times.
         (
