@@ -669,8 +669,9 @@ fn tuned_sphere_runs() -> &'static [OcRun] {
     })
 }
 
-// The tuned power sphere meets the criteria from R = 3.5 cm up only: at R = 2.75 cm THJ2 still
-// moves at 0.013 rad/s at 15 s, and at R = 2 cm the hand still moves (LFJ1 0.03 rad/s) and the
+// The tuned power sphere meets the criteria from R = 3.5 cm up only (also checked by hand at 4 and
+// 5 cm): at R = 3 and 2.75 cm THJ2 still moves at 0.010–0.013 rad/s at 15 s (2.5 cm: LFJ1 at
+// 0.016 rad/s), and at R = 2 cm the hand still moves (LFJ1 0.03 rad/s) and the
 // little finger's middle and proximal and the index's middle and proximal phalanges end
 // 1.1–1.35 cm off the ball (the criteria; not reached in the time given to the tuning).
 
