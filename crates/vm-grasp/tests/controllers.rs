@@ -664,21 +664,14 @@ fn tuned_sphere_runs() -> &'static [OcRun] {
     RUNS.get_or_init(|| {
         run_sizes(
             tuned("power-sphere"),
-            &[0.055, 0.045, 0.035, 0.0275, 0.02].map(|radius| ObjectSpec::Sphere { radius }),
+            &[0.055, 0.045, 0.035, 0.03, 0.0275, 0.025, 0.02].map(|radius| ObjectSpec::Sphere { radius }),
         )
     })
 }
 
-// The tuned power sphere meets the criteria from R = 3.5 cm up only (also checked by hand at 4 and
-// 5 cm): at R = 3 and 2.75 cm THJ2 still moves at 0.010–0.013 rad/s at 15 s (2.5 cm: LFJ1 at
-// 0.016 rad/s), and at R = 2 cm the hand still moves (LFJ1 0.03 rad/s) and the
-// little finger's middle and proximal and the index's middle and proximal phalanges end
-// 1.1–1.35 cm off the ball (the criteria; not reached in the time given to the tuning).
-
-/// R = 5.5, 4.5 and 3.5 cm.
 #[test]
 fn object_centric_tuned_power_sphere_settles_within_10_s() {
-    check_settles(&tuned_sphere_runs()[..3]);
+    check_settles(tuned_sphere_runs());
 }
 
 #[test]
@@ -686,10 +679,9 @@ fn object_centric_tuned_power_sphere_penetrates_at_most_3_mm() {
     check_penetration(tuned_sphere_runs());
 }
 
-/// R = 5.5 down to 2.75 cm.
 #[test]
 fn object_centric_tuned_power_sphere_attracted_points_end_within_1_cm() {
-    check_clearances(&tuned_sphere_runs()[..4]);
+    check_clearances(tuned_sphere_runs());
 }
 
 #[test]
