@@ -1068,7 +1068,6 @@ fn check_oc_medium_wrap(r: &Rules, p: &oc_medium_wrap::Params) -> std::result::R
         contact_damping,
         wrap_only_thumb: _, // an enum: serde rejects anything but "attracted" | "free"
         contact_start: _,   // an enum: "top" | "nearest"
-        contact_anchor_stiffness,
         thumb_posture_stiffness,
         distal_coupling_stiffness,
     } = p;
@@ -1092,7 +1091,6 @@ fn check_oc_medium_wrap(r: &Rules, p: &oc_medium_wrap::Params) -> std::result::R
     r.ge0("small_radius", *small_radius, M)?;
     r.ge0("small_offset", *small_offset, M)?;
     r.ge0("contact_damping", *contact_damping, NS_M)?;
-    r.ge0("contact_anchor_stiffness", *contact_anchor_stiffness, N_M)?;
     r.ge0("thumb_posture_stiffness", *thumb_posture_stiffness, NM_RAD)?;
     r.ge0("distal_coupling_stiffness", *distal_coupling_stiffness, NM_RAD)
 }
@@ -1124,7 +1122,6 @@ fn check_oc_power_sphere(r: &Rules, p: &oc_power_sphere::Params) -> std::result:
         small_placement_y: _, // m, a world y coordinate
         contact_damping,
         contact_start: _, // an enum: "top" | "nearest"
-        contact_anchor_stiffness,
         thumb_posture_stiffness,
         distal_coupling_stiffness,
     } = p;
@@ -1148,7 +1145,6 @@ fn check_oc_power_sphere(r: &Rules, p: &oc_power_sphere::Params) -> std::result:
     r.ge0("small_radius", *small_radius, M)?;
     r.ge0("placement_gap", *placement_gap, M)?;
     r.ge0("contact_damping", *contact_damping, NS_M)?;
-    r.ge0("contact_anchor_stiffness", *contact_anchor_stiffness, N_M)?;
     r.ge0("thumb_posture_stiffness", *thumb_posture_stiffness, NM_RAD)?;
     r.ge0("distal_coupling_stiffness", *distal_coupling_stiffness, NM_RAD)
 }

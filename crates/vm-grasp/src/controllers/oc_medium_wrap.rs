@@ -69,11 +69,6 @@ pub struct Params {
     /// Where each sliding contact point starts: `top` (the thesis code: angle 0, the top of
     /// the cylinder) or `nearest` (about the axis, level with its hand point at the pre-shape).
     pub contact_start: ContactStart,
-    /// Stiffness of a spring pulling each sliding contact point back toward the surface point
-    /// nearest its hand point at the pre-shape (N/m; world frame), the angular counterpart of
-    /// the axial comeback spring. Not in the thesis (0 = off). The anchors keep their
-    /// build-time positions when [`crate::Controller::set_object`] moves the object.
-    pub contact_anchor_stiffness: f64,
     /// Springs holding each thumb joint (THJ1–THJ5) toward its pre-shape value (N·m/rad). Not in
     /// the thesis (0 = off): there nothing but the two contact springs acts on the five thumb
     /// joints, so three thumb motions that keep thdistal and thmiddle on the surface cost
@@ -122,7 +117,6 @@ impl Default for Params {
             contact_damping: 0.0,
             wrap_only_thumb: WrapOnlyThumb::Attracted,
             contact_start: ContactStart::Top,
-            contact_anchor_stiffness: 0.0,
             thumb_posture_stiffness: 0.0,
             distal_coupling_stiffness: 0.0,
         }
@@ -231,19 +225,6 @@ pub(crate) fn build(
         );
         let ee_position = format!("{name} ee position");
         virtual_hand.add_coordinate(ee_position.clone(), Coordinate::frame_origin(ee));
-        if params.contact_anchor_stiffness > 0.0 {
-            let offset = hand_point - pose.translation;
-            let radial = offset - axis.dot(&offset) * axis;
-            let nearest = pose.translation + axis.dot(&offset) * axis + radius * radial / radial.norm();
-            let anchor = format!("{name} ee anchor");
-            virtual_hand.add_coordinate(anchor.clone(), Coordinate::constant_vec3(nearest));
-            let error = format!("{name} ee anchor error");
-            virtual_hand.add_coordinate(error.clone(), Coordinate::difference(ee_position.clone(), anchor));
-            virtual_hand.add_component(
-                format!("{name} ee anchor spring"),
-                Component::linear_spring(error, params.contact_anchor_stiffness),
-            );
-        }
         virtual_hand.add_component(
             format!("{name} ee mass"),
             Component::point_mass(ee_position.clone(), params.contact_mass),

@@ -72,11 +72,6 @@ pub struct Params {
     /// Where each contact point starts: `top` (the thesis code: both angles 0, the top of the
     /// ball) or `nearest` (on the ray from the centre to its hand point at the pre-shape).
     pub contact_start: ContactStart,
-    /// Stiffness of a spring pulling each contact point back toward the surface point nearest
-    /// its hand point at the pre-shape (N/m; world frame). Not in the thesis (0 = off). The
-    /// anchors keep their build-time positions when [`crate::Controller::set_object`] moves the
-    /// object.
-    pub contact_anchor_stiffness: f64,
     /// Springs holding each thumb joint (THJ1–THJ5) toward its pre-shape value (N·m/rad). Not in
     /// the thesis (0 = off): besides the THJ4 opposition spring nothing but the two contact
     /// springs acts on the five thumb joints, so the thumb drifts along the motions that keep
@@ -115,7 +110,6 @@ impl Default for Params {
             small_placement_y: -0.11,
             contact_damping: 0.0,
             contact_start: ContactStart::Top,
-            contact_anchor_stiffness: 0.0,
             thumb_posture_stiffness: 0.0,
             distal_coupling_stiffness: 0.0,
         }
@@ -174,7 +168,6 @@ pub(crate) fn build(
         // Rz(a)·Rx(b)·(0, 0, R) = R·(sin b sin a, −sin b cos a, cos b) in the object frame.
         let v = pose.rotation.transpose() * (kinematics.point(hand_coord)? - pose.translation);
         let u = v / v.norm();
-        let nearest = pose.transform_point(&(radius * u));
         if params.contact_start == ContactStart::Nearest {
             contact_start.push((format!("revo_joint_1_{name}"), u.x.atan2(-u.y)));
             contact_start.push((format!("revo_joint_2_{name}"), u.z.clamp(-1.0, 1.0).acos()));
@@ -201,16 +194,6 @@ pub(crate) fn build(
         );
         let ee_position = format!("{name} ee position");
         virtual_hand.add_coordinate(ee_position.clone(), Coordinate::frame_origin(ee.clone()));
-        if params.contact_anchor_stiffness > 0.0 {
-            let anchor = format!("{name} ee anchor");
-            virtual_hand.add_coordinate(anchor.clone(), Coordinate::constant_vec3(nearest));
-            let error = format!("{name} ee anchor error");
-            virtual_hand.add_coordinate(error.clone(), Coordinate::difference(ee_position.clone(), anchor));
-            virtual_hand.add_component(
-                format!("{name} ee anchor spring"),
-                Component::linear_spring(error, params.contact_anchor_stiffness),
-            );
-        }
         virtual_hand.add_component(
             format!("{name} ee mass"),
             Component::point_mass(ee_position.clone(), params.contact_mass),
