@@ -1,0 +1,123 @@
+"""Controllers for the testbed: a stand-in posture servo, and the adapter for vmgrasp's.
+
+The testbed drives any object with ``joint_names`` (24), ``actuator_names`` (20) and
+``step(t, q_measured) -> commands`` (20, rad; J0 = J1 + J2). Optional: ``pre_shape`` (24,
+the posture the hand starts in), ``object`` (a dict with ``position``, the object position the
+controller assumes, hand frame), and a third ``qd_measured`` argument of ``step``.
+"""
+
+from __future__ import annotations
+
+from typing import Optional, Sequence
+
+import numpy as np
+
+from .model import ACTUATOR_JOINTS, ACTUATOR_NAMES, JOINT_NAMES
+
+_IDX = {n: i for i, n in enumerate(JOINT_NAMES)}
+_ACT_IDX = [tuple(_IDX[j] for j in js) for _, js in ACTUATOR_JOINTS]
+
+
+def posture(values: dict) -> np.ndarray:
+    """A 24-joint posture: zeros except the named joints."""
+    q = np.zeros(24)
+    for name, v in values.items():
+        q[_IDX[name if name.startswith("rh_") else "rh_" + name]] = v
+    return q
+
+
+def commands_from_posture(q: Sequence[float]) -> np.ndarray:
+    """The 20 actuator commands of a posture: J0 = J1 + J2, the others copied."""
+    q = np.asarray(q, dtype=float)
+    return np.array([sum(q[j] for j in js) for js in _ACT_IDX])
+
+
+#: The object-centric controllers' pre-shapes (vm-grasp oc_*::pre_shape).
+PRE_SHAPES = {
+    "medium-wrap": posture({"THJ4": 1.2}),
+    "power-sphere": posture({"THJ4": 1.2, "FFJ4": -0.35, "MFJ4": -0.12, "RFJ4": -0.12, "LFJ4": -0.35}),
+    "lateral-pinch": posture(
+        {
+            "THJ4": 0.2, "THJ2": -0.7, "THJ1": -0.26,
+            "FFJ3": 1.0, "FFJ2": 1.57,
+            "MFJ3": 1.4, "MFJ2": 1.57, "MFJ1": 1.57,
+            "RFJ3": 1.4, "RFJ2": 1.57, "RFJ1": 1.57,
+            "LFJ3": 1.4, "LFJ2": 1.57, "LFJ1": 1.57,
+        }
+    ),  # fmt: skip
+}
+
+#: Closed postures: where the hand-centric controllers end in free motion (hand-daemon sim,
+#: final_q, clamped to the joint limits later by the actuators' ctrlrange); a blind servo
+#: toward them squeezes the object with the actuators' force limits.
+CLOSED = {
+    "medium-wrap": posture(
+        {
+            "FFJ3": 1.57, "FFJ2": 1.57, "FFJ1": 0.57, "MFJ3": 1.57, "MFJ2": 1.56, "MFJ1": 0.88,
+            "RFJ3": 1.57, "RFJ2": 1.56, "RFJ1": 0.88, "LFJ3": 1.57, "LFJ2": 1.56, "LFJ1": 0.88,
+            "THJ5": -0.19, "THJ4": 1.2, "THJ3": -0.15, "THJ2": 0.7, "THJ1": 1.0,
+        }
+    ),
+    "power-sphere": posture(
+        {
+            "FFJ4": -0.35, "FFJ3": 1.57, "FFJ2": 1.57, "FFJ1": 1.0, "MFJ4": -0.12, "MFJ3": 1.57, "MFJ2": 1.57, "MFJ1": 1.0,
+            "RFJ4": -0.12, "RFJ3": 1.57, "RFJ2": 1.57, "RFJ1": 1.0, "LFJ5": 0.3, "LFJ4": -0.35, "LFJ3": 1.57, "LFJ2": 1.57,
+            "LFJ1": 1.0, "THJ5": 0.3, "THJ4": 1.22, "THJ3": 0.16, "THJ2": 0.7, "THJ1": 1.0,
+        }
+    ),
+    "lateral-pinch": posture(
+        {
+            "THJ5": 0.49, "THJ4": 0.78, "THJ3": 0.16, "THJ2": 0.2, "THJ1": 1.2,
+            "FFJ3": 1.52, "FFJ2": 1.57, "MFJ3": 1.4, "MFJ2": 1.57, "MFJ1": 1.57,
+            "RFJ3": 1.4, "RFJ2": 1.57, "RFJ1": 1.57, "LFJ3": 1.4, "LFJ2": 1.57, "LFJ1": 1.57,
+        }
+    ),
+}  # fmt: skip
+
+
+def _smoothstep(s: float) -> float:
+    s = min(max(s, 0.0), 1.0)
+    return s * s * s * (s * (6.0 * s - 15.0) + 10.0)
+
+
+class PostureServoController:
+    """Moves from a pre-shape to a closed posture along a minimum-jerk path, blind to the
+    object (the position servos' force limits make the grasp). For tests and baselines."""
+
+    joint_names = JOINT_NAMES
+    actuator_names = ACTUATOR_NAMES
+
+    def __init__(self, pre_shape: Sequence[float], closed: Sequence[float], *, start_s: float = 0.1, duration_s: float = 1.5):
+        self.pre_shape = np.asarray(pre_shape, dtype=float).copy()
+        self.closed = np.asarray(closed, dtype=float).copy()
+        if self.pre_shape.shape != (24,) or self.closed.shape != (24,):
+            raise ValueError("pre_shape and closed must have 24 joint values")
+        self.start_s = float(start_s)
+        self.duration_s = float(duration_s)
+        self.kind = "posture-servo"
+
+    @classmethod
+    def for_grasp(cls, grasp: str, **kw) -> "PostureServoController":
+        """The grasp's object-centric pre-shape, closing toward the hand-centric end posture."""
+        try:
+            return cls(PRE_SHAPES[grasp], CLOSED[grasp], **kw)
+        except KeyError:
+            raise ValueError(f"unknown grasp {grasp!r}; one of {sorted(PRE_SHAPES)}") from None
+
+    def posture_at(self, t: float) -> np.ndarray:
+        s = _smoothstep((t - self.start_s) / self.duration_s)
+        return self.pre_shape + s * (self.closed - self.pre_shape)
+
+    def step(self, t: float, q_measured: Sequence[float]) -> np.ndarray:
+        q = np.asarray(q_measured, dtype=float)
+        if q.shape != (24,):
+            raise ValueError(f"q_measured must have 24 values, not {q.shape}")
+        return commands_from_posture(self.posture_at(t))
+
+
+def vmgrasp_controller(profile: str, object_spec: Optional[str] = None):
+    """A compiled grasp controller (``vmgrasp.Controller``) for the testbed: imports the
+    bindings only now. ``object_spec`` (``--object`` syntax) replaces the profile's object."""
+    import vmgrasp  # noqa: F401  (the package's lazy __getattr__ loads vmgrasp._core)
+
+    return vmgrasp.Controller(profile, object_spec)  # type: ignore[attr-defined]
