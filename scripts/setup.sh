@@ -12,3 +12,6 @@ if ! command -v cc >/dev/null 2>&1; then
     apt-get update && apt-get install -y --no-install-recommends build-essential
 fi
 cargo fetch --locked
+# MuJoCo physics testbed (crates/vm-py/python/vmgrasp/testbed and its tests): the engine,
+# pinned. Offscreen snapshots (optional) also need Debian's libosmesa6 and MUJOCO_GL=osmesa.
+"${PYTHON:-python3}" -m pip install --quiet "mujoco==4.0.1"

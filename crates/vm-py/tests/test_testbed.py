@@ -1,0 +1,189 @@
+"""Tests of the MuJoCo testbed (vmgrasp.testbed); needs `mujoco` (scripts/setup.sh), not the
+compiled bindings. Run: PYTHONPATH=crates/vm-py/python python -m pytest crates/vm-py/tests/test_testbed.py
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import mujoco
+
+from vmgrasp.testbed import (
+    ACTUATOR_NAMES,
+    JOINT_NAMES,
+    HandPose,
+    PostureServoController,
+    ProtocolConfig,
+    build_testbed,
+    load_objects,
+    run_trial,
+)
+from vmgrasp.testbed.controllers import PRE_SHAPES, commands_from_posture
+from vmgrasp.testbed.model import ModelOptions, ObjectPlacement, default_urdf, urdf_joint_table
+from vmgrasp.testbed.objects import ObjectsError, objects_by_name, parse_object
+from vmgrasp.testbed.placement import find_daemon, placement_from_daemon, policy_position
+from vmgrasp.testbed.protocol import base_schedule
+
+
+def test_import_does_not_need_the_compiled_core():
+    assert "vmgrasp._core" not in sys.modules
+
+
+def test_model_has_the_urdf_joints_and_the_driver_actuators():
+    tb = build_testbed()
+    m = tb.model
+    urdf = urdf_joint_table(default_urdf())
+    hinges = [m.joint(j).name for j in range(m.njnt) if m.jnt_type[j] == mujoco.mjtJoint.mjJNT_HINGE]
+    assert sorted(hinges) == sorted(JOINT_NAMES)
+    assert len(hinges) == 24
+    for i, name in enumerate(JOINT_NAMES):
+        j = tb.joint_ids[i]
+        _, lo, hi = urdf[name]
+        assert m.jnt_range[j] == pytest.approx([lo, hi], abs=1e-9), name
+    hand_acts = [m.actuator(a).name for a in range(m.nu) if not m.actuator(a).name.startswith("base_")]
+    assert hand_acts == list(ACTUATOR_NAMES)
+    assert len(hand_acts) == 20
+    assert m.ntendon == 4
+    assert m.opt.timestep == pytest.approx(0.002)
+    assert m.opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC
+    assert m.opt.impratio == pytest.approx(10.0)
+    # J0 ctrlrange 0..π, single joints their joint range; kp and force limits
+    a = tb.actuator_ids[ACTUATOR_NAMES.index("rh_FFJ0")]
+    assert m.actuator_ctrlrange[a] == pytest.approx([0.0, math.pi])
+    assert m.actuator_gainprm[a, 0] == pytest.approx(0.5)
+    assert m.actuator_forcerange[a] == pytest.approx([-1.0, 1.0])
+    a = tb.actuator_ids[ACTUATOR_NAMES.index("rh_THJ5")]
+    assert m.actuator_forcerange[a] == pytest.approx([-3.0, 3.0])
+    dof = tb.hand_dadr
+    assert m.dof_armature[dof] == pytest.approx(np.full(24, 2e-4))
+    assert m.dof_damping[dof[0]] == pytest.approx(0.5) and m.dof_damping[dof[5]] == pytest.approx(0.05)
+
+
+def test_j0_tendon_reaches_j1_plus_j2():
+    tb = build_testbed(options=ModelOptions(gravity=False))
+    tb.set_hand_posture(np.zeros(24))
+    tb.set_base_target(np.zeros(3))
+    cmd = np.zeros(20)
+    for f in ("FF", "MF", "RF", "LF"):
+        cmd[ACTUATOR_NAMES.index(f"rh_{f}J0")] = 1.2
+    tb.set_commands(cmd)
+    tb.step(750)  # 1.5 s
+    q = tb.q_measured()
+    for f in ("FF", "MF", "RF", "LF"):
+        j1, j2 = q[JOINT_NAMES.index(f"rh_{f}J1")], q[JOINT_NAMES.index(f"rh_{f}J2")]
+        assert j1 + j2 == pytest.approx(1.2, abs=0.03), f
+        assert j1 > 0.3 and j2 > 0.3, (f, j1, j2)  # the split is free: both move
+
+
+def test_pre_shapes_do_not_collide_with_themselves():
+    tb = build_testbed()
+    for grasp, q in PRE_SHAPES.items():
+        tb.set_hand_posture(q)
+        assert tb.hand_hand_pairs() == [], grasp
+
+
+def test_objects_file_loads_and_covers_the_thesis_tables():
+    objects = load_objects()
+    by = objects_by_name(objects)
+    counts = {g: sum(o.grasp == g for o in objects) for g in ("medium-wrap", "power-sphere", "lateral-pinch")}
+    assert counts == {"medium-wrap": 9, "power-sphere": 7, "lateral-pinch": 7}
+    assert by["medicine_tube"].model == {"kind": "cylinder", "radius": 0.01, "half_length": 0.05}
+    assert by["rice_bottle"].model["radius"] == pytest.approx(0.04)
+    assert by["speaker"].model["radius"] == pytest.approx(0.055)
+    assert by["metal_can"].thesis["hand-centric"] == {"shaking": 0, "manual": 0}
+    assert by["speaker"].thesis["object-centric"] == {"shaking": 3, "manual": 2}
+    assert by["hunger_games"].model["half_extents"][0] == pytest.approx(0.015)
+    for o in objects:
+        assert set(o.thesis) == {"hand-centric", "object-centric"}, o.name
+        assert o.mass > 0 and o.friction > 0
+
+
+@pytest.mark.parametrize(
+    "patch, message",
+    [
+        ({"model": {"kind": "cylinder", "radius": -0.01, "half_length": 0.05}}, "positive"),
+        ({"model": {"kind": "sphere", "radius": 0.02}}, "modelled as a cylinder"),
+        ({"colour": "red"}, "unknown keys"),
+        ({"thesis": {"hand-centric": {"shaking": 6, "manual": 1}}}, "0..5"),
+        ({"mass": 50.0}, "implausible"),
+        ({"parts": [{"shape": "cone", "radius": 0.01}]}, "shape"),
+    ],
+)
+def test_objects_validation_rejects_bad_entries(patch, message):
+    raw = {"name": "x", "grasp": "medium-wrap", "model": {"kind": "cylinder", "radius": 0.02, "half_length": 0.05}, "mass": 0.1, "friction": 0.5}
+    raw.update(patch)
+    with pytest.raises(ObjectsError, match=message):
+        parse_object(raw)
+
+
+@pytest.mark.skipif(find_daemon() is None, reason="no hand-daemon binary (cargo build --release)")
+def test_placement_policy_matches_the_daemon():
+    by = objects_by_name(load_objects())
+    for name in ("medicine_tube", "rice_bottle", "tennis_ball", "hunger_games"):
+        o = by[name]
+        assert policy_position(o.model) == pytest.approx(placement_from_daemon(o), abs=1e-6), name
+
+
+def test_base_schedule_reaches_the_thesis_accelerations():
+    cfg = ProtocolConfig()
+    segs = base_schedule(cfg)
+    peaks = {}
+    for s in segs:
+        for t in np.linspace(0, s.duration, 200):
+            peaks[s.phase] = max(peaks.get(s.phase, 0.0), float(np.linalg.norm(s.f(t)[2])))
+    assert peaks["shake1"] == pytest.approx(0.09 * (2 * math.pi * 0.5) ** 2, rel=0.01)
+    assert peaks["shake2"] == pytest.approx(3.553, rel=0.01)
+    assert peaks["shake3"] == pytest.approx(14.21, rel=0.01)
+    assert sum(s.duration for s in segs) > 40.0
+
+
+class _Recorder(PostureServoController):
+    """A posture servo whose step also takes qd (the compiled controllers' signature)."""
+
+    def step(self, t, q_measured, qd_measured=None):  # type: ignore[override]
+        self.got_qd = qd_measured is not None and np.shape(qd_measured) == (24,)
+        return super().step(t, q_measured)
+
+
+def test_cylinder_runs_the_whole_protocol():
+    o = objects_by_name(load_objects())["printed_cylinder"]
+    c = _Recorder(PRE_SHAPES["medium-wrap"], PostureServoController.for_grasp("medium-wrap").closed)
+    cfg = ProtocolConfig.quick()
+    cfg.record = True
+    r = run_trial(c, o, cfg)
+    assert 0 <= r.score <= 5
+    assert c.got_qd
+    assert r.contacts_at_start == 0  # pitfall 6: no interpenetration at t = 0
+    assert r.contacts_closed > 0 and r.links_touching_closed >= 3
+    assert r.max_penetration_mm < 5.0
+    assert set(r.slip_mm) >= {"release", "lift"}
+    assert r.sim_time_s > 2.0
+    row = r.row()
+    for key in ("score", "max_slip_mm", "max_penetration_mm", "contacts_at_start", "start_shift_mm"):
+        assert key in row
+    # the base followed its trajectory: lifted by 10 cm before shaking
+    base = r.trace["base"]
+    hold = r.trace["phase"] == "hold"
+    if hold.any():
+        assert base[hold][-1][2] == pytest.approx(0.10, abs=0.005)
+
+
+def test_controller_with_other_joint_names_is_refused():
+    o = objects_by_name(load_objects())["printed_cylinder"]
+    c = PostureServoController.for_grasp("medium-wrap")
+    c.joint_names = tuple(reversed(JOINT_NAMES))
+    with pytest.raises(ValueError, match="joint_names"):
+        run_trial(c, o, ProtocolConfig.quick())
+
+
+def test_commands_from_posture_sums_j1_j2():
+    q = np.zeros(24)
+    q[JOINT_NAMES.index("rh_MFJ1")] = 0.3
+    q[JOINT_NAMES.index("rh_MFJ2")] = 0.5
+    c = commands_from_posture(q)
+    assert c[ACTUATOR_NAMES.index("rh_MFJ0")] == pytest.approx(0.8)
