@@ -187,3 +187,24 @@ def test_commands_from_posture_sums_j1_j2():
     q[JOINT_NAMES.index("rh_MFJ2")] = 0.5
     c = commands_from_posture(q)
     assert c[ACTUATOR_NAMES.index("rh_MFJ0")] == pytest.approx(0.8)
+
+
+def test_bench_cli_writes_csv_and_markdown(tmp_path):
+    from vmgrasp.testbed import bench
+
+    rc = bench.main(["--grasp", "power-sphere", "--objects", "tennis_ball", "--quick", "--randomise", "--seed", "3", "--out", str(tmp_path), "--quiet"])
+    assert rc == 0
+    csv_text = (tmp_path / "trials.csv").read_text().splitlines()
+    assert csv_text[0].startswith("strategy,trial,seed,object") and len(csv_text) == 2
+    md = (tmp_path / "summary.md").read_text()
+    assert "| Tennis ball | power-sphere |" in md and "HC 5 / OC 5" in md
+
+
+def test_png_writer(tmp_path):
+    from vmgrasp.testbed.snapshot import write_png
+
+    img = np.zeros((4, 5, 3), dtype=np.uint8)
+    img[1, 2] = (255, 0, 0)
+    write_png(tmp_path / "a.png", img)
+    data = (tmp_path / "a.png").read_bytes()
+    assert data[:8] == b"\x89PNG\r\n\x1a\n" and b"IHDR" in data and data.endswith(b"IEND\xaeB`\x82")

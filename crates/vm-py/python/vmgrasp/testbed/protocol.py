@@ -253,8 +253,13 @@ def run_trial(
     options: Optional[ModelOptions] = None,
     *,
     testbed_hook: Optional[Callable[[Testbed], None]] = None,
+    on_phase: Optional[Callable[[Testbed, str, float], None]] = None,
 ) -> TrialResult:
-    """Runs the whole protocol once and scores it (Table 4.1)."""
+    """Runs the whole protocol once and scores it (Table 4.1).
+
+    ``testbed_hook(tb)`` runs once after the model is built (e.g. to change a parameter);
+    ``on_phase(tb, phase, t)`` at the start of each phase and with ``"end"`` at the end
+    (e.g. to render snapshots)."""
     cfg = cfg or ProtocolConfig()
     _check_names(controller)
     wall0 = time.perf_counter()
@@ -295,6 +300,7 @@ def run_trial(
     t = 0.0
     seg_i, seg_t0 = 0, 0.0
     released = False
+    last_phase = None
     t_end = sum(s.duration for s in segs)
     while t < t_end - 1e-9:
         # segment bookkeeping
@@ -304,7 +310,9 @@ def run_trial(
         if seg_i >= len(segs):
             break
         seg = segs[seg_i]
-        phase = seg.phase
+        if on_phase is not None and seg.phase != last_phase:
+            on_phase(tb, seg.phase, t)
+        last_phase = phase = seg.phase
         if phase != "close" and not released:
             # end of closing: record, then release the support
             cc = tb.contacts()
@@ -348,6 +356,8 @@ def run_trial(
             trace["obj_palm"].append(pos)
             trace["contacts"].append(cc["hand_object"])
 
+    if on_phase is not None:
+        on_phase(tb, "end", t)
     score = 5 if dropped_in is None else PHASE_SCORE[dropped_in]
     return TrialResult(
         object=obj.name,

@@ -1,0 +1,202 @@
+"""Shaking-test benchmark: the thesis' objects through the protocol, thesis-style tables.
+
+    python -m vmgrasp.testbed.bench --strategy posture-servo --grasp medium-wrap --trials 3 --randomise
+
+Per trial, with ``--randomise`` (or the individual options), the real object differs from the
+told one: position offset uniform in ±``--position-noise`` per axis (hand frame), real size
+× U(1 ± ``--size-noise``) (the controller keeps the told size), mass × U(``--mass-range``),
+friction × U(``--friction-range``). Prints one row per object (score mean and range, where it
+dropped, slip) next to the thesis' real-hand scores for the strategy, and writes
+``trials.csv`` and ``summary.md`` to ``--out``.
+
+Strategies: ``posture-servo`` (the stand-in, no bindings needed), ``hand-centric`` and
+``object-centric`` (vmgrasp's compiled controllers from ``configs/<strategy>_<grasp>.toml``,
+imported only then).
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import dataclasses
+import sys
+import time
+from pathlib import Path
+from typing import Dict, List, Optional, Sequence
+
+import numpy as np
+
+from .controllers import PostureServoController, vmgrasp_controller
+from .model import project_root
+from .objects import GRASPS, TestObject, load_objects, select
+from .protocol import ProtocolConfig, TrialResult, run_trial
+
+STRATEGIES = ("posture-servo", "hand-centric", "object-centric")
+RANDOMISE_DEFAULTS = {"position_noise": 0.01, "size_noise": 0.10, "mass_range": (0.8, 1.25), "friction_range": (0.8, 1.2)}
+
+
+def make_controller(strategy: str, obj: TestObject):
+    if strategy == "posture-servo":
+        return PostureServoController.for_grasp(obj.grasp)
+    profile = project_root() / "configs" / f"{strategy}_{obj.grasp}.toml"
+    return vmgrasp_controller(str(profile), obj.object_spec())
+
+
+@dataclasses.dataclass
+class TrialSetup:
+    trial: int
+    position_offset: tuple
+    size_factor: float
+    mass: float
+    friction: float
+
+
+def draw_setup(rng: np.random.Generator, obj: TestObject, trial: int, args) -> TrialSetup:
+    pn, sn = args.position_noise, args.size_noise
+    off = tuple(float(v) for v in rng.uniform(-pn, pn, 3)) if pn > 0 else (0.0, 0.0, 0.0)
+    sf = float(rng.uniform(1 - sn, 1 + sn)) if sn > 0 else 1.0
+    mf = float(rng.uniform(*args.mass_range)) if args.mass_range != (1.0, 1.0) else 1.0
+    ff = float(rng.uniform(*args.friction_range)) if args.friction_range != (1.0, 1.0) else 1.0
+    return TrialSetup(trial, off, sf, obj.mass * mf, obj.friction * ff)
+
+
+def _range(text: str) -> tuple:
+    lo, hi = (float(v) for v in text.split(","))
+    if not 0 < lo <= hi:
+        raise argparse.ArgumentTypeError(f"need 0 < lo <= hi, not {text!r}")
+    return (lo, hi)
+
+
+def parse_args(argv: Optional[Sequence[str]] = None) -> argparse.Namespace:
+    p = argparse.ArgumentParser(prog="python -m vmgrasp.testbed.bench", description=__doc__.split("\n\n")[0])
+    p.add_argument("--strategy", choices=STRATEGIES, default="posture-servo")
+    p.add_argument("--grasp", choices=GRASPS + ("all",), default="all")
+    p.add_argument("--objects", default="", help="comma-separated object names (default: all of the grasp)")
+    p.add_argument("--objects-file", default=None, help="objects TOML (default: the packaged objects.toml)")
+    p.add_argument("--trials", type=int, default=1)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--randomise", action="store_true", help="position ±1 cm, size ±10 %%, mass ×0.8–1.25, friction ×0.8–1.2")
+    p.add_argument("--position-noise", type=float, default=None, help="m, uniform ± per axis")
+    p.add_argument("--size-noise", type=float, default=None, help="relative, real vs told size")
+    p.add_argument("--mass-range", type=_range, default=None, help="factor range lo,hi")
+    p.add_argument("--friction-range", type=_range, default=None, help="factor range lo,hi")
+    p.add_argument("--quick", action="store_true", help="short protocol timings (ProtocolConfig.quick)")
+    p.add_argument("--orientation", default=None, help="hand orientation preset (thumb-up, palm-down, palm-up)")
+    p.add_argument("--out", default=None, help="output folder (default: <repo>/target/testbed/<strategy>)")
+    p.add_argument("--snapshots", action="store_true", help="PNG per phase (needs MUJOCO_GL=osmesa headless)")
+    p.add_argument("--quiet", action="store_true")
+    a = p.parse_args(argv)
+    for key, dflt in RANDOMISE_DEFAULTS.items():
+        if getattr(a, key) is None:
+            setattr(a, key, dflt if a.randomise else ((1.0, 1.0) if isinstance(dflt, tuple) else 0.0))
+    if a.trials < 1:
+        p.error("--trials must be >= 1")
+    return a
+
+
+def summary_rows(strategy: str, objects: List[TestObject], results: Dict[str, List[TrialResult]]) -> List[Dict[str, str]]:
+    thesis_key = strategy if strategy in ("hand-centric", "object-centric") else None
+    rows = []
+    for o in objects:
+        rs = results.get(o.name, [])
+        if not rs:
+            continue
+        scores = [r.score for r in rs]
+        drops: Dict[str, int] = {}
+        for r in rs:
+            if r.dropped_in:
+                drops[r.dropped_in] = drops.get(r.dropped_in, 0) + 1
+        th = o.thesis.get(thesis_key, {}) if thesis_key else {}
+        th_hc, th_oc = o.thesis.get("hand-centric", {}), o.thesis.get("object-centric", {})
+        rows.append(
+            {
+                "Object": o.label,
+                "Grasp": o.grasp,
+                "Sim score": f"{np.mean(scores):.1f}" + (f" ({min(scores)}–{max(scores)})" if len(scores) > 1 else ""),
+                "Dropped in": ", ".join(f"{k}×{v}" for k, v in sorted(drops.items())) or "–",
+                "Max slip (mm)": f"{max(max(r.slip_mm.values(), default=0.0) for r in rs):.1f}",
+                "Max pen. (mm)": f"{max(r.max_penetration_mm for r in rs):.2f}",
+                "Thesis shaking": str(th.get("shaking", "–")) if thesis_key else f"HC {th_hc.get('shaking', '–')} / OC {th_oc.get('shaking', '–')}",
+                "Thesis manual": str(th.get("manual", "–")) if thesis_key else f"HC {th_hc.get('manual', '–')} / OC {th_oc.get('manual', '–')}",
+            }
+        )
+    return rows
+
+
+def markdown_table(rows: List[Dict[str, str]]) -> str:
+    if not rows:
+        return "(no results)\n"
+    keys = list(rows[0])
+    out = ["| " + " | ".join(keys) + " |", "|" + "|".join("---" for _ in keys) + "|"]
+    out += ["| " + " | ".join(r[k] for k in keys) + " |" for r in rows]
+    return "\n".join(out) + "\n"
+
+
+def main(argv: Optional[Sequence[str]] = None) -> int:
+    args = parse_args(argv)
+    objects = load_objects(args.objects_file)
+    names = [n for n in args.objects.split(",") if n]
+    objects = select(objects, grasp=None if args.grasp == "all" else args.grasp, names=names or None)
+    out = Path(args.out) if args.out else project_root() / "target" / "testbed" / args.strategy
+    out.mkdir(parents=True, exist_ok=True)
+    cfg = ProtocolConfig.quick() if args.quick else ProtocolConfig()
+    if args.orientation:
+        cfg.orientation = args.orientation
+    rng = np.random.default_rng(args.seed)
+    results: Dict[str, List[TrialResult]] = {}
+    csv_rows = []
+    t0 = time.perf_counter()
+    for obj in objects:
+        for k in range(args.trials):
+            setup = draw_setup(rng, obj, k, args)
+            real = obj.with_physical(size_factor=setup.size_factor, mass=setup.mass, friction=setup.friction)
+            try:
+                controller = make_controller(args.strategy, obj)
+            except ImportError as e:
+                print(f"bench: strategy {args.strategy} needs the compiled bindings (vmgrasp._core): {e}", file=sys.stderr)
+                return 2
+            trial_cfg = dataclasses.replace(cfg, position_offset=setup.position_offset)
+            snaps = None
+            if args.snapshots:
+                from .snapshot import Snapshots
+
+                snaps = Snapshots(out / "snapshots", f"{obj.name}_t{k}", cameras=("side", "front"))
+            r = run_trial(controller, real, trial_cfg, on_phase=snaps)
+            if snaps:
+                snaps.close()
+            results.setdefault(obj.name, []).append(r)
+            row = {"strategy": args.strategy, "trial": k, "seed": args.seed}
+            row.update(r.row())
+            row.update(
+                {
+                    "position_offset_mm": "/".join(f"{1000 * v:.1f}" for v in setup.position_offset),
+                    "size_factor": round(setup.size_factor, 4),
+                    "mass_kg": round(setup.mass, 4),
+                    "friction": round(setup.friction, 3),
+                }
+            )
+            csv_rows.append(row)
+            if not args.quiet:
+                print(f"  {obj.name:24s} trial {k}: score {r.score} ({r.meaning}), slip {row['max_slip_mm']} mm, {r.wall_time_s:.1f} s", flush=True)
+    rows = summary_rows(args.strategy, objects, results)
+    table = markdown_table(rows)
+    header = (
+        f"# Shaking test, strategy {args.strategy}\n\n"
+        f"{args.trials} trial(s) per object, seed {args.seed}; position noise ±{1000 * args.position_noise:.0f} mm, "
+        f"size noise ±{100 * args.size_noise:.0f} %, mass ×{args.mass_range[0]}–{args.mass_range[1]}, "
+        f"friction ×{args.friction_range[0]}–{args.friction_range[1]}; {'quick' if args.quick else 'thesis'} timings. "
+        f"Score (Table 4.1): 0 grasp failed, 1 fell while lifting, 2/3/4 fell in shaking stage 1/2/3, 5 held.\n\n"
+    )
+    (out / "summary.md").write_text(header + table)
+    with open(out / "trials.csv", "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=list(csv_rows[0]))
+        w.writeheader()
+        w.writerows(csv_rows)
+    print()
+    print(table)
+    print(f"wrote {out / 'trials.csv'} and {out / 'summary.md'} ({time.perf_counter() - t0:.1f} s)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
