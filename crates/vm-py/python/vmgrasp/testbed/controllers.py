@@ -104,6 +104,11 @@ class PostureServoController:
         except KeyError:
             raise ValueError(f"unknown grasp {grasp!r}; one of {sorted(PRE_SHAPES)}") from None
 
+    @property
+    def natural_duration(self) -> float:
+        """Closing time the protocol gives it (s): the ramp plus 0.4 s to settle."""
+        return self.start_s + self.duration_s + 0.4
+
     def posture_at(self, t: float) -> np.ndarray:
         s = _smoothstep((t - self.start_s) / self.duration_s)
         return self.pre_shape + s * (self.closed - self.pre_shape)
@@ -115,9 +120,39 @@ class PostureServoController:
         return commands_from_posture(self.posture_at(t))
 
 
-def vmgrasp_controller(profile: str, object_spec: Optional[str] = None):
-    """A compiled grasp controller (``vmgrasp.Controller``) for the testbed: imports the
-    bindings only now. ``object_spec`` (``--object`` syntax) replaces the profile's object."""
-    import vmgrasp  # noqa: F401  (the package's lazy __getattr__ loads vmgrasp._core)
+class VmGraspController:
+    """A compiled grasp controller (``vmgrasp.Controller``, from a TOML profile) as the
+    testbed drives it: ``step(t, q, qd)``, its ``pre_shape`` and ``object`` (where it assumes
+    the object: the protocol places the real one there), and the profile's
+    ``natural_duration`` as the closing time. The bindings are imported here, not before."""
 
-    return vmgrasp.Controller(profile, object_spec)  # type: ignore[attr-defined]
+    def __init__(self, profile: str, object_spec: Optional[str] = None):
+        import vmgrasp  # the package's lazy __getattr__ loads vmgrasp._core
+
+        self.profile = vmgrasp.Profile.load(profile)  # type: ignore[attr-defined]
+        self.controller = self.profile.controller(object_spec)
+        self.joint_names = tuple(self.controller.joint_names)
+        self.actuator_names = tuple(self.controller.actuator_names)
+        self.kind = str(self.controller.kind)
+        self.natural_duration = float(self.profile.natural_duration)
+        self.tick_s = float(self.controller.tick_s)
+        self._out = np.zeros(20)
+
+    @property
+    def pre_shape(self) -> np.ndarray:
+        return np.asarray(self.controller.pre_shape, dtype=float)
+
+    @property
+    def object(self):
+        return self.controller.object
+
+    def step(self, t: float, q_measured, qd_measured=None) -> np.ndarray:
+        q = np.ascontiguousarray(q_measured, dtype=np.float64)
+        qd = None if qd_measured is None else np.ascontiguousarray(qd_measured, dtype=np.float64)
+        return np.array(self.controller.step(float(t), q, qd, self._out))
+
+
+def vmgrasp_controller(profile: str, object_spec: Optional[str] = None) -> VmGraspController:
+    """The compiled controller of ``profile`` (``configs/*.toml``) for the testbed;
+    ``object_spec`` (``--object`` syntax) replaces the profile's object (the told model)."""
+    return VmGraspController(profile, object_spec)

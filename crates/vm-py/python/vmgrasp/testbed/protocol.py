@@ -55,7 +55,9 @@ PHASE_SCORE = {"close": 0, "release": 0, "lift": 1, "hold": 1, "shake1": 2, "sha
 @dataclass
 class ProtocolConfig:
     tick_s: float = 0.008
-    close_s: float = 2.5
+    #: Closing time with the support on; None: the controller's ``natural_duration`` (the
+    #: hand-centric schedules close at 30-40 s; object-centric 15 s), else 2.5 s.
+    close_s: Optional[float] = None
     release_s: float = 0.5
     lift_height: float = 0.10
     lift_s: float = 1.0
@@ -84,7 +86,7 @@ class ProtocolConfig:
     @staticmethod
     def quick() -> "ProtocolConfig":
         """Short timings (tests): 1 s hold, 1 cycle per stage, short pauses."""
-        return ProtocolConfig(close_s=2.0, release_s=0.3, hold_s=0.5, shake_cycles=1, offset_s=0.5, pause_s=0.2)
+        return ProtocolConfig(release_s=0.3, hold_s=0.5, shake_cycles=1, offset_s=0.5, pause_s=0.2)
 
 
 @dataclass
@@ -186,7 +188,7 @@ def base_schedule(cfg: ProtocolConfig) -> List[Segment]:
         return lambda t: (c - A * math.cos(w * t) * axis, A * w * math.sin(w * t) * axis, A * w * w * math.cos(w * t) * axis)
 
     zero = np.zeros(3)
-    segs.append(Segment("close", cfg.close_s, still(zero)))
+    segs.append(Segment("close", 2.5 if cfg.close_s is None else cfg.close_s, still(zero)))
     segs.append(Segment("release", cfg.release_s, still(zero)))
     segs.append(Segment("lift", cfg.lift_s, move(zero, lift, cfg.lift_s)))
     segs.append(Segment("hold", cfg.hold_s, still(lift)))
@@ -233,6 +235,15 @@ def _check_names(controller) -> None:
         raise ValueError(f"controller actuator_names differ from the testbed's (by name and order): {an}")
 
 
+def _controller_rotation(controller) -> Tuple[Tuple[float, float, float], ...]:
+    """The object's rotation the controller assumes (``object['rotation']``, 3×3), else identity."""
+    o = getattr(controller, "object", None)
+    if isinstance(o, dict) and o.get("rotation") is not None:
+        r = np.asarray(o["rotation"], dtype=float).reshape(3, 3)
+        return tuple(tuple(float(v) for v in row) for row in r)  # type: ignore[return-value]
+    return ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
+
+
 def object_placement(controller, obj: TestObject, offset: Sequence[float] = (0, 0, 0)) -> Tuple[float, float, float]:
     """Where the object starts (hand frame): the controller's own object position when it
     reports one (``controller.object['position']``), else the placement policy, plus
@@ -266,7 +277,7 @@ def run_trial(
     place = object_placement(controller, obj, cfg.position_offset)
     orientation = cfg.orientation or DEFAULT_ORIENTATION[obj.grasp]
     hand_pose = HandPose.preset(orientation, place)
-    tb = build_testbed(obj, ObjectPlacement(place), hand_pose, options)
+    tb = build_testbed(obj, ObjectPlacement(place, _controller_rotation(controller)), hand_pose, options)
     if testbed_hook:
         testbed_hook(tb)
     m, d = tb.model, tb.data
@@ -282,6 +293,9 @@ def run_trial(
 
     step_fn = _controller_step_fn(controller)
     substeps = max(1, int(round(cfg.tick_s / m.opt.timestep)))
+    if cfg.close_s is None:
+        nd = getattr(controller, "natural_duration", None)
+        cfg = dataclasses.replace(cfg, close_s=float(nd) if nd else 2.5)
     segs = base_schedule(cfg)
 
     slip_mm: Dict[str, float] = {}
