@@ -208,3 +208,46 @@ def test_png_writer(tmp_path):
     write_png(tmp_path / "a.png", img)
     data = (tmp_path / "a.png").read_bytes()
     assert data[:8] == b"\x89PNG\r\n\x1a\n" and b"IHDR" in data and data.endswith(b"IEND\xaeB`\x82")
+
+
+def test_vmgrasp_controller_adapter_with_a_stand_in_core(monkeypatch):
+    """The adapter's calls follow vmgrasp's Profile/Controller API (_core.pyi); checked here
+    with a stand-in until the compiled bindings exist."""
+    import vmgrasp
+    from vmgrasp.testbed.controllers import vmgrasp_controller
+
+    servo = PostureServoController.for_grasp("medium-wrap")
+    calls = {}
+
+    class FakeController:
+        joint_names = list(JOINT_NAMES)
+        actuator_names = list(ACTUATOR_NAMES)
+        kind = "fake object-centric medium-wrap"
+        tick_s = 0.008
+        pre_shape = servo.pre_shape
+        object = {"kind": "cylinder", "position": [0.0, -0.045, 0.3195715594994752], "rotation": np.eye(3)}
+
+        def step(self, t, q_measured, qd_measured=None, out=None):
+            calls["qd"] = qd_measured is not None
+            out[:] = servo.step(t, q_measured)
+            return out
+
+    class FakeProfile:
+        natural_duration = 2.0
+
+        @staticmethod
+        def load(path):
+            calls["profile"] = path
+            return FakeProfile()
+
+        def controller(self, object_spec=None):
+            calls["object"] = object_spec
+            return FakeController()
+
+    monkeypatch.setitem(vmgrasp.__dict__, "Profile", FakeProfile)
+    o = objects_by_name(load_objects())["printed_cylinder"]
+    c = vmgrasp_controller("configs/object-centric_medium-wrap.toml", o.object_spec())
+    assert calls["object"] == "cylinder:radius=0.025,half_length=0.06"
+    r = run_trial(c, o, ProtocolConfig.quick())
+    assert calls["qd"] and 0 <= r.score <= 5
+    assert r.placement == pytest.approx((0.0, -0.045, 0.3195715594994752))
