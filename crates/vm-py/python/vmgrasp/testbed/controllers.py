@@ -47,9 +47,9 @@ PRE_SHAPES = {
     ),  # fmt: skip
 }
 
-#: Closed postures: where the hand-centric controllers end in free motion (hand-daemon sim,
-#: final_q, clamped to the joint limits later by the actuators' ctrlrange); a blind servo
-#: toward them squeezes the object with the actuators' force limits.
+#: Closed postures. Wrap and sphere: where the hand-centric controllers end in free motion
+#: (hand-daemon sim, final_q, within the joint limits); a blind servo toward them squeezes
+#: the object with the actuators' force limits.
 CLOSED = {
     "medium-wrap": posture(
         {
@@ -65,11 +65,16 @@ CLOSED = {
             "LFJ1": 1.0, "THJ5": 0.3, "THJ4": 1.22, "THJ3": 0.16, "THJ2": 0.7, "THJ1": 1.0,
         }
     ),
+    # the object-centric pinch's end posture for a 5 mm box (hand-daemon sim --object
+    # box:half_extents=0.0025/0.05/0.05), thumb rotated on to the index (THJ5 at its limit,
+    # THJ2 +0.18)
     "lateral-pinch": posture(
         {
-            "THJ5": 0.49, "THJ4": 0.78, "THJ3": 0.16, "THJ2": 0.2, "THJ1": 1.2,
-            "FFJ3": 1.52, "FFJ2": 1.57, "MFJ3": 1.4, "MFJ2": 1.57, "MFJ1": 1.57,
-            "RFJ3": 1.4, "RFJ2": 1.57, "RFJ1": 1.57, "LFJ3": 1.4, "LFJ2": 1.57, "LFJ1": 1.57,
+            "WRJ2": 0.06, "WRJ1": -0.171,
+            "FFJ4": 0.016, "FFJ3": 1.012, "FFJ2": 1.435, "FFJ1": 0.041,
+            "MFJ3": 1.355, "MFJ2": 1.564, "MFJ1": 1.57, "RFJ3": 1.358, "RFJ2": 1.564, "RFJ1": 1.57,
+            "LFJ5": 0.103, "LFJ3": 1.379, "LFJ2": 1.557, "LFJ1": 1.57,
+            "THJ5": 1.047, "THJ4": 0.686, "THJ3": 0.203, "THJ2": 0.5, "THJ1": -0.024,
         }
     ),
 }  # fmt: skip

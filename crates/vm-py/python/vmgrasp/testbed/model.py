@@ -391,9 +391,19 @@ def build_spec(
         data = np.zeros(len(eq.data))
         data[10] = 1.0
         eq.data = data
-    cam_target = hand_pose.to_world(placement.position) if (obj is not None and placement is not None) else np.asarray(hand_pose.position)
-    world.add_camera(name="side", pos=list(cam_target + np.array([0.05, -0.55, 0.12])), xyaxes=[1, 0, 0, 0, 0.2, 1])
-    world.add_camera(name="front", pos=list(cam_target + np.array([0.55, 0.0, 0.12])), xyaxes=[0, 1, 0, -0.2, 0, 1])
+    cam_target = hand_pose.to_world(placement.position) if placement is not None else hand_pose.to_world((0.0, -0.05, 0.33))
+    # world-fixed cameras: "side" and "front" in world terms; "palm", "fingertips" and
+    # "thumb" along the hand's −y, +z and +x axes at the start pose
+    cams = {"side": np.array([0.05, -0.55, 0.12]), "front": np.array([0.55, 0.0, 0.12])}
+    for name, axis in (("palm", (0.0, -1.0, 0.0)), ("fingertips", (0.0, 0.0, 1.0)), ("thumb", (1.0, 0.0, 0.0))):
+        cams[name] = 0.45 * (r @ np.asarray(axis)) + np.array([0.0, 0.0, 0.05])
+    for name, off in cams.items():
+        zc = off / np.linalg.norm(off)
+        up = np.array([0.0, 0.0, 1.0]) if abs(zc[2]) < 0.95 else np.array([1.0, 0.0, 0.0])
+        xc = np.cross(up, zc)
+        xc /= np.linalg.norm(xc)
+        yc = np.cross(zc, xc)
+        world.add_camera(name=name, pos=list(cam_target + off), xyaxes=list(xc) + list(yc))
     return spec
 
 
