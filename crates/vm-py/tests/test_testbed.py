@@ -77,7 +77,7 @@ def test_j0_tendon_reaches_j1_plus_j2():
     for f in ("FF", "MF", "RF", "LF"):
         j1, j2 = q[JOINT_NAMES.index(f"rh_{f}J1")], q[JOINT_NAMES.index(f"rh_{f}J2")]
         assert j1 + j2 == pytest.approx(1.2, abs=0.03), f
-        assert j1 > 0.3 and j2 > 0.3, (f, j1, j2)  # the split is free: both move
+        assert j1 == pytest.approx(j2, abs=0.05), f  # free space, no gravity: an even split
 
 
 def test_pre_shapes_do_not_collide_with_themselves():
