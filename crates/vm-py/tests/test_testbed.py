@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import math
 import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -16,7 +15,6 @@ import mujoco
 from vmgrasp.testbed import (
     ACTUATOR_NAMES,
     JOINT_NAMES,
-    HandPose,
     PostureServoController,
     ProtocolConfig,
     build_testbed,
@@ -24,7 +22,7 @@ from vmgrasp.testbed import (
     run_trial,
 )
 from vmgrasp.testbed.controllers import PRE_SHAPES, commands_from_posture
-from vmgrasp.testbed.model import ModelOptions, ObjectPlacement, default_urdf, urdf_joint_table
+from vmgrasp.testbed.model import ModelOptions, default_urdf, urdf_joint_table
 from vmgrasp.testbed.objects import ObjectsError, objects_by_name, parse_object
 from vmgrasp.testbed.placement import find_daemon, placement_from_daemon, policy_position
 from vmgrasp.testbed.protocol import base_schedule

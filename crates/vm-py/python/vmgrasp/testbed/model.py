@@ -28,7 +28,7 @@ from __future__ import annotations
 import math
 import os
 import re
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Dict, List, Optional, Sequence, Tuple
 
@@ -289,7 +289,6 @@ def build_spec(
         j.frictionloss = opt.frictionloss
 
     # --- collision geometry and contact parameters
-    hand_bodies = [b.name for b in spec.bodies if b.name.startswith("rh_")]
     for g in spec.geoms:
         if g.type == _GEOM.mjGEOM_CYLINDER and g.parent.name not in ("rh_forearm",) and opt.phalanx_geom == "capsule":
             r, hl = float(g.size[0]), float(g.size[1])
@@ -460,9 +459,7 @@ class Testbed:
         self.base_act = np.array([mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, f"base_{a}") for a in BASE_AXES])
         self.palm_body = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "rh_palm")
         forearm = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "rh_forearm")
-        self.hand_body_ids = np.arange(forearm, forearm + 0)  # filled below
-        hand_bodies = [i for i in range(m.nbody) if m.body(i).name.startswith("rh_")]
-        self.hand_body_ids = np.array(hand_bodies)
+        self.hand_body_ids = np.array([i for i in range(m.nbody) if m.body(i).name.startswith("rh_")])
         self._is_hand_body = np.zeros(m.nbody, dtype=bool)
         self._is_hand_body[self.hand_body_ids] = True
         #: The mass the base servos move (hand; the object adds little and is ignored).
