@@ -5,6 +5,7 @@ compiled bindings. Run: PYTHONPATH=crates/vm-py/python python -m pytest crates/v
 from __future__ import annotations
 
 import math
+import os
 import sys
 
 import numpy as np
@@ -119,7 +120,9 @@ def test_objects_validation_rejects_bad_entries(patch, message):
         parse_object(raw)
 
 
-@pytest.mark.skipif(find_daemon() is None, reason="no hand-daemon binary (cargo build --release)")
+@pytest.mark.skipif(
+    find_daemon() is None and os.environ.get("VMGRASP_REQUIRE_DAEMON") != "1", reason="no hand-daemon binary (cargo build)"
+)
 def test_placement_policy_matches_the_daemon():
     by = objects_by_name(load_objects())
     for name in ("medicine_tube", "rice_bottle", "tennis_ball", "hunger_games"):

@@ -114,15 +114,18 @@ BASE_AXES = ("x", "y", "z")
 
 
 def project_root() -> Path:
-    """The repository root (``VMGRASP_ROOT`` overrides), found from this file's location."""
+    """The repository root: ``VMGRASP_ROOT``, else the first folder holding
+    ``urdf/shadow_hand_right.urdf`` and ``crates/vm-grasp`` above this file (a source checkout) or above the current
+    directory (an installed package run from the checkout, as scripts/test.sh does)."""
     env = os.environ.get("VMGRASP_ROOT")
     if env:
         return Path(env)
     here = Path(__file__).resolve()
-    for parent in here.parents:
-        if (parent / "urdf" / "shadow_hand_right.urdf").is_file():
+    cwd = Path.cwd().resolve()
+    for parent in [*here.parents, cwd, *cwd.parents]:
+        if (parent / "urdf" / "shadow_hand_right.urdf").is_file() and (parent / "crates" / "vm-grasp").is_dir():
             return parent
-    raise FileNotFoundError("cannot find urdf/shadow_hand_right.urdf above " + str(here) + "; set VMGRASP_ROOT")
+    raise FileNotFoundError(f"cannot find urdf/shadow_hand_right.urdf above {here} or {cwd}; set VMGRASP_ROOT")
 
 
 def default_urdf() -> Path:

@@ -66,15 +66,18 @@ GRASP_PROFILE = {
 
 
 def find_daemon() -> Optional[Path]:
-    """``HAND_DAEMON``, else ``target/release/hand-daemon`` of the repository, else PATH."""
-    env = os.environ.get("HAND_DAEMON")
-    if env:
-        return Path(env)
+    """``VMGRASP_HAND_DAEMON`` (as scripts/test.sh sets it) or ``HAND_DAEMON``, else the
+    repository's ``target/release`` or ``target/debug`` build, else ``hand-daemon`` on PATH."""
+    for var in ("VMGRASP_HAND_DAEMON", "HAND_DAEMON"):
+        env = os.environ.get(var)
+        if env:
+            return Path(env)
     from .model import project_root
 
-    p = project_root() / "target" / "release" / "hand-daemon"
-    if p.is_file():
-        return p
+    for build in ("release", "debug"):
+        p = project_root() / "target" / build / "hand-daemon"
+        if p.is_file():
+            return p
     w = shutil.which("hand-daemon")
     return Path(w) if w else None
 
