@@ -252,3 +252,19 @@ def test_vmgrasp_controller_adapter_with_a_stand_in_core(monkeypatch):
     r = run_trial(c, o, ProtocolConfig.quick())
     assert calls["qd"] and 0 <= r.score <= 5
     assert r.placement == pytest.approx((0.0, -0.045, 0.3195715594994752))
+
+
+def test_bench_trials_are_reproducible_from_the_seed(tmp_path):
+    import csv
+
+    from vmgrasp.testbed import bench
+
+    def run(out):
+        args = ["--grasp", "medium-wrap", "--objects", "printed_cylinder", "--quick", "--randomise", "--seed", "7", "--out", str(out), "--quiet"]
+        assert bench.main(args) == 0
+        rows = list(csv.DictReader(open(out / "trials.csv")))
+        return [{k: v for k, v in r.items() if k != "wall_time_s"} for r in rows]
+
+    a, b = run(tmp_path / "a"), run(tmp_path / "b")
+    assert a == b
+    assert a[0]["size_factor"] != "1.0"  # randomised

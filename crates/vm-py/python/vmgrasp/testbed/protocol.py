@@ -108,6 +108,8 @@ class TrialResult:
     #: At the end of closing (support on).
     contacts_closed: int
     links_touching_closed: int
+    #: How far the fingers pushed the object against its (soft) support while closing (mm).
+    support_displacement_mm: float
     #: Deepest hand-object penetration over the whole run (mm).
     max_penetration_mm: float
     #: Largest object displacement in the palm frame since release, per phase (mm, deg).
@@ -137,6 +139,7 @@ class TrialResult:
             "start_shift_mm": "/".join(f"{v:.1f}" for v in self.start_shift_mm),
             "contacts_closed": self.contacts_closed,
             "links_touching_closed": self.links_touching_closed,
+            "support_displacement_mm": round(self.support_displacement_mm, 2),
             "max_penetration_mm": round(self.max_penetration_mm, 3),
             "max_slip_mm": round(max(self.slip_mm.values(), default=0.0), 2),
             "max_slip_deg": round(max(self.slip_deg.values(), default=0.0), 2),
@@ -290,6 +293,8 @@ def run_trial(
     c_overlap = tb.contacts()
     shift = tb.resolve_start_overlap() if cfg.resolve_overlap else np.zeros(3)
     c0 = tb.contacts()
+    p_start = tb.object_position()
+    support_disp = 0.0
 
     step_fn = _controller_step_fn(controller)
     substeps = max(1, int(round(cfg.tick_s / m.opt.timestep)))
@@ -331,6 +336,7 @@ def run_trial(
             # end of closing: record, then release the support
             cc = tb.contacts()
             closed_contacts, closed_links = int(cc["hand_object"]), int(cc["links_touching"])
+            support_disp = float(np.linalg.norm(tb.object_position() - p_start))
             tb.release_support()
             released = True
             ref_pos, ref_rot = tb.object_in_palm()
@@ -387,6 +393,7 @@ def run_trial(
         start_shift_mm=tuple(float(v) * 1000.0 for v in shift),  # type: ignore[arg-type]
         contacts_closed=closed_contacts,
         links_touching_closed=closed_links,
+        support_displacement_mm=1000.0 * support_disp,
         max_penetration_mm=1000.0 * max_pen,
         slip_mm=slip_mm,
         slip_deg=slip_deg,
