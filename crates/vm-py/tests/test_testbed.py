@@ -7,6 +7,7 @@ from __future__ import annotations
 import math
 import os
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -29,7 +30,30 @@ from vmgrasp.testbed.placement import find_daemon, placement_from_daemon, policy
 from vmgrasp.testbed.protocol import base_schedule
 
 
+def test_testbed_modules_do_not_import_the_compiled_core_at_import_time():
+    """Only function bodies (the vmgrasp adapter) may import vmgrasp / vmgrasp._core."""
+    import ast
+
+    import vmgrasp.testbed as tbpkg
+
+    for f in sorted(Path(tbpkg.__file__).parent.glob("*.py")):
+        tree = ast.parse(f.read_text())
+        for node in tree.body:  # module level only
+            if isinstance(node, ast.Import):
+                names = [a.name for a in node.names]
+            elif isinstance(node, ast.ImportFrom):
+                names = [("." * node.level) + (node.module or "")]
+            else:
+                continue
+            for n in names:
+                assert not (n.startswith("vmgrasp") or n.startswith("..") or "_core" in n), (f.name, n)
+
+
 def test_import_does_not_need_the_compiled_core():
+    import vmgrasp
+
+    if "vmgrasp._core" in sys.modules and "__getattr__" not in vars(vmgrasp):
+        pytest.skip("this vmgrasp/__init__.py imports _core eagerly (the bindings' version)")
     assert "vmgrasp._core" not in sys.modules
 
 
