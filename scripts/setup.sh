@@ -40,3 +40,6 @@ if ! command -v "$PYTHON" >/dev/null 2>&1; then
     exit 1
 fi
 "$PYTHON" -m pip install --quiet "maturin>=1.16,<2" "numpy>=1.21" pytest matplotlib
+# MuJoCo physics testbed (crates/vm-py/python/vmgrasp/testbed and its tests): the engine,
+# pinned. Offscreen snapshots (optional) also need Debian's libosmesa6 and MUJOCO_GL=osmesa.
+"${PYTHON:-python3}" -m pip install --quiet "mujoco==4.0.1"
