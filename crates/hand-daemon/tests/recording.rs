@@ -457,3 +457,42 @@ fn verify_names_the_first_differing_tick_and_actuator() {
     assert_eq!(s["first_mismatch"]["tick"], tick);
     assert_eq!(s["first_mismatch"]["name"], actuator.as_str());
 }
+
+/// `[loop] precompute = true` (with the joint-state trigger): the controller steps between
+/// the ticks, the summary times it, and replay, which prepares exactly as the loop did,
+/// reproduces every command bit for bit.
+#[test]
+fn a_precomputing_loop_replays_bit_for_bit() {
+    let config = dir().join("precompute.toml");
+    let text_in = std::fs::read_to_string(root().join("configs/daemon.toml")).unwrap();
+    let edited = text_in
+        .replace("precompute = false", "precompute = true")
+        .replace("trigger = \"clock\"", "trigger = \"joint-states\"");
+    assert_ne!(edited, text_in, "configs/daemon.toml has no precompute/trigger keys to edit");
+    std::fs::write(&config, edited).unwrap();
+    let path = dir().join("precompute.mcap");
+    let o = hand_daemon()
+        .args([
+            "run",
+            "--profile",
+            "configs/object-centric_lateral-pinch.toml",
+            "--duration",
+            "2.5",
+            "--quiet",
+            "--no-shm",
+            "--json",
+        ])
+        .arg("--config")
+        .arg(&config)
+        .arg("--record")
+        .arg(&path)
+        .output()
+        .unwrap();
+    let (out, err) = text(&o);
+    assert!(o.status.success(), "{out}\n{err}");
+    let summary: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert!(summary["prepare_us"]["p50"].as_f64().unwrap() > 0.0, "{}", summary["prepare_us"]);
+    assert_eq!(summary["phase"], "running", "{summary}");
+    let (ok, out, err) = replay(&["--verify", "--json"], &path);
+    assert!(ok, "{out}\n{err}");
+}
