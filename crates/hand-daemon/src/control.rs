@@ -470,8 +470,9 @@ impl ControlLoop {
                         mail.object_failures.fetch_add(1, Ordering::Relaxed);
                     }
                 }
-                ControlCommand::Switch(mut next) => {
+                ControlCommand::Switch(mut next, held) => {
                     std::mem::swap(&mut self.controller, &mut *next);
+                    self.supervisor.set_held_actuators(held);
                     if self.retired.is_none() {
                         self.retired = mail.retired.push(next).err();
                     } else {
@@ -581,6 +582,14 @@ impl ControlLoop {
 
     fn prepare_timed(&mut self, n: u64) {
         if self.precompute {
+            // Let the I/O thread send the output first: on a busy machine this (real-time)
+            // thread would otherwise keep the CPU for the step it prepares. Bounded wait.
+            if let Some(seq) = self.last_output.map(|o| o.seq) {
+                let give_up = rt::now_ns() + (self.period_ns / 4).min(1_000_000);
+                while self.shared.last_sent.load(Ordering::Relaxed) < seq && rt::now_ns() < give_up {
+                    rt::sleep_until_ns(rt::now_ns() + STATE_POLL_NS);
+                }
+            }
             let begin = rt::now_ns();
             self.prepare(n);
             self.shared.stats.prepare.record(rt::now_ns() - begin);
@@ -1051,6 +1060,34 @@ mod tests {
         );
         assert_eq!(summary.controller, "hand-centric power-sphere");
         assert_eq!(summary.runtime_commands.accepted, 1);
+    }
+
+    /// A profile switch brings the new profile's disabled actuators (held from the next tick)
+    /// and frees the old profile's.
+    #[test]
+    fn switching_profile_applies_its_disabled_actuators() {
+        let mut rig = Rig::new("object-centric_medium-wrap");
+        rig.run_grasp(20);
+        let rf0 = rig.ctl.controller().hand().actuator_index("rh_RFJ0").unwrap();
+        let ff0 = rig.ctl.controller().hand().actuator_index("rh_FFJ0").unwrap();
+        let path = vm_grasp::project_path("configs/object-centric_power-sphere.toml");
+        let mut profile = vm_grasp::Profile::load(&path).unwrap();
+        profile.config.disabled.push(("rh_RFJ0".into(), 0.25));
+        rig.send(crate::ros::RuntimeCommand::SwitchProfile {
+            path: path.clone(),
+            profile: Box::new(profile),
+        })
+        .unwrap();
+        let out = rig.run_grasp(300);
+        assert_eq!(out.commands[rf0], 0.25, "the new profile's RFJ0 is held");
+        assert!(out.commands[ff0] > 0.3, "FFJ0 still closes: {}", out.commands[ff0]);
+
+        // Back to a profile without disabled actuators: RFJ0 moves again.
+        let c = crate::ros::commands::parse_profile(vm_grasp::project_path("configs/object-centric_medium-wrap.toml").to_str().unwrap())
+            .unwrap();
+        rig.send(c).unwrap();
+        let out = rig.run_grasp(300);
+        assert_ne!(out.commands[rf0], 0.25, "RFJ0 is still held after switching back");
     }
 
     /// An object replaces the controller's (the placement policy when no pose is given); a

@@ -104,9 +104,10 @@ pub enum ControlCommand {
     Grasp(GraspCommand),
     /// Replace the controller's object (already checked against the running controller).
     SetObject(ObjectSpec, vm_core::Pose),
-    /// Swap in this controller (built on the command thread); the old one comes back through
-    /// [`Mailboxes::retired`].
-    Switch(Box<Controller>),
+    /// Swap in this controller (built on the command thread) and hold the new profile's
+    /// disabled actuators (held value per actuator, `None` = active); the old controller comes
+    /// back through [`Mailboxes::retired`].
+    Switch(Box<Controller>, [Option<f64>; vm_grasp::N_ACTUATORS]),
 }
 
 /// Capacity of [`Mailboxes::commands`].
@@ -254,12 +255,13 @@ impl CommandHandler {
                 {
                     return Err("its hand description differs from the running one".into());
                 }
+                let held = crate::safety::Supervisor::held_actuators(&hand, &profile.config.disabled).map_err(|e| e.to_string())?;
                 let controller = profile.controller(&hand).map_err(|e| e.to_string())?;
                 let probe = profile.controller(&hand).map_err(|e| e.to_string())?;
                 self.profile = profile;
                 self.probe = probe;
                 self.switches_in_flight += 1;
-                Ok(ControlCommand::Switch(Box::new(controller)))
+                Ok(ControlCommand::Switch(Box::new(controller), held))
             }
             RuntimeCommand::SetObject(placement) => {
                 match self.probe.object() {

@@ -71,6 +71,23 @@ pub struct Supervisor {
 }
 
 impl Supervisor {
+    /// The held value of each actuator (`None`: not disabled) for `disabled` = (actuator name,
+    /// held value); an unknown actuator or a value outside its range is an error naming it.
+    pub fn held_actuators(hand: &ShadowHand, disabled: &[(String, f64)]) -> vm_grasp::Result<[Option<f64>; N_ACTUATORS]> {
+        let mut held = [None; N_ACTUATORS];
+        let mut check = DisabledActuators::default();
+        for (name, value) in disabled {
+            check.hold(hand, name, *value)?;
+            held[hand.actuator_index(name).expect("checked")] = Some(*value);
+        }
+        Ok(held)
+    }
+
+    /// Replaces the disabled actuators (a profile switch). Allocation-free.
+    pub fn set_held_actuators(&mut self, held: [Option<f64>; N_ACTUATORS]) {
+        self.disabled = held;
+    }
+
     /// A supervisor for `hand` running at `period_s`; `disabled` = (actuator name, held value).
     pub fn new(hand: &ShadowHand, disabled: &[(String, f64)], params: SafetyConfig, period_s: f64) -> vm_grasp::Result<Self> {
         let mut lower = [0.0; N_ACTUATORS];
@@ -79,12 +96,7 @@ impl Supervisor {
             lower[k] = a.lower;
             upper[k] = a.upper;
         }
-        let mut held = [None; N_ACTUATORS];
-        let mut check = DisabledActuators::default();
-        for (name, value) in disabled {
-            check.hold(hand, name, *value)?;
-            held[hand.actuator_index(name).expect("checked")] = Some(*value);
-        }
+        let held = Self::held_actuators(hand, disabled)?;
         Ok(Supervisor {
             params,
             period_s,
