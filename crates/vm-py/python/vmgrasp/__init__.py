@@ -14,12 +14,17 @@ Two levels:
   :func:`forward_dynamics`, :func:`forward_kinematics`, :func:`update_all`,
   :func:`mass_matrix`; frame poses and Jacobians are on :class:`Data`.
 
+And the readers of hand-daemon's output (pure Python): :func:`read_recording` (an MCAP file of
+``hand-daemon run --record`` as numpy arrays, :class:`Recording`) and :class:`StateSubscriber`
+(the daemon's per-tick :class:`StateRecord` from iceoryx2 shared memory, :mod:`vmgrasp.state`).
+
 Units are SI throughout: m, rad, kg, s, N, N·m, J. Arrays are float64; the 24 hand joints are
 in URDF order (:func:`joint_names`), the 20 actuators in the Shadow driver's order
 (:func:`actuator_names`). Errors are exceptions carrying the Rust message: :class:`ProfileError`
-(names the file and the key), :class:`ObjectError`, :class:`HandError`, :class:`ModelError`, all
-subclasses of :class:`VmGraspError` (a ``ValueError``); a wrong array length or shape is a
-``ValueError``, a wrong dtype a ``TypeError``.
+(names the file and the key), :class:`ObjectError`, :class:`HandError`, :class:`ModelError`,
+:class:`RecordingError` (names the file and the problem), all subclasses of
+:class:`VmGraspError` (a ``ValueError``); a wrong array length or shape is a ``ValueError``, a
+wrong dtype a ``TypeError``. :class:`ShmError` (shared memory) is a ``RuntimeError``.
 """
 
 from __future__ import annotations
@@ -72,20 +77,29 @@ __all__ = [
     "N_JOINTS",
     "ROBOT_PREFIX",
     "VIRTUAL_PREFIX",
+    "Commands",
     "Component",
     "Controller",
     "Coordinate",
     "Data",
     "HandError",
     "Joint",
+    "JointStates",
     "Mechanism",
     "Model",
     "ModelError",
     "ObjectError",
+    "PHASE_NAMES",
     "Profile",
     "ProfileError",
+    "Recording",
+    "RecordingError",
     "Shape",
+    "ShmError",
     "Simulation",
+    "StateRecord",
+    "StateRecords",
+    "StateSubscriber",
     "System",
     "VmGraspError",
     "actuator_names",
@@ -95,6 +109,7 @@ __all__ = [
     "joint_names",
     "mass_matrix",
     "parse_object",
+    "read_recording",
     "read_urdf",
     "robot",
     "set_robot_state",
@@ -183,8 +198,7 @@ def simulate(
     return Simulation(time=time, q=q, commands=commands, energy=energy, summary=json.loads(summary))
 
 
-# Hooks for the next issues (hand-daemon is building both right now):
-# TODO(recording): `read_recording(path) -> dict of numpy arrays` over the daemon's MCAP files,
-#   through hand-daemon's recording module behind a cargo feature (no DDS in the wheel).
-# TODO(shared memory): `StateSubscriber(service)` over the daemon's iceoryx2 StateRecord
-#   (`hand_daemon::state_record::StateRecord`, #[repr(C)]), same feature gate.
+# Reading the daemon's output: its MCAP recordings (pure Python on `mcap` + `mcap_ros2`) and
+# its shared-memory state records (PyPI `iceoryx2`; `state` stands alone, without `_core`).
+from .recording import Commands, JointStates, Recording, RecordingError, StateRecords, read_recording  # noqa: E402
+from .state import PHASE_NAMES, ShmError, StateRecord, StateSubscriber  # noqa: E402
