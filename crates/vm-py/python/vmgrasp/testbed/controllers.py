@@ -127,18 +127,23 @@ class PostureServoController:
 
 class VmGraspController:
     """A compiled grasp controller (``vmgrasp.Controller``, from a TOML profile) as the
-    testbed drives it: ``step(t, q, qd)``, its ``pre_shape`` and ``object`` (where it assumes
-    the object: the protocol places the real one there), and the profile's
-    ``natural_duration`` as the closing time. The bindings are imported here, not before."""
+    testbed drives it: ``step(t, q, qd)`` (measured joint positions and velocities, 24, URDF
+    order) → 20 commands (J0 = J1 + J2), its ``pre_shape``, ``object`` (the told model: kind,
+    sizes, ``position`` m and ``rotation`` 3×3 in the controller's world frame = the hand's
+    URDF root frame = the testbed's hand frame; the protocol places the real object there),
+    ``tick_s`` and the profile's ``natural_duration`` as the closing time. The bindings are
+    imported here, not at module import (the posture servo runs without them)."""
 
     def __init__(self, profile: str, object_spec: Optional[str] = None):
-        import vmgrasp  # the package's lazy __getattr__ loads vmgrasp._core
+        import vmgrasp
 
-        self.profile = vmgrasp.Profile.load(profile)  # type: ignore[attr-defined]
+        self.profile = vmgrasp.Profile.load(profile)
         self.controller = self.profile.controller(object_spec)
+        self.object_spec = object_spec
         self.joint_names = tuple(self.controller.joint_names)
         self.actuator_names = tuple(self.controller.actuator_names)
         self.kind = str(self.controller.kind)
+        self.strategy = str(getattr(self.profile, "strategy", ""))
         self.natural_duration = float(self.profile.natural_duration)
         self.tick_s = float(self.controller.tick_s)
         self._out = np.zeros(20)
@@ -161,3 +166,35 @@ def vmgrasp_controller(profile: str, object_spec: Optional[str] = None) -> VmGra
     """The compiled controller of ``profile`` (``configs/*.toml``) for the testbed;
     ``object_spec`` (``--object`` syntax) replaces the profile's object (the told model)."""
     return VmGraspController(profile, object_spec)
+
+
+#: Frames compared by :func:`fk_mismatch` (URDF link names = MuJoCo body names).
+FK_FRAMES = ("rh_palm", "rh_ffdistal", "rh_fftip", "rh_mftip", "rh_rftip", "rh_lftip", "rh_thmiddle", "rh_thtip", "rh_lfmetacarpal")
+
+
+def fk_mismatch(controller, tb, q: Sequence[float], frames: Sequence[str] = FK_FRAMES) -> dict:
+    """Frame positions of the controller's (virtual) hand at posture ``q`` against the MuJoCo
+    hand's bodies at the same posture, both in the hand's URDF root frame (the controllers'
+    world frame; in MuJoCo ``rh_forearm``, which moves with the base). Returns
+    {frame: distance (m)}. ``controller`` is a ``vmgrasp.Controller`` (``reset_to``,
+    ``frame_position``) or a :class:`VmGraspController`; ``tb`` a :class:`~.model.Testbed`
+    (its posture is changed)."""
+    import mujoco
+
+    c = getattr(controller, "controller", controller)
+    q = np.asarray(q, dtype=float)
+    c.reset_to(q)
+    tb.set_hand_posture(q)
+    m, d = tb.model, tb.data
+    mujoco.mj_kinematics(m, d)
+    root = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "rh_forearm")
+    r0, p0 = d.xmat[root].reshape(3, 3), d.xpos[root]
+    out = {}
+    for f in frames:
+        b = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, f)
+        if b < 0:
+            raise ValueError(f"no body {f!r} in the MuJoCo model")
+        p_mj = r0.T @ (d.xpos[b] - p0)
+        p_vm = np.asarray(c.frame_position(f), dtype=float)
+        out[f] = float(np.linalg.norm(p_mj - p_vm))
+    return out

@@ -276,6 +276,9 @@ def run_trial(
     (e.g. to render snapshots)."""
     cfg = cfg or ProtocolConfig()
     _check_names(controller)
+    ctick = getattr(controller, "tick_s", None)
+    if ctick is not None and abs(float(ctick) - cfg.tick_s) > 1e-12:
+        raise ValueError(f"controller tick {ctick} s differs from the protocol's {cfg.tick_s} s")
     wall0 = time.perf_counter()
     place = object_placement(controller, obj, cfg.position_offset)
     orientation = cfg.orientation or DEFAULT_ORIENTATION[obj.grasp]
