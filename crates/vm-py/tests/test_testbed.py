@@ -1,5 +1,5 @@
-"""Tests of the MuJoCo testbed (vmgrasp.testbed); needs `mujoco` (scripts/setup.sh), not the
-compiled bindings. Run: PYTHONPATH=crates/vm-py/python python -m pytest crates/vm-py/tests/test_testbed.py
+"""Tests of the MuJoCo testbed (vmgrasp.testbed); needs `mujoco` (scripts/setup.sh) and, for the
+compiled controllers in the loop (the tests at the end), the installed bindings. Run: PYTHONPATH=crates/vm-py/python python -m pytest crates/vm-py/tests/test_testbed.py
 """
 
 from __future__ import annotations
@@ -284,3 +284,84 @@ def test_bench_trials_are_reproducible_from_the_seed(tmp_path):
     a, b = run(tmp_path / "a"), run(tmp_path / "b")
     assert a == b
     assert a[0]["size_factor"] != "1.0"  # randomised
+
+
+# ---------------------------------------------------------------- the compiled controllers
+
+#: One object of the thesis' set per grasp (thesis OC shaking score 5 for all three). The
+#: lateral pinch's books (dragon ball, hunger games, sapiens) drop at release in this testbed
+#: (the index barely squeezes: see testbed/REPORT.md); the small wooden piece holds.
+GRASP_OBJECTS = {"medium-wrap": "printed_cylinder", "power-sphere": "tennis_ball", "lateral-pinch": "small_wood_piece"}
+
+
+def _oc_controller(grasp: str, obj):
+    from vmgrasp.testbed.bench import make_controller
+
+    return make_controller("object-centric", obj)
+
+
+@pytest.mark.parametrize("grasp", sorted(GRASP_OBJECTS))
+def test_compiled_controller_frames_match_the_mujoco_hand(grasp):
+    """The controllers' world frame is the hand's URDF root frame (rh_forearm in MuJoCo):
+    vm-core's forward kinematics (Controller.reset_to + frame_position) and MuJoCo's agree to
+    1e-6 m at the pre-shape and at random postures within the joint limits."""
+    from vmgrasp.testbed.controllers import fk_mismatch
+
+    o = objects_by_name(load_objects())[GRASP_OBJECTS[grasp]]
+    c = _oc_controller(grasp, o)
+    tb = build_testbed()
+    m = tb.model
+    lo, hi = m.jnt_range[tb.joint_ids, 0], m.jnt_range[tb.joint_ids, 1]
+    rng = np.random.default_rng(5)
+    for q in [c.pre_shape, *(rng.uniform(lo, hi) for _ in range(3))]:
+        err = fk_mismatch(c, tb, q)
+        assert max(err.values()) < 1e-6, err
+
+
+@pytest.mark.parametrize("grasp", sorted(GRASP_OBJECTS))
+def test_compiled_controller_object_is_where_mujoco_puts_it(grasp):
+    """The told object (the controller's object pose, hand frame) and the MuJoCo object agree:
+    position, rotation, and the primitive's axis convention (vm-grasp cylinders run along the
+    object's x, so do the testbed's)."""
+    from vmgrasp.testbed.model import HandPose, ObjectPlacement
+    from vmgrasp.testbed.protocol import _controller_rotation, object_placement
+
+    o = objects_by_name(load_objects())[GRASP_OBJECTS[grasp]]
+    c = _oc_controller(grasp, o)
+    told = c.object
+    assert told["kind"] == o.model["kind"]
+    place = object_placement(c, o)
+    rot = np.asarray(_controller_rotation(c))
+    tb = build_testbed(o, ObjectPlacement(place, tuple(map(tuple, rot))), HandPose.preset("thumb-up", place))
+    m, d = tb.model, tb.data
+    mujoco.mj_forward(m, d)
+    root = m.body("rh_forearm").id
+    r0, p0 = d.xmat[root].reshape(3, 3), d.xpos[root]
+    ob = m.body("object").id
+    assert r0.T @ (d.xpos[ob] - p0) == pytest.approx(np.asarray(told["position"]), abs=1e-9)
+    assert r0.T @ d.xmat[ob].reshape(3, 3) == pytest.approx(np.asarray(told["rotation"]), abs=1e-9)
+    g = m.geom("object_0").id
+    gr = r0.T @ d.geom_xmat[g].reshape(3, 3)
+    if told["kind"] == "cylinder":
+        # MuJoCo cylinders run along the geom's z; the told one along the object's x
+        assert abs(gr[:, 2] @ np.asarray(told["rotation"])[:, 0]) == pytest.approx(1.0, abs=1e-9)
+        assert m.geom_size[g][:2] == pytest.approx([told["radius"], told["half_length"]], abs=1e-12)
+    elif told["kind"] == "box":
+        assert gr == pytest.approx(np.asarray(told["rotation"]), abs=1e-9)
+        assert m.geom_size[g] == pytest.approx(told["half_extents"], abs=1e-12)
+    else:
+        assert m.geom_size[g][0] == pytest.approx(told["radius"], abs=1e-12)
+
+
+@pytest.mark.parametrize("grasp", sorted(GRASP_OBJECTS))
+def test_object_centric_controller_holds_through_the_protocol(grasp):
+    """Issue 7: the object-centric controller in the loop (8 ms ticks, measured q and qd,
+    2 ms physics) closes on a representative object of the thesis' set in its natural closing
+    time and holds it through lift and the three shaking stages (quick timings: one cycle
+    per stage, the thesis' accelerations): score >= 4."""
+    o = objects_by_name(load_objects())[GRASP_OBJECTS[grasp]]
+    c = _oc_controller(grasp, o)
+    r = run_trial(c, o, ProtocolConfig.quick())
+    assert r.contacts_at_start == 0
+    assert r.contacts_closed > 0
+    assert r.score >= 4, (r.score, r.dropped_in, r.slip_mm, r.contacts_closed, r.links_touching_closed)
