@@ -365,3 +365,11 @@ def test_object_centric_controller_holds_through_the_protocol(grasp):
     assert r.contacts_at_start == 0
     assert r.contacts_closed > 0
     assert r.score >= 4, (r.score, r.dropped_in, r.slip_mm, r.contacts_closed, r.links_touching_closed)
+
+
+def test_actuator_kp_scale_scales_the_hand_servos_only():
+    tb = build_testbed(options=ModelOptions(actuator_kp_scale=5.0))
+    m = tb.model
+    a = tb.actuator_ids[ACTUATOR_NAMES.index("rh_FFJ0")]
+    assert m.actuator_gainprm[a, 0] == pytest.approx(2.5) and m.actuator_biasprm[a, 1] == pytest.approx(-2.5)
+    assert m.actuator_forcerange[a] == pytest.approx([-1.0, 1.0])

@@ -27,7 +27,7 @@ from typing import Dict, List, Optional, Sequence
 import numpy as np
 
 from .controllers import PostureServoController, vmgrasp_controller
-from .model import project_root
+from .model import ModelOptions, project_root
 from .objects import GRASPS, TestObject, load_objects, select
 from .protocol import ProtocolConfig, TrialResult, run_trial
 
@@ -84,6 +84,7 @@ def parse_args(argv: Optional[Sequence[str]] = None) -> argparse.Namespace:
     p.add_argument("--orientation", default=None, help="hand orientation preset (thumb-up, palm-down, palm-up)")
     p.add_argument("--out", default=None, help="output folder (default: <repo>/target/testbed/<strategy>)")
     p.add_argument("--snapshots", action="store_true", help="PNG per phase (needs MUJOCO_GL=osmesa headless)")
+    p.add_argument("--kp-scale", type=float, default=1.0, help="factor on the hand actuators' position gains (ModelOptions.actuator_kp_scale)")
     p.add_argument("--quiet", action="store_true")
     a = p.parse_args(argv)
     for key, dflt in RANDOMISE_DEFAULTS.items():
@@ -161,7 +162,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
                 from .snapshot import Snapshots
 
                 snaps = Snapshots(out / "snapshots", f"{obj.name}_t{k}", cameras=("side", "front"))
-            r = run_trial(controller, real, trial_cfg, on_phase=snaps)
+            r = run_trial(controller, real, trial_cfg, ModelOptions(actuator_kp_scale=args.kp_scale), on_phase=snaps)
             if snaps:
                 snaps.close()
             results.setdefault(obj.name, []).append(r)
@@ -184,7 +185,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         f"# Shaking test, strategy {args.strategy}\n\n"
         f"{args.trials} trial(s) per object, seed {args.seed}; position noise ±{1000 * args.position_noise:.0f} mm, "
         f"size noise ±{100 * args.size_noise:.0f} %, mass ×{args.mass_range[0]}–{args.mass_range[1]}, "
-        f"friction ×{args.friction_range[0]}–{args.friction_range[1]}; {'quick' if args.quick else 'thesis'} timings. "
+        f"friction ×{args.friction_range[0]}–{args.friction_range[1]}; hand servo kp ×{args.kp_scale:g}; {'quick' if args.quick else 'thesis'} timings. "
         f"Score (Table 4.1): 0 grasp failed, 1 fell while lifting, 2/3/4 fell in shaking stage 1/2/3, 5 held.\n\n"
     )
     (out / "summary.md").write_text(header + table)

@@ -207,6 +207,9 @@ class ModelOptions:
     wrist_damping: float = 0.5
     armature: float = 2e-4
     frictionloss: float = 0.01
+    #: Factor on every hand actuator's position gain kp (the force limits stay): a stiffer or
+    #: softer hand servo than testbed.md's (fingers 1 N·m/rad) for sensitivity runs.
+    actuator_kp_scale: float = 1.0
     gravity: bool = True
     #: Base servo bandwidth (rad/s) and damping ratio.
     base_omega: float = 60.0
@@ -329,6 +332,7 @@ def build_spec(
     # --- actuators: hand (driver order), then base
     for name, joints in ACTUATOR_JOINTS:
         kp, force = ACTUATOR_GAINS[name]
+        kp *= opt.actuator_kp_scale
         act = spec.add_actuator(name=name)
         if len(joints) == 2:
             t = spec.add_tendon(name=name + "_tendon")
