@@ -373,3 +373,10 @@ def test_actuator_kp_scale_scales_the_hand_servos_only():
     a = tb.actuator_ids[ACTUATOR_NAMES.index("rh_FFJ0")]
     assert m.actuator_gainprm[a, 0] == pytest.approx(2.5) and m.actuator_biasprm[a, 1] == pytest.approx(-2.5)
     assert m.actuator_forcerange[a] == pytest.approx([-1.0, 1.0])
+
+
+def test_object_extent_of_every_shape():
+    by = objects_by_name(load_objects())
+    assert by["tennis_ball"].extent() == pytest.approx(by["tennis_ball"].model["radius"])
+    for o in load_objects():
+        assert o.extent() > 0, o.name

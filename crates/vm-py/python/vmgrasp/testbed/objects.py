@@ -71,12 +71,13 @@ class Part:
 
     def extent(self) -> float:
         """Radius of a sphere about the object origin that contains the part (m)."""
-        r = {
-            "cylinder": math.hypot(self.size[0], self.size[1]),
-            "capsule": self.size[0] + self.size[1],
-            "sphere": self.size[0],
-        }.get(self.shape)
-        if r is None:
+        if self.shape == "cylinder":
+            r = math.hypot(self.size[0], self.size[1])
+        elif self.shape == "capsule":
+            r = self.size[0] + self.size[1]
+        elif self.shape == "sphere":
+            r = self.size[0]
+        else:
             r = math.sqrt(sum(v * v for v in self.size))
         return r + math.sqrt(sum(v * v for v in self.pos))
 
