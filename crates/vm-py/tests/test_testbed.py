@@ -380,3 +380,16 @@ def test_object_extent_of_every_shape():
     assert by["tennis_ball"].extent() == pytest.approx(by["tennis_ball"].model["radius"])
     for o in load_objects():
         assert o.extent() > 0, o.name
+
+
+def test_tell_start_shift_moves_the_told_object_with_the_real_one():
+    o = objects_by_name(load_objects())["dragon_ball"]
+    c = _oc_controller("lateral-pinch", o)
+    told0 = np.asarray(c.object["position"])
+    cfg = ProtocolConfig.quick()
+    cfg.tell_start_shift = True
+    cfg.close_s = 0.1
+    r = run_trial(c, o, cfg)
+    assert r.start_shift_mm != (0.0, 0.0, 0.0)
+    assert np.asarray(c.object["position"]) == pytest.approx(told0 + np.asarray(r.start_shift_mm) / 1000.0, abs=1e-9)
+    assert np.asarray(c.object["rotation"]) == pytest.approx(np.eye(3), abs=1e-12)

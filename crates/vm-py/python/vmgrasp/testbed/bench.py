@@ -85,6 +85,7 @@ def parse_args(argv: Optional[Sequence[str]] = None) -> argparse.Namespace:
     p.add_argument("--out", default=None, help="output folder (default: <repo>/target/testbed/<strategy>)")
     p.add_argument("--snapshots", action="store_true", help="PNG per phase (needs MUJOCO_GL=osmesa headless)")
     p.add_argument("--kp-scale", type=float, default=1.0, help="factor on the hand actuators' position gains (ModelOptions.actuator_kp_scale)")
+    p.add_argument("--tell-start-shift", action="store_true", help="tell the controller the start shift that clears the hand (ProtocolConfig.tell_start_shift)")
     p.add_argument("--quiet", action="store_true")
     a = p.parse_args(argv)
     for key, dflt in RANDOMISE_DEFAULTS.items():
@@ -143,6 +144,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     cfg = ProtocolConfig.quick() if args.quick else ProtocolConfig()
     if args.orientation:
         cfg.orientation = args.orientation
+    cfg.tell_start_shift = args.tell_start_shift
     rng = np.random.default_rng(args.seed)
     results: Dict[str, List[TrialResult]] = {}
     csv_rows = []

@@ -156,6 +156,20 @@ class VmGraspController:
     def object(self):
         return self.controller.object
 
+    def set_object_position(self, position) -> None:
+        """Tells the controller the object is at ``position`` (hand frame, m), same model and
+        rotation (``Controller.set_object`` with ``position=``; the rpy is derived from the
+        current rotation)."""
+        o = self.controller.object
+        if o is None or self.object_spec is None:
+            raise ValueError("this controller models no object")
+        r = np.asarray(o["rotation"], dtype=float)
+        # URDF rpy (R = Rz(y) Ry(p) Rx(r)) of the rotation
+        pitch = float(np.arcsin(-np.clip(r[2, 0], -1.0, 1.0)))
+        roll, yaw = float(np.arctan2(r[2, 1], r[2, 2])), float(np.arctan2(r[1, 0], r[0, 0]))
+        p = "/".join(f"{v:.9g}" for v in position)
+        self.controller.set_object(f"{self.object_spec},position={p},rpy={roll:.12g}/{pitch:.12g}/{yaw:.12g}")
+
     def step(self, t: float, q_measured, qd_measured=None) -> np.ndarray:
         q = np.ascontiguousarray(q_measured, dtype=np.float64)
         qd = None if qd_measured is None else np.ascontiguousarray(qd_measured, dtype=np.float64)

@@ -78,6 +78,10 @@ class ProtocolConfig:
     #: Move the object off the hand if it overlaps it at the start (reported as
     #: ``start_shift_mm``; the overlap before the shift is ``overlap_before_shift_mm``).
     resolve_overlap: bool = True
+    #: Tell the controller where the shifted object is (``controller.set_object_position``,
+    #: hand frame m) so that told and real start at the same pose; off: the shift is a small
+    #: placement error the controller does not know of.
+    tell_start_shift: bool = False
     #: Stop as soon as the object dropped (the score is known).
     stop_on_drop: bool = True
     #: Record a per-tick trace (t, phase, base position, object position in the palm frame).
@@ -295,6 +299,8 @@ def run_trial(
     mujoco.mj_forward(m, d)
     c_overlap = tb.contacts()
     shift = tb.resolve_start_overlap() if cfg.resolve_overlap else np.zeros(3)
+    if cfg.tell_start_shift and np.any(shift != 0.0) and hasattr(controller, "set_object_position"):
+        controller.set_object_position(np.asarray(place, dtype=float) + shift)
     c0 = tb.contacts()
     p_start = tb.object_position()
     support_disp = 0.0
