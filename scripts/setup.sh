@@ -41,5 +41,8 @@ if ! command -v "$PYTHON" >/dev/null 2>&1; then
 fi
 "$PYTHON" -m pip install --quiet "maturin>=1.16,<2" "numpy>=1.21" pytest matplotlib
 # MuJoCo physics testbed (crates/vm-py/python/vmgrasp/testbed and its tests): the engine,
-# pinned. Offscreen snapshots (optional) also need Debian's libosmesa6 and MUJOCO_GL=osmesa.
-"${PYTHON:-python3}" -m pip install --quiet "mujoco==4.0.1"
+# pinned; Debian's OSMesa for the benchmark's offscreen snapshots (run with MUJOCO_GL=osmesa).
+"$PYTHON" -m pip install --quiet "mujoco==4.0.1"
+if ! ldconfig -p | grep -q 'libOSMesa\.so'; then
+    apt-get update && apt-get install -y --no-install-recommends libosmesa6
+fi
