@@ -103,24 +103,34 @@ impl HandPort for FaultyPort {
     }
 }
 
-#[test]
-fn the_control_loop_does_not_allocate_over_10000_ticks() {
-    const TICKS: u64 = 10_000;
-    const RATE: f64 = 4000.0;
-    let mut profile = vm_grasp::Profile::load(vm_grasp::project_path("configs/object-centric_medium-wrap.toml")).unwrap();
+/// The object-centric medium wrap (the profile `MEDIUM_WRAP`) at `rate` Hz × 2 sub-steps with a
+/// loose slew limit, a `startup_s` start-up and commands every `decimation` ticks, for the
+/// allocation tests: its profile, configuration, shared slots and loop.
+fn fast_loop(rate: f64, startup_s: f64, decimation: u32) -> (vm_grasp::Profile, DaemonConfig, Arc<Shared>, ControlLoop) {
+    let mut profile = vm_grasp::Profile::load(vm_grasp::project_path(MEDIUM_WRAP)).unwrap();
     let mut config = DaemonConfig::default();
-    config.control.rate_hz = Some(RATE);
+    config.control.rate_hz = Some(rate);
     config.control.substeps = Some(2);
-    config.control.command_decimation = 2;
+    config.control.command_decimation = decimation;
     config.safety = SafetyConfig {
         slew_rad_s: 50.0,
-        startup_s: 0.25,
+        startup_s,
         stale_periods: 20,
         ..SafetyConfig::default()
     };
     hand_daemon::daemon::apply_timing(&mut profile, &config);
     let shared = Arc::new(Shared::default());
-    let mut control = ControlLoop::from_profile(&profile, &config, shared.clone()).unwrap();
+    let control = ControlLoop::from_profile(&profile, &config, shared.clone()).unwrap();
+    (profile, config, shared, control)
+}
+
+const MEDIUM_WRAP: &str = "configs/object-centric_medium-wrap.toml";
+
+#[test]
+fn the_control_loop_does_not_allocate_over_10000_ticks() {
+    const TICKS: u64 = 10_000;
+    const RATE: f64 = 4000.0;
+    let (profile, _, shared, mut control) = fast_loop(RATE, 0.25, 2);
     let hand = profile.hand().unwrap();
     let (spec, pose) = control.controller().object().unwrap();
     let sim = SimHand::new(&hand, [0.0; 24], SimHandParams::default())
@@ -154,7 +164,7 @@ fn the_control_loop_does_not_allocate_over_10000_ticks() {
 
 #[test]
 fn the_sim_hand_with_an_obstacle_does_not_allocate() {
-    let profile = vm_grasp::Profile::load(vm_grasp::project_path("configs/object-centric_medium-wrap.toml")).unwrap();
+    let profile = vm_grasp::Profile::load(vm_grasp::project_path(MEDIUM_WRAP)).unwrap();
     let hand = profile.hand().unwrap();
     let controller = profile.controller(&hand).unwrap();
     let (spec, pose) = controller.object().unwrap();
@@ -183,19 +193,7 @@ fn run_time_commands_do_not_allocate_on_the_control_thread() {
     use hand_daemon::runtime::{CommandHandler, Mailboxes};
     const RATE: f64 = 2000.0;
     const TICKS: u64 = 3000;
-    let mut profile = vm_grasp::Profile::load(vm_grasp::project_path("configs/object-centric_medium-wrap.toml")).unwrap();
-    let mut config = DaemonConfig::default();
-    config.control.rate_hz = Some(RATE);
-    config.control.substeps = Some(2);
-    config.safety = SafetyConfig {
-        slew_rad_s: 50.0,
-        startup_s: 0.1,
-        stale_periods: 20,
-        ..SafetyConfig::default()
-    };
-    hand_daemon::daemon::apply_timing(&mut profile, &config);
-    let shared = Arc::new(Shared::default());
-    let mut control = ControlLoop::from_profile(&profile, &config, shared.clone()).unwrap();
+    let (profile, config, shared, mut control) = fast_loop(RATE, 0.1, 1);
     let mail = Arc::new(Mailboxes::default());
     control.set_mailboxes(Some(mail.clone()));
     let mut handler = CommandHandler::new(profile.clone(), config.clone(), mail.clone()).unwrap();
@@ -250,19 +248,7 @@ fn the_control_loop_with_the_shm_publisher_does_not_allocate() {
     use hand_daemon::state_record::Tap;
     const RATE: f64 = 2000.0;
     const TICKS: u64 = 4000;
-    let mut profile = vm_grasp::Profile::load(vm_grasp::project_path("configs/object-centric_medium-wrap.toml")).unwrap();
-    let mut config = DaemonConfig::default();
-    config.control.rate_hz = Some(RATE);
-    config.control.substeps = Some(2);
-    config.safety = SafetyConfig {
-        slew_rad_s: 50.0,
-        startup_s: 0.25,
-        stale_periods: 20,
-        ..SafetyConfig::default()
-    };
-    hand_daemon::daemon::apply_timing(&mut profile, &config);
-    let shared = Arc::new(Shared::default());
-    let mut control = ControlLoop::from_profile(&profile, &config, shared.clone()).unwrap();
+    let (profile, _, shared, mut control) = fast_loop(RATE, 0.25, 1);
     let service = format!("hand_daemon_test/{}/no-alloc", std::process::id());
     let tap = Arc::new(Tap::new(hand_daemon::daemon::shm_tap_capacity(1.0 / RATE)));
     let publisher = ShmPublisher::start(&service, tap.clone(), hand_daemon::shm::poll_interval(1.0 / RATE)).unwrap();
@@ -312,20 +298,8 @@ fn the_control_loop_with_the_recorder_attached_does_not_allocate() {
     use hand_daemon::recording::{Recorder, Recording, RecordingSetup};
     const TICKS: u64 = 4_000;
     const RATE: f64 = 2000.0;
-    let path = vm_grasp::project_path("configs/object-centric_medium-wrap.toml");
-    let mut profile = vm_grasp::Profile::load(&path).unwrap();
-    let mut config = DaemonConfig::default();
-    config.control.rate_hz = Some(RATE);
-    config.control.substeps = Some(2);
-    config.safety = SafetyConfig {
-        slew_rad_s: 50.0,
-        startup_s: 0.25,
-        stale_periods: 20,
-        ..SafetyConfig::default()
-    };
-    hand_daemon::daemon::apply_timing(&mut profile, &config);
-    let shared = Arc::new(Shared::default());
-    let mut control = ControlLoop::from_profile(&profile, &config, shared.clone()).unwrap();
+    let path = vm_grasp::project_path(MEDIUM_WRAP);
+    let (profile, config, shared, mut control) = fast_loop(RATE, 0.25, 1);
     let hand = profile.hand().unwrap();
     let file = std::env::temp_dir().join(format!("hand-daemon-no-alloc-{}.mcap", std::process::id()));
     let recorder = Recorder::start(RecordingSetup {
