@@ -2,33 +2,44 @@
 # State-to-command latency over real DDS on loopback (issue 4's benchmark): hand-daemon
 # fake-hand publishes 125 Hz joint states, `hand-daemon run --hand ros2` answers each with
 # commands; the fake hand measures "joint state published → the command computed from it
-# received". Three loop variants back to back in one command (compare only within a run):
+# received". Four loop variants back to back in one command (compare only within a run):
 #   clock                 the default: ticks on the clock, a state waits for the next tick
 #   joint-states          a tick starts when a state arrives
 #   joint-states+precompute  and the controller's step for it was done before it arrived
+#   joint-states+precompute+io-normal  the same with the I/O and DDS threads at normal
+#                         priority ([loop] io_realtime_priority = 0), as before that key
+# The fake hand runs at SCHED_FIFO HAND_PRIORITY (default 60; 0 = normal priority), as a real
+# hand driver would (ros2_control's update loop runs at 50).
 #
 #   scripts/bench_latency.sh [STYLE] [SECONDS]     STYLE: forward (default) | shadow | trajectory
+#   HAND_PRIORITY=0 scripts/bench_latency.sh       the fake hand at normal priority
 set -euo pipefail
 cd "$(dirname "$0")/.."
 style=${1:-forward}
 seconds=${2:-20}
+hand_priority=${HAND_PRIORITY:-60}
+hand_rt=()
+[[ $hand_priority != 0 ]] && hand_rt=(--realtime-priority "$hand_priority")
 cargo build --release -q -p hand-daemon
 bin=target/release/hand-daemon
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
-echo "== machine: $(nproc) cores, load $(cut -d' ' -f1-3 /proc/loadavg); style $style, ${seconds} s each, object-centric medium wrap"
+echo "== machine: $(nproc) cores, load $(cut -d' ' -f1-3 /proc/loadavg); style $style, ${seconds} s each, object-centric medium wrap, fake hand priority $hand_priority"
 domain=180
-for variant in clock joint-states joint-states+precompute; do
+for variant in clock joint-states joint-states+precompute joint-states+precompute+io-normal; do
     domain=$((domain + 1))
     trigger=${variant%%+*}
     precompute=false
-    [[ $variant == *precompute ]] && precompute=true
+    [[ $variant == *precompute* ]] && precompute=true
+    io_priority=70
+    [[ $variant == *io-normal ]] && io_priority=0
     sed -e "s/^trigger = \"clock\"/trigger = \"$trigger\"/" \
         -e "s/^precompute = false/precompute = $precompute/" \
+        -e "s/^io_realtime_priority = 70/io_realtime_priority = $io_priority/" \
         -e "s/^domain_id = 0/domain_id = $domain/" \
         -e "s/^command_style = \"shadow\"/command_style = \"$style\"/" \
         configs/daemon.toml >"$tmp/$variant.toml"
-    "$bin" fake-hand --config "$tmp/$variant.toml" --style "$style" --duration $((seconds + 4)) --json >"$tmp/$variant.hand.json" &
+    "$bin" fake-hand --config "$tmp/$variant.toml" --style "$style" --duration $((seconds + 4)) "${hand_rt[@]}" --json >"$tmp/$variant.hand.json" &
     hand=$!
     "$bin" run --profile configs/object-centric_medium-wrap.toml --hand ros2 --config "$tmp/$variant.toml" \
         --duration "$seconds" --json --quiet --no-shm >"$tmp/$variant.run.json"
@@ -38,7 +49,8 @@ import json, sys
 variant, hand, run = sys.argv[1], json.load(open(sys.argv[2])), json.load(open(sys.argv[3]))
 lat = hand.get("latency") or {}
 exec_us = run["exec_us"]
-print(f"latency: {variant:<24} p50 {lat.get('p50_us', float('nan')):7.0f} µs  p99 {lat.get('p99_us', float('nan')):7.0f} µs  "
-      f"({lat.get('count', 0)} samples)  tick exec p50 {exec_us['p50']:.0f} µs")
+print(f"latency: {variant:<34} p50 {lat.get('p50_us', float('nan')):7.0f} µs  p99 {lat.get('p99_us', float('nan')):7.0f} µs  "
+      f"({lat.get('count', 0)} samples)  tick exec p50 {exec_us['p50']:.0f} µs  "
+      f"I/O priority {run['io_realtime']['fifo_priority'] or 'normal'}")
 PY
 done

@@ -49,6 +49,12 @@ pub struct LoopConfig {
     /// SCHED_FIFO priority of the control thread (1–99); 0 = do not ask. Falls back to the
     /// normal policy when not permitted.
     pub realtime_priority: u8,
+    /// SCHED_FIFO priority of the I/O side (1–99); 0 = do not ask. The I/O thread runs at it,
+    /// and the DDS participant is created from a thread at it, so RustDDS's own threads
+    /// (event loop, discovery) inherit it: a joint state is then not queued behind ordinary
+    /// work on its way in, nor the command on its way out. Below `realtime_priority` so the
+    /// control thread still preempts. Falls back to the normal policy when not permitted.
+    pub io_realtime_priority: u8,
     /// CPU to pin the control thread to; absent = not pinned. Not pinned when not available.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub cpu: Option<usize>,
@@ -92,6 +98,7 @@ impl Default for LoopConfig {
             substeps: None,
             command_decimation: 1,
             realtime_priority: 80,
+            io_realtime_priority: 70,
             cpu: None,
             low_latency: true,
             spin_us: 0,
@@ -249,11 +256,13 @@ impl DaemonConfig {
         if c.spin_us > 100_000 {
             return Err(format!("loop.spin_us must be ≤ 100000 µs, got {}", c.spin_us));
         }
-        if c.realtime_priority > 99 {
-            return Err(format!(
-                "loop.realtime_priority must be 0 (off) or 1–99, got {}",
-                c.realtime_priority
-            ));
+        for (key, priority) in [
+            ("realtime_priority", c.realtime_priority),
+            ("io_realtime_priority", c.io_realtime_priority),
+        ] {
+            if priority > 99 {
+                return Err(format!("loop.{key} must be 0 (off) or 1–99, got {priority}"));
+            }
         }
         let s = &self.safety;
         if !(s.slew_rad_s.is_finite() && s.slew_rad_s > 0.0) {

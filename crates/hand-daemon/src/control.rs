@@ -84,6 +84,32 @@ pub struct Shared {
     pub last_sent: AtomicU64,
     /// Tells the I/O thread to flush and stop.
     pub io_stop: AtomicBool,
+    /// The thread running [`ControlLoop::run`]. It parks where it waits for the I/O thread
+    /// (a joint state with `trigger = "joint-states"`, the send before a precomputed step),
+    /// and the I/O thread unparks it (a futex wake, allocation-free) instead of it polling.
+    pub control_thread: std::sync::OnceLock<std::thread::Thread>,
+}
+
+impl Shared {
+    /// Publishes a new joint state and wakes the control thread (I/O thread).
+    pub fn publish_state(&self, state: MeasuredState) {
+        self.measured.publish(state);
+        self.wake_control_thread();
+    }
+
+    /// Notes that the output with version `seq` was sent and wakes the control thread (I/O
+    /// thread).
+    pub fn note_sent(&self, seq: u64) {
+        self.outputs_sent.fetch_add(1, Ordering::Relaxed);
+        self.last_sent.store(seq, Ordering::Release);
+        self.wake_control_thread();
+    }
+
+    fn wake_control_thread(&self) {
+        if let Some(thread) = self.control_thread.get() {
+            thread.unpark();
+        }
+    }
 }
 
 /// Where the loop is.
@@ -125,9 +151,6 @@ impl Phase {
 }
 
 /// The control loop's state: controller, supervisor and the hand-off slots.
-/// How often a joint-state-triggered loop looks for a new state (ns).
-const STATE_POLL_NS: u64 = 20_000;
-
 pub struct ControlLoop {
     controller: Controller,
     supervisor: Supervisor,
@@ -586,8 +609,12 @@ impl ControlLoop {
             // thread would otherwise keep the CPU for the step it prepares. Bounded wait.
             if let Some(seq) = self.last_output.map(|o| o.seq) {
                 let give_up = rt::now_ns() + (self.period_ns / 4).min(1_000_000);
-                while self.shared.last_sent.load(Ordering::Relaxed) < seq && rt::now_ns() < give_up {
-                    rt::sleep_until_ns(rt::now_ns() + STATE_POLL_NS);
+                loop {
+                    let now = rt::now_ns();
+                    if self.shared.last_sent.load(Ordering::Acquire) >= seq || now >= give_up {
+                        break;
+                    }
+                    std::thread::park_timeout(std::time::Duration::from_nanos(give_up - now));
                 }
             }
             let begin = rt::now_ns();
@@ -608,14 +635,21 @@ impl ControlLoop {
         let mut executed = 0u64;
         let mut previous_wake: Option<u64> = None;
         let mut seen_state = self.shared.measured.published();
+        // The thread that runs the loop is the one the I/O thread wakes (set once per Shared).
+        let _ = self.shared.control_thread.set(std::thread::current());
         while !stop.load(Ordering::Relaxed) && max_ticks.is_none_or(|m| executed < m) {
             let deadline = start + n * period;
             if self.trigger_on_states {
-                // Short sleeps, not a spin: a spinning thread starves the DDS threads on small
-                // machines. Give up half a period after the deadline (a silent hand).
+                // Park until the I/O thread's unpark (Shared::publish_state), not a spin: a
+                // spinning thread starves the DDS threads on small machines. Give up half a
+                // period after the deadline (a silent hand).
                 let give_up = deadline + period / 2;
-                while self.shared.measured.published() == seen_state && rt::now_ns() < give_up && !stop.load(Ordering::Relaxed) {
-                    rt::sleep_until_ns(rt::now_ns() + STATE_POLL_NS);
+                loop {
+                    let now = rt::now_ns();
+                    if self.shared.measured.published() != seen_state || now >= give_up || stop.load(Ordering::Relaxed) {
+                        break;
+                    }
+                    std::thread::park_timeout(std::time::Duration::from_nanos(give_up - now));
                 }
                 seen_state = self.shared.measured.published();
             } else {
@@ -678,7 +712,7 @@ pub fn io_loop_tapped(port: &mut dyn HandPort, shared: &Shared, poll_timeout: Du
         let stopping = shared.io_stop.load(Ordering::Acquire);
         match port.poll(poll_timeout) {
             Some(Ok(state)) => {
-                shared.measured.publish(state);
+                shared.publish_state(state);
                 shared.states_received.fetch_add(1, Ordering::Relaxed);
                 if let Some(tap) = tap {
                     tap.offer_state(shared.measured.published(), &state);
@@ -694,8 +728,7 @@ pub fn io_loop_tapped(port: &mut dyn HandPort, shared: &Shared, poll_timeout: Du
                     tap.offer_output(rt::now_ns(), &output);
                 }
                 last_sent = version;
-                shared.outputs_sent.fetch_add(1, Ordering::Relaxed);
-                shared.last_sent.store(output.seq, Ordering::Relaxed);
+                shared.note_sent(output.seq);
             }
         }
         if stopping {
@@ -1239,7 +1272,7 @@ mod trigger_tests {
             let looper = s.spawn(|| control.run(&stop, Some(5)));
             for _ in 0..5 {
                 std::thread::sleep(std::time::Duration::from_millis(2));
-                shared.measured.publish(MeasuredState {
+                shared.publish_state(MeasuredState {
                     stamp_s: crate::io::now_s(),
                     position: pre_shape,
                     velocity: [0.0; 24],

@@ -137,6 +137,9 @@ pub struct RunSummary {
     pub prepare_us: Option<Percentiles>,
     /// Real-time scheduling granted to the control thread.
     pub realtime: RtStatus,
+    /// Real-time scheduling granted to the I/O thread (and, with `--hand ros2`, the DDS
+    /// threads; `[loop] io_realtime_priority`).
+    pub io_realtime: RtStatus,
     /// Length of the start-up move (s), once a joint state arrived.
     pub startup_s: Option<f64>,
     /// "waiting", "start-up", "running", "releasing", "idle" (at the pre-shape, waiting for
@@ -259,11 +262,16 @@ pub fn run(request: &RunRequest, stop: &AtomicBool) -> Result<RunSummary, String
     let controller = profile.controller(&hand).map_err(|e| e.to_string())?;
     let period_s = profile.tick_s;
     let mut commands = None;
+    let io_priority = (config.control.io_realtime_priority > 0).then_some(config.control.io_realtime_priority);
+    let mut dds_realtime = RtStatus::default();
     let port: Box<dyn HandPort> = match request.hand {
         HandKind::Sim => open_port(request.hand, &config, &hand, &controller, period_s)?,
         HandKind::Ros2 => {
             let ros = ros2_config(&config)?;
-            let mut port = crate::ros::RosPort::open(&ros, &hand).map_err(|e| format!("--hand ros2: {e}"))?;
+            // Opened at the I/O priority so that RustDDS's threads inherit it.
+            let (opened, status) = rt::with_inherited_priority(io_priority, || crate::ros::RosPort::open(&ros, &hand));
+            dds_realtime = status;
+            let mut port = opened.map_err(|e| format!("--hand ros2: {e}"))?;
             let (queue, results) = port.command_queue_with_results().expect("a new port has its queue");
             commands = Some((queue, results, port.stats_handle()));
             Box::new(port)
@@ -337,7 +345,11 @@ pub fn run(request: &RunRequest, stop: &AtomicBool) -> Result<RunSummary, String
         let mut port = port;
         std::thread::Builder::new()
             .name("hand-io".into())
-            .spawn(move || io_loop_tapped(port.as_mut(), &shared, poll_timeout(period_s), io_tap.as_deref()))
+            .spawn(move || {
+                let status = rt::make_current_thread_realtime(io_priority, None);
+                io_loop_tapped(port.as_mut(), &shared, poll_timeout(period_s), io_tap.as_deref());
+                status
+            })
             .map_err(|e| format!("cannot start the I/O thread: {e}"))?
     };
     let priority = (config.control.realtime_priority > 0).then_some(config.control.realtime_priority);
@@ -387,7 +399,10 @@ pub fn run(request: &RunRequest, stop: &AtomicBool) -> Result<RunSummary, String
         None => CommandCounts::default(),
     };
     shared.io_stop.store(true, Ordering::Release);
-    io.join().map_err(|_| "the I/O thread panicked".to_string())?;
+    let mut io_realtime = io.join().map_err(|_| "the I/O thread panicked".to_string())?;
+    io_realtime
+        .notes
+        .extend(dds_realtime.notes.into_iter().map(|n| format!("DDS threads: {n}")));
     if stop.load(Ordering::Relaxed) {
         stopped_by = "signal";
     }
@@ -405,6 +420,7 @@ pub fn run(request: &RunRequest, stop: &AtomicBool) -> Result<RunSummary, String
     );
     summary.recording = recording;
     summary.shm = shm;
+    summary.io_realtime = io_realtime;
     Ok(summary)
 }
 
@@ -566,6 +582,7 @@ pub fn summary(
         exec_us: stats.exec.percentiles(),
         prepare_us: config.control.precompute.then(|| stats.prepare.percentiles()),
         realtime,
+        io_realtime: RtStatus::default(),
         startup_s: control.startup_s(),
         phase,
         runtime_commands,
@@ -601,8 +618,12 @@ impl fmt::Display for RunSummary {
             (None, Some(c)) => format!("normal priority, CPU {c}"),
             (None, None) => "normal priority, not pinned".into(),
         };
-        writeln!(f, "real time         {rt}")?;
-        for note in &self.realtime.notes {
+        let io = match self.io_realtime.fifo_priority {
+            Some(p) => format!("SCHED_FIFO {p}"),
+            None => "normal priority".into(),
+        };
+        writeln!(f, "real time         {rt}; I/O {io}")?;
+        for note in self.realtime.notes.iter().chain(&self.io_realtime.notes) {
             writeln!(f, "                  {note}")?;
         }
         writeln!(

@@ -424,6 +424,8 @@ pub struct FakeHandRequest {
     pub style: Option<CommandStyle>,
     /// Joint-state rate (Hz; default 125).
     pub rate_hz: Option<f64>,
+    /// SCHED_FIFO priority for the fake hand's loop and its DDS threads (`None`: normal).
+    pub realtime_priority: Option<u8>,
     /// Print the summary as JSON.
     pub json: bool,
 }
@@ -464,7 +466,13 @@ pub fn cli(request: &FakeHandRequest) -> Result<String, String> {
         options.rate_hz,
         options.styles.iter().map(|s| s.as_str()).collect::<Vec<_>>().join(", ")
     );
-    let summary = run(&options, &hand, || stop.load(Ordering::Relaxed)).map_err(|e| e.to_string())?;
+    // The whole run at the priority: the loop on this thread, and the DDS threads it starts.
+    let (summary, realtime) =
+        crate::rt::with_inherited_priority(request.realtime_priority, || run(&options, &hand, || stop.load(Ordering::Relaxed)));
+    for note in &realtime.notes {
+        eprintln!("hand-daemon fake-hand: {note}");
+    }
+    let summary = summary.map_err(|e| e.to_string())?;
     Ok(if request.json {
         let mut text = serde_json::to_string_pretty(&summary).expect("the summary serialises");
         text.push('\n');

@@ -153,6 +153,11 @@ enum Command {
         /// Joint-state rate in Hz [default: 125].
         #[arg(long, value_name = "HZ", value_parser = positive_seconds)]
         rate: Option<f64>,
+        /// Run at SCHED_FIFO priority N (1–99), DDS threads included, as a real hand driver
+        /// would (ros2_control's update loop runs at 50); falls back to the normal policy
+        /// when not permitted [default: normal priority].
+        #[arg(long, value_name = "N", value_parser = clap::value_parser!(u8).range(1..=99))]
+        realtime_priority: Option<u8>,
         /// Print the summary as JSON.
         #[arg(long)]
         json: bool,
@@ -289,6 +294,7 @@ fn main() -> ExitCode {
             domain_id,
             style,
             rate,
+            realtime_priority,
             json,
         } => hand_daemon::fake_hand::cli(&hand_daemon::fake_hand::FakeHandRequest {
             config,
@@ -296,6 +302,7 @@ fn main() -> ExitCode {
             domain_id,
             style,
             rate_hz: rate,
+            realtime_priority,
             json,
         }),
     };

@@ -191,9 +191,62 @@ pub fn make_current_thread_realtime(priority: Option<u8>, cpu: Option<usize>) ->
     status
 }
 
+/// Runs `f` with the calling thread at SCHED_FIFO `priority`, then puts the thread's previous
+/// policy back: the threads `f` starts inherit the priority (Linux threads inherit their
+/// creator's policy), the caller does not keep it. Used to open the DDS participant so that
+/// RustDDS's event-loop and discovery threads run real-time. `None`, or not permitted: `f`
+/// runs as is, and the returned status says why.
+pub fn with_inherited_priority<T>(priority: Option<u8>, f: impl FnOnce() -> T) -> (T, RtStatus) {
+    let Some(p) = priority else {
+        return (f(), RtStatus::default());
+    };
+    let mut previous = libc::sched_param { sched_priority: 0 };
+    // SAFETY: plain scheduler queries/changes of the calling thread (pid 0) with a valid param.
+    let previous_policy = unsafe {
+        let policy = libc::sched_getscheduler(0);
+        libc::sched_getparam(0, &mut previous);
+        policy
+    };
+    let status = make_current_thread_realtime(Some(p), None);
+    let result = f();
+    if status.fifo_priority.is_some() && previous_policy >= 0 {
+        // SAFETY: as above; restoring what sched_getscheduler/sched_getparam returned.
+        unsafe { libc::sched_setscheduler(0, previous_policy, &previous) };
+    }
+    (result, status)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A thread started inside the scope runs at the scope's priority; the caller gets its
+    /// own policy back. Without the permission both stay normal and the status says so.
+    #[test]
+    fn threads_started_in_the_scope_inherit_its_priority() {
+        fn policy_of_current_thread() -> (i32, i32) {
+            let mut param = libc::sched_param { sched_priority: 0 };
+            // SAFETY: queries of the calling thread.
+            unsafe {
+                let policy = libc::sched_getscheduler(0);
+                libc::sched_getparam(0, &mut param);
+                (policy, param.sched_priority)
+            }
+        }
+        let before = policy_of_current_thread();
+        let (child, status) = with_inherited_priority(Some(7), || std::thread::spawn(policy_of_current_thread).join().unwrap());
+        assert_eq!(policy_of_current_thread(), before, "the caller keeps its policy");
+        match status.fifo_priority {
+            Some(p) => {
+                assert_eq!(p, 7);
+                assert_eq!(child, (libc::SCHED_FIFO, 7), "the child inherited SCHED_FIFO 7");
+            }
+            None => {
+                assert_eq!(child, before, "not permitted: the child runs as the caller");
+                assert!(!status.notes.is_empty(), "and the status says why");
+            }
+        }
+    }
 
     #[test]
     fn absolute_sleep_reaches_the_deadline() {

@@ -162,6 +162,36 @@ fn the_control_loop_does_not_allocate_over_10000_ticks() {
     assert!(control.controller().virtual_posture()[ffj3] > 0.02, "the controller ran");
 }
 
+/// `trigger = "joint-states"` with `precompute`: the control thread parks until the I/O
+/// thread unparks it with each new state, steps ahead after the send (parking for that too),
+/// and still allocates and frees nothing; every state is answered by a tick.
+#[test]
+fn the_joint_state_triggered_loop_does_not_allocate() {
+    const TICKS: u64 = 3000;
+    const RATE: f64 = 1000.0;
+    let (profile, _, shared, mut control) = fast_loop(RATE, 0.25, 1);
+    control.set_trigger_on_joint_states(true);
+    control.set_precompute(true);
+    let hand = profile.hand().unwrap();
+    let mut port = SimPort::new(SimHand::new(&hand, [0.0; 24], SimHandParams::default()), RATE);
+    let io = {
+        let shared = shared.clone();
+        std::thread::spawn(move || io_loop(&mut port, &shared, poll_timeout(1.0 / RATE)))
+    };
+    let stop = AtomicBool::new(false);
+    let (n, ticks) = allocations(|| control.run(&stop, Some(TICKS)));
+    shared.io_stop.store(true, Ordering::Release);
+    io.join().unwrap();
+    assert_eq!(ticks, TICKS);
+    assert_eq!(n, 0, "the joint-state-triggered loop allocated or freed {n} times in {TICKS} ticks");
+    assert!(matches!(control.phase(), Phase::Running { .. }), "{:?}", control.phase());
+    // Ticks followed the states (a tick without a new state only after half a period of
+    // silence, which a loaded machine may cause now and then).
+    let counts = *control.supervisor().counts();
+    assert!(counts.no_state_ticks + counts.stale_ticks < TICKS / 10, "{counts:?}");
+    assert!(shared.states_received.load(Ordering::Relaxed) >= TICKS * 9 / 10);
+}
+
 #[test]
 fn the_sim_hand_with_an_obstacle_does_not_allocate() {
     let profile = vm_grasp::Profile::load(vm_grasp::project_path(MEDIUM_WRAP)).unwrap();
