@@ -17,22 +17,14 @@
 use std::sync::atomic::Ordering;
 use std::time::{Duration, Instant};
 
-use ros2_client::{Publisher, Subscription};
-use rustdds::mio1::{Events, Interest, Poll, Token};
 use serde::Serialize;
 use vm_grasp::sim::NamedValues;
-use vm_grasp::{Commands, ShadowHand, JOINT_NAMES, N_ACTUATORS, N_JOINTS};
+use vm_grasp::{ShadowHand, JOINT_NAMES, N_JOINTS};
 
-use crate::ros::msg::{Float64, Float64MultiArray, Header, JointState, JointTrajectory, Time};
-use crate::ros::node::RosNode;
+use crate::ros::hand_side::HandSide;
+pub use crate::ros::hand_side::{StyleCounts, DRIVER_JOINT_ORDER};
 use crate::ros::{CommandStyle, RosConfig, RosError};
 use crate::sim_hand::{SimHand, SimHandParams};
-
-/// The Shadow driver's joint order on `/joint_states` (not the URDF's: consumers must map by name).
-pub const DRIVER_JOINT_ORDER: [&str; N_JOINTS] = [
-    "rh_FFJ1", "rh_FFJ2", "rh_FFJ3", "rh_FFJ4", "rh_MFJ1", "rh_MFJ2", "rh_MFJ3", "rh_MFJ4", "rh_RFJ1", "rh_RFJ2", "rh_RFJ3", "rh_RFJ4",
-    "rh_LFJ1", "rh_LFJ2", "rh_LFJ3", "rh_LFJ4", "rh_LFJ5", "rh_THJ1", "rh_THJ2", "rh_THJ3", "rh_THJ4", "rh_THJ5", "rh_WRJ1", "rh_WRJ2",
-];
 
 /// The published effort is this gain (N·m/rad) times the joint's tracking error (target − q).
 pub const PSEUDO_EFFORT_GAIN: f64 = 0.5;
@@ -106,17 +98,6 @@ impl LatencyStats {
     }
 }
 
-/// Messages received per command style.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
-pub struct StyleCounts {
-    /// `std_msgs/Float64` messages on the 20 Shadow controller topics.
-    pub shadow: u64,
-    /// `std_msgs/Float64MultiArray` messages on the forward controller topic.
-    pub forward: u64,
-    /// `trajectory_msgs/JointTrajectory` messages.
-    pub trajectory: u64,
-}
-
 /// What a fake-hand run did.
 #[derive(Clone, Debug, Serialize)]
 pub struct FakeHandSummary {
@@ -149,105 +130,53 @@ pub struct FakeHandSummary {
     pub final_tracking_error_rad: f64,
 }
 
-struct Subs {
-    shadow: Vec<Subscription<Float64>>,
-    forward: Option<Subscription<Float64MultiArray>>,
-    trajectory: Option<Subscription<JointTrajectory>>,
-}
-
-const TOKEN_FORWARD: Token = Token(1000);
-const TOKEN_TRAJECTORY: Token = Token(1001);
-
 /// Runs the fake hand until `stop()` returns true or the duration has passed.
 pub fn run(options: &FakeHandOptions, hand: &ShadowHand, stop: impl Fn() -> bool) -> Result<FakeHandSummary, RosError> {
     let config = &options.config;
-    config.validate()?;
     if !(options.rate_hz.is_finite() && options.rate_hz > 0.0 && options.rate_hz <= 10_000.0) {
         return Err(RosError::Config(format!("rate must be in (0, 10000] Hz, got {}", options.rate_hz)));
     }
     options.sim.validate().map_err(RosError::Config)?;
-    let mut node = RosNode::from_config(config, "fake_shadow_hand")?;
-    let js_pub: Publisher<JointState> = node.publisher(&config.joint_states_topic, &config.publisher_qos)?;
-    let sq = config.subscription_qos;
-    let mut subs = Subs {
-        shadow: Vec::new(),
-        forward: None,
-        trajectory: None,
-    };
-    let mut poll = Poll::new().map_err(|e| RosError::Dds(format!("mio poll: {e}")))?;
-    let reg = |r: std::io::Result<()>| r.map_err(|e| RosError::Dds(format!("mio register: {e}")));
-    if options.styles.contains(&CommandStyle::Shadow) {
-        for (k, a) in hand.actuators().iter().enumerate() {
-            let mut s = node.subscription::<Float64>(&a.topic, &sq)?;
-            reg(poll.registry().register(&mut s, Token(k), Interest::READABLE))?;
-            subs.shadow.push(s);
-        }
-    }
-    if options.styles.contains(&CommandStyle::Forward) {
-        let mut s = node.subscription::<Float64MultiArray>(&config.forward_topic(), &sq)?;
-        reg(poll.registry().register(&mut s, TOKEN_FORWARD, Interest::READABLE))?;
-        subs.forward = Some(s);
-    }
-    if options.styles.contains(&CommandStyle::Trajectory) {
-        let mut s = node.subscription::<JointTrajectory>(&config.trajectory_topic, &sq)?;
-        reg(poll.registry().register(&mut s, TOKEN_TRAJECTORY, Interest::READABLE))?;
-        subs.trajectory = Some(s);
-    }
-
     let mut sim = SimHand::new(hand, options.initial, options.sim);
-    let mut commands: Commands = *sim.actuators();
-    let driver_index: [usize; N_JOINTS] =
-        std::array::from_fn(|k| JOINT_NAMES.iter().position(|n| *n == DRIVER_JOINT_ORDER[k]).expect("a hand joint"));
+    let mut side = HandSide::open(
+        config,
+        hand,
+        &options.styles,
+        &config.subscription_qos,
+        "fake_shadow_hand",
+        *sim.actuators(),
+    )?;
     let actuator_names: Vec<&str> = hand.actuators().iter().map(|a| a.name).collect();
-    let names: Vec<String> = DRIVER_JOINT_ORDER.iter().map(|s| s.to_string()).collect();
     let period = Duration::from_secs_f64(1.0 / options.rate_hz);
     let start = Instant::now();
     let end = options.duration_s.map(|d| start + Duration::from_secs_f64(d.max(0.0)));
-    let mut counts = StyleCounts::default();
-    let mut rejected = 0u64;
-    let mut published = 0u64;
-    let mut publish_failures = 0u64;
     let mut first_command_s = None;
     let mut latencies: Vec<u64> = Vec::with_capacity(1 << 16);
     let mut hops: Vec<u64> = Vec::with_capacity(1 << 16);
     // Source timestamp (ns since the epoch) of the message that last changed the commands.
     let mut last_source_ns: Option<i64> = None;
-    // Latency bookkeeping: the last publication, and which of the 20 shadow topics arrived since.
+    // Latency bookkeeping: the last publication.
     let mut last_publish: Option<Instant> = None;
-    let mut shadow_seen = [false; N_ACTUATORS];
     let mut next_tick = start;
-    let mut events = Events::with_capacity(64);
     let mut targets = [0.0; N_JOINTS];
+    let mut effort = [0.0; N_JOINTS];
     loop {
         let now = Instant::now();
         if stop() || end.is_some_and(|e| now >= e) {
             break;
         }
         if now >= next_tick {
-            if published > 0 {
-                sim.step(&commands, period.as_secs_f64());
+            if side.published() > 0 {
+                sim.step(side.commands(), period.as_secs_f64());
             }
-            hand.joint_targets(&commands, &mut targets);
-            let q = sim.position();
-            let qd = sim.velocity();
-            let m = JointState {
-                header: Header {
-                    stamp: Time::now(),
-                    frame_id: String::new(),
-                },
-                name: names.clone(),
-                position: driver_index.iter().map(|&i| q[i]).collect(),
-                velocity: driver_index.iter().map(|&i| qd[i]).collect(),
-                effort: driver_index.iter().map(|&i| PSEUDO_EFFORT_GAIN * (targets[i] - q[i])).collect(),
-            };
+            hand.joint_targets(side.commands(), &mut targets);
+            let q = *sim.position();
+            for (e, (t, q)) in effort.iter_mut().zip(targets.iter().zip(&q)) {
+                *e = PSEUDO_EFFORT_GAIN * (t - q);
+            }
             let t = Instant::now();
-            match js_pub.publish(m) {
-                Ok(()) => {
-                    published += 1;
-                    last_publish = Some(t);
-                    shadow_seen = [false; N_ACTUATORS];
-                }
-                Err(_) => publish_failures += 1,
+            if side.publish_state(&q, sim.velocity(), &effort) {
+                last_publish = Some(t);
             }
             next_tick += period;
             if next_tick + period < Instant::now() {
@@ -260,53 +189,13 @@ pub fn run(options: &FakeHandOptions, hand: &ShadowHand, stop: impl Fn() -> bool
             timeout = timeout.min(e.saturating_duration_since(Instant::now()));
         }
         // Wake at least every 50 ms to notice a signal.
-        if let Err(e) = poll.poll(&mut events, Some(timeout.min(Duration::from_millis(50)))) {
-            if e.kind() != std::io::ErrorKind::Interrupted {
-                return Err(RosError::Dds(format!("mio poll: {e}")));
-            }
-        }
+        side.wait(timeout.min(Duration::from_millis(50)))?;
         // Drain every source (edge-triggered).
-        let mut complete = false;
-        for (k, s) in subs.shadow.iter().enumerate() {
-            while let Ok(Some((m, info))) = s.take() {
-                counts.shadow += 1;
-                last_source_ns = info.source_timestamp().map(|t| t.to_nanos());
-                if m.data.is_finite() {
-                    commands[k] = m.data;
-                    shadow_seen[k] = true;
-                } else {
-                    rejected += 1;
-                }
-            }
+        let taken = side.take();
+        if taken.source_ns.is_some() {
+            last_source_ns = taken.source_ns;
         }
-        if !subs.shadow.is_empty() && shadow_seen.iter().all(|s| *s) {
-            complete = true;
-            shadow_seen = [false; N_ACTUATORS];
-        }
-        if let Some(s) = &subs.forward {
-            while let Ok(Some((m, info))) = s.take() {
-                counts.forward += 1;
-                last_source_ns = info.source_timestamp().map(|t| t.to_nanos());
-                let data = m.data.get(m.layout.data_offset as usize..).unwrap_or(&[]);
-                if data.len() == N_ACTUATORS && data.iter().all(|v| v.is_finite()) {
-                    commands.copy_from_slice(data);
-                    complete = true;
-                } else {
-                    rejected += 1;
-                }
-            }
-        }
-        if let Some(s) = &subs.trajectory {
-            while let Ok(Some((m, info))) = s.take() {
-                counts.trajectory += 1;
-                last_source_ns = info.source_timestamp().map(|t| t.to_nanos());
-                match apply_trajectory(&m, &actuator_names, &mut commands) {
-                    true => complete = true,
-                    false => rejected += 1,
-                }
-            }
-        }
-        if complete {
+        if taken.complete {
             first_command_s.get_or_insert_with(|| start.elapsed().as_secs_f64());
             if let Some(t) = last_publish.take() {
                 latencies.push(t.elapsed().as_nanos() as u64);
@@ -319,6 +208,7 @@ pub fn run(options: &FakeHandOptions, hand: &ShadowHand, stop: impl Fn() -> bool
             }
         }
     }
+    let commands = *side.commands();
     let final_position = NamedValues(JOINT_NAMES.iter().zip(sim.position()).map(|(n, v)| (n.to_string(), *v)).collect());
     let final_commands = NamedValues(actuator_names.iter().zip(commands).map(|(n, v)| (n.to_string(), v)).collect());
     let final_tracking_error_rad = hand
@@ -331,10 +221,10 @@ pub fn run(options: &FakeHandOptions, hand: &ShadowHand, stop: impl Fn() -> bool
         domain_id: config.domain_id,
         duration_s: start.elapsed().as_secs_f64(),
         rate_hz: options.rate_hz,
-        joint_states_published: published,
-        publish_failures,
-        commands_received: counts,
-        commands_rejected: rejected,
+        joint_states_published: side.published(),
+        publish_failures: side.publish_failures(),
+        commands_received: side.counts(),
+        commands_rejected: side.rejected(),
         first_command_s,
         latency: LatencyStats::from_ns(&mut latencies),
         command_hop_latency: LatencyStats::from_ns(&mut hops),
@@ -342,25 +232,6 @@ pub fn run(options: &FakeHandOptions, hand: &ShadowHand, stop: impl Fn() -> bool
         final_commands,
         final_tracking_error_rad,
     })
-}
-
-/// Takes the last point of a trajectory whose joint names are actuator names (any order, a
-/// subset allowed). Returns false (and changes nothing) if a name is unknown, the point's
-/// length does not match or a value is not finite.
-fn apply_trajectory(m: &JointTrajectory, actuator_names: &[&str], commands: &mut Commands) -> bool {
-    let Some(point) = m.points.last() else { return false };
-    if point.positions.len() != m.joint_names.len() || point.positions.iter().any(|v| !v.is_finite()) {
-        return false;
-    }
-    let mut next = *commands;
-    for (name, v) in m.joint_names.iter().zip(&point.positions) {
-        match actuator_names.iter().position(|a| a == name) {
-            Some(k) => next[k] = *v,
-            None => return false,
-        }
-    }
-    *commands = next;
-    true
 }
 
 impl std::fmt::Display for FakeHandSummary {
@@ -477,40 +348,6 @@ pub fn cli(request: &FakeHandRequest) -> Result<String, String> {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn driver_order_is_a_permutation_of_the_hand_joints() {
-        let mut a: Vec<&str> = DRIVER_JOINT_ORDER.to_vec();
-        let mut b: Vec<&str> = JOINT_NAMES.to_vec();
-        assert_ne!(a, b, "not the URDF order");
-        a.sort();
-        b.sort();
-        assert_eq!(a, b);
-    }
-
-    #[test]
-    fn trajectories_map_by_actuator_name() {
-        let hand = ShadowHand::project_default().unwrap();
-        let names: Vec<&str> = hand.actuators().iter().map(|a| a.name).collect();
-        let mut c = [0.0; N_ACTUATORS];
-        let m = JointTrajectory {
-            joint_names: vec!["rh_THJ5".into(), "rh_FFJ0".into()],
-            points: vec![crate::ros::msg::JointTrajectoryPoint {
-                positions: vec![0.5, 1.5],
-                ..Default::default()
-            }],
-            ..Default::default()
-        };
-        assert!(apply_trajectory(&m, &names, &mut c));
-        assert_eq!(c[hand.actuator_index("THJ5").unwrap()], 0.5);
-        assert_eq!(c[hand.actuator_index("FFJ0").unwrap()], 1.5);
-        let mut bad = m.clone();
-        bad.joint_names[0] = "rh_XXJ9".into();
-        assert!(!apply_trajectory(&bad, &names, &mut c));
-        let mut bad = m;
-        bad.points[0].positions[1] = f64::NAN;
-        assert!(!apply_trajectory(&bad, &names, &mut c));
-    }
 
     #[test]
     fn percentiles() {

@@ -4,6 +4,8 @@
 //! * [`config`]: the `[ros2]` section of `configs/daemon.toml` ([`RosConfig`]).
 //! * [`node`]: participant (domain id, loopback-only), node and typed topics.
 //! * [`port`]: [`RosPort`], a [`crate::io::HandPort`] over DDS, driven by the I/O thread.
+//! * [`hand_side`]: [`hand_side::HandSide`], the other end: the hand on DDS (joint states out,
+//!   commands in, any style), used by `hand-daemon fake-hand` and the Python `vmgrasp.DdsHand`.
 //! * [`commands`]: run-time commands ([`RuntimeCommand`]) parsed and validated off the
 //!   control thread.
 //!
@@ -23,6 +25,7 @@
 
 pub mod commands;
 pub mod config;
+pub mod hand_side;
 pub mod msg;
 pub mod node;
 pub mod port;
