@@ -60,11 +60,12 @@ pub struct LoopConfig {
     /// After the start-up, wait at the pre-shape for a run-time `start` command (ROS 2
     /// `/hand_daemon/grasp`) instead of starting the grasp at once (the default).
     pub start_on_command: bool,
-    /// What starts a tick: `clock` (every period, on absolute deadlines) or `joint-states`
+    /// What starts a tick: `clock` (every period, on absolute deadlines), `joint-states`
     /// (each new measured state, within half a period after its deadline at the latest, so a
-    /// silent hand still ticks and its staleness is noticed). Solver time is tick × period
-    /// either way; `joint-states` removes the wait between a state's arrival and the command
-    /// computed from it.
+    /// silent hand still ticks and its staleness is noticed) or `lock-step` (each new state and
+    /// nothing else, for simulated hands). Solver time is tick × period either way;
+    /// `joint-states` removes the wait between a state's arrival and the command computed
+    /// from it.
     pub trigger: Trigger,
     /// Step the controller for the next tick right after each tick, so a tick only checks its
     /// joint state, filters and publishes (shortest state-to-command latency, best with
@@ -81,8 +82,16 @@ pub enum Trigger {
     /// Absolute deadlines every period.
     #[default]
     Clock,
-    /// The arrival of a new joint state.
+    /// The arrival of a new joint state (and, at the latest, half a period after each
+    /// deadline: the solver time never falls behind the wall clock).
     JointStates,
+    /// Each new joint state is one tick, whenever it comes, and there is no tick without one:
+    /// the tick count (solver time = ticks × period) is the number of states, independent of
+    /// the wall clock. For a simulated hand that waits for the command of each state it
+    /// publishes (the MuJoCo testbed's `vmgrasp.DdsHand`), faster or slower than real time.
+    /// A state is never stale at its tick (it just arrived), so the stale-state hold cannot
+    /// fire; a silent hand gets no commands. Not for a real hand: use `joint-states`.
+    LockStep,
 }
 
 impl Default for LoopConfig {

@@ -36,7 +36,7 @@ use std::time::Duration;
 
 use vm_grasp::{Commands, Controller, DisabledActuators, N_ACTUATORS};
 
-use crate::config::{DaemonConfig, SafetyConfig};
+use crate::config::{DaemonConfig, SafetyConfig, Trigger};
 use crate::io::{fault, HandPort, InputFault, Latest, MeasuredState, Output, OutputWaker};
 use crate::ros::commands::GraspCommand;
 use crate::rt;
@@ -143,8 +143,8 @@ pub struct ControlLoop {
     last_period_ns: u64,
     startup_s: Option<f64>,
     spin_ns: u64,
-    /// Tick on each new joint state instead of on the clock.
-    trigger_on_states: bool,
+    /// What starts a tick.
+    trigger: Trigger,
     waker: Option<OutputWaker>,
     mail: Option<Arc<Mailboxes>>,
     /// Run the grasp after the start-up / a release (false: wait at the pre-shape).
@@ -191,7 +191,7 @@ impl ControlLoop {
             last_period_ns: 0,
             startup_s: None,
             spin_ns: 0,
-            trigger_on_states: false,
+            trigger: Trigger::Clock,
             waker: None,
             mail: None,
             go: true,
@@ -218,7 +218,7 @@ impl ControlLoop {
         )?;
         control.set_spin_us(config.control.spin_us);
         control.set_start_on_command(config.control.start_on_command);
-        control.set_trigger_on_joint_states(config.control.trigger == crate::config::Trigger::JointStates);
+        control.set_trigger(config.control.trigger);
         control.set_precompute(config.control.precompute);
         Ok(control)
     }
@@ -231,7 +231,12 @@ impl ControlLoop {
     /// Tick on each new joint state (within half a period after the deadline at the latest)
     /// instead of on the clock; see [`crate::config::Trigger`].
     pub fn set_trigger_on_joint_states(&mut self, on: bool) {
-        self.trigger_on_states = on;
+        self.set_trigger(if on { Trigger::JointStates } else { Trigger::Clock });
+    }
+
+    /// What starts a tick ([`Trigger`]: the clock, new joint states, or lock-step).
+    pub fn set_trigger(&mut self, trigger: Trigger) {
+        self.trigger = trigger;
     }
 
     /// Steps the controller for the next tick as soon as a tick is done, so that the next tick
@@ -610,7 +615,16 @@ impl ControlLoop {
         let mut seen_state = self.shared.measured.published();
         while !stop.load(Ordering::Relaxed) && max_ticks.is_none_or(|m| executed < m) {
             let deadline = start + n * period;
-            if self.trigger_on_states {
+            if self.trigger == Trigger::LockStep {
+                // One tick per new state, whenever it comes; no deadline, no give-up.
+                while self.shared.measured.published() == seen_state && !stop.load(Ordering::Relaxed) {
+                    rt::sleep_until_ns(rt::now_ns() + STATE_POLL_NS);
+                }
+                if stop.load(Ordering::Relaxed) {
+                    break;
+                }
+                seen_state = self.shared.measured.published();
+            } else if self.trigger == Trigger::JointStates {
                 // Short sleeps, not a spin: a spinning thread starves the DDS threads on small
                 // machines. Give up half a period after the deadline (a silent hand).
                 let give_up = deadline + period / 2;
@@ -623,7 +637,9 @@ impl ControlLoop {
             }
             let wake = rt::now_ns();
             let stats = &self.shared.stats;
-            stats.wake_latency.record(wake.saturating_sub(deadline));
+            if self.trigger != Trigger::LockStep {
+                stats.wake_latency.record(wake.saturating_sub(deadline));
+            }
             if let Some(p) = previous_wake {
                 let d = wake - p;
                 stats.period.record(d);
@@ -640,7 +656,13 @@ impl ControlLoop {
             stats.ticks.store(executed, Ordering::Relaxed);
             stats.time_s_bits.store((n as f64 * self.period_s).to_bits(), Ordering::Relaxed);
             let mut next = n + 1;
-            if self.trigger_on_states {
+            if self.trigger == Trigger::LockStep {
+                // The tick count is the state count.
+                n = next;
+                self.prepare_timed(n);
+                continue;
+            }
+            if self.trigger == Trigger::JointStates {
                 // Ticks follow the states; the deadlines only bound the wait.
                 n = next.max((end.saturating_sub(start)) / period);
                 self.prepare_timed(n);
@@ -1253,5 +1275,37 @@ mod trigger_tests {
             "ticks waited for the clock: {:?}",
             started.elapsed()
         );
+    }
+
+    /// With `trigger = lock-step` every new state is exactly one tick and nothing else is:
+    /// states 50 ms apart (slower than real time: over 6 periods of 8 ms, which `joint-states`
+    /// would fill with ticks of its own and hold as stale) give one tick each, none stale,
+    /// and the solver time is ticks × period.
+    #[test]
+    fn lock_step_ticks_once_per_state_whenever_it_comes() {
+        let profile = vm_grasp::Profile::load(vm_grasp::project_path("configs/object-centric_medium-wrap.toml")).unwrap();
+        let config = DaemonConfig::default();
+        let shared = Arc::new(Shared::default());
+        let mut control = ControlLoop::from_profile(&profile, &config, shared.clone()).unwrap();
+        control.set_trigger(Trigger::LockStep);
+        let stop = AtomicBool::new(false);
+        let pre_shape = *control.controller().pre_shape();
+        let ticks = std::thread::scope(|s| {
+            let looper = s.spawn(|| control.run(&stop, None));
+            for _ in 0..4 {
+                std::thread::sleep(std::time::Duration::from_millis(50));
+                shared.measured.publish(MeasuredState {
+                    stamp_s: crate::io::now_s(),
+                    position: pre_shape,
+                    velocity: [0.0; 24],
+                });
+            }
+            std::thread::sleep(std::time::Duration::from_millis(100));
+            stop.store(true, Ordering::Relaxed);
+            looper.join().unwrap()
+        });
+        assert_eq!(ticks, 4);
+        assert_eq!(control.supervisor().counts().stale_ticks, 0);
+        assert_eq!(shared.stats.time_s(), 3.0 * profile.tick_s);
     }
 }

@@ -280,7 +280,7 @@ pub fn run(request: &RunRequest, stop: &AtomicBool) -> Result<RunSummary, String
     )
     .map_err(|e| e.to_string())?;
     control.set_spin_us(config.control.spin_us);
-    control.set_trigger_on_joint_states(config.control.trigger == crate::config::Trigger::JointStates);
+    control.set_trigger(config.control.trigger);
     control.set_precompute(config.control.precompute);
     control.set_start_on_command(config.control.start_on_command);
     control.set_output_waker(port.output_waker());
