@@ -3,7 +3,8 @@
 //! pyo3 bindings of [`vm_core`] (a builder that mirrors it: mechanisms, joints, coordinates,
 //! components, compile, step, forward dynamics, kinematics and frame Jacobians) and of
 //! [`vm_grasp`] (profiles, the seven grasp controllers, the free-motion simulation that
-//! `hand-daemon sim` runs). The Python sources, type stubs and tests live next to this crate in
+//! `hand-daemon sim` runs), and `DdsHand`, the hand's side of hand-daemon's DDS interface (the
+//! MuJoCo testbed's daemon in the loop). The Python sources, type stubs and tests live next to this crate in
 //! `python/vmgrasp/` and `tests/`; build with maturin (`pip install ./crates/vm-py`).
 //!
 //! Rules of the boundary: every length, shape and dtype is checked before Rust is called, and
@@ -15,6 +16,7 @@ use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 
 mod builder;
+mod dds;
 mod grasp;
 
 pyo3::create_exception!(
@@ -186,5 +188,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(noop, m)?)?;
     grasp::register(m)?;
     builder::register(m)?;
+    dds::register(m)?;
     Ok(())
 }

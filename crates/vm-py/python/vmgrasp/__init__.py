@@ -17,6 +17,9 @@ Two levels:
 And the readers of hand-daemon's output (pure Python): :func:`read_recording` (an MCAP file of
 ``hand-daemon run --record`` as numpy arrays, :class:`Recording`) and :class:`StateSubscriber`
 (the daemon's per-tick :class:`StateRecord` from iceoryx2 shared memory, :mod:`vmgrasp.state`).
+:class:`DdsHand` is the other end of the daemon's ROS 2 (DDS) interface, the hand's side (what
+``hand-daemon fake-hand`` is): a simulated hand publishes its joint states and takes the
+commands of ``hand-daemon run --hand ros2`` (the MuJoCo testbed's daemon in the loop).
 
 Units are SI throughout: m, rad, kg, s, N, N·m, J. Arrays are float64; the 24 hand joints are
 in URDF order (:func:`joint_names`), the 20 actuators in the Shadow driver's order
@@ -45,6 +48,7 @@ from ._core import (
     Controller,
     Coordinate,
     Data,
+    DdsHand,
     HandError,
     Joint,
     Mechanism,
@@ -78,6 +82,7 @@ __all__ = [
     "ROBOT_PREFIX",
     "VIRTUAL_PREFIX",
     "Commands",
+    "DdsHand",
     "Component",
     "Controller",
     "Coordinate",

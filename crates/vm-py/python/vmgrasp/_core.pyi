@@ -176,6 +176,80 @@ class Controller:
     def coordinate(self, name: str) -> npt.NDArray[np.float64]:
         """Value of any coordinate of the compiled system."""
 
+class DdsHand:
+    """The Shadow hand's side of hand-daemon's ROS 2 (DDS) interface (what ``hand-daemon
+    fake-hand`` is, on the same Rust code), for a simulated hand: ``publish`` the measured
+    joint state on ``/joint_states`` (24 joints, sent in the Shadow driver's order, by name),
+    ``wait_command`` for the 20 actuator targets the daemon (``hand-daemon run --hand ros2``)
+    answers with, in any command style (shadow: 20 ``std_msgs/Float64`` topics; forward:
+    ``std_msgs/Float64MultiArray``; trajectory: ``trajectory_msgs/JointTrajectory``), decoded
+    by actuator name. Joint states are published and commands subscribed reliable. Usable as
+    a context manager (``close`` at the end). Waits release the GIL; Ctrl-C interrupts them."""
+
+    def __init__(
+        self,
+        domain_id: Optional[int] = None,
+        *,
+        config: Optional[PathLike] = None,
+        styles: Optional[Sequence[str]] = None,
+        node_name: str = "mujoco_shadow_hand",
+    ) -> None:
+        """Joins DDS domain ``domain_id`` (0..=232; default the config's, else 0) with the
+        topic names, loopback setting and publisher QoS of the ``[ros2]`` section of
+        ``config`` (a daemon.toml; default the built-in defaults), listening to the command
+        ``styles`` (default all three). ValueError for a bad config or style, RuntimeError if
+        DDS cannot be set up."""
+    def publish(self, q: ArrayLike, qd: Optional[ArrayLike] = None, effort: Optional[ArrayLike] = None) -> None:
+        """Publishes one joint state: positions ``q`` (24, rad), velocities ``qd`` (24, rad/s,
+        default zeros), efforts (24, N·m, default zeros), in ``joint_names`` (URDF) order,
+        stamped with the wall clock. RuntimeError if DDS refused it."""
+    def wait_command(self, timeout_s: float = 5.0) -> npt.NDArray[np.float64]:
+        """Waits up to ``timeout_s`` (s) for a complete command (one forward or trajectory
+        message, or all 20 shadow topics since the last ``publish``) and returns the 20
+        actuator targets (rad, ``actuator_names`` order, J0 = J1 + J2). TimeoutError naming
+        the joint-state topic, the domain and the command topics that stayed silent."""
+    def exchange(
+        self, q: ArrayLike, qd: Optional[ArrayLike] = None, effort: Optional[ArrayLike] = None, timeout_s: float = 5.0
+    ) -> npt.NDArray[np.float64]:
+        """``publish`` then ``wait_command``: one lock-step tick (20 targets, rad)."""
+    def wait_for_daemon(self, timeout_s: float = 30.0, settle_s: float = 0.2) -> Tuple[int, int]:
+        """Waits up to ``timeout_s`` (s) until DDS discovery found a subscriber of the
+        joint-state topic and a publisher on a command topic, then ``settle_s`` (s) more;
+        returns (subscribers, publishers). TimeoutError naming the topic nobody is on. A joint
+        state published before the daemon is matched is lost (volatile durability)."""
+    def take_command(self) -> Optional[npt.NDArray[np.float64]]:
+        """Non-blocking: the 20 targets (rad) if a complete command arrived, else None."""
+    @property
+    def commands(self) -> npt.NDArray[np.float64]:
+        """The latest actuator targets (20, rad; zeros until a command arrived)."""
+    @property
+    def commands_received(self) -> Dict[str, int]:
+        """Command messages received per style: {shadow, forward, trajectory} (a shadow
+        command is 20 messages)."""
+    @property
+    def commands_rejected(self) -> int:
+        """Command messages ignored (wrong length, unknown names, non-finite values)."""
+    @property
+    def published(self) -> int:
+        """Joint states published."""
+    @property
+    def domain_id(self) -> int: ...
+    @property
+    def joint_states_topic(self) -> str: ...
+    @property
+    def command_topics(self) -> List[str]:
+        """The command topics listened to."""
+    @property
+    def joint_names(self) -> List[str]:
+        """The 24 joints, the order of ``publish``'s arrays (URDF order)."""
+    @property
+    def actuator_names(self) -> List[str]:
+        """The 20 actuators, the order of the commands."""
+    def close(self) -> None:
+        """Leaves the domain; later calls raise ValueError."""
+    def __enter__(self) -> DdsHand: ...
+    def __exit__(self, *args: Any) -> bool: ...
+
 def _simulate(
     profile: Union[Profile, PathLike], object: Optional[str], duration: Optional[float], auto: bool
 ) -> Tuple[
