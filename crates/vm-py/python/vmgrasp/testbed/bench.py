@@ -12,6 +12,11 @@ dropped, slip) next to the thesis' real-hand scores for the strategy, and writes
 Strategies: ``posture-servo`` (the stand-in, no bindings needed), ``hand-centric`` and
 ``object-centric`` (vmgrasp's compiled controllers from ``configs/<strategy>_<grasp>.toml``,
 imported only then).
+
+Daemon in the loop: ``--daemon [PATH]`` runs the same profile's controller in the real
+``hand-daemon run --hand ros2`` (PATH, default: ``$VMGRASP_HAND_DAEMON``, else the repository's
+build), one daemon per trial, over DDS on loopback in ``--domain-id``, lock-step with the
+simulation (:mod:`.daemon`).
 """
 
 from __future__ import annotations
@@ -86,8 +91,23 @@ def parse_args(argv: Optional[Sequence[str]] = None) -> argparse.Namespace:
     p.add_argument("--snapshots", action="store_true", help="PNG per phase (needs MUJOCO_GL=osmesa headless)")
     p.add_argument("--kp-scale", type=float, default=1.0, help="factor on the hand actuators' position gains (ModelOptions.actuator_kp_scale)")
     p.add_argument("--tell-start-shift", action="store_true", help="tell the controller the start shift that clears the hand (ProtocolConfig.tell_start_shift)")
+    p.add_argument("--daemon", nargs="?", const="", default=None, metavar="PATH", help="drive the hand with hand-daemon run --hand ros2 over DDS (PATH: the binary; default: find it)")
+    p.add_argument("--domain-id", type=int, default=77, help="DDS domain of --daemon (0..232, default 77)")
+    p.add_argument("--command-style", choices=("shadow", "forward", "trajectory"), default="shadow", help="the daemon's command style with --daemon")
     p.add_argument("--quiet", action="store_true")
     a = p.parse_args(argv)
+    if a.daemon is not None:
+        if a.strategy == "posture-servo":
+            p.error("--daemon needs a compiled strategy (hand-centric or object-centric)")
+        if a.tell_start_shift:
+            p.error("--tell-start-shift cannot reach the daemon's controller")
+        if a.daemon == "":
+            from .placement import find_daemon
+
+            found = find_daemon()
+            if found is None:
+                p.error("--daemon: no hand-daemon binary found (cargo build -p hand-daemon, or pass its path)")
+            a.daemon = str(found)
     for key, dflt in RANDOMISE_DEFAULTS.items():
         if getattr(a, key) is None:
             setattr(a, key, dflt if a.randomise else ((1.0, 1.0) if isinstance(dflt, tuple) else 0.0))
@@ -153,18 +173,30 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         for k in range(args.trials):
             setup = draw_setup(rng, obj, k, args)
             real = obj.with_physical(size_factor=setup.size_factor, mass=setup.mass, friction=setup.friction)
-            try:
-                controller = make_controller(args.strategy, obj)
-            except ImportError as e:
-                print(f"bench: strategy {args.strategy} needs the compiled bindings (vmgrasp._core): {e}", file=sys.stderr)
-                return 2
             trial_cfg = dataclasses.replace(cfg, position_offset=setup.position_offset)
             snaps = None
             if args.snapshots:
                 from .snapshot import Snapshots
 
                 snaps = Snapshots(out / "snapshots", f"{obj.name}_t{k}", cameras=("side", "front"))
-            r = run_trial(controller, real, trial_cfg, ModelOptions(actuator_kp_scale=args.kp_scale), on_phase=snaps)
+            options = ModelOptions(actuator_kp_scale=args.kp_scale)
+            if args.daemon is not None:
+                from .daemon import run_daemon_trial
+
+                profile = project_root() / "configs" / f"{args.strategy}_{obj.grasp}.toml"
+                r, _, summary = run_daemon_trial(
+                    args.daemon, profile, real, trial_cfg, options, object_spec=obj.object_spec(),
+                    domain_id=args.domain_id, style=args.command_style, on_phase=snaps,
+                )
+                if not args.quiet:
+                    print(f"  daemon: {summary['ticks']} ticks, {summary['states_received']} states, phase {summary['phase']}", flush=True)
+            else:
+                try:
+                    controller = make_controller(args.strategy, obj)
+                except ImportError as e:
+                    print(f"bench: strategy {args.strategy} needs the compiled bindings (vmgrasp._core): {e}", file=sys.stderr)
+                    return 2
+                r = run_trial(controller, real, trial_cfg, options, on_phase=snaps)
             if snaps:
                 snaps.close()
             results.setdefault(obj.name, []).append(r)

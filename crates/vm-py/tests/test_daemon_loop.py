@@ -1,0 +1,148 @@
+"""Daemon in the loop (issue 7, deliverable 6): the MuJoCo hand speaks the DDS topics through
+vmgrasp.DdsHand and the real `hand-daemon run --hand ros2` binary drives it, lock-step, over
+real DDS on loopback in its own domain. Needs `mujoco`, the installed bindings and the
+hand-daemon binary ($VMGRASP_HAND_DAEMON, else the cargo target directory's build; with
+VMGRASP_REQUIRE_DAEMON=1 a missing binary fails)."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import pytest
+
+import vmgrasp
+from conftest import CONFIGS
+from vmgrasp.testbed import ProtocolConfig, load_objects, run_trial
+from vmgrasp.testbed.controllers import commands_from_posture, vmgrasp_controller
+from vmgrasp.testbed.daemon import DaemonController, daemon_config_text, profile_with_object, run_daemon_trial
+from vmgrasp.testbed.objects import objects_by_name
+
+#: Own DDS domains (UDP ports 7400 + 250 · domain), apart from the Rust tests' (23, 27, 41, ...).
+DOMAIN_LOOP = 61
+DOMAIN_SILENT = 62
+
+
+class _Recording:
+    """An in-process controller that keeps every command it returns."""
+
+    def __init__(self, inner):
+        self.inner = inner
+        self.commands = []
+
+    def __getattr__(self, name):
+        return getattr(self.inner, name)
+
+    def step(self, t, q_measured, qd_measured=None):
+        c = self.inner.step(t, q_measured, qd_measured)
+        self.commands.append(np.array(c))
+        return c
+
+
+def _supervisor_filter(commands, first, limits):
+    """hand-daemon's supervisor when no limit bites (safety.rs `Supervisor::filter`): each
+    command clamped to its range, then `previous + (clamped − previous)` (the slew step) —
+    which rounds to `clamped` or an ulp beside it."""
+    lo, hi = np.asarray(limits, dtype=float).T
+    prev, out = np.asarray(first, dtype=float), []
+    for c in commands:
+        prev = prev + (np.clip(c, lo, hi) - prev)
+        out.append(prev)
+    return np.asarray(out)
+
+
+def test_the_daemon_drives_the_mujoco_hand_through_the_protocol(hand_daemon):
+    """The object-centric power sphere on the tennis ball (test_testbed's score >= 4 case),
+    once in process and once computed by `hand-daemon run --hand ros2` from the joint states
+    the MuJoCo hand publishes (the 20 shadow Float64 topics back). Short timings (the debug
+    daemon's controller takes ~15 ms a tick): 5 s closing (4 s already holds it), quick lift
+    and hold, the three shaking stages along one axis.
+
+    Lock-step: the daemon ticked once per state (the start-up tick included) with no fault of
+    any kind. Its commands are the in-process controller's passed through the daemon's safety
+    supervisor, bit for bit, over the whole run: the same controller code on the same
+    measured states (float64 crosses DDS exactly, as CDR) at the same controller times. The
+    supervisor's slew step (`previous + (clamped − previous)`) rounds a command to an ulp
+    beside it now and then (4 of 3800 ticks in the full protocol, < 1e-18 rad), so against the
+    raw in-process commands the difference is at most an ulp, and the trials agree (score,
+    where it dropped; slip to a nanometre)."""
+    o = objects_by_name(load_objects())["tennis_ball"]
+    profile = CONFIGS / "object-centric_power-sphere.toml"
+    cfg = ProtocolConfig.quick()
+    cfg.close_s = 5.0
+    cfg.shake_axes = ((0.0, 1.0, 0.0),)
+
+    local = _Recording(vmgrasp_controller(str(profile), o.object_spec()))
+    t0 = time.perf_counter()
+    r_local = run_trial(local, o, cfg)
+    wall_local = time.perf_counter() - t0
+
+    t0 = time.perf_counter()
+    r, ctl, summary = run_daemon_trial(hand_daemon, profile, o, cfg, object_spec=o.object_spec(), domain_id=DOMAIN_LOOP, record=True)
+    wall_daemon = time.perf_counter() - t0
+    print(f"in process {wall_local:.1f} s, daemon in the loop {wall_daemon:.1f} s, {ctl.ticks} ticks, daemon tick exec p50 {summary['exec_us']['p50']:.0f} µs")
+
+    # the grasp held
+    assert r.contacts_at_start == 0 and r.contacts_closed > 0
+    assert r.score >= 4, (r.score, r.dropped_in, r.slip_mm)
+    # the daemon ran the grasp and answered every state, lock-step, without a fault
+    assert summary["hand"] == "ros2" and summary["phase"] == "running", summary
+    assert summary["startup_s"] == 0.0
+    assert summary["ticks"] == ctl.ticks + 1, (summary["ticks"], ctl.ticks)  # + the start-up tick
+    assert summary["states_received"] == ctl.ticks + 1 == ctl.hand_published
+    assert summary["solver_time_s"] == pytest.approx(ctl.ticks * cfg.tick_s, abs=1e-9)
+    for kind, n in summary["faults"].items():
+        assert n == 0, (kind, summary["faults"])
+    assert ctl.hand_counts["shadow"] >= 20 * (ctl.ticks + 1), ctl.hand_counts
+    # the start-up tick answers with the measured posture (the pre-shape within the joint
+    # limits: FFJ4/LFJ4 -0.35 is clipped to -20°)
+    np.testing.assert_array_equal(ctl.startup_command, commands_from_posture(ctl.initial_q))
+    # the in-process commands through the supervisor are the daemon's, bit for bit
+    raw = np.asarray(local.commands)
+    assert ctl.commands.shape == raw.shape == (ctl.ticks, 20)
+    expected = _supervisor_filter(raw, ctl.startup_command, local.controller.actuator_limits)
+    diff = np.abs(ctl.commands - expected).max(axis=1)
+    assert diff.max() == 0.0, f"{diff.max()} rad at tick {int(np.argmax(diff))}"
+    assert np.abs(ctl.commands - raw).max() < 1e-15
+    # and so the trials agree
+    assert (r.score, r.dropped_in, r.sim_time_s) == (r_local.score, r_local.dropped_in, r_local.sim_time_s)
+    assert r.slip_mm == pytest.approx(r_local.slip_mm, abs=1e-6)  # mm: a nanometre
+
+
+def test_a_silent_daemon_is_a_timeout_naming_the_topics():
+    with vmgrasp.DdsHand(DOMAIN_SILENT, styles=["shadow"]) as hand:
+        with pytest.raises(TimeoutError, match=r"nobody subscribes to /joint_states in DDS domain 62"):
+            hand.wait_for_daemon(timeout_s=0.3)
+        with pytest.raises(TimeoutError, match=r"no command within 0.2 s after the joint state on /joint_states .*sh_rh_ffj0_position_controller/command"):
+            hand.exchange(np.zeros(24), timeout_s=0.2)
+        assert hand.published == 1
+        with pytest.raises(ValueError, match="q: expected 24 values"):
+            hand.publish(np.zeros(23))
+    with pytest.raises(ValueError, match="closed"):
+        hand.publish(np.zeros(24))
+    with pytest.raises(ValueError, match="unknown command style"):
+        vmgrasp.DdsHand(DOMAIN_SILENT, styles=["semaphore"])
+
+
+def test_daemon_controller_refuses_a_skipped_tick():
+    class _NoHand:
+        joint_names = vmgrasp.joint_names()
+        actuator_names = vmgrasp.actuator_names()
+
+    local = vmgrasp_controller(str(CONFIGS / "object-centric_power-sphere.toml"))
+    c = DaemonController(_NoHand(), local)
+    with pytest.raises(ValueError, match="lock-step"):
+        c.step(0.016, np.zeros(24))
+
+
+def test_the_daemon_profile_and_config_files():
+    text = profile_with_object(CONFIGS / "object-centric_medium-wrap.toml", "cylinder:radius=0.03,half_length=0.07")
+    p = vmgrasp.Profile.parse(text)
+    assert (p.object["kind"], p.object["radius"], p.object["half_length"]) == ("cylinder", 0.03, 0.07)
+    assert p.grasp == "medium-wrap"
+    text = profile_with_object(CONFIGS / "object-centric_lateral-pinch.toml", "box:half_extents=0.01/0.05/0.04")
+    assert vmgrasp.Profile.parse(text).object["half_extents"] == [0.01, 0.05, 0.04]
+    cfg = daemon_config_text(61, "forward")
+    assert 'trigger = "lock-step"' in cfg and "domain_id = 61" in cfg and 'command_style = "forward"' in cfg
+    with pytest.raises(ValueError):
+        daemon_config_text(300)
