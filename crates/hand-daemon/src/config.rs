@@ -89,8 +89,10 @@ pub enum Trigger {
     /// the tick count (solver time = ticks × period) is the number of states, independent of
     /// the wall clock. For a simulated hand that waits for the command of each state it
     /// publishes (the MuJoCo testbed's `vmgrasp.DdsHand`), faster or slower than real time.
-    /// A state is never stale at its tick (it just arrived), so the stale-state hold cannot
-    /// fire; a silent hand gets no commands. Not for a real hand: use `joint-states`.
+    /// A state is never stale at its tick (its age is not checked against the wall clock:
+    /// the tick is that state's by construction, even when the control thread was
+    /// descheduled), so the stale-state hold cannot fire; a silent hand gets no commands.
+    /// Not for a real hand: use `joint-states`.
     LockStep,
 }
 

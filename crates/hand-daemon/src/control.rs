@@ -372,7 +372,13 @@ impl ControlLoop {
     /// joint state (what replay feeds from a recording).
     pub fn tick_with(&mut self, n: u64, now_s: f64, input_faults: [u64; 4], latest: Option<MeasuredState>) -> Option<Output> {
         let mut hold = self.supervisor.note_input_faults(input_faults);
-        let fresh = match self.supervisor.check_state(now_s, latest) {
+        // Lock-step: the tick is this state's by construction; its age on the wall clock (the
+        // control thread descheduled on a busy machine) says nothing about the hand.
+        let check_s = match (self.trigger, latest) {
+            (Trigger::LockStep, Some(s)) => s.stamp_s,
+            _ => now_s,
+        };
+        let fresh = match self.supervisor.check_state(check_s, latest) {
             Ok(s) => {
                 self.last_measured = Some(s);
                 true
@@ -1280,7 +1286,7 @@ mod trigger_tests {
     /// With `trigger = lock-step` every new state is exactly one tick and nothing else is:
     /// states 50 ms apart (slower than real time: over 6 periods of 8 ms, which `joint-states`
     /// would fill with ticks of its own and hold as stale) give one tick each, none stale,
-    /// and the solver time is ticks × period.
+    /// even with stamps a second old, and the solver time is ticks × period.
     #[test]
     fn lock_step_ticks_once_per_state_whenever_it_comes() {
         let profile = vm_grasp::Profile::load(vm_grasp::project_path("configs/object-centric_medium-wrap.toml")).unwrap();
@@ -1295,7 +1301,8 @@ mod trigger_tests {
             for _ in 0..4 {
                 std::thread::sleep(std::time::Duration::from_millis(50));
                 shared.measured.publish(MeasuredState {
-                    stamp_s: crate::io::now_s(),
+                    // Stamped a second ago: in lock-step the wall-clock age is not checked.
+                    stamp_s: crate::io::now_s() - 1.0,
                     position: pre_shape,
                     velocity: [0.0; 24],
                 });

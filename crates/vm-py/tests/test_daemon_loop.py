@@ -92,7 +92,7 @@ def test_the_daemon_drives_the_mujoco_hand_through_the_protocol(hand_daemon):
     assert summary["states_received"] == ctl.ticks + 1 == ctl.hand_published
     assert summary["solver_time_s"] == pytest.approx(ctl.ticks * cfg.tick_s, abs=1e-9)
     for kind, n in summary["faults"].items():
-        assert n == 0, (kind, summary["faults"])
+        assert n == 0, (kind, summary["faults"], summary["exec_us"], summary["period_us"])
     assert ctl.hand_counts["shadow"] >= 20 * (ctl.ticks + 1), ctl.hand_counts
     # the start-up tick answers with the measured posture (the pre-shape within the joint
     # limits: FFJ4/LFJ4 -0.35 is clipped to -20°)

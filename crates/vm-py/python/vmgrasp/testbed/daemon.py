@@ -13,8 +13,9 @@ Lock-step, honestly: the daemon runs with ``[loop] trigger = "lock-step"`` (one 
 joint state, no tick without one; solver time = ticks × period, independent of the wall
 clock), so the MuJoCo run may be faster or slower than real time and the daemon's controller
 still sees every state once, on the same tick clock as the in-process one. The stale-state
-hold (``[safety] stale_periods``) is measured from a state's arrival to its tick, which in
-lock-step is microseconds: it cannot fire, however slow the simulation. (With the daemon's
+hold (``[safety] stale_periods``) measures a state's age from its arrival to the tick that
+reads it; in lock-step that tick is the state's by construction and the age is not checked,
+so the hold cannot fire, however slow the simulation or the machine. (With the daemon's
 ``joint-states`` trigger instead, a simulation slower than real time would get ticks of the
 daemon's own every period and a half, on the previous state, and the solver time would follow
 the wall clock: not a lock-step.) Joint states and commands are both reliable QoS here, so
