@@ -36,7 +36,7 @@ use std::time::Duration;
 
 use vm_grasp::{Commands, Controller, DisabledActuators, N_ACTUATORS};
 
-use crate::config::{DaemonConfig, SafetyConfig};
+use crate::config::{DaemonConfig, SafetyConfig, Trigger};
 use crate::io::{fault, HandPort, InputFault, Latest, MeasuredState, Output, OutputWaker};
 use crate::ros::commands::GraspCommand;
 use crate::rt;
@@ -166,8 +166,8 @@ pub struct ControlLoop {
     last_period_ns: u64,
     startup_s: Option<f64>,
     spin_ns: u64,
-    /// Tick on each new joint state instead of on the clock.
-    trigger_on_states: bool,
+    /// What starts a tick.
+    trigger: Trigger,
     waker: Option<OutputWaker>,
     mail: Option<Arc<Mailboxes>>,
     /// Run the grasp after the start-up / a release (false: wait at the pre-shape).
@@ -214,7 +214,7 @@ impl ControlLoop {
             last_period_ns: 0,
             startup_s: None,
             spin_ns: 0,
-            trigger_on_states: false,
+            trigger: Trigger::Clock,
             waker: None,
             mail: None,
             go: true,
@@ -241,7 +241,7 @@ impl ControlLoop {
         )?;
         control.set_spin_us(config.control.spin_us);
         control.set_start_on_command(config.control.start_on_command);
-        control.set_trigger_on_joint_states(config.control.trigger == crate::config::Trigger::JointStates);
+        control.set_trigger(config.control.trigger);
         control.set_precompute(config.control.precompute);
         Ok(control)
     }
@@ -254,7 +254,12 @@ impl ControlLoop {
     /// Tick on each new joint state (within half a period after the deadline at the latest)
     /// instead of on the clock; see [`crate::config::Trigger`].
     pub fn set_trigger_on_joint_states(&mut self, on: bool) {
-        self.trigger_on_states = on;
+        self.set_trigger(if on { Trigger::JointStates } else { Trigger::Clock });
+    }
+
+    /// What starts a tick ([`Trigger`]: the clock, new joint states, or lock-step).
+    pub fn set_trigger(&mut self, trigger: Trigger) {
+        self.trigger = trigger;
     }
 
     /// Steps the controller for the next tick as soon as a tick is done, so that the next tick
@@ -390,7 +395,13 @@ impl ControlLoop {
     /// joint state (what replay feeds from a recording).
     pub fn tick_with(&mut self, n: u64, now_s: f64, input_faults: [u64; 4], latest: Option<MeasuredState>) -> Option<Output> {
         let mut hold = self.supervisor.note_input_faults(input_faults);
-        let fresh = match self.supervisor.check_state(now_s, latest) {
+        // Lock-step: the tick is this state's by construction; its age on the wall clock (the
+        // control thread descheduled on a busy machine) says nothing about the hand.
+        let check_s = match (self.trigger, latest) {
+            (Trigger::LockStep, Some(s)) => s.stamp_s,
+            _ => now_s,
+        };
+        let fresh = match self.supervisor.check_state(check_s, latest) {
             Ok(s) => {
                 self.last_measured = Some(s);
                 true
@@ -639,7 +650,18 @@ impl ControlLoop {
         let _ = self.shared.control_thread.set(std::thread::current());
         while !stop.load(Ordering::Relaxed) && max_ticks.is_none_or(|m| executed < m) {
             let deadline = start + n * period;
-            if self.trigger_on_states {
+            if self.trigger == Trigger::LockStep {
+                // One tick per new state, whenever it comes; no deadline, no give-up. Parked
+                // until the I/O thread's unpark (Shared::publish_state); the timeout only
+                // bounds how late a stop is noticed.
+                while self.shared.measured.published() == seen_state && !stop.load(Ordering::Relaxed) {
+                    std::thread::park_timeout(std::time::Duration::from_millis(20));
+                }
+                if stop.load(Ordering::Relaxed) {
+                    break;
+                }
+                seen_state = self.shared.measured.published();
+            } else if self.trigger == Trigger::JointStates {
                 // Park until the I/O thread's unpark (Shared::publish_state), not a spin: a
                 // spinning thread starves the DDS threads on small machines. Give up half a
                 // period after the deadline (a silent hand).
@@ -657,7 +679,9 @@ impl ControlLoop {
             }
             let wake = rt::now_ns();
             let stats = &self.shared.stats;
-            stats.wake_latency.record(wake.saturating_sub(deadline));
+            if self.trigger != Trigger::LockStep {
+                stats.wake_latency.record(wake.saturating_sub(deadline));
+            }
             if let Some(p) = previous_wake {
                 let d = wake - p;
                 stats.period.record(d);
@@ -674,7 +698,13 @@ impl ControlLoop {
             stats.ticks.store(executed, Ordering::Relaxed);
             stats.time_s_bits.store((n as f64 * self.period_s).to_bits(), Ordering::Relaxed);
             let mut next = n + 1;
-            if self.trigger_on_states {
+            if self.trigger == Trigger::LockStep {
+                // The tick count is the state count.
+                n = next;
+                self.prepare_timed(n);
+                continue;
+            }
+            if self.trigger == Trigger::JointStates {
                 // Ticks follow the states; the deadlines only bound the wait.
                 n = next.max((end.saturating_sub(start)) / period);
                 self.prepare_timed(n);
@@ -1286,5 +1316,38 @@ mod trigger_tests {
             "ticks waited for the clock: {:?}",
             started.elapsed()
         );
+    }
+
+    /// With `trigger = lock-step` every new state is exactly one tick and nothing else is:
+    /// states 50 ms apart (slower than real time: over 6 periods of 8 ms, which `joint-states`
+    /// would fill with ticks of its own and hold as stale) give one tick each, none stale,
+    /// even with stamps a second old, and the solver time is ticks × period.
+    #[test]
+    fn lock_step_ticks_once_per_state_whenever_it_comes() {
+        let profile = vm_grasp::Profile::load(vm_grasp::project_path("configs/object-centric_medium-wrap.toml")).unwrap();
+        let config = DaemonConfig::default();
+        let shared = Arc::new(Shared::default());
+        let mut control = ControlLoop::from_profile(&profile, &config, shared.clone()).unwrap();
+        control.set_trigger(Trigger::LockStep);
+        let stop = AtomicBool::new(false);
+        let pre_shape = *control.controller().pre_shape();
+        let ticks = std::thread::scope(|s| {
+            let looper = s.spawn(|| control.run(&stop, None));
+            for _ in 0..4 {
+                std::thread::sleep(std::time::Duration::from_millis(50));
+                shared.measured.publish(MeasuredState {
+                    // Stamped a second ago: in lock-step the wall-clock age is not checked.
+                    stamp_s: crate::io::now_s() - 1.0,
+                    position: pre_shape,
+                    velocity: [0.0; 24],
+                });
+            }
+            std::thread::sleep(std::time::Duration::from_millis(100));
+            stop.store(true, Ordering::Relaxed);
+            looper.join().unwrap()
+        });
+        assert_eq!(ticks, 4);
+        assert_eq!(control.supervisor().counts().stale_ticks, 0);
+        assert_eq!(shared.stats.time_s(), 3.0 * profile.tick_s);
     }
 }
