@@ -407,8 +407,133 @@ pub(crate) struct ActiveComponent {
     /// Length of its coordinate.
     pub len: u32,
     pub param: u32,
+    /// The offset's parameter slot (springs on `x − constant`) or the frame (inertias); 0
+    /// otherwise. Unpacked from `kind` for the specialised kernels.
+    pub aux: u32,
+    /// `flipped` of a ReLU spring or rectified damper.
+    pub flipped: bool,
+    /// `diodic` of a rectified damper.
+    pub diodic: bool,
     pub weightless: bool,
     pub kind: ComponentKind,
+}
+
+impl ActiveComponent {
+    /// Packs a compiled component acting on coordinate `coord`.
+    pub(crate) fn new(info: &ComponentInfo, z: usize, len: usize) -> Self {
+        let (aux, flipped, diodic) = match info.kind {
+            ComponentKind::LinearSpring { offset, .. } => (offset.unwrap_or(0), false, false),
+            ComponentKind::ReluSpring { flipped, offset } => (offset.unwrap_or(0), flipped, false),
+            ComponentKind::RectifiedDamper { flipped, diodic } => (0, flipped, diodic),
+            ComponentKind::Inertia { frame } => (frame, false, false),
+            _ => (0, false, false),
+        };
+        ActiveComponent {
+            z: z as u32,
+            len: len as u32,
+            param: info.param as u32,
+            aux: aux as u32,
+            flipped,
+            diodic,
+            weightless: info.weightless,
+            kind: info.kind,
+        }
+    }
+}
+
+/// The specialised loop that evaluates a run of active components: one kind, one gain layout
+/// and one coordinate length, so the loop body has no dispatch and fixed-length arithmetic.
+/// Each kernel computes exactly the expressions of the generic path, in the same order.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Kernel {
+    /// `LinearSpring` with a scalar gain and no offset, on a 1-D coordinate.
+    ScalarSpring1,
+    /// `LinearSpring` with a scalar gain and no offset, on a 3-D coordinate.
+    ScalarSpring3,
+    /// `LinearSpring` on `x − constant` (1-D, scalar gain).
+    OffsetSpring,
+    /// `ReluSpring` on `x − constant` (1-D).
+    OffsetRelu,
+    /// `ReluSpring` without offset on a 1-D coordinate.
+    Relu1,
+    /// `LinearDamper` with a scalar gain on a 1-D coordinate.
+    ScalarDamper1,
+    /// `LinearDamper` with a scalar gain on a 3-D coordinate.
+    ScalarDamper3,
+    /// `RectifiedDamper` on a 1-D coordinate.
+    RectifiedDamper1,
+    /// `ExponentialDamper` with a scalar gain on a 3-D coordinate.
+    ScalarExponentialDamper3,
+    /// A `PointMass` whose weight is folded away (3-D).
+    WeightlessPointMass,
+    /// `Inertia` (3-D).
+    Inertia,
+    /// Anything else: the generic per-component dispatch.
+    Generic,
+}
+
+impl Kernel {
+    /// The kernel of one active component.
+    pub(crate) fn of(c: &ActiveComponent) -> Kernel {
+        match (c.kind, c.len) {
+            (
+                ComponentKind::LinearSpring {
+                    gain: GainLayout::Scalar,
+                    offset: None,
+                },
+                1,
+            ) => Kernel::ScalarSpring1,
+            (
+                ComponentKind::LinearSpring {
+                    gain: GainLayout::Scalar,
+                    offset: None,
+                },
+                3,
+            ) => Kernel::ScalarSpring3,
+            (
+                ComponentKind::LinearSpring {
+                    gain: GainLayout::Scalar,
+                    offset: Some(_),
+                },
+                1,
+            ) => Kernel::OffsetSpring,
+            (ComponentKind::ReluSpring { offset: Some(_), .. }, 1) => Kernel::OffsetRelu,
+            (ComponentKind::ReluSpring { offset: None, .. }, 1) => Kernel::Relu1,
+            (ComponentKind::LinearDamper { gain: GainLayout::Scalar }, 1) => Kernel::ScalarDamper1,
+            (ComponentKind::LinearDamper { gain: GainLayout::Scalar }, 3) => Kernel::ScalarDamper3,
+            (ComponentKind::RectifiedDamper { .. }, 1) => Kernel::RectifiedDamper1,
+            (ComponentKind::ExponentialDamper { gain: GainLayout::Scalar }, 3) => Kernel::ScalarExponentialDamper3,
+            (ComponentKind::PointMass, 3) if c.weightless => Kernel::WeightlessPointMass,
+            (ComponentKind::Inertia { .. }, 3) => Kernel::Inertia,
+            _ => Kernel::Generic,
+        }
+    }
+}
+
+/// Consecutive active components `start..end` (in `Model::hot_components`) of one [`Kernel`].
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct ComponentRun {
+    pub kernel: Kernel,
+    pub start: usize,
+    pub end: usize,
+}
+
+/// Splits the (kind-sorted) active components into maximal runs of one kernel. The order of
+/// evaluation is unchanged.
+pub(crate) fn component_runs(hot: &[ActiveComponent]) -> Vec<ComponentRun> {
+    let mut runs: Vec<ComponentRun> = Vec::new();
+    for (i, c) in hot.iter().enumerate() {
+        let kernel = Kernel::of(c);
+        match runs.last_mut() {
+            Some(run) if run.kernel == kernel => run.end = i + 1,
+            _ => runs.push(ComponentRun {
+                kernel,
+                start: i,
+                end: i + 1,
+            }),
+        }
+    }
+    runs
 }
 
 #[derive(Clone, Debug)]

@@ -1,6 +1,6 @@
 //! Forces, mass matrix and forward dynamics of the virtual mechanism.
 
-use crate::component::{ActiveComponent, ComponentKind, GainLayout};
+use crate::component::{ActiveComponent, ComponentKind, GainLayout, Kernel};
 use crate::coordinate::CoordOp;
 use crate::coordinate::MAX_COORDINATE_LEN;
 use crate::data::{Data, Energy};
@@ -14,10 +14,16 @@ use crate::sparse::{dense_cholesky, dense_cholesky_solve};
 /// Kinematics, coordinates, forces, mass matrix and the virtual accelerations q̈ᵛ = M⁻¹ f at
 /// the current state. Robot components are not evaluated (they are the plant).
 pub fn forward_dynamics(model: &Model, data: &mut Data) -> Result<()> {
+    forward_dynamics_with(model, data, true)
+}
+
+/// [`forward_dynamics`]; with `energy` false the energies are skipped (see
+/// [`generalized_forces_with`]).
+pub(crate) fn forward_dynamics_with(model: &Model, data: &mut Data, energy: bool) -> Result<()> {
     data.check_belongs_to(model)?;
     active_kinematics(model, data);
     update_active_coordinates(model, data);
-    generalized_forces(model, data);
+    generalized_forces_with(model, data, energy);
     mass_matrix(model, data);
     solve_accelerations(model, data)
 }
@@ -30,19 +36,185 @@ pub fn forward_dynamics(model: &Model, data: &mut Data) -> Result<()> {
 /// F·ẑ, ...) down to frame-level coordinates, which apply them to the degrees of freedom that
 /// move their frame. This is Jᵀ F without forming the Jacobians of composite coordinates.
 pub fn generalized_forces(model: &Model, data: &mut Data) {
+    generalized_forces_with(model, data, true);
+}
+
+/// [`generalized_forces`]; with `energy` false the energies are not computed and
+/// `data.energy` keeps its previous value (the forces are the same, bit for bit). The
+/// control step uses it for every sub-step but the last, whose start state the energies
+/// describe.
+pub(crate) fn generalized_forces_with(model: &Model, data: &mut Data, energy: bool) {
     assert_eq!(data.model_id, model.id, "workspace of another model");
     data.tau.fill(0.0);
     data.coord_force[..model.z_active_len].fill(0.0);
+    if energy {
+        data.energy = component_forces::<true>(model, data);
+    } else {
+        component_forces::<false>(model, data);
+    }
+    reverse_pass(model, data);
+}
+
+/// The operational-space forces of all active components, accumulated into `coord_force`, run
+/// by run (see [`Kernel`]); returns the energies when `ENERGY`.
+fn component_forces<const ENERGY: bool>(model: &Model, data: &mut Data) -> Energy {
     let mut energy = Energy::default();
-    let mut force = [0.0; MAX_COORDINATE_LEN];
-    for hot in &model.hot_components {
-        component_force(model, data, hot, &mut force, &mut energy);
-        let (z, len) = (hot.z as usize, hot.len as usize);
-        for (acc, f) in data.coord_force[z..z + len].iter_mut().zip(&force[..len]) {
-            *acc += f;
+    let Data {
+        z,
+        zd,
+        za,
+        params,
+        rot,
+        coord_force,
+        ..
+    } = data;
+    let (z, zd, za, params, rot) = (&z[..], &zd[..], &za[..], &params[..], &rot[..]);
+    for run in &model.component_runs {
+        let items = &model.hot_components[run.start..run.end];
+        match run.kernel {
+            Kernel::ScalarSpring1 => each::<1>(items, z, coord_force, |c, z| {
+                let k = params[c.param as usize];
+                let f = [k * z[0]];
+                if ENERGY {
+                    energy.potential += 0.5 * dot(z, &f);
+                }
+                f
+            }),
+            Kernel::ScalarSpring3 => each::<3>(items, z, coord_force, |c, z| {
+                let k = params[c.param as usize];
+                let f = [k * z[0], k * z[1], k * z[2]];
+                if ENERGY {
+                    energy.potential += 0.5 * dot(z, &f);
+                }
+                f
+            }),
+            Kernel::OffsetSpring => each::<1>(items, z, coord_force, |c, z| {
+                let e = z[0] - params[c.aux as usize];
+                let f = params[c.param as usize] * e;
+                if ENERGY {
+                    energy.potential += 0.5 * e * f;
+                }
+                [f]
+            }),
+            Kernel::OffsetRelu => each::<1>(items, z, coord_force, |c, z| {
+                let k = params[c.param as usize];
+                let shifted = z[0] - params[c.aux as usize];
+                let e = if c.flipped { shifted.min(0.0) } else { shifted.max(0.0) };
+                if ENERGY {
+                    energy.potential += 0.5 * k * e * e;
+                }
+                [k * e]
+            }),
+            Kernel::Relu1 => each::<1>(items, z, coord_force, |c, z| {
+                let k = params[c.param as usize];
+                let e = if c.flipped { z[0].min(0.0) } else { z[0].max(0.0) };
+                if ENERGY {
+                    energy.potential += 0.5 * k * (0.0 + e * e);
+                }
+                [k * e]
+            }),
+            Kernel::ScalarDamper1 => each::<1>(items, zd, coord_force, |c, zd| {
+                let f = [params[c.param as usize] * zd[0]];
+                if ENERGY {
+                    energy.dissipated_power += dot(zd, &f);
+                }
+                f
+            }),
+            Kernel::ScalarDamper3 => each::<3>(items, zd, coord_force, |c, zd| {
+                let k = params[c.param as usize];
+                let f = [k * zd[0], k * zd[1], k * zd[2]];
+                if ENERGY {
+                    energy.dissipated_power += dot(zd, &f);
+                }
+                f
+            }),
+            Kernel::RectifiedDamper1 => each::<1>(items, z, coord_force, |c, zc| {
+                let p = &params[c.param as usize..c.param as usize + 3];
+                let (damping, lower, upper) = (p[0], p[1], p[2]);
+                let zdc = zd[c.z as usize];
+                let mut s = ((zc[0] - lower) / (upper - lower)).clamp(0.0, 1.0);
+                if c.flipped {
+                    s = 1.0 - s;
+                }
+                let mut f = damping * s * zdc;
+                if c.diodic {
+                    f = if c.flipped { f.min(0.0) } else { f.max(0.0) };
+                }
+                if ENERGY {
+                    energy.dissipated_power += dot(&[zdc], &[f]);
+                }
+                [f]
+            }),
+            Kernel::ScalarExponentialDamper3 => each::<3>(items, z, coord_force, |c, zc| {
+                let (k, decay) = (params[c.param as usize], params[c.param as usize + 1]);
+                let zdc = vec3(&zd[c.z as usize..c.z as usize + 3]);
+                let fade = (-decay * dot(zc, zc).sqrt()).exp();
+                let f = [k * zdc[0] * fade, k * zdc[1] * fade, k * zdc[2] * fade];
+                if ENERGY {
+                    energy.dissipated_power += dot(zdc.as_slice(), &f);
+                }
+                f
+            }),
+            Kernel::WeightlessPointMass => each::<3>(items, za, coord_force, |c, za| {
+                let m = params[c.param as usize];
+                if ENERGY {
+                    let zdc = &zd[c.z as usize..c.z as usize + 3];
+                    energy.kinetic += 0.5 * m * dot(zdc, zdc);
+                }
+                [m * za[0], m * za[1], m * za[2]]
+            }),
+            Kernel::Inertia => each::<3>(items, zd, coord_force, |c, zdc| {
+                let p = &params[c.param as usize..c.param as usize + 9];
+                let inertia_world = world_inertia(&rot[c.aux as usize], p);
+                let w = Vec3::new(zdc[0], zdc[1], zdc[2]);
+                let iw = inertia_world * w;
+                let torque = inertia_world * vec3(&za[c.z as usize..c.z as usize + 3]) + w.cross(&iw);
+                if ENERGY {
+                    energy.kinetic += 0.5 * w.dot(&iw);
+                }
+                [torque.x, torque.y, torque.z]
+            }),
+            Kernel::Generic => {
+                // (Without ENERGY the energies are computed here but not returned.)
+                let mut force = [0.0; MAX_COORDINATE_LEN];
+                for hot in items {
+                    component_force(model, z, zd, za, params, rot, hot, &mut force, &mut energy);
+                    let (start, len) = (hot.z as usize, hot.len as usize);
+                    for (acc, f) in coord_force[start..start + len].iter_mut().zip(&force[..len]) {
+                        *acc += f;
+                    }
+                }
+            }
         }
     }
-    data.energy = energy;
+    energy
+}
+
+/// Runs `kernel` on every component of a run on N-D coordinates, with the kernel's input
+/// (`z`, `ż` or `α`) of the component's coordinate, and adds the returned force to the
+/// coordinate's accumulated force.
+#[inline(always)]
+fn each<const N: usize>(
+    items: &[ActiveComponent],
+    input: &[f64],
+    coord_force: &mut [f64],
+    mut kernel: impl FnMut(&ActiveComponent, &[f64; N]) -> [f64; N],
+) {
+    for c in items {
+        let start = c.z as usize;
+        let x: &[f64; N] = input[start..start + N].try_into().expect("N entries");
+        let f = kernel(c, x);
+        let acc: &mut [f64; N] = (&mut coord_force[start..start + N]).try_into().expect("N entries");
+        for (a, fi) in acc.iter_mut().zip(f) {
+            *a += fi;
+        }
+    }
+}
+
+/// The reverse pass of [`generalized_forces`]: the accumulated force of each coordinate,
+/// last evaluated first, goes to its inputs (which lie before it in `coord_force`) or to the
+/// dofs that move its frame.
+fn reverse_pass(model: &Model, data: &mut Data) {
     let Data {
         z,
         coord_force,
@@ -53,10 +225,12 @@ pub fn generalized_forces(model: &Model, data: &mut Data) {
         shape_normal,
         ..
     } = data;
-    for c in model.coords[..model.n_active_coords].iter().rev() {
+    for &ci in &model.force_coords {
+        let c = &model.coords[ci];
         let len = c.len;
-        force[..len].copy_from_slice(&coord_force[c.z..c.z + len]);
-        let f = &force[..len];
+        // Inputs are laid out before their users: split off this coordinate's force.
+        let (inputs, own) = coord_force.split_at_mut(c.z);
+        let f = &own[..len];
         if f.iter().all(|v| *v == 0.0) {
             continue;
         }
@@ -83,30 +257,30 @@ pub fn generalized_forces(model: &Model, data: &mut Data) {
                 let sign = if matches!(c.op, CoordOp::Sum { .. }) { 1.0 } else { -1.0 };
                 let (za, zb) = (model.coords[a].z, model.coords[b].z);
                 for (r, fr) in f.iter().enumerate() {
-                    coord_force[za + r] += fr;
-                    coord_force[zb + r] += sign * fr;
+                    inputs[za + r] += fr;
+                    inputs[zb + r] += sign * fr;
                 }
             }
             CoordOp::Stack { a, b, .. } => {
                 let (ca, cb) = (&model.coords[a], &model.coords[b]);
                 for r in 0..ca.len {
-                    coord_force[ca.z + r] += f[r];
+                    inputs[ca.z + r] += f[r];
                 }
                 for r in 0..cb.len {
-                    coord_force[cb.z + r] += f[ca.len + r];
+                    inputs[cb.z + r] += f[ca.len + r];
                 }
             }
             CoordOp::Slice { source, indices } => {
                 let s = model.coords[source].z;
                 for (fr, &i) in f.iter().zip(&model.slice_indices[indices..indices + len]) {
-                    coord_force[s + i] += fr;
+                    inputs[s + i] += fr;
                 }
             }
             CoordOp::Norm { source } => {
                 let s = &model.coords[source];
                 let scale = f[0] / z[c.z];
                 for r in 0..s.len {
-                    coord_force[s.z + r] += scale * z[s.z + r];
+                    inputs[s.z + r] += scale * z[s.z + r];
                 }
             }
             CoordOp::Rotated { source, frame, .. } => {
@@ -114,7 +288,7 @@ pub fn generalized_forces(model: &Model, data: &mut Data) {
                 let s = model.coords[source].z;
                 let f_world = rot[frame] * vec3(f);
                 for r in 0..3 {
-                    coord_force[s + r] += f_world[r];
+                    inputs[s + r] += f_world[r];
                 }
                 let torque = f_world.cross(&vec3(&z[s..]));
                 let (fa, fb) = model.frames[frame].support;
@@ -126,7 +300,7 @@ pub fn generalized_forces(model: &Model, data: &mut Data) {
                 let p = model.coords[point].z;
                 let n = shape_normal[shape];
                 for r in 0..3 {
-                    coord_force[p + r] += f[0] * n[r];
+                    inputs[p + r] += f[0] * n[r];
                 }
             }
         }
@@ -173,17 +347,28 @@ fn vec3(s: &[f64]) -> Vec3 {
 /// Operational-space force of one component (written to `force[..len]`), adding its stored
 /// energy, kinetic energy and dissipated power to `energy`.
 #[inline]
-fn component_force(model: &Model, data: &Data, info: &ActiveComponent, force: &mut [f64; MAX_COORDINATE_LEN], energy: &mut Energy) {
+#[allow(clippy::too_many_arguments)]
+fn component_force(
+    model: &Model,
+    z: &[f64],
+    zd: &[f64],
+    za: &[f64],
+    params: &[f64],
+    rot: &[Mat3],
+    info: &ActiveComponent,
+    force: &mut [f64; MAX_COORDINATE_LEN],
+    energy: &mut Energy,
+) {
     let (start, len) = (info.z as usize, info.len as usize);
-    let z = &data.z[start..start + len];
-    let zd = &data.zd[start..start + len];
-    let za = &data.za[start..start + len];
-    let p = &data.params[info.param as usize..];
+    let z = &z[start..start + len];
+    let zd = &zd[start..start + len];
+    let za = &za[start..start + len];
+    let p = &params[info.param as usize..];
     let f = &mut force[..len];
     let g = model.gravity;
     match info.kind {
         ComponentKind::LinearSpring { offset: Some(o), .. } => {
-            let e = z[0] - data.params[o];
+            let e = z[0] - params[o];
             f[0] = p[0] * e;
             energy.potential += 0.5 * e * f[0];
         }
@@ -214,7 +399,7 @@ fn component_force(model: &Model, data: &Data, info: &ActiveComponent, force: &m
         }
         ComponentKind::ReluSpring { flipped, offset: Some(o) } => {
             let k = p[0];
-            let shifted = z[0] - data.params[o];
+            let shifted = z[0] - params[o];
             let e = if flipped { shifted.min(0.0) } else { shifted.max(0.0) };
             f[0] = k * e;
             energy.potential += 0.5 * k * e * e;
@@ -291,7 +476,7 @@ fn component_force(model: &Model, data: &Data, info: &ActiveComponent, force: &m
             energy.potential -= m * g.dot(&vec3(z));
         }
         ComponentKind::Inertia { frame } => {
-            let inertia_world = world_inertia(&data.rot[frame], p);
+            let inertia_world = world_inertia(&rot[frame], p);
             let w = vec3(zd);
             let iw = inertia_world * w;
             let torque = inertia_world * vec3(za) + w.cross(&iw);

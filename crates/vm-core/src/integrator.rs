@@ -1,7 +1,7 @@
 //! Time integration of the virtual mechanism, and the real-time control step.
 
 use crate::data::Data;
-use crate::dynamics::forward_dynamics;
+use crate::dynamics::forward_dynamics_with;
 use crate::error::{Error, Result};
 use crate::model::Model;
 
@@ -69,32 +69,38 @@ impl Settings {
 /// integrator; the robot state is held. Afterwards `data` holds the new state, while kinematics,
 /// coordinates and energies still describe the state at the start of the step.
 pub fn step(model: &Model, data: &mut Data) -> Result<()> {
+    step_with(model, data, true)
+}
+
+/// [`step`]; with `energy` false the energies are not evaluated and `data.energy()` keeps its
+/// previous value (the new state is the same, bit for bit).
+fn step_with(model: &Model, data: &mut Data, energy: bool) -> Result<()> {
     data.check_belongs_to(model)?;
     let dt = model.settings.dt;
     let nr = model.n_robot_dof;
     let nv = model.n_virtual_dof;
     match model.settings.integrator {
         Integrator::ExplicitEuler => {
-            forward_dynamics(model, data)?;
+            forward_dynamics_with(model, data, energy)?;
             for i in 0..nv {
                 data.q[nr + i] += data.qd[nr + i] * dt;
                 data.qd[nr + i] += data.qdd[i] * dt;
             }
         }
         Integrator::SemiImplicitEuler => {
-            forward_dynamics(model, data)?;
+            forward_dynamics_with(model, data, energy)?;
             for i in 0..nv {
                 data.qd[nr + i] += data.qdd[i] * dt;
                 data.q[nr + i] += data.qd[nr + i] * dt;
             }
         }
-        Integrator::Rk4 => rk4(model, data, dt)?,
+        Integrator::Rk4 => rk4(model, data, dt, energy)?,
     }
     data.time += dt;
     Ok(())
 }
 
-fn rk4(model: &Model, data: &mut Data, dt: f64) -> Result<()> {
+fn rk4(model: &Model, data: &mut Data, dt: f64, energy: bool) -> Result<()> {
     let nr = model.n_robot_dof;
     let nv = model.n_virtual_dof;
     data.scratch_q.copy_from_slice(&data.q[nr..]);
@@ -107,7 +113,7 @@ fn rk4(model: &Model, data: &mut Data, dt: f64) -> Result<()> {
                 data.qd[nr + i] = data.scratch_qd[i] + h * data.stage_qd[stage - 1][i];
             }
         }
-        forward_dynamics(model, data)?;
+        forward_dynamics_with(model, data, energy)?;
         data.stage_q[stage].copy_from_slice(&data.qd[nr..]);
         data.stage_qd[stage].copy_from_slice(&data.qdd);
     }
@@ -164,11 +170,13 @@ pub fn control_step_with<'a>(
 ) -> Result<&'a [f64]> {
     set_robot_state(model, data, q_robot, qd_robot)?;
     data.time = t;
-    for j in 0..model.settings.substeps {
+    let substeps = model.settings.substeps;
+    for j in 0..substeps {
         let t_sub = t + j as f64 * model.settings.dt;
         before_substep(data, t_sub);
         data.time = t_sub;
-        step(model, data)?;
+        // The energies describe the start of the last sub-step: only that one evaluates them.
+        step_with(model, data, j + 1 == substeps)?;
     }
     Ok(&data.tau[..model.n_robot_dof])
 }

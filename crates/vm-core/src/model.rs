@@ -114,6 +114,11 @@ pub struct Model {
     pub(crate) generic_inertances: Vec<usize>,
     /// The active components, packed for the force loop (same order).
     pub(crate) hot_components: Vec<crate::component::ActiveComponent>,
+    /// `hot_components` split into runs of one specialised kernel.
+    pub(crate) component_runs: Vec<crate::component::ComponentRun>,
+    /// Active coordinates that pass forces on to their inputs or dofs (all but constants), in
+    /// reverse evaluation order: the order of the reverse force pass.
+    pub(crate) force_coords: Vec<usize>,
     pub(crate) default_params: Vec<f64>,
     pub(crate) default_shapes: Vec<ShapeState>,
     pub(crate) hulls: Vec<HullGeometry>,
@@ -374,16 +379,17 @@ impl Compiler {
             .iter()
             .map(|&i| {
                 let c = &components[i];
-                crate::component::ActiveComponent {
-                    z: coords[c.coord].z as u32,
-                    len: coords[c.coord].len as u32,
-                    param: c.param as u32,
-                    weightless: c.weightless,
-                    kind: c.kind,
-                }
+                crate::component::ActiveComponent::new(c, coords[c.coord].z, coords[c.coord].len)
             })
             .collect();
         hot_components.sort_by_key(component_rank);
+        let component_runs = crate::component::component_runs(&hot_components);
+        // The reverse force pass visits the active coordinates that pass a force on, last
+        // evaluated first; constants take none.
+        let force_coords: Vec<usize> = (0..n_active_coords)
+            .rev()
+            .filter(|&i| !matches!(coords[i].op, CoordOp::Constant { .. }))
+            .collect();
 
         let (mass, mass_scatter, composite) = self.mass_structure(
             n_robot_dof,
@@ -440,6 +446,8 @@ impl Compiler {
             components,
             generic_inertances,
             hot_components,
+            component_runs,
+            force_coords,
             default_params: layout.params,
             default_shapes: layout.shapes,
             hulls: layout.hulls,
