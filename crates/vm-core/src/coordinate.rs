@@ -276,3 +276,74 @@ impl CoordInfo {
         self.cols.1 - self.cols.0
     }
 }
+
+/// The specialised loop that evaluates a run of active coordinates in the control step: one
+/// operation and one length, without Jacobians. Each computes exactly the expressions of the
+/// generic evaluation.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum CoordKernel {
+    /// `FrameOrigin`.
+    FrameOrigin,
+    /// `FramePoint`.
+    FramePoint,
+    /// `FrameAngularVelocity`.
+    FrameAngularVelocity,
+    /// `JointSubspace`.
+    JointSubspace,
+    /// A 1-D `Constant`.
+    Constant1,
+    /// A 1-D `Difference`.
+    Difference1,
+    /// A 3-D `Difference`.
+    Difference3,
+    /// `ShapeDistance`.
+    ShapeDistance,
+    /// Anything else, or a coordinate whose Jacobian the step needs: the generic evaluation.
+    Generic,
+}
+
+impl CoordKernel {
+    /// The kernel of one active coordinate.
+    pub(crate) fn of(c: &CoordInfo) -> CoordKernel {
+        if c.needs_jacobian {
+            return CoordKernel::Generic;
+        }
+        match (&c.op, c.len) {
+            (CoordOp::FrameOrigin { .. }, _) => CoordKernel::FrameOrigin,
+            (CoordOp::FramePoint { .. }, _) => CoordKernel::FramePoint,
+            (CoordOp::FrameAngularVelocity { .. }, _) => CoordKernel::FrameAngularVelocity,
+            (CoordOp::JointSubspace { .. }, _) => CoordKernel::JointSubspace,
+            (CoordOp::Constant { .. }, 1) => CoordKernel::Constant1,
+            (CoordOp::Difference { .. }, 1) => CoordKernel::Difference1,
+            (CoordOp::Difference { .. }, 3) => CoordKernel::Difference3,
+            (CoordOp::ShapeDistance { .. }, _) => CoordKernel::ShapeDistance,
+            _ => CoordKernel::Generic,
+        }
+    }
+}
+
+/// Consecutive active coordinates `start..end` (evaluation order) of one [`CoordKernel`].
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct CoordRun {
+    pub kernel: CoordKernel,
+    pub start: usize,
+    pub end: usize,
+}
+
+/// Splits the active coordinates (grouped by kind within depth layers) into maximal runs of
+/// one kernel. The evaluation order is unchanged.
+pub(crate) fn coord_runs(active: &[CoordInfo]) -> Vec<CoordRun> {
+    let mut runs: Vec<CoordRun> = Vec::new();
+    for (i, c) in active.iter().enumerate() {
+        let kernel = CoordKernel::of(c);
+        match runs.last_mut() {
+            Some(run) if run.kernel == kernel => run.end = i + 1,
+            _ => runs.push(CoordRun {
+                kernel,
+                start: i,
+                end: i + 1,
+            }),
+        }
+    }
+    runs
+}

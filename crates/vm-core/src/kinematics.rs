@@ -1,6 +1,6 @@
 //! Forward kinematics of the frame trees and evaluation of the coordinate DAG.
 
-use crate::coordinate::{CoordOp, NORM_EPSILON};
+use crate::coordinate::{CoordInfo, CoordKernel, CoordOp, NORM_EPSILON};
 use crate::data::Data;
 use crate::math::{axis_angle, Mat3, Vec3};
 use crate::model::{JointOp, Model};
@@ -96,7 +96,143 @@ fn rotate_about(r: &Mat3, axis: &Vec3, angle: f64) -> Mat3 {
 /// mass matrix needs.
 pub fn update_active_coordinates(model: &Model, data: &mut Data) {
     assert_eq!(data.model_id, model.id, "workspace of another model");
-    evaluate_coordinates(model, data, 0..model.n_active_coords, false);
+    for run in &model.coord_runs {
+        let coords = &model.coords[run.start..run.end];
+        let Data {
+            q,
+            qd,
+            rot,
+            pos,
+            omega,
+            vel,
+            omega_dot,
+            acc,
+            z,
+            zd,
+            za,
+            params,
+            shapes,
+            shape_normal,
+            ..
+        } = data;
+        match run.kernel {
+            CoordKernel::FrameOrigin => {
+                for c in coords {
+                    let CoordOp::FrameOrigin { frame } = c.op else {
+                        unreachable!("a frame-origin run")
+                    };
+                    let (x, v, a) = frame_point_motion(
+                        &pos[frame],
+                        &vel[frame],
+                        &acc[frame],
+                        &omega[frame],
+                        &omega_dot[frame],
+                        &Vec3::zeros(),
+                    );
+                    write3(z, zd, za, c.z, &x, &v, &a);
+                }
+            }
+            CoordKernel::FramePoint => {
+                for c in coords {
+                    let CoordOp::FramePoint { frame, point } = c.op else {
+                        unreachable!("a frame-point run")
+                    };
+                    let (x, v, a) = frame_point_motion(
+                        &pos[frame],
+                        &vel[frame],
+                        &acc[frame],
+                        &omega[frame],
+                        &omega_dot[frame],
+                        &(rot[frame] * point),
+                    );
+                    write3(z, zd, za, c.z, &x, &v, &a);
+                }
+            }
+            CoordKernel::FrameAngularVelocity => {
+                for c in coords {
+                    let CoordOp::FrameAngularVelocity { frame } = c.op else {
+                        unreachable!("an angular-velocity run")
+                    };
+                    write3(z, zd, za, c.z, &Vec3::zeros(), &omega[frame], &omega_dot[frame]);
+                }
+            }
+            CoordKernel::JointSubspace => {
+                for c in coords {
+                    let CoordOp::JointSubspace { dof } = c.op else {
+                        unreachable!("a joint-subspace run")
+                    };
+                    z[c.z] = q[dof];
+                    zd[c.z] = qd[dof];
+                    za[c.z] = 0.0;
+                }
+            }
+            CoordKernel::Constant1 => {
+                for c in coords {
+                    let CoordOp::Constant { param } = c.op else {
+                        unreachable!("a constant run")
+                    };
+                    z[c.z] = params[param];
+                    zd[c.z] = 0.0;
+                    za[c.z] = 0.0;
+                }
+            }
+            CoordKernel::Difference1 => differences::<1>(model, coords, z, zd, za),
+            CoordKernel::Difference3 => differences::<3>(model, coords, z, zd, za),
+            CoordKernel::ShapeDistance => {
+                for c in coords {
+                    let CoordOp::ShapeDistance { point, shape } = c.op else {
+                        unreachable!("a shape-distance run")
+                    };
+                    let p = model.coords[point].z;
+                    let x = Vec3::new(z[p], z[p + 1], z[p + 2]);
+                    let xd = Vec3::new(zd[p], zd[p + 1], zd[p + 2]);
+                    let xa = Vec3::new(za[p], za[p + 1], za[p + 2]);
+                    let (d, normal, hessian, rotation) = signed_distance_world(&shapes[shape], &model.hulls, &x);
+                    let xd_local = rotation.transpose() * xd;
+                    z[c.z] = d;
+                    zd[c.z] = normal.dot(&xd);
+                    za[c.z] = normal.dot(&xa) + xd_local.dot(&(hessian * xd_local));
+                    shape_normal[shape] = normal;
+                }
+            }
+            CoordKernel::Generic => evaluate_coordinates(model, data, run.start..run.end, false),
+        }
+    }
+}
+
+/// Position, velocity and velocity-product acceleration of the point `delta` (world axes)
+/// away from a frame's origin, from the frame's origin motion and its ω, ω̇.
+#[inline(always)]
+fn frame_point_motion(pos: &Vec3, vel: &Vec3, acc: &Vec3, w: &Vec3, w_dot: &Vec3, delta: &Vec3) -> (Vec3, Vec3, Vec3) {
+    let x = pos + delta;
+    let v = vel + w.cross(delta);
+    let a = acc + w_dot.cross(delta) + w.cross(&w.cross(delta));
+    (x, v, a)
+}
+
+#[inline(always)]
+fn write3(z: &mut [f64], zd: &mut [f64], za: &mut [f64], o: usize, x: &Vec3, v: &Vec3, a: &Vec3) {
+    z[o..o + 3].copy_from_slice(x.as_slice());
+    zd[o..o + 3].copy_from_slice(v.as_slice());
+    za[o..o + 3].copy_from_slice(a.as_slice());
+}
+
+/// A run of N-D differences a − b (no Jacobians).
+#[inline(always)]
+fn differences<const N: usize>(model: &Model, coords: &[CoordInfo], z: &mut [f64], zd: &mut [f64], za: &mut [f64]) {
+    for c in coords {
+        let CoordOp::Difference { a, b, .. } = c.op else {
+            unreachable!("a difference run")
+        };
+        let (a, b, o) = (model.coords[a].z, model.coords[b].z, c.z);
+        // The generic path's `a + (−1)·b`: negation is exact and IEEE defines a − b as
+        // a + (−b), so this is the same value, bit for bit.
+        for r in 0..N {
+            z[o + r] = z[a + r] - z[b + r];
+            zd[o + r] = zd[a + r] - zd[b + r];
+            za[o + r] = za[a + r] - za[b + r];
+        }
+    }
 }
 
 /// Kinematics plus every coordinate (also those no component uses): for inspection.

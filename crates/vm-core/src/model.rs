@@ -100,8 +100,10 @@ pub struct Model {
     pub(crate) dof_joint: Vec<usize>,
     pub(crate) support: Vec<usize>,
     pub(crate) coords: Vec<CoordInfo>,
-    /// Coordinates `0..n_active_coords` are needed by the controller and evaluated every step.
-    pub(crate) n_active_coords: usize,
+    /// The active coordinates (`coords[..n]`, those the controller needs, evaluated every
+    /// step) split into runs of one specialised kernel (the control step's
+    /// evaluation).
+    pub(crate) coord_runs: Vec<crate::coordinate::CoordRun>,
     pub(crate) col_index: Vec<usize>,
     pub(crate) col_map: Vec<usize>,
     pub(crate) slice_indices: Vec<usize>,
@@ -370,6 +372,7 @@ impl Compiler {
             }
         }
         let z_active_len = coords[..n_active_coords].iter().map(|c| c.len).sum();
+        let coord_runs = crate::coordinate::coord_runs(&coords[..n_active_coords]);
         let generic_inertances: Vec<usize> = active_components
             .iter()
             .copied()
@@ -436,7 +439,7 @@ impl Compiler {
             dof_joint: self.dof_joint,
             support: self.support,
             coords,
-            n_active_coords,
+            coord_runs,
             col_index: layout.col_index,
             col_map: layout.col_map,
             slice_indices: layout.slice_indices,
