@@ -234,7 +234,7 @@ impl Data {
                 message: "shape pose must be finite".into(),
             });
         }
-        self.shapes[h.shape].pose = pose;
+        self.shapes[h.shape].set_pose(pose);
         Ok(())
     }
 
@@ -247,6 +247,6 @@ impl Data {
     /// The current pose and size of a shape.
     pub fn shape(&self, h: ShapeHandle) -> (Pose, ShapeSize) {
         let s = &self.shapes[h.shape];
-        (s.pose, s.size)
+        (s.pose(), s.size)
     }
 }

@@ -155,13 +155,28 @@ pub(crate) struct HullGeometry {
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct ShapeState {
     pub size: ShapeSize,
-    pub pose: Pose,
-    pub intrinsic: Pose,
+    /// The pose in the world (set with [`ShapeState::set_pose`]).
+    pose: Pose,
+    intrinsic: Pose,
+    /// `pose ∘ intrinsic`, the shape frame in the world: composed when the pose is set, not
+    /// in every evaluation of the distance.
+    world: Pose,
     /// Index into the model's hull list (convex hulls only).
     pub hull: usize,
 }
 
 impl ShapeState {
+    /// The pose in the world.
+    pub fn pose(&self) -> Pose {
+        self.pose
+    }
+
+    /// Sets the pose in the world.
+    pub fn set_pose(&mut self, pose: Pose) {
+        self.pose = pose;
+        self.world = pose.compose(&self.intrinsic);
+    }
+
     pub fn set_size(&mut self, size: ShapeSize, item: &str) -> Result<()> {
         if !size.same_kind(&self.size) {
             return Err(Error::Handle {
@@ -180,6 +195,7 @@ pub(crate) fn compile_shape(shape: &Shape, pose: Pose, hulls: &mut Vec<HullGeome
         size: ShapeSize::Ball { radius: 1.0 },
         pose,
         intrinsic: Pose::IDENTITY,
+        world: Pose::IDENTITY,
         hull: usize::MAX,
     };
     match shape {
@@ -238,6 +254,7 @@ pub(crate) fn compile_shape(shape: &Shape, pose: Pose, hulls: &mut Vec<HullGeome
         }
     }
     state.size.validate(item)?;
+    state.set_pose(pose);
     Ok(state)
 }
 
@@ -382,7 +399,7 @@ fn convex_hull(hull: &HullGeometry, x: &Vec3) -> (f64, Vec3, Mat3) {
 /// the shape frame, world→shape rotation).
 #[inline]
 pub(crate) fn signed_distance_world(state: &ShapeState, hulls: &[HullGeometry], x: &Vec3) -> (f64, Vec3, Mat3, Mat3) {
-    let pose = state.pose.compose(&state.intrinsic);
+    let pose = &state.world;
     let local = pose.rotation.transpose() * (x - pose.translation);
     let (d, n, h) = signed_distance_local(state, hulls, &local);
     (d, pose.rotation * n, h, pose.rotation)
