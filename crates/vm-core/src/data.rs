@@ -39,6 +39,10 @@ pub struct Data {
     /// through a [`crate::JointOriginHandle`] (a quasi-static motion source, like
     /// VMRobotControl's `ReferenceJoint`).
     pub(crate) joint_origin: Vec<crate::Pose>,
+    /// Per joint: whether its origin's rotation differs from the identity (most origins are
+    /// pure translations; the kinematics skips the rotation product for them). Kept in step
+    /// with `joint_origin`, so the step does not compare nine entries per joint.
+    pub(crate) origin_rotates: Vec<bool>,
     pub(crate) rot: Vec<Mat3>,
     pub(crate) pos: Vec<Vec3>,
     pub(crate) omega: Vec<Vec3>,
@@ -79,6 +83,11 @@ pub struct Data {
     pub(crate) stage_qd: [Vec<f64>; 4],
 }
 
+/// Whether a joint origin rotates (its rotation is not exactly the identity).
+pub(crate) fn origin_rotates(origin: &crate::Pose) -> bool {
+    origin.rotation != Mat3::identity()
+}
+
 impl Data {
     /// Fails unless this workspace was created for `model`.
     pub(crate) fn check_belongs_to(&self, model: &Model) -> crate::Result<()> {
@@ -102,6 +111,7 @@ impl Data {
             qd: vec![0.0; n],
             qdd: vec![0.0; nv],
             joint_origin: model.joints.iter().map(|j| j.origin).collect(),
+            origin_rotates: model.joints.iter().map(|j| origin_rotates(&j.origin)).collect(),
             rot: vec![Mat3::identity(); nf],
             pos: vec![Vec3::zeros(); nf],
             omega: vec![Vec3::zeros(); nf],

@@ -218,6 +218,7 @@ impl Data {
             });
         }
         self.joint_origin[h.joint] = origin;
+        self.origin_rotates[h.joint] = crate::data::origin_rotates(&origin);
         Ok(())
     }
 

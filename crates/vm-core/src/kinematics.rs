@@ -27,11 +27,7 @@ fn tree_kinematics(model: &Model, data: &mut Data, walk: &[usize]) {
         let wp = data.omega[p];
         let origin = &data.joint_origin[j];
         // Most origins are pure translations: skip the rotation product for them.
-        let r_joint = if origin.rotation == Mat3::identity() {
-            rp
-        } else {
-            rp * origin.rotation
-        };
+        let r_joint = if data.origin_rotates[j] { rp * origin.rotation } else { rp };
         let o_joint = op + rp * origin.translation;
         let zero = Vec3::zeros();
         let (rc, oc, w_rel, v_rel, a_rel) = match (&joint.op, joint.dof) {
