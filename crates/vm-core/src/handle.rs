@@ -218,6 +218,7 @@ impl Data {
             });
         }
         self.joint_origin[h.joint] = origin;
+        self.origin_rotates[h.joint] = crate::data::origin_rotates(&origin);
         Ok(())
     }
 
@@ -234,7 +235,7 @@ impl Data {
                 message: "shape pose must be finite".into(),
             });
         }
-        self.shapes[h.shape].pose = pose;
+        self.shapes[h.shape].set_pose(pose);
         Ok(())
     }
 
@@ -247,6 +248,6 @@ impl Data {
     /// The current pose and size of a shape.
     pub fn shape(&self, h: ShapeHandle) -> (Pose, ShapeSize) {
         let s = &self.shapes[h.shape];
-        (s.pose, s.size)
+        (s.pose(), s.size)
     }
 }
