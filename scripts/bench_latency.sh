@@ -13,21 +13,27 @@
 #
 #   scripts/bench_latency.sh [STYLE] [SECONDS]     STYLE: forward (default) | shadow | trajectory
 #   HAND_PRIORITY=0 scripts/bench_latency.sh       the fake hand at normal priority
+#   RUNS=5 scripts/bench_latency.sh forward 20     five rounds (variants interleaved), then the
+#                                                  median over the rounds of each variant's p50/p99
+#   VARIANTS="joint-states+precompute joint-states+precompute+io-normal" scripts/bench_latency.sh
 set -euo pipefail
 cd "$(dirname "$0")/.."
 style=${1:-forward}
 seconds=${2:-20}
 hand_priority=${HAND_PRIORITY:-60}
+runs=${RUNS:-1}
+variants=${VARIANTS:-clock joint-states joint-states+precompute joint-states+precompute+io-normal}
 hand_rt=()
 [[ $hand_priority != 0 ]] && hand_rt=(--realtime-priority "$hand_priority")
 cargo build --release -q -p hand-daemon
 bin=target/release/hand-daemon
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
-echo "== machine: $(nproc) cores, load $(cut -d' ' -f1-3 /proc/loadavg); style $style, ${seconds} s each, object-centric medium wrap, fake hand priority $hand_priority"
+echo "== machine: $(nproc) cores, load $(cut -d' ' -f1-3 /proc/loadavg); style $style, ${seconds} s each, object-centric medium wrap, fake hand priority $hand_priority, $runs round(s)"
 domain=180
-for variant in clock joint-states joint-states+precompute joint-states+precompute+io-normal; do
-    domain=$((domain + 1))
+for round in $(seq "$runs"); do
+for variant in $variants; do
+    domain=$((domain % 230 + 1))
     trigger=${variant%%+*}
     precompute=false
     [[ $variant == *precompute* ]] && precompute=true
@@ -44,7 +50,7 @@ for variant in clock joint-states joint-states+precompute joint-states+precomput
     "$bin" run --profile configs/object-centric_medium-wrap.toml --hand ros2 --config "$tmp/$variant.toml" \
         --duration "$seconds" --json --quiet --no-shm >"$tmp/$variant.run.json"
     wait "$hand"
-    python3 - "$variant" "$tmp/$variant.hand.json" "$tmp/$variant.run.json" <<'PY'
+    python3 - "$variant" "$tmp/$variant.hand.json" "$tmp/$variant.run.json" "$tmp/rounds.jsonl" <<'PY'
 import json, sys
 variant, hand, run = sys.argv[1], json.load(open(sys.argv[2])), json.load(open(sys.argv[3]))
 lat = hand.get("latency") or {}
@@ -52,5 +58,19 @@ exec_us = run["exec_us"]
 print(f"latency: {variant:<34} p50 {lat.get('p50_us', float('nan')):7.0f} µs  p99 {lat.get('p99_us', float('nan')):7.0f} µs  "
       f"({lat.get('count', 0)} samples)  tick exec p50 {exec_us['p50']:.0f} µs  "
       f"I/O priority {run['io_realtime']['fifo_priority'] or 'normal'}")
+with open(sys.argv[4], "a") as f:
+    f.write(json.dumps({"variant": variant, **lat}) + "\n")
 PY
 done
+done
+if (( runs > 1 )); then
+    python3 - "$tmp/rounds.jsonl" <<'PY'
+import json, statistics, sys
+rows = [json.loads(line) for line in open(sys.argv[1])]
+for variant in dict.fromkeys(r["variant"] for r in rows):
+    mine = [r for r in rows if r["variant"] == variant]
+    med = lambda k: statistics.median(r[k] for r in mine)
+    p99s = " ".join(f"{r['p99_us']:.0f}" for r in mine)
+    print(f"median of {len(mine)}: {variant:<34} p50 {med('p50_us'):7.0f} µs  p99 {med('p99_us'):7.0f} µs  (p99 per round: {p99s})")
+PY
+fi
