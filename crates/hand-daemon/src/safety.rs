@@ -240,7 +240,9 @@ impl Supervisor {
             if limited != step {
                 bits |= fault::SLEW;
             }
-            out[k] = previous[k] + limited;
+            // Within the limit the command passes exactly: previous + (clamped − previous)
+            // may round off by an ulp.
+            out[k] = if limited == step { clamped } else { previous[k] + limited };
         }
         if bits & fault::CLAMPED != 0 {
             self.counts.clamped_ticks += 1;
@@ -341,6 +343,32 @@ mod tests {
         let mut s = Supervisor::new(hand, &[], params(), PERIOD).unwrap();
         s.begin([0.0; 20]);
         s
+    }
+
+    /// A command inside the ranges and the slew limit reaches the hand bit for bit as the
+    /// controller computed it (no `previous + (target − previous)` rounding).
+    #[test]
+    fn a_command_within_the_limits_passes_exactly() {
+        let h = hand();
+        let mut s = started(&h);
+        let mut rng = 0x2545_f491_4f6c_dd1du64;
+        for _ in 0..200 {
+            // Random commands within ±7 mrad of zero (inside the slew limit of 16 mrad per
+            // tick from any previous one): near zero, previous + (target − previous) often
+            // differs from target in the last bit.
+            let target: Commands = std::array::from_fn(|k| {
+                rng ^= rng << 13;
+                rng ^= rng >> 7;
+                rng ^= rng << 17;
+                let a = &h.actuators()[k];
+                (((rng >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 0.014).clamp(a.lower, a.upper)
+            });
+            let (out, bits) = s.filter(&target, 0).unwrap();
+            assert_eq!(bits & (fault::SLEW | fault::CLAMPED), 0);
+            for k in 0..20 {
+                assert_eq!(out[k].to_bits(), target[k].to_bits(), "actuator {k}");
+            }
+        }
     }
 
     #[test]

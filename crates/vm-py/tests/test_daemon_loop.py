@@ -39,16 +39,11 @@ class _Recording:
         return c
 
 
-def _supervisor_filter(commands, first, limits):
-    """hand-daemon's supervisor when no limit bites (safety.rs `Supervisor::filter`): each
-    command clamped to its range, then `previous + (clamped − previous)` (the slew step) —
-    which rounds to `clamped` or an ulp beside it."""
+def _supervisor_filter(commands, limits):
+    """hand-daemon's supervisor when the slew limit does not bite (safety.rs
+    `Supervisor::filter`): each command clamped to its range, passed on exactly."""
     lo, hi = np.asarray(limits, dtype=float).T
-    prev, out = np.asarray(first, dtype=float), []
-    for c in commands:
-        prev = prev + (np.clip(c, lo, hi) - prev)
-        out.append(prev)
-    return np.asarray(out)
+    return np.clip(np.asarray(commands, dtype=float), lo, hi)
 
 
 def test_the_daemon_drives_the_mujoco_hand_through_the_protocol(hand_daemon):
@@ -60,12 +55,11 @@ def test_the_daemon_drives_the_mujoco_hand_through_the_protocol(hand_daemon):
 
     Lock-step: the daemon ticked once per state (the start-up tick included) with no fault of
     any kind. Its commands are the in-process controller's passed through the daemon's safety
-    supervisor, bit for bit, over the whole run: the same controller code on the same
-    measured states (float64 crosses DDS exactly, as CDR) at the same controller times. The
-    supervisor's slew step (`previous + (clamped − previous)`) rounds a command to an ulp
-    beside it now and then (4 of 3800 ticks in the full protocol, < 1e-18 rad), so against the
-    raw in-process commands the difference is at most an ulp, and the trials agree (score,
-    where it dropped; slip to a nanometre)."""
+    supervisor (clamped to the ranges; the slew limit never bites here), bit for bit, over
+    the whole run: the same controller code on the same measured states (float64 crosses DDS
+    exactly, as CDR) at the same controller times, and the supervisor passes a command within
+    its limits on exactly. So the trials agree (score, where it dropped; slip to a
+    nanometre)."""
     o = objects_by_name(load_objects())["tennis_ball"]
     profile = CONFIGS / "object-centric_power-sphere.toml"
     cfg = ProtocolConfig.quick()
@@ -100,10 +94,9 @@ def test_the_daemon_drives_the_mujoco_hand_through_the_protocol(hand_daemon):
     # the in-process commands through the supervisor are the daemon's, bit for bit
     raw = np.asarray(local.commands)
     assert ctl.commands.shape == raw.shape == (ctl.ticks, 20)
-    expected = _supervisor_filter(raw, ctl.startup_command, local.controller.actuator_limits)
+    expected = _supervisor_filter(raw, local.controller.actuator_limits)
     diff = np.abs(ctl.commands - expected).max(axis=1)
     assert diff.max() == 0.0, f"{diff.max()} rad at tick {int(np.argmax(diff))}"
-    assert np.abs(ctl.commands - raw).max() < 1e-15
     # and so the trials agree
     assert (r.score, r.dropped_in, r.sim_time_s) == (r_local.score, r_local.dropped_in, r_local.sim_time_s)
     assert r.slip_mm == pytest.approx(r_local.slip_mm, abs=1e-6)  # mm: a nanometre
