@@ -29,6 +29,8 @@ from vmgrasp.testbed.objects import ObjectsError, objects_by_name, parse_object
 from vmgrasp.testbed.placement import find_daemon, placement_from_daemon, policy_position
 from vmgrasp.testbed.protocol import base_schedule
 
+from conftest import CONFIGS
+
 
 def test_testbed_modules_do_not_import_the_compiled_core_at_import_time():
     """Only function bodies (the vmgrasp adapter) may import vmgrasp / vmgrasp._core."""
@@ -298,6 +300,28 @@ def _oc_controller(grasp: str, obj):
     from vmgrasp.testbed.bench import make_controller
 
     return make_controller("object-centric", obj)
+
+
+def test_bench_profiles_folder_picks_the_profiles_and_a_missing_one_is_refused(tmp_path, capsys):
+    """`--profiles DIR`: the controllers come from DIR/<strategy>_<grasp>.toml (the tuned
+    variants here, whose contact start differs from Appendix C's); a folder without the
+    profile is refused before any trial runs, naming the file."""
+    from vmgrasp.testbed import bench
+
+    o = objects_by_name(load_objects())["printed_cylinder"]
+    tuned = bench.profile_path("object-centric", "medium-wrap", CONFIGS / "tuned")
+    assert tuned == CONFIGS / "tuned" / "object-centric_medium-wrap.toml"
+    assert "contact_start" in tuned.read_text()
+    c_tuned = bench.make_controller("object-centric", o, CONFIGS / "tuned")
+    c_default = bench.make_controller("object-centric", o)
+    q = np.asarray(c_default.pre_shape)
+    steps = lambda c: [np.array(c.step(k * 0.008, q)) for k in range(1, 200)]
+    assert not np.array_equal(steps(c_tuned)[-1], steps(c_default)[-1]), "the tuned profile was not used"
+    rc = bench.main(["--strategy", "object-centric", "--grasp", "medium-wrap", "--profiles", str(tmp_path), "--out", str(tmp_path / "out"), "--quiet"])
+    assert rc == 2
+    err = capsys.readouterr().err
+    assert str(tmp_path / "object-centric_medium-wrap.toml") in err and "--profiles" in err
+    assert not (tmp_path / "out" / "trials.csv").exists()
 
 
 @pytest.mark.parametrize("grasp", sorted(GRASP_OBJECTS))

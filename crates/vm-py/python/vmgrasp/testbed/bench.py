@@ -40,11 +40,21 @@ STRATEGIES = ("posture-servo", "hand-centric", "object-centric")
 RANDOMISE_DEFAULTS = {"position_noise": 0.01, "size_noise": 0.10, "mass_range": (0.8, 1.25), "friction_range": (0.8, 1.2)}
 
 
-def make_controller(strategy: str, obj: TestObject):
+def profile_path(strategy: str, grasp: str, profiles_dir=None) -> Path:
+    """The grasp profile ``<profiles_dir>/<strategy>_<grasp>.toml`` (default ``<repo>/configs``,
+    e.g. ``configs/tuned`` for the tuned object-centric variants). Raises FileNotFoundError
+    naming the file when there is none."""
+    d = Path(profiles_dir) if profiles_dir else project_root() / "configs"
+    path = d / f"{strategy}_{grasp}.toml"
+    if not path.is_file():
+        raise FileNotFoundError(f"no {strategy} {grasp} profile: {path} does not exist")
+    return path
+
+
+def make_controller(strategy: str, obj: TestObject, profiles_dir=None):
     if strategy == "posture-servo":
         return PostureServoController.for_grasp(obj.grasp)
-    profile = project_root() / "configs" / f"{strategy}_{obj.grasp}.toml"
-    return vmgrasp_controller(str(profile), obj.object_spec())
+    return vmgrasp_controller(str(profile_path(strategy, obj.grasp, profiles_dir)), obj.object_spec())
 
 
 @dataclasses.dataclass
@@ -89,6 +99,7 @@ def parse_args(argv: Optional[Sequence[str]] = None) -> argparse.Namespace:
     p.add_argument("--orientation", default=None, help="hand orientation preset (thumb-up, palm-down, palm-up)")
     p.add_argument("--out", default=None, help="output folder (default: <repo>/target/testbed/<strategy>)")
     p.add_argument("--snapshots", action="store_true", help="PNG per phase (needs MUJOCO_GL=osmesa headless)")
+    p.add_argument("--profiles", default=None, metavar="DIR", help="folder of the <strategy>_<grasp>.toml profiles (default: <repo>/configs; e.g. configs/tuned)")
     p.add_argument("--kp-scale", type=float, default=1.0, help="factor on the hand actuators' position gains (ModelOptions.actuator_kp_scale)")
     p.add_argument("--tell-start-shift", action="store_true", help="tell the controller the start shift that clears the hand (ProtocolConfig.tell_start_shift)")
     p.add_argument("--daemon", nargs="?", const="", default=None, metavar="PATH", help="drive the hand with hand-daemon run --hand ros2 over DDS (PATH: the binary; default: find it)")
@@ -159,6 +170,14 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     objects = load_objects(args.objects_file)
     names = [n for n in args.objects.split(",") if n]
     objects = select(objects, grasp=None if args.grasp == "all" else args.grasp, names=names or None)
+    if args.strategy != "posture-servo":
+        # Every profile the run needs exists, before anything runs.
+        try:
+            for grasp in sorted({o.grasp for o in objects}):
+                profile_path(args.strategy, grasp, args.profiles)
+        except FileNotFoundError as e:
+            print(f"bench: --profiles: {e}", file=sys.stderr)
+            return 2
     out = Path(args.out) if args.out else project_root() / "target" / "testbed" / args.strategy
     out.mkdir(parents=True, exist_ok=True)
     cfg = ProtocolConfig.quick() if args.quick else ProtocolConfig()
@@ -183,7 +202,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
             if args.daemon is not None:
                 from .daemon import run_daemon_trial
 
-                profile = project_root() / "configs" / f"{args.strategy}_{obj.grasp}.toml"
+                profile = profile_path(args.strategy, obj.grasp, args.profiles)
                 r, _, summary = run_daemon_trial(
                     args.daemon, profile, real, trial_cfg, options, object_spec=obj.object_spec(),
                     domain_id=args.domain_id, style=args.command_style, on_phase=snaps,
@@ -192,7 +211,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
                     print(f"  daemon: {summary['ticks']} ticks, {summary['states_received']} states, phase {summary['phase']}", flush=True)
             else:
                 try:
-                    controller = make_controller(args.strategy, obj)
+                    controller = make_controller(args.strategy, obj, args.profiles)
                 except ImportError as e:
                     print(f"bench: strategy {args.strategy} needs the compiled bindings (vmgrasp._core): {e}", file=sys.stderr)
                     return 2
