@@ -126,6 +126,21 @@ fn fast_loop(rate: f64, startup_s: f64, decimation: u32) -> (vm_grasp::Profile, 
 
 const MEDIUM_WRAP: &str = "configs/object-centric_medium-wrap.toml";
 
+/// Runs `control` for `ticks` ticks on this thread with allocation counting on, while an I/O
+/// thread (not counted) serves `port` at `rate` Hz; stops the I/O thread after. Returns the
+/// allocations and frees counted and the ticks run.
+fn run_counted(control: &mut ControlLoop, shared: &Arc<Shared>, mut port: impl HandPort + 'static, rate: f64, ticks: u64) -> (u64, u64) {
+    let io = {
+        let shared = shared.clone();
+        std::thread::spawn(move || io_loop(&mut port, &shared, poll_timeout(1.0 / rate)))
+    };
+    let stop = AtomicBool::new(false);
+    let counted = allocations(|| control.run(&stop, Some(ticks)));
+    shared.io_stop.store(true, Ordering::Release);
+    io.join().unwrap();
+    counted
+}
+
 #[test]
 fn the_control_loop_does_not_allocate_over_10000_ticks() {
     const TICKS: u64 = 10_000;
@@ -137,19 +152,12 @@ fn the_control_loop_does_not_allocate_over_10000_ticks() {
         .with_obstacle(spec, pose)
         .unwrap();
     let t0 = hand_daemon::rt::now_s();
-    let mut port = FaultyPort {
+    let port = FaultyPort {
         inner: SimPort::new(sim, RATE),
         polls: 0,
         gap: (t0 + 1.5, t0 + 1.54),
     };
-    let io = {
-        let shared = shared.clone();
-        std::thread::spawn(move || io_loop(&mut port, &shared, poll_timeout(1.0 / RATE)))
-    };
-    let stop = AtomicBool::new(false);
-    let (n, ticks) = allocations(|| control.run(&stop, Some(TICKS)));
-    shared.io_stop.store(true, Ordering::Release);
-    io.join().unwrap();
+    let (n, ticks) = run_counted(&mut control, &shared, port, RATE, TICKS);
     assert_eq!(ticks, TICKS);
     assert_eq!(n, 0, "the control loop allocated or freed {n} times in {TICKS} ticks");
     // It went through every path: start-up, running, holds on stale and dropped messages.
@@ -173,15 +181,8 @@ fn the_joint_state_triggered_loop_does_not_allocate() {
     control.set_trigger_on_joint_states(true);
     control.set_precompute(true);
     let hand = profile.hand().unwrap();
-    let mut port = SimPort::new(SimHand::new(&hand, [0.0; 24], SimHandParams::default()), RATE);
-    let io = {
-        let shared = shared.clone();
-        std::thread::spawn(move || io_loop(&mut port, &shared, poll_timeout(1.0 / RATE)))
-    };
-    let stop = AtomicBool::new(false);
-    let (n, ticks) = allocations(|| control.run(&stop, Some(TICKS)));
-    shared.io_stop.store(true, Ordering::Release);
-    io.join().unwrap();
+    let port = SimPort::new(SimHand::new(&hand, [0.0; 24], SimHandParams::default()), RATE);
+    let (n, ticks) = run_counted(&mut control, &shared, port, RATE, TICKS);
     assert_eq!(ticks, TICKS);
     assert_eq!(n, 0, "the joint-state-triggered loop allocated or freed {n} times in {TICKS} ticks");
     assert!(matches!(control.phase(), Phase::Running { .. }), "{:?}", control.phase());
@@ -228,11 +229,7 @@ fn run_time_commands_do_not_allocate_on_the_control_thread() {
     control.set_mailboxes(Some(mail.clone()));
     let mut handler = CommandHandler::new(profile.clone(), config.clone(), mail.clone()).unwrap();
     let hand = profile.hand().unwrap();
-    let mut port = SimPort::new(SimHand::new(&hand, [0.0; 24], SimHandParams::default()), RATE);
-    let io = {
-        let shared = shared.clone();
-        std::thread::spawn(move || io_loop(&mut port, &shared, poll_timeout(1.0 / RATE)))
-    };
+    let port = SimPort::new(SimHand::new(&hand, [0.0; 24], SimHandParams::default()), RATE);
     let other = vm_grasp::project_path("configs/object-centric_power-sphere.toml");
     let commander = std::thread::spawn(move || {
         let at = |s: f64| std::thread::sleep(Duration::from_secs_f64(s));
@@ -250,10 +247,7 @@ fn run_time_commands_do_not_allocate_on_the_control_thread() {
         handler.collect();
         handler
     });
-    let stop = AtomicBool::new(false);
-    let (n, ticks) = allocations(|| control.run(&stop, Some(TICKS)));
-    shared.io_stop.store(true, Ordering::Release);
-    io.join().unwrap();
+    let (n, ticks) = run_counted(&mut control, &shared, port, RATE, TICKS);
     let handler = commander.join().unwrap();
     assert_eq!(ticks, TICKS);
     assert_eq!(n, 0, "the control loop allocated or freed {n} times with run-time commands");
@@ -299,15 +293,8 @@ fn the_control_loop_with_the_shm_publisher_does_not_allocate() {
         })
     };
     let hand = profile.hand().unwrap();
-    let mut port = SimPort::new(SimHand::new(&hand, [0.0; 24], SimHandParams::default()), RATE);
-    let io = {
-        let shared = shared.clone();
-        std::thread::spawn(move || io_loop(&mut port, &shared, poll_timeout(1.0 / RATE)))
-    };
-    let stop = AtomicBool::new(false);
-    let (n, ticks) = allocations(|| control.run(&stop, Some(TICKS)));
-    shared.io_stop.store(true, Ordering::Release);
-    io.join().unwrap();
+    let port = SimPort::new(SimHand::new(&hand, [0.0; 24], SimHandParams::default()), RATE);
+    let (n, ticks) = run_counted(&mut control, &shared, port, RATE, TICKS);
     let stats = publisher.stop();
     reader_stop.store(true, Ordering::Relaxed);
     let received = reader.join().unwrap();
