@@ -511,30 +511,7 @@ impl Kernel {
 }
 
 /// Consecutive active components `start..end` (in `Model::hot_components`) of one [`Kernel`].
-#[derive(Clone, Copy, Debug)]
-pub(crate) struct ComponentRun {
-    pub kernel: Kernel,
-    pub start: usize,
-    pub end: usize,
-}
-
-/// Splits the (kind-sorted) active components into maximal runs of one kernel. The order of
-/// evaluation is unchanged.
-pub(crate) fn component_runs(hot: &[ActiveComponent]) -> Vec<ComponentRun> {
-    let mut runs: Vec<ComponentRun> = Vec::new();
-    for (i, c) in hot.iter().enumerate() {
-        let kernel = Kernel::of(c);
-        match runs.last_mut() {
-            Some(run) if run.kernel == kernel => run.end = i + 1,
-            _ => runs.push(ComponentRun {
-                kernel,
-                start: i,
-                end: i + 1,
-            }),
-        }
-    }
-    runs
-}
+pub(crate) type ComponentRun = crate::kernel_run::KernelRun<Kernel>;
 
 #[derive(Clone, Debug)]
 pub(crate) struct ComponentInfo {

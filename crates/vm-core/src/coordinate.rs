@@ -323,27 +323,4 @@ impl CoordKernel {
 }
 
 /// Consecutive active coordinates `start..end` (evaluation order) of one [`CoordKernel`].
-#[derive(Clone, Copy, Debug)]
-pub(crate) struct CoordRun {
-    pub kernel: CoordKernel,
-    pub start: usize,
-    pub end: usize,
-}
-
-/// Splits the active coordinates (grouped by kind within depth layers) into maximal runs of
-/// one kernel. The evaluation order is unchanged.
-pub(crate) fn coord_runs(active: &[CoordInfo]) -> Vec<CoordRun> {
-    let mut runs: Vec<CoordRun> = Vec::new();
-    for (i, c) in active.iter().enumerate() {
-        let kernel = CoordKernel::of(c);
-        match runs.last_mut() {
-            Some(run) if run.kernel == kernel => run.end = i + 1,
-            _ => runs.push(CoordRun {
-                kernel,
-                start: i,
-                end: i + 1,
-            }),
-        }
-    }
-    runs
-}
+pub(crate) type CoordRun = crate::kernel_run::KernelRun<CoordKernel>;

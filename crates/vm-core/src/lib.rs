@@ -42,6 +42,7 @@ pub mod error;
 pub mod handle;
 pub mod integrator;
 pub mod joint;
+mod kernel_run;
 pub mod kinematics;
 pub mod math;
 pub mod mechanism;

@@ -372,7 +372,7 @@ impl Compiler {
             }
         }
         let z_active_len = coords[..n_active_coords].iter().map(|c| c.len).sum();
-        let coord_runs = crate::coordinate::coord_runs(&coords[..n_active_coords]);
+        let coord_runs = crate::kernel_run::kernel_runs(&coords[..n_active_coords], crate::coordinate::CoordKernel::of);
         let generic_inertances: Vec<usize> = active_components
             .iter()
             .copied()
@@ -386,7 +386,7 @@ impl Compiler {
             })
             .collect();
         hot_components.sort_by_key(component_rank);
-        let component_runs = crate::component::component_runs(&hot_components);
+        let component_runs = crate::kernel_run::kernel_runs(&hot_components, crate::component::Kernel::of);
         // The reverse force pass visits the active coordinates that pass a force on, last
         // evaluated first; constants take none.
         let force_coords: Vec<usize> = (0..n_active_coords)
