@@ -762,6 +762,7 @@ pub fn io_loop_tapped(port: &mut dyn HandPort, shared: &Shared, poll_timeout: Du
             }
         }
         if stopping {
+            port.flush();
             break;
         }
     }

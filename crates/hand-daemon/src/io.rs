@@ -138,6 +138,9 @@ pub trait HandPort: Send {
     fn poll(&mut self, timeout: Duration) -> Option<Result<MeasuredState, InputFault>>;
     /// Sends the commands (and whatever else the backend publishes) of one output.
     fn send(&mut self, output: &Output);
+    /// Sends whatever `send` left for later (the I/O thread's last call, after the final
+    /// output). The default: nothing is left.
+    fn flush(&mut self) {}
     /// A function the control thread calls (allocation-free, non-blocking) right after it
     /// publishes an output, to cut a blocked [`HandPort::poll`] short so that `send` runs at
     /// once. `None` (the default): the I/O thread sees the output when its poll times out.

@@ -9,11 +9,11 @@ use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
 use dds_support::{controller_tick, drive, repo_root, ChildGuard};
-use hand_daemon::io::{HandPort, InputFault};
+use hand_daemon::io::{HandPort, InputFault, Output};
 use hand_daemon::ros::msg::{Float64MultiArray, Header, JointState, StringMsg};
 use hand_daemon::ros::node::RosNode;
 use hand_daemon::ros::{CommandStyle, GraspCommand, QosConfig, RosConfig, RosPort, RuntimeCommand};
-use vm_grasp::{ShadowHand, JOINT_NAMES, N_ACTUATORS};
+use vm_grasp::{ShadowHand, JOINT_NAMES, N_ACTUATORS, N_JOINTS};
 
 fn fake_hand(domain: u16, style: Option<&str>, duration_s: f64) -> ChildGuard {
     let mut args: Vec<String> = [
@@ -533,6 +533,127 @@ fn runtime_commands_arrive_and_bad_ones_are_rejected() {
 
 /// `PortWaker::wake` from another thread makes a blocked `poll` return at once (so a new
 /// output can be sent without waiting for the poll timeout or the next joint state).
+/// The virtual joint states and the loop statistics of an output follow its commands
+/// `state_delay_us` later (published from `poll`, off the state-to-command path); outputs sent
+/// faster than that lose none of them (in order), and `flush` sends the last one at once.
+#[test]
+fn the_virtual_hand_and_loop_stats_follow_the_commands_by_the_state_delay() {
+    let domain = 36;
+    let delay = Duration::from_millis(40);
+    let hand = ShadowHand::project_default().unwrap();
+    let ros = RosConfig {
+        state_delay_us: delay.as_micros() as u32,
+        ..config(domain, CommandStyle::Forward)
+    };
+    let mut port = RosPort::open(&ros, &hand).unwrap();
+    let mut node = RosNode::new(domain, true, "observer").unwrap();
+    let q = QosConfig::RELIABLE;
+    let commands = node.subscription::<Float64MultiArray>(&ros.forward_topic(), &q).unwrap();
+    let virtual_states = node.subscription::<JointState>(&ros.virtual_joint_states_topic, &q).unwrap();
+    let stats = node.subscription::<Float64MultiArray>(&ros.loop_stats_topic, &q).unwrap();
+    let output = |seq: u64| {
+        let mut o = Output {
+            seq,
+            time_s: seq as f64 * 0.008,
+            commands: [0.0; N_ACTUATORS],
+            virtual_q: [0.0; N_JOINTS],
+            faults: 0,
+            period_s: 0.008,
+            exec_s: 1e-4,
+            energy_j: 0.0,
+        };
+        o.commands[0] = seq as f64;
+        o.virtual_q[0] = seq as f64;
+        o
+    };
+    // Arrival time of each seq at the observer: [command, virtual joint state, loop stats].
+    type Arrivals = std::collections::BTreeMap<u64, [Option<Instant>; 3]>;
+    let mut arrived = Arrivals::new();
+    let mut stats_rows: Vec<Vec<f64>> = Vec::new();
+    let observe = |arrived: &mut Arrivals, stats_rows: &mut Vec<Vec<f64>>| {
+        let now = Instant::now();
+        while let Ok(Some((m, _))) = commands.take() {
+            arrived.entry(m.data[0] as u64).or_default()[0].get_or_insert(now);
+        }
+        while let Ok(Some((m, _))) = virtual_states.take() {
+            arrived.entry(m.position[0] as u64).or_default()[1].get_or_insert(now);
+        }
+        while let Ok(Some((m, _))) = stats.take() {
+            arrived.entry(m.data[0] as u64).or_default()[2].get_or_insert(now);
+            stats_rows.push(m.data);
+        }
+    };
+    let pump = |port: &mut RosPort, arrived: &mut Arrivals, stats_rows: &mut Vec<Vec<f64>>, for_: Duration| {
+        let until = Instant::now() + for_;
+        while Instant::now() < until {
+            port.poll(Duration::from_millis(2));
+            observe(arrived, stats_rows);
+        }
+    };
+    // Until discovery matched all three topics: outputs 1, 2, … (volatile: the early ones are lost).
+    let mut seq = 0;
+    let deadline = Instant::now() + Duration::from_secs(15);
+    loop {
+        seq += 1;
+        port.send(&output(seq));
+        pump(&mut port, &mut arrived, &mut stats_rows, 3 * delay);
+        if arrived.get(&seq).is_some_and(|a| a.iter().all(Option::is_some)) {
+            break;
+        }
+        assert!(Instant::now() < deadline, "the observer never got all three topics: {arrived:?}");
+    }
+    // Spaced outputs: each one's virtual joint state and statistics come `delay` after its command.
+    let spaced: Vec<u64> = (seq + 1..=seq + 5).collect();
+    for &s in &spaced {
+        port.send(&output(s));
+        pump(&mut port, &mut arrived, &mut stats_rows, 3 * delay);
+    }
+    for s in &spaced {
+        let [Some(c), Some(v), Some(l)] = arrived[s] else {
+            panic!("seq {s}: {:?}", arrived[s])
+        };
+        for (what, t) in [("virtual joint state", v), ("loop stats", l)] {
+            let gap = t.duration_since(c);
+            assert!(
+                gap >= delay * 3 / 4 && gap < delay + Duration::from_millis(500),
+                "seq {s}: {what} {gap:?} after its command"
+            );
+        }
+    }
+    // Faster than the delay: every output's virtual joint state and statistics still go out, in order.
+    let burst: Vec<u64> = (spaced[4] + 1..=spaced[4] + 5).collect();
+    for &s in &burst {
+        port.send(&output(s));
+    }
+    pump(&mut port, &mut arrived, &mut stats_rows, 4 * delay);
+    for s in &burst {
+        assert!(arrived[s].iter().all(Option::is_some), "seq {s}: {:?}", arrived[s]);
+    }
+    let seqs: Vec<u64> = stats_rows.iter().map(|r| r[0] as u64).collect();
+    assert!(seqs.windows(2).all(|w| w[0] < w[1]), "loop stats out of order: {seqs:?}");
+    // "outputs_published" (index 12) counts the output's own commands, whenever its row goes out.
+    let last = stats_rows.last().unwrap();
+    assert_eq!(last[0] as u64, *burst.last().unwrap());
+    assert_eq!(last[12], port.stats().outputs_published as f64, "{last:?}");
+    // The last output before the port stops: `flush` publishes its state without a `poll`.
+    let s = burst[4] + 1;
+    port.send(&output(s));
+    port.flush();
+    let until = Instant::now() + Duration::from_secs(5);
+    while arrived.get(&s).is_none_or(|a| a[1].is_none()) && Instant::now() < until {
+        std::thread::sleep(Duration::from_millis(2));
+        observe(&mut arrived, &mut stats_rows);
+    }
+    let [Some(c), Some(v), _] = arrived[&s] else {
+        panic!("seq {s} after flush: {:?}", arrived[&s])
+    };
+    assert!(
+        v.duration_since(c) < delay / 2,
+        "flushed state {:?} after its command",
+        v.duration_since(c)
+    );
+}
+
 #[test]
 fn a_waker_interrupts_a_blocked_poll() {
     let hand = ShadowHand::project_default().unwrap();

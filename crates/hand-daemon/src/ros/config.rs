@@ -119,6 +119,11 @@ pub struct RosConfig {
     pub loop_stats_topic: String,
     /// Publish the virtual joint states and loop statistics with every `n`-th output (≥ 1).
     pub state_decimation: u32,
+    /// Publish the virtual joint states and loop statistics this long after the commands they
+    /// go with (µs), so that their serialization and DDS traffic stay off the state-to-command
+    /// path; 0 = right after the commands. An output sent before its predecessor's are due
+    /// sends them first (none is lost).
+    pub state_delay_us: u32,
     /// Run-time command: `std_msgs/String` `start` | `release` | `hold`.
     pub grasp_topic: String,
     /// Run-time command: `std_msgs/String` = path of a profile (TOML) to switch to.
@@ -153,6 +158,7 @@ impl Default for RosConfig {
             virtual_joint_states_topic: "/hand_daemon/virtual_joint_states".into(),
             loop_stats_topic: "/hand_daemon/loop_stats".into(),
             state_decimation: 1,
+            state_delay_us: 1000,
             grasp_topic: "/hand_daemon/grasp".into(),
             profile_topic: "/hand_daemon/profile".into(),
             object_topic: "/hand_daemon/object".into(),

@@ -6,8 +6,9 @@
 //! network threads underneath.
 //! * [`HandPort::poll`] waits in a mio poll on the joint-state subscription (edge-triggered:
 //!   it drains until `None`), maps each message by name and returns it, or the fault it is.
-//! * [`HandPort::send`] publishes the commands in the configured style, then (every
-//!   `state_decimation`-th output) the virtual joint states and the loop statistics.
+//! * [`HandPort::send`] publishes the commands in the configured style at once; the virtual
+//!   joint states and the loop statistics of every `state_decimation`-th output follow
+//!   `state_delay_us` later (from `poll`), off the state-to-command path.
 //! * [`PortWaker::wake`] (allocation-free, any thread) makes a blocked `poll` return `None`
 //!   at once, e.g. when the control thread has a new output for `send`.
 //! * Run-time commands are parsed and validated inside `poll` and queued for
@@ -215,6 +216,14 @@ impl StatsHandle {
     }
 }
 
+/// An output's virtual joint states and loop statistics, published at `due`.
+struct DelayedState {
+    due: Instant,
+    output: Output,
+    /// Outputs published when its commands went out (this one included).
+    outputs_published: u64,
+}
+
 enum CommandPublishers {
     Shadow(Vec<Publisher<Float64>>),
     Forward(Publisher<Float64MultiArray>),
@@ -244,6 +253,9 @@ pub struct RosPort {
     trajectory_time: super::msg::Duration,
     decimation: u32,
     outputs: u64,
+    state_delay: Duration,
+    /// The virtual joint states and loop statistics waiting for their time ([`RosConfig::state_delay_us`]).
+    delayed_state: Option<DelayedState>,
     ignore_unknown: bool,
     grasp_topic: String,
     profile_topic: String,
@@ -319,6 +331,8 @@ impl RosPort {
             trajectory_time: super::msg::Duration::from_secs_f64(config.trajectory_time_from_start_s),
             decimation: config.state_decimation,
             outputs: 0,
+            state_delay: Duration::from_micros(config.state_delay_us.into()),
+            delayed_state: None,
             ignore_unknown: config.ignore_unknown_joints,
             grasp_topic: config.grasp_topic.clone(),
             profile_topic: config.profile_topic.clone(),
@@ -439,43 +453,75 @@ impl RosPort {
                 ok &= p.publish(m).is_ok();
             }
         }
-        if n.is_multiple_of(self.decimation as u64) || n == 1 {
-            let m = JointState {
-                header: Header {
-                    stamp: Time::now(),
-                    frame_id: String::new(),
-                },
-                name: self.joint_names.clone(),
-                position: out.virtual_q.to_vec(),
-                velocity: Vec::new(),
-                effort: Vec::new(),
-            };
-            ok &= self.virtual_pub.publish(m).is_ok();
-            let s = self.counters.snapshot();
-            let values = [
-                out.seq as f64,
-                out.time_s,
-                out.period_s,
-                out.exec_s,
-                out.energy_j,
-                out.faults as f64,
-                s.joint_states_received as f64,
-                s.dropped[0] as f64,
-                s.dropped[1] as f64,
-                s.dropped[2] as f64,
-                s.dropped[3] as f64,
-                s.dropped_overrun as f64,
-                s.outputs_published as f64 + 1.0,
-                s.publish_failures as f64,
-                s.commands_accepted as f64,
-                s.commands_rejected as f64,
-            ];
-            ok &= self
-                .stats_pub
-                .publish(Float64MultiArray::vector(LOOP_STATS_LABEL, values.to_vec()))
-                .is_ok();
-        }
         inc(&self.counters.published);
+        if !ok {
+            inc(&self.counters.publish_failures);
+        }
+        if n.is_multiple_of(self.decimation as u64) || n == 1 {
+            // The predecessor's (late only if this thread was held up) go first: none is lost.
+            if let Some(previous) = self.delayed_state.take() {
+                self.publish_state(&previous);
+            }
+            let delayed = DelayedState {
+                due: Instant::now() + self.state_delay,
+                output: *out,
+                outputs_published: self.counters.snapshot().outputs_published,
+            };
+            if self.state_delay.is_zero() {
+                self.publish_state(&delayed);
+            } else {
+                self.delayed_state = Some(delayed);
+            }
+        }
+    }
+
+    /// Publishes the delayed virtual joint states and loop statistics once they are due.
+    fn publish_due_state(&mut self, now: Instant) {
+        if self.delayed_state.as_ref().is_some_and(|d| d.due <= now) {
+            if let Some(d) = self.delayed_state.take() {
+                self.publish_state(&d);
+            }
+        }
+    }
+
+    /// The virtual joint states and loop statistics of one output.
+    fn publish_state(&mut self, delayed: &DelayedState) {
+        let out = &delayed.output;
+        let mut ok = true;
+        let m = JointState {
+            header: Header {
+                stamp: Time::now(),
+                frame_id: String::new(),
+            },
+            name: self.joint_names.clone(),
+            position: out.virtual_q.to_vec(),
+            velocity: Vec::new(),
+            effort: Vec::new(),
+        };
+        ok &= self.virtual_pub.publish(m).is_ok();
+        let s = self.counters.snapshot();
+        let values = [
+            out.seq as f64,
+            out.time_s,
+            out.period_s,
+            out.exec_s,
+            out.energy_j,
+            out.faults as f64,
+            s.joint_states_received as f64,
+            s.dropped[0] as f64,
+            s.dropped[1] as f64,
+            s.dropped[2] as f64,
+            s.dropped[3] as f64,
+            s.dropped_overrun as f64,
+            delayed.outputs_published as f64,
+            s.publish_failures as f64,
+            s.commands_accepted as f64,
+            s.commands_rejected as f64,
+        ];
+        ok &= self
+            .stats_pub
+            .publish(Float64MultiArray::vector(LOOP_STATS_LABEL, values.to_vec()))
+            .is_ok();
         if !ok {
             inc(&self.counters.publish_failures);
         }
@@ -551,6 +597,8 @@ impl HandPort for RosPort {
             // Edge-triggered sources: whatever woke us (or not), drain until `None`.
             self.drain_joint_states();
             self.publish_results();
+            let now = Instant::now();
+            self.publish_due_state(now);
             if self.commands_ready || self.last_sweep.elapsed() >= COMMAND_SWEEP {
                 self.commands_ready = false;
                 self.last_sweep = Instant::now();
@@ -559,11 +607,13 @@ impl HandPort for RosPort {
             if let Some(item) = self.pending.pop_front() {
                 return Some(item);
             }
-            let now = Instant::now();
             if now >= deadline {
                 return None;
             }
-            let wait = (deadline - now).min(COMMAND_SWEEP);
+            let mut wait = (deadline - now).min(COMMAND_SWEEP);
+            if let Some(d) = &self.delayed_state {
+                wait = wait.min(d.due.saturating_duration_since(now));
+            }
             if let Err(e) = self.poll.poll(&mut self.events, Some(wait)) {
                 if e.kind() != std::io::ErrorKind::Interrupted {
                     eprintln!("hand-daemon: ros: poll failed: {e}");
@@ -587,6 +637,12 @@ impl HandPort for RosPort {
 
     fn send(&mut self, output: &Output) {
         self.publish(output);
+    }
+
+    fn flush(&mut self) {
+        if let Some(d) = self.delayed_state.take() {
+            self.publish_state(&d);
+        }
     }
 
     fn output_waker(&self) -> Option<crate::io::OutputWaker> {
