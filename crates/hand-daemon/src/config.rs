@@ -58,6 +58,14 @@ pub struct LoopConfig {
     /// CPU to pin the control thread to; absent = not pinned. Not pinned when not available.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub cpu: Option<usize>,
+    /// CPU to pin the I/O side to: the I/O thread and (with `--hand ros2`, created from a
+    /// thread pinned there) RustDDS's threads; absent = not pinned. A joint state's way in
+    /// and its command's way out are one chain of hand-offs (DDS thread → I/O thread →
+    /// control thread → I/O thread → DDS thread); on one CPU each is a local wake-up, not a
+    /// cross-CPU one, and the control thread's work on its own CPU (`cpu`) stays out of the
+    /// way. Not pinned when not available.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub io_cpu: Option<usize>,
     /// Lock all memory (`mlockall`) and hold `/dev/cpu_dma_latency` at 0 while running, when
     /// permitted.
     pub low_latency: bool,
@@ -111,6 +119,7 @@ impl Default for LoopConfig {
             realtime_priority: 80,
             io_realtime_priority: 70,
             cpu: None,
+            io_cpu: None,
             low_latency: true,
             spin_us: 0,
             start_on_command: false,

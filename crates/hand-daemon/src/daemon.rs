@@ -138,7 +138,7 @@ pub struct RunSummary {
     /// Real-time scheduling granted to the control thread.
     pub realtime: RtStatus,
     /// Real-time scheduling granted to the I/O thread (and, with `--hand ros2`, the DDS
-    /// threads; `[loop] io_realtime_priority`).
+    /// threads; `[loop] io_realtime_priority`, `io_cpu`).
     pub io_realtime: RtStatus,
     /// Length of the start-up move (s), once a joint state arrived.
     pub startup_s: Option<f64>,
@@ -268,8 +268,9 @@ pub fn run(request: &RunRequest, stop: &AtomicBool) -> Result<RunSummary, String
         HandKind::Sim => open_port(request.hand, &config, &hand, &controller, period_s)?,
         HandKind::Ros2 => {
             let ros = ros2_config(&config)?;
-            // Opened at the I/O priority so that RustDDS's threads inherit it.
-            let (opened, status) = rt::with_inherited_priority(io_priority, || crate::ros::RosPort::open(&ros, &hand));
+            // Opened at the I/O priority and CPU so that RustDDS's threads inherit them.
+            let (opened, status) =
+                rt::with_inherited_scheduling(io_priority, config.control.io_cpu, || crate::ros::RosPort::open(&ros, &hand));
             dds_realtime = status;
             let mut port = opened.map_err(|e| format!("--hand ros2: {e}"))?;
             let (queue, results) = port.command_queue_with_results().expect("a new port has its queue");
@@ -340,13 +341,14 @@ pub fn run(request: &RunRequest, stop: &AtomicBool) -> Result<RunSummary, String
     let control_stop = Arc::new(AtomicBool::new(false));
     let started = Instant::now();
 
+    let io_cpu = config.control.io_cpu;
     let io = {
         let shared = shared.clone();
         let mut port = port;
         std::thread::Builder::new()
             .name("hand-io".into())
             .spawn(move || {
-                let status = rt::make_current_thread_realtime(io_priority, None);
+                let status = rt::make_current_thread_realtime(io_priority, io_cpu);
                 io_loop_tapped(port.as_mut(), &shared, poll_timeout(period_s), io_tap.as_deref());
                 status
             })
@@ -612,17 +614,18 @@ impl fmt::Display for RunSummary {
             "loop              {} Hz × {} sub-steps, commands every {} tick(s), hand {}",
             self.rate_hz, self.substeps, self.command_decimation, self.hand
         )?;
-        let rt = match (self.realtime.fifo_priority, self.realtime.cpu) {
+        let describe = |s: &RtStatus| match (s.fifo_priority, s.cpu) {
             (Some(p), Some(c)) => format!("SCHED_FIFO {p}, CPU {c}"),
             (Some(p), None) => format!("SCHED_FIFO {p}, not pinned"),
             (None, Some(c)) => format!("normal priority, CPU {c}"),
             (None, None) => "normal priority, not pinned".into(),
         };
-        let io = match self.io_realtime.fifo_priority {
-            Some(p) => format!("SCHED_FIFO {p}"),
-            None => "normal priority".into(),
-        };
-        writeln!(f, "real time         {rt}; I/O {io}")?;
+        writeln!(
+            f,
+            "real time         {}; I/O {}",
+            describe(&self.realtime),
+            describe(&self.io_realtime)
+        )?;
         for note in self.realtime.notes.iter().chain(&self.io_realtime.notes) {
             writeln!(f, "                  {note}")?;
         }

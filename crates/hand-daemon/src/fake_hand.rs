@@ -297,6 +297,8 @@ pub struct FakeHandRequest {
     pub rate_hz: Option<f64>,
     /// SCHED_FIFO priority for the fake hand's loop and its DDS threads (`None`: normal).
     pub realtime_priority: Option<u8>,
+    /// CPU for the fake hand's loop and its DDS threads (`None`: not pinned).
+    pub cpu: Option<usize>,
     /// Print the summary as JSON.
     pub json: bool,
 }
@@ -337,9 +339,11 @@ pub fn cli(request: &FakeHandRequest) -> Result<String, String> {
         options.rate_hz,
         options.styles.iter().map(|s| s.as_str()).collect::<Vec<_>>().join(", ")
     );
-    // The whole run at the priority: the loop on this thread, and the DDS threads it starts.
-    let (summary, realtime) =
-        crate::rt::with_inherited_priority(request.realtime_priority, || run(&options, &hand, || stop.load(Ordering::Relaxed)));
+    // The whole run at the priority and CPU: the loop on this thread, and the DDS threads it
+    // starts.
+    let (summary, realtime) = crate::rt::with_inherited_scheduling(request.realtime_priority, request.cpu, || {
+        run(&options, &hand, || stop.load(Ordering::Relaxed))
+    });
     for note in &realtime.notes {
         eprintln!("hand-daemon fake-hand: {note}");
     }

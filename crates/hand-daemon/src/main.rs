@@ -158,6 +158,11 @@ enum Command {
         /// when not permitted [default: normal priority].
         #[arg(long, value_name = "N", value_parser = clap::value_parser!(u8).range(1..=99))]
         realtime_priority: Option<u8>,
+        /// Pin the fake hand, DDS threads included, to CPU N (e.g. the daemon's [loop] io_cpu,
+        /// as a driver placed next to the daemon's I/O); not pinned when not available
+        /// [default: not pinned].
+        #[arg(long, value_name = "N")]
+        cpu: Option<usize>,
         /// Print the summary as JSON.
         #[arg(long)]
         json: bool,
@@ -295,6 +300,7 @@ fn main() -> ExitCode {
             style,
             rate,
             realtime_priority,
+            cpu,
             json,
         } => hand_daemon::fake_hand::cli(&hand_daemon::fake_hand::FakeHandRequest {
             config,
@@ -303,6 +309,7 @@ fn main() -> ExitCode {
             style,
             rate_hz: rate,
             realtime_priority,
+            cpu,
             json,
         }),
     };

@@ -191,27 +191,34 @@ pub fn make_current_thread_realtime(priority: Option<u8>, cpu: Option<usize>) ->
     status
 }
 
-/// Runs `f` with the calling thread at SCHED_FIFO `priority`, then puts the thread's previous
-/// policy back: the threads `f` starts inherit the priority (Linux threads inherit their
-/// creator's policy), the caller does not keep it. Used to open the DDS participant so that
-/// RustDDS's event-loop and discovery threads run real-time. `None`, or not permitted: `f`
-/// runs as is, and the returned status says why.
-pub fn with_inherited_priority<T>(priority: Option<u8>, f: impl FnOnce() -> T) -> (T, RtStatus) {
-    let Some(p) = priority else {
+/// Runs `f` with the calling thread at SCHED_FIFO `priority` and pinned to `cpu`, then puts
+/// the thread's previous policy and CPU set back: the threads `f` starts inherit both (Linux
+/// threads inherit their creator's policy and affinity), the caller does not keep them. Used
+/// to open the DDS participant so that RustDDS's event-loop and discovery threads run
+/// real-time, next to the I/O thread. `None` (either), or not permitted: that part is left
+/// alone, and the returned status says why.
+pub fn with_inherited_scheduling<T>(priority: Option<u8>, cpu: Option<usize>, f: impl FnOnce() -> T) -> (T, RtStatus) {
+    if priority.is_none() && cpu.is_none() {
         return (f(), RtStatus::default());
-    };
+    }
     let mut previous = libc::sched_param { sched_priority: 0 };
-    // SAFETY: plain scheduler queries/changes of the calling thread (pid 0) with a valid param.
-    let previous_policy = unsafe {
+    // SAFETY: plain scheduler queries of the calling thread (pid 0) into valid, owned memory.
+    let (previous_policy, previous_cpus, have_cpus) = unsafe {
         let policy = libc::sched_getscheduler(0);
         libc::sched_getparam(0, &mut previous);
-        policy
+        let mut set: libc::cpu_set_t = std::mem::zeroed();
+        let ok = libc::sched_getaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &mut set) == 0;
+        (policy, set, ok)
     };
-    let status = make_current_thread_realtime(Some(p), None);
+    let status = make_current_thread_realtime(priority, cpu);
     let result = f();
     if status.fifo_priority.is_some() && previous_policy >= 0 {
         // SAFETY: as above; restoring what sched_getscheduler/sched_getparam returned.
         unsafe { libc::sched_setscheduler(0, previous_policy, &previous) };
+    }
+    if status.cpu.is_some() && have_cpus {
+        // SAFETY: restoring the set sched_getaffinity returned, with its own size.
+        unsafe { libc::sched_setaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &previous_cpus) };
     }
     (result, status)
 }
@@ -234,7 +241,7 @@ mod tests {
             }
         }
         let before = policy_of_current_thread();
-        let (child, status) = with_inherited_priority(Some(7), || std::thread::spawn(policy_of_current_thread).join().unwrap());
+        let (child, status) = with_inherited_scheduling(Some(7), None, || std::thread::spawn(policy_of_current_thread).join().unwrap());
         assert_eq!(policy_of_current_thread(), before, "the caller keeps its policy");
         match status.fifo_priority {
             Some(p) => {
@@ -246,6 +253,34 @@ mod tests {
                 assert!(!status.notes.is_empty(), "and the status says why");
             }
         }
+    }
+
+    /// A thread started inside the scope runs on the scope's CPU; the caller gets its CPU set
+    /// back. A CPU that is not available is reported and nothing changes.
+    #[test]
+    fn threads_started_in_the_scope_inherit_its_cpu() {
+        fn cpus_of_current_thread() -> Vec<usize> {
+            core_affinity::get_core_ids().unwrap_or_default().iter().map(|c| c.id).collect()
+        }
+        let before = cpus_of_current_thread();
+        let last = *before.last().expect("a CPU");
+        let (child, status) = with_inherited_scheduling(None, Some(last), || std::thread::spawn(cpus_of_current_thread).join().unwrap());
+        assert_eq!(cpus_of_current_thread(), before, "the caller keeps its CPU set");
+        match status.cpu {
+            Some(c) => {
+                assert_eq!(c, last);
+                assert_eq!(child, vec![last], "the child inherited the pinning");
+            }
+            None => assert!(!status.notes.is_empty(), "not permitted: the status says why"),
+        }
+        let missing = before.iter().max().unwrap() + 1000;
+        let (child, status) = with_inherited_scheduling(None, Some(missing), || std::thread::spawn(cpus_of_current_thread).join().unwrap());
+        assert_eq!((status.cpu, child), (None, before));
+        assert!(
+            status.notes[0].contains(&format!("CPU {missing} not available")),
+            "{:?}",
+            status.notes
+        );
     }
 
     #[test]

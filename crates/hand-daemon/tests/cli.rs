@@ -322,6 +322,28 @@ fn run_rejects_bad_flags_and_configs() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// `[loop] io_cpu` pins the I/O thread (the summary's `io_realtime.cpu`); a CPU that is not
+/// there leaves it unpinned, with a note, and the run goes on.
+#[test]
+fn run_pins_the_io_thread_to_io_cpu() {
+    let dir = std::env::temp_dir().join(format!("hand-daemon-io-cpu-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let p = "configs/object-centric_medium-wrap.toml";
+    let available: Vec<usize> = core_affinity::get_core_ids().unwrap().iter().map(|c| c.id).collect();
+    let last = *available.last().unwrap();
+    for (io_cpu, want) in [(last, Some(last)), (4096, None)] {
+        let config = dir.join(format!("daemon-{io_cpu}.toml"));
+        std::fs::write(&config, format!("[loop]\nio_cpu = {io_cpu}\n")).unwrap();
+        let s = run_json(&["--profile", p, "--duration", "0.3", "--config", config.to_str().unwrap()]);
+        let io = &s["io_realtime"];
+        assert_eq!(io["cpu"].as_u64().map(|c| c as usize), want, "{io}");
+        if want.is_none() {
+            assert!(io["notes"].to_string().contains("CPU 4096 not available"), "{io}");
+        }
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
 #[test]
 fn run_help_documents_every_flag() {
     let out = hand_daemon().args(["run", "--help"]).output().unwrap();
