@@ -690,7 +690,7 @@ fn fake_hand_rejects_bad_arguments() {
     assert!(!ok && err.contains("shadow, forward or trajectory"), "{err}");
     let (ok, err) = run(&["--config", "no/such/daemon.toml", "--duration", "1"]);
     assert!(!ok && err.contains("no/such/daemon.toml"), "{err}");
-    let (ok, err) = run(&["--cpu", "-1"]);
+    let (ok, err) = run(&["--cpu", "first"]);
     assert!(!ok && err.contains("--cpu"), "{err}");
     // A CPU that is not there is not an error: the hand runs unpinned and says so.
     let (ok, err) = run(&["--cpu", "4096", "--domain-id", "39", "--duration", "0.3"]);
