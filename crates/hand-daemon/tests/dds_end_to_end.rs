@@ -566,28 +566,38 @@ fn the_virtual_hand_and_loop_stats_follow_the_commands_by_the_state_delay() {
         o.virtual_q[0] = seq as f64;
         o
     };
-    // Arrival time of each seq at the observer: [command, virtual joint state, loop stats].
-    type Arrivals = std::collections::BTreeMap<u64, [Option<Instant>; 3]>;
-    let mut arrived = Arrivals::new();
-    let mut stats_rows: Vec<Vec<f64>> = Vec::new();
-    let observe = |arrived: &mut Arrivals, stats_rows: &mut Vec<Vec<f64>>| {
+    /// What the observer saw: per seq the arrival of [command, virtual joint state, loop
+    /// stats]; the loop-stats rows in arrival order; per seq how old the virtual joint state's
+    /// stamp was on arrival.
+    #[derive(Default)]
+    struct Observed {
+        arrived: std::collections::BTreeMap<u64, [Option<Instant>; 3]>,
+        stats_rows: Vec<Vec<f64>>,
+        virtual_age: std::collections::BTreeMap<u64, Duration>,
+    }
+    let mut seen = Observed::default();
+    let observe = |seen: &mut Observed| {
         let now = Instant::now();
         while let Ok(Some((m, _))) = commands.take() {
-            arrived.entry(m.data[0] as u64).or_default()[0].get_or_insert(now);
+            seen.arrived.entry(m.data[0] as u64).or_default()[0].get_or_insert(now);
         }
         while let Ok(Some((m, _))) = virtual_states.take() {
-            arrived.entry(m.position[0] as u64).or_default()[1].get_or_insert(now);
+            let seq = m.position[0] as u64;
+            seen.arrived.entry(seq).or_default()[1].get_or_insert(now);
+            let stamp = std::time::UNIX_EPOCH + Duration::new(m.header.stamp.sec as u64, m.header.stamp.nanosec);
+            let age = std::time::SystemTime::now().duration_since(stamp).unwrap_or_default();
+            seen.virtual_age.insert(seq, age);
         }
         while let Ok(Some((m, _))) = stats.take() {
-            arrived.entry(m.data[0] as u64).or_default()[2].get_or_insert(now);
-            stats_rows.push(m.data);
+            seen.arrived.entry(m.data[0] as u64).or_default()[2].get_or_insert(now);
+            seen.stats_rows.push(m.data);
         }
     };
-    let pump = |port: &mut RosPort, arrived: &mut Arrivals, stats_rows: &mut Vec<Vec<f64>>, for_: Duration| {
+    let pump = |port: &mut RosPort, seen: &mut Observed, for_: Duration| {
         let until = Instant::now() + for_;
         while Instant::now() < until {
             port.poll(Duration::from_millis(2));
-            observe(arrived, stats_rows);
+            observe(seen);
         }
     };
     // Until discovery matched all three topics: outputs 1, 2, … (volatile: the early ones are lost).
@@ -596,21 +606,25 @@ fn the_virtual_hand_and_loop_stats_follow_the_commands_by_the_state_delay() {
     loop {
         seq += 1;
         port.send(&output(seq));
-        pump(&mut port, &mut arrived, &mut stats_rows, 3 * delay);
-        if arrived.get(&seq).is_some_and(|a| a.iter().all(Option::is_some)) {
+        pump(&mut port, &mut seen, 3 * delay);
+        if seen.arrived.get(&seq).is_some_and(|a| a.iter().all(Option::is_some)) {
             break;
         }
-        assert!(Instant::now() < deadline, "the observer never got all three topics: {arrived:?}");
+        assert!(
+            Instant::now() < deadline,
+            "the observer never got all three topics: {:?}",
+            seen.arrived
+        );
     }
     // Spaced outputs: each one's virtual joint state and statistics come `delay` after its command.
     let spaced: Vec<u64> = (seq + 1..=seq + 5).collect();
     for &s in &spaced {
         port.send(&output(s));
-        pump(&mut port, &mut arrived, &mut stats_rows, 3 * delay);
+        pump(&mut port, &mut seen, 3 * delay);
     }
     for s in &spaced {
-        let [Some(c), Some(v), Some(l)] = arrived[s] else {
-            panic!("seq {s}: {:?}", arrived[s])
+        let [Some(c), Some(v), Some(l)] = seen.arrived[s] else {
+            panic!("seq {s}: {:?}", seen.arrived[s])
         };
         for (what, t) in [("virtual joint state", v), ("loop stats", l)] {
             let gap = t.duration_since(c);
@@ -619,20 +633,26 @@ fn the_virtual_hand_and_loop_stats_follow_the_commands_by_the_state_delay() {
                 "seq {s}: {what} {gap:?} after its command"
             );
         }
+        // Stamped when its commands went out, not when it was published.
+        let age = seen.virtual_age[s];
+        assert!(
+            age >= delay * 3 / 4,
+            "seq {s}: the virtual joint state's stamp was {age:?} old on arrival"
+        );
     }
     // Faster than the delay: every output's virtual joint state and statistics still go out, in order.
     let burst: Vec<u64> = (spaced[4] + 1..=spaced[4] + 5).collect();
     for &s in &burst {
         port.send(&output(s));
     }
-    pump(&mut port, &mut arrived, &mut stats_rows, 4 * delay);
+    pump(&mut port, &mut seen, 4 * delay);
     for s in &burst {
-        assert!(arrived[s].iter().all(Option::is_some), "seq {s}: {:?}", arrived[s]);
+        assert!(seen.arrived[s].iter().all(Option::is_some), "seq {s}: {:?}", seen.arrived[s]);
     }
-    let seqs: Vec<u64> = stats_rows.iter().map(|r| r[0] as u64).collect();
+    let seqs: Vec<u64> = seen.stats_rows.iter().map(|r| r[0] as u64).collect();
     assert!(seqs.windows(2).all(|w| w[0] < w[1]), "loop stats out of order: {seqs:?}");
     // "outputs_published" (index 12) counts the output's own commands, whenever its row goes out.
-    let last = stats_rows.last().unwrap();
+    let last = seen.stats_rows.last().unwrap();
     assert_eq!(last[0] as u64, *burst.last().unwrap());
     assert_eq!(last[12], port.stats().outputs_published as f64, "{last:?}");
     // The last output before the port stops: `flush` publishes its state without a `poll`.
@@ -640,12 +660,12 @@ fn the_virtual_hand_and_loop_stats_follow_the_commands_by_the_state_delay() {
     port.send(&output(s));
     port.flush();
     let until = Instant::now() + Duration::from_secs(5);
-    while arrived.get(&s).is_none_or(|a| a[1].is_none()) && Instant::now() < until {
+    while seen.arrived.get(&s).is_none_or(|a| a[1].is_none()) && Instant::now() < until {
         std::thread::sleep(Duration::from_millis(2));
-        observe(&mut arrived, &mut stats_rows);
+        observe(&mut seen);
     }
-    let [Some(c), Some(v), _] = arrived[&s] else {
-        panic!("seq {s} after flush: {:?}", arrived[&s])
+    let [Some(c), Some(v), _] = seen.arrived[&s] else {
+        panic!("seq {s} after flush: {:?}", seen.arrived[&s])
     };
     assert!(
         v.duration_since(c) < delay / 2,

@@ -220,6 +220,8 @@ impl StatsHandle {
 struct DelayedState {
     due: Instant,
     output: Output,
+    /// When its commands went out (the virtual joint states' header stamp).
+    sent: Time,
     /// Outputs published when its commands went out (this one included).
     outputs_published: u64,
 }
@@ -465,6 +467,7 @@ impl RosPort {
             let delayed = DelayedState {
                 due: Instant::now() + self.state_delay,
                 output: *out,
+                sent: Time::now(),
                 outputs_published: self.counters.snapshot().outputs_published,
             };
             if self.state_delay.is_zero() {
@@ -490,7 +493,7 @@ impl RosPort {
         let mut ok = true;
         let m = JointState {
             header: Header {
-                stamp: Time::now(),
+                stamp: delayed.sent,
                 frame_id: String::new(),
             },
             name: self.joint_names.clone(),
