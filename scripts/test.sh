@@ -9,7 +9,9 @@ log=$(mktemp)
 pylog=$(mktemp)
 trap 'rm -f "$log" "$pylog"' EXIT
 status=0
-cargo test --workspace --locked 2>&1 | tee "$log" || status=$?
+# --no-fail-fast: a failing test binary does not hide the ones after it (the counts below are
+# then of every test).
+cargo test --workspace --locked --no-fail-fast 2>&1 | tee "$log" || status=$?
 # The Python package (release build of crates/vm-py, installed into $PYTHON's environment) and
 # its tests. They compare with target/debug/hand-daemon and the pinch example built above.
 pystatus=0
