@@ -461,14 +461,12 @@ impl RosPort {
         }
         if n.is_multiple_of(self.decimation as u64) || n == 1 {
             // The predecessor's (late only if this thread was held up) go first: none is lost.
-            if let Some(previous) = self.delayed_state.take() {
-                self.publish_state(&previous);
-            }
+            self.publish_delayed_state(None);
             let delayed = DelayedState {
                 due: Instant::now() + self.state_delay,
                 output: *out,
                 sent: Time::now(),
-                outputs_published: self.counters.snapshot().outputs_published,
+                outputs_published: self.counters.published.load(Ordering::Relaxed),
             };
             if self.state_delay.is_zero() {
                 self.publish_state(&delayed);
@@ -478,9 +476,10 @@ impl RosPort {
         }
     }
 
-    /// Publishes the delayed virtual joint states and loop statistics once they are due.
-    fn publish_due_state(&mut self, now: Instant) {
-        if self.delayed_state.as_ref().is_some_and(|d| d.due <= now) {
+    /// Publishes the delayed virtual joint states and loop statistics, if any: when due by
+    /// `now`, or at once with `None`.
+    fn publish_delayed_state(&mut self, now: Option<Instant>) {
+        if self.delayed_state.as_ref().is_some_and(|d| now.is_none_or(|t| d.due <= t)) {
             if let Some(d) = self.delayed_state.take() {
                 self.publish_state(&d);
             }
@@ -601,7 +600,7 @@ impl HandPort for RosPort {
             self.drain_joint_states();
             self.publish_results();
             let now = Instant::now();
-            self.publish_due_state(now);
+            self.publish_delayed_state(Some(now));
             if self.commands_ready || self.last_sweep.elapsed() >= COMMAND_SWEEP {
                 self.commands_ready = false;
                 self.last_sweep = Instant::now();
@@ -643,9 +642,7 @@ impl HandPort for RosPort {
     }
 
     fn flush(&mut self) {
-        if let Some(d) = self.delayed_state.take() {
-            self.publish_state(&d);
-        }
+        self.publish_delayed_state(None);
     }
 
     fn output_waker(&self) -> Option<crate::io::OutputWaker> {
