@@ -43,6 +43,9 @@ fi
 # MuJoCo physics testbed (crates/vm-py/python/vmgrasp/testbed and its tests): the engine,
 # pinned; Debian's OSMesa for the benchmark's offscreen snapshots (run with MUJOCO_GL=osmesa).
 "$PYTHON" -m pip install --quiet "mujoco==4.0.1"
+# Parameter studies (python -m vmgrasp.study, crates/vm-py/tests/test_study.py): Ray runs the
+# trials in parallel, Optuna (with cmaes for its CMA-ES sampler) the optimise design; pinned.
+"$PYTHON" -m pip install --quiet "ray==2.61.0" "optuna==5.1.0" "cmaes==0.13.1"
 if ! ldconfig -p | grep -q 'libOSMesa\.so'; then
     apt-get update && apt-get install -y --no-install-recommends libosmesa6
 fi

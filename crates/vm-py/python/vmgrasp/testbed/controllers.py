@@ -132,12 +132,14 @@ class VmGraspController:
     sizes, ``position`` m and ``rotation`` 3×3 in the controller's world frame = the hand's
     URDF root frame = the testbed's hand frame; the protocol places the real object there),
     ``tick_s`` and the profile's ``natural_duration`` as the closing time. The bindings are
-    imported here, not at module import (the posture servo runs without them)."""
+    imported here, not at module import (the posture servo runs without them).
+    ``profile`` is a path or an already loaded ``vmgrasp.Profile`` (a study's edited text,
+    ``Profile.parse``)."""
 
-    def __init__(self, profile: str, object_spec: Optional[str] = None):
+    def __init__(self, profile, object_spec: Optional[str] = None):
         import vmgrasp
 
-        self.profile = vmgrasp.Profile.load(profile)
+        self.profile = profile if isinstance(profile, vmgrasp.Profile) else vmgrasp.Profile.load(profile)
         self.controller = self.profile.controller(object_spec)
         self.object_spec = object_spec
         self.joint_names = tuple(self.controller.joint_names)

@@ -1,0 +1,286 @@
+"""Issue 17: `python -m vmgrasp.study` — a tiny study (2 × 2 grid, 2 objects, the quick protocol
+with a short close), serially and on a local Ray with 2 workers; resume; report; export; bad
+study files. The trials are real testbed trials of the compiled object-centric controller."""
+
+import os
+import subprocess
+import sys
+import time
+
+import pytest
+
+pytest.importorskip("mujoco")
+vmgrasp = pytest.importorskip("vmgrasp")
+try:
+    import tomllib
+except ImportError:  # Python 3.10
+    import tomli as tomllib
+
+from vmgrasp.study import StudyError, export_best, load_study, read_rows, run_study, trial_seed, write_report  # noqa: E402
+from vmgrasp.study.profile_edit import ProfileEditError, read_value, set_values  # noqa: E402
+
+from conftest import CONFIGS, REPO  # noqa: E402
+
+BASE = CONFIGS / "object-centric_medium-wrap.toml"
+#: Columns that differ between two runs of the same trial (who ran it, how long it took).
+RUN_COLUMNS = ("wall_time_s", "worker")
+
+TINY = f"""
+[study]
+name = "tiny"
+profile = "{BASE}"
+seed = 7
+trials = 1
+
+[[vary]]
+key = "parameters.base_stiffness"
+values = [0.1, 0.6]
+
+[[vary]]
+key = "parameters.phalanx_ratio"
+range = [0.25, 4.0]
+steps = 2
+log = true
+
+[objects]
+names = ["medicine_tube", "printed_cylinder"]
+
+[uncertainty]
+randomise = true
+
+[protocol]
+quick = true
+close_s = 1.5
+hold_s = 0.3
+shake_frequencies = [2.0, 2.0, 2.0]
+shake_axes = [[0.0, 0.0, 1.0]]
+offset_s = 0.25
+
+[objective]
+aggregate = "worst"
+"""
+
+
+def _write(path, text):
+    path.write_text(text)
+    return path
+
+
+def _ray_processes():
+    """pids of Ray's daemons (raylet, gcs_server) on this machine."""
+    out = []
+    for pid in os.listdir("/proc"):
+        if not pid.isdigit():
+            continue
+        try:
+            with open(f"/proc/{pid}/cmdline", "rb") as f:
+                cmd = f.read().decode(errors="replace")
+        except OSError:
+            continue
+        if "raylet" in cmd or "gcs_server" in cmd:
+            out.append(int(pid))
+    return out
+
+
+def _trial_key(r):
+    return (r["point"], r["object"], r["trial"])
+
+
+def _comparable(rows):
+    return sorted(({k: v for k, v in r.items() if k not in RUN_COLUMNS} for r in rows), key=_trial_key)
+
+
+@pytest.fixture(scope="module")
+def serial_run(tmp_path_factory):
+    d = tmp_path_factory.mktemp("study")
+    study = load_study(_write(d / "tiny.toml", TINY))
+    out = run_study(study, d / "serial", workers=1, progress=False)
+    _, rows = read_rows(out / "trials.csv")
+    return d, study, out, rows
+
+
+def test_tiny_study_serial_has_every_trial_with_its_own_seed(serial_run):
+    _, study, _, rows = serial_run
+    assert len(rows) == 2 * 2 * 2
+    assert len({_trial_key(r) for r in rows}) == 8
+    for r in rows:
+        assert r["error"] is None, r["error"]
+        assert r["seed"] == trial_seed(7, r["point"], r["object"], r["trial"])
+        assert 0 <= r["score"] <= 5
+        assert r["parameters.base_stiffness"] in (0.1, 0.6)
+        assert r["parameters.phalanx_ratio"] in (0.25, 4.0)
+    # the randomisation drew from each trial's own seed: no two trials share a draw
+    assert len({(r["size_factor"], r["mass_kg"], r["friction"]) for r in rows}) == 8
+
+
+def test_ray_two_workers_gives_the_serial_results(serial_run):
+    d, study, _, serial = serial_run
+    before = set(_ray_processes())
+    out = run_study(study, d / "ray", workers=2, progress=False)
+    _, rows = read_rows(out / "trials.csv")
+    assert _comparable(rows) == _comparable(serial)
+    # two Ray workers ran them, neither of them this process
+    workers = {r["worker"] for r in rows}
+    assert len(workers) == 2, workers
+    assert all(not w.endswith(f":{os.getpid()}") for w in workers)
+    # no Ray process left behind
+    deadline = time.time() + 20
+    while set(_ray_processes()) - before and time.time() < deadline:
+        time.sleep(0.5)
+    assert not set(_ray_processes()) - before
+
+
+def test_interrupted_study_resumes_without_redoing_trials(serial_run):
+    d, study, _, serial = serial_run
+    out = d / "resume"
+    run_study(study, out, workers=1, progress=False, max_trials=3)
+    _, first = read_rows(out / "trials.csv")
+    assert len(first) == 3
+    # a kill in the middle of writing a row leaves a line cut short
+    with open(out / "trials.csv", "a") as f:
+        f.write("tiny,3,printed_cyl")
+    run_study(study, out, workers=1, progress=False)
+    _, rows = read_rows(out / "trials.csv")
+    assert len(rows) == 8 and len({_trial_key(r) for r in rows}) == 8
+    # the three finished trials were not run again: their rows (wall time included) are as they were
+    assert rows[:3] == first
+    assert _comparable(rows) == _comparable(serial)
+    # a third run has nothing to do
+    run_study(study, out, workers=1, progress=False)
+    assert len(read_rows(out / "trials.csv")[1]) == 8
+
+
+def test_report_writes_markdown_and_plots(serial_run):
+    _, _, out, rows = serial_run
+    md = write_report(out)
+    text = md.read_text()
+    for png in ("heatmap.png", "best_objects.png", "history.png"):
+        p = out / png
+        assert p.is_file() and p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", png
+        assert f"]({png})" in text
+    assert "Best point" in text and "medicine_tube" in text and "printed_cylinder" in text
+
+
+def test_export_writes_the_best_point_as_a_profile_that_loads(serial_run, tmp_path):
+    _, study, out, rows = serial_run
+    dest = export_best(out, tmp_path / "best.toml", date="2026-12-18 12:00 UTC")
+    profile = vmgrasp.Profile.load(dest)
+    assert profile.strategy == "object-centric" and profile.grasp == "medium-wrap"
+    text = dest.read_text()
+    header = "".join(line for line in text.splitlines(keepends=True)[:6])
+    assert "study tiny" in header and "worst score" in header and "2026-12-18 12:00 UTC" in header
+    # the exported values are the best point's: recompute it from the rows
+    points = {}
+    for r in rows:
+        points.setdefault(r["point"], []).append(r)
+    best_value = max(min(r["score"] for r in rs) for rs in points.values())
+    doc = tomllib.loads(text)
+    chosen = [p for p, rs in points.items()
+              if rs[0]["parameters.base_stiffness"] == doc["parameters"]["base_stiffness"]
+              and rs[0]["parameters.phalanx_ratio"] == doc["parameters"]["phalanx_ratio"]]
+    assert len(chosen) == 1
+    assert min(r["score"] for r in points[chosen[0]]) == best_value
+    assert f"= {best_value:.4g} " in header
+    # the rest of the file is the base profile with those two lines changed
+    base = BASE.read_text().splitlines()
+    body = text.splitlines()[6:]
+    assert len(body) == len(base)
+    changed = [b for a, b in zip(base, body) if a != b]
+    assert [c.split("=")[0].strip() for c in changed] == ["base_stiffness", "phalanx_ratio"]
+
+
+def test_a_raising_trial_is_recorded_and_the_study_goes_on(tmp_path):
+    text = TINY.replace('names = ["medicine_tube", "printed_cylinder"]', 'names = ["medicine_tube"]')
+    text = text.replace(
+        '[[vary]]\nkey = "parameters.phalanx_ratio"\nrange = [0.25, 4.0]\nsteps = 2\nlog = true\n',
+        '[[vary]]\nkey = "parameters.wrap_only_thumb"\nvalues = ["bogus", "free"]\n',
+    ).replace("values = [0.1, 0.6]", "values = [0.6]")
+    study = load_study(_write(tmp_path / "err.toml", text))
+    out = run_study(study, tmp_path / "out", workers=1, progress=False)
+    _, rows = read_rows(out / "trials.csv")
+    by = {r["parameters.wrap_only_thumb"]: r for r in rows}
+    assert set(by) == {"bogus", "free"}
+    assert "wrap_only_thumb" in by["bogus"]["error"] and by["bogus"]["score"] == 0
+    assert by["free"]["error"] is None
+
+
+def test_profile_edit_sets_values_keeping_comments():
+    base = BASE.read_text()
+    text = set_values(base, {"parameters.base_stiffness": 0.3, "parameters.finger_ratio": 1, "parameters.contact_start": "nearest"})
+    assert read_value(text, "parameters.base_stiffness") == 0.3
+    # an integer where the profile has a float is written as a float
+    assert read_value(text, "parameters.finger_ratio") == 1.0 and isinstance(read_value(text, "parameters.finger_ratio"), float)
+    assert read_value(text, "parameters.contact_start") == "nearest"
+    line = next(s for s in text.splitlines() if s.startswith("base_stiffness"))
+    assert line.split("#", 1)[1].startswith(" k_b, N/m")
+    vmgrasp.Profile.parse(text, "edited")
+    # a key the base leaves out goes to the end of its section; a table value is refused
+    text = set_values(base, {"hand.disabled_actuators_test": 1.0})
+    assert read_value(text, "hand.disabled_actuators_test") == 1.0
+    with pytest.raises(ProfileEditError, match="controller.nosuch|not in the profile"):
+        read_value(base, "controller.nosuch")
+
+
+def test_trial_seeds_differ_by_each_part_and_repeat():
+    s = trial_seed(1, 2, "metal_can", 3)
+    assert s == trial_seed(1, 2, "metal_can", 3)
+    assert len({s, trial_seed(2, 2, "metal_can", 3), trial_seed(1, 3, "metal_can", 3),
+                trial_seed(1, 2, "glass", 3), trial_seed(1, 2, "metal_can", 4)}) == 5
+
+
+BAD = [
+    ("[study]\n", '[study]\nbogus = 1\n', "study.bogus"),
+    (f'profile = "{BASE}"', 'profile = "/nonexistent/p.toml"', "study.profile"),
+    ("seed = 7", "seed = -1", "study.seed"),
+    ("trials = 1", "trials = 0", "study.trials"),
+    ('key = "parameters.base_stiffness"', 'key = "parameters.base_stifness"', "vary[0].key"),
+    ("values = [0.1, 0.6]", "values = []", "vary[0] (parameters.base_stiffness).values"),
+    ("range = [0.25, 4.0]", "range = [4.0, 0.25]", "vary[1] (parameters.phalanx_ratio).range"),
+    ("steps = 2\n", "", "vary[1] (parameters.phalanx_ratio).steps"),
+    ("log = true", "log = 1", "vary[1] (parameters.phalanx_ratio).log"),
+    ("[objects]", '[design]\nkind = "sweep"\n[objects]', "design.kind"),
+    ("[objects]", '[design]\nkind = "random"\n[objects]', "budget.points"),
+    ("[objects]", '[design]\nsampler = "tpe"\n[objects]', "design.sampler"),
+    ('names = ["medicine_tube", "printed_cylinder"]', 'names = ["medicine_tube", "tennis_bal"]', "objects"),
+    ('names = ["medicine_tube", "printed_cylinder"]', 'names = ["tennis_ball"]', "objects"),
+    ("randomise = true", "mass_range = [1.2, 0.8]", "uncertainty.mass_range"),
+    ("randomise = true", "randomize = true", "uncertainty.randomize"),
+    ("close_s = 1.5", "closing_s = 1.5", "protocol.closing_s"),
+    ("[objective]", "[testbed]\nkp = 2\n[objective]", "testbed.kp"),
+    ('aggregate = "worst"', 'aggregate = "median"', "objective.aggregate"),
+    ('aggregate = "worst"', 'aggregate = "worst"\n[budget]\npoints = 3', "budget.points"),
+    ("[objective]", "[extra]\n[objective]", "extra"),
+]
+
+
+@pytest.mark.parametrize("old,new,key", BAD, ids=[b[2] for b in BAD])
+def test_bad_study_files_are_rejected_naming_the_key(tmp_path, old, new, key):
+    assert old in TINY
+    path = _write(tmp_path / "bad.toml", TINY.replace(old, new, 1))
+    with pytest.raises(StudyError) as e:
+        load_study(path)
+    assert f"{path}: {key}" in str(e.value)
+
+
+def test_cli_rejects_a_bad_study_file_naming_the_key(tmp_path):
+    path = _write(tmp_path / "bad.toml", TINY.replace('aggregate = "worst"', 'aggregate = "median"'))
+    out = subprocess.run([sys.executable, "-m", "vmgrasp.study", "run", str(path), "--workers", "1"],
+                         cwd=REPO, capture_output=True, text=True, timeout=120)
+    assert out.returncode == 2
+    assert "objective.aggregate" in out.stderr and "median" in out.stderr
+
+
+def test_optimise_design_replays_on_resume(tmp_path):
+    """TPE, 3 points in batches of 2, one object: interrupted after one trial, resumed, the
+    points asked are those of an uninterrupted run (the sampler replays the same history)."""
+    text = TINY.replace('names = ["medicine_tube", "printed_cylinder"]', 'names = ["medicine_tube"]')
+    text = text.replace("values = [0.1, 0.6]", "range = [0.05, 0.6]\nlog = true").replace("steps = 2\n", "")
+    text += '\n[design]\nkind = "optimise"\nsampler = "tpe"\nbatch = 2\n\n[budget]\npoints = 3\n'
+    study = load_study(_write(tmp_path / "opt.toml", text))
+    full = run_study(study, tmp_path / "full", workers=1, progress=False)
+    part = run_study(study, tmp_path / "part", workers=1, progress=False, max_trials=1)
+    assert len(read_rows(part / "trials.csv")[1]) == 1
+    run_study(study, part, workers=1, progress=False)
+    a, b = read_rows(full / "trials.csv")[1], read_rows(part / "trials.csv")[1]
+    assert len(a) == 3 and _comparable(a) == _comparable(b)
+    assert len({r["parameters.base_stiffness"] for r in a}) == 3
