@@ -23,7 +23,7 @@ from conftest import CONFIGS, REPO  # noqa: E402
 
 BASE = CONFIGS / "object-centric_medium-wrap.toml"
 #: Columns that differ between two runs of the same trial (who ran it, how long it took).
-RUN_COLUMNS = ("wall_time_s", "worker")
+RUN_COLUMNS = ("wall_time_s", "cpu_time_s", "worker")
 
 TINY = f"""
 [study]

@@ -17,7 +17,7 @@ from .trial import RESULT_COLUMNS
 ID_COLUMNS = ("study", "point", "object", "trial", "seed")
 _INT_COLUMNS = ("point", "trial", "seed", "contacts_closed")
 _FLOAT_COLUMNS = ("score", "drop_time_s", "max_slip_mm", "max_slip_deg", "grip_force_n", "max_penetration_mm",
-                  "size_factor", "mass_kg", "friction", "sim_time_s", "wall_time_s")
+                  "size_factor", "mass_kg", "friction", "sim_time_s", "wall_time_s", "cpu_time_s")
 
 
 class ResultsError(ValueError):
@@ -48,7 +48,8 @@ def _parse_param(text: str) -> Any:
 
 
 def read_rows(path: Path) -> Tuple[List[str], List[Dict[str, Any]]]:
-    """(header, rows) with numbers converted; empty cells → None. No file: ([], [])."""
+    """(header, rows) with numbers converted; an empty cell (but a varied value's) → None.
+    No file: ([], [])."""
     path = Path(path)
     if not path.is_file():
         return [], []
@@ -69,7 +70,7 @@ def read_rows(path: Path) -> Tuple[List[str], List[Dict[str, Any]]]:
                 elif k in params:
                     row[k] = _parse_param(v)
                 else:
-                    row[k] = v
+                    row[k] = v if v != "" else None
             rows.append(row)
     return header, rows
 

@@ -163,10 +163,10 @@ class Progress:
         self._last = 0.0
 
     def trial_done(self, row: Dict[str, Any]) -> None:
+        """Counts a trial; drawn by the caller (after ``point_done`` when it completed one)."""
         self.done += 1
         if row.get("error"):
             self.errors += 1
-        self.draw()
 
     def point_done(self, point: int, value: Optional[float]) -> None:
         if value is not None and (self.best is None or value > self.best[0]):
@@ -276,6 +276,8 @@ class _Run:
             remaining[key[0]] -= 1
             if remaining[key[0]] == 0:
                 on_point_done(key[0])
+            else:
+                self.progress.draw()
 
     def objective(self, point: int) -> Optional[float]:
         rows = [r for (p, _, _), r in self.done.items() if p == point]

@@ -25,6 +25,7 @@ from pathlib import Path
 from typing import Optional, Sequence
 
 from .results import read_rows
+from .trial import RUN_COLUMNS
 from .runner import run_study, start_local_ray
 from .spec import load_study
 
@@ -90,9 +91,10 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
             _, rows = read_rows(out[label] / "trials.csv")
             rates[label] = 60.0 * len(rows) / wall
             mean_trial = sum(r["wall_time_s"] for r in rows) / len(rows)
-            print(f"speed: {label} {rates[label]:.2f} trials/min ({len(rows)} trials in {wall:.1f} s; mean trial {mean_trial:.2f} s)", flush=True)
-        a_rows = sorted((tuple((k, v) for k, v in r.items() if k not in ("wall_time_s", "worker")) for r in read_rows(out["serial"] / "trials.csv")[1]))
-        b_rows = sorted((tuple((k, v) for k, v in r.items() if k not in ("wall_time_s", "worker")) for r in read_rows(out[f"ray{a.workers}"] / "trials.csv")[1]))
+            mean_cpu = sum(r["cpu_time_s"] for r in rows) / len(rows)
+            print(f"speed: {label} {rates[label]:.2f} trials/min ({len(rows)} trials in {wall:.1f} s; mean trial {mean_trial:.2f} s wall, {mean_cpu:.2f} s CPU)", flush=True)
+        a_rows = sorted((tuple((k, v) for k, v in r.items() if k not in RUN_COLUMNS) for r in read_rows(out["serial"] / "trials.csv")[1]))
+        b_rows = sorted((tuple((k, v) for k, v in r.items() if k not in RUN_COLUMNS) for r in read_rows(out[f"ray{a.workers}"] / "trials.csv")[1]))
         print(f"speed: results equal serial vs ray: {a_rows == b_rows}")
         print(f"speed: speed-up ray{a.workers}/serial {rates[f'ray{a.workers}'] / rates['serial']:.2f}x")
         per = ray_overhead(a.workers, a.noop)

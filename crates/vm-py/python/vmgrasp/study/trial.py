@@ -35,9 +35,12 @@ RESULT_COLUMNS = (
     "friction",
     "sim_time_s",
     "wall_time_s",
+    "cpu_time_s",
     "worker",
     "error",
 )
+#: Columns that differ between two runs of the same trial (who ran it, for how long).
+RUN_COLUMNS = ("wall_time_s", "cpu_time_s", "worker")
 #: TrialResult attributes or row keys that carry a grip force (N), first found wins: the
 #: testbed reports none yet (issue 13 adds it); the column stays empty until it does.
 GRIP_FIELDS = ("grip_force_n", "mean_grip_force_n", "grip_force", "grip_n")
@@ -93,7 +96,7 @@ def _grip_force(result) -> Optional[float]:
 
 def run_trial_spec(spec: TrialSpec) -> Dict[str, Any]:
     """Runs one trial; never raises (the error goes into the row)."""
-    wall0 = time.perf_counter()
+    wall0, cpu0 = time.perf_counter(), time.process_time()
     row: Dict[str, Any] = {"study": spec.study, "point": spec.point, "object": spec.object, "trial": spec.trial, "seed": spec.seed}
     row.update(dict(spec.params))
     row.update({c: "" for c in RESULT_COLUMNS})
@@ -140,4 +143,6 @@ def run_trial_spec(spec: TrialSpec) -> Dict[str, Any]:
         row["score"] = 0
         row["error"] = f"{type(e).__name__}: {e}{where}".replace("\n", " ")
     row["wall_time_s"] = round(time.perf_counter() - wall0, 3)
+    # CPU time of this process: wall / CPU > 1 means the trial waited for a core
+    row["cpu_time_s"] = round(time.process_time() - cpu0, 3)
     return row
