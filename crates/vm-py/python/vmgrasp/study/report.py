@@ -270,7 +270,7 @@ def write_report(path, out: Optional[Path] = None, aggregate: Optional[str] = No
         f"= {len(res.rows)} trials finished ({errors} raised); objective `{res.aggregate}` score (0–5)"
         + (f" − {res.slip_weight:g}/mm mean slip" if res.slip_weight else "")
         + (f" − {res.grip_weight:g}/N mean grip force" if res.grip_weight else "")
-        + f". Results: `{res.csv}`.\n",
+        + f". Results: `{res.csv.name if res.csv.parent.resolve() == out.resolve() else res.csv}`.\n",
         f"**Best point {best.point}** (objective {best.objective:.3f}, mean score {best.mean_score:.2f}, worst {best.worst_score:g}): "
         + ", ".join(f"`{k}` = {_fmt(v)}" for k, v in best.params.items()) + ".\n",
     ]
