@@ -264,6 +264,37 @@ def _uncertainty(path: Path, t: dict) -> Dict[str, Any]:
     return out
 
 
+def _like(path: Path, key: str, value: Any, default: Any, annotation: str = "") -> None:
+    """``value`` has the type of the dataclass field's default (an integer for a float is
+    fine), or for a None default the annotation's (``Optional[float]``: a number)."""
+    if default is None:
+        kind = str(annotation)
+        if "float" in kind or "int" in kind:
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                raise _err(path, key, f"must be a number ({kind}), not {value!r}")
+        elif "str" in kind and not isinstance(value, str):
+            raise _err(path, key, f"must be a string ({kind}), not {value!r}")
+        return
+    if isinstance(default, bool):
+        ok = isinstance(value, bool)
+    elif isinstance(default, (int, float)):
+        ok = isinstance(value, (int, float)) and not isinstance(value, bool)
+    elif isinstance(default, tuple):
+        ok = isinstance(value, tuple) and len(value) == len(default) if default and not isinstance(default[0], tuple) else isinstance(value, tuple)
+    else:
+        ok = isinstance(value, type(default))
+    if not ok:
+        raise _err(path, key, f"must be like the default {default!r}, not {value!r}")
+
+
+def _default(f: "dataclasses.Field") -> Any:
+    if f.default is not dataclasses.MISSING:
+        return f.default
+    if f.default_factory is not dataclasses.MISSING:  # type: ignore[misc]
+        return f.default_factory()  # type: ignore[misc]
+    return None
+
+
 def _protocol(path: Path, t: dict) -> Dict[str, Any]:
     from ..testbed.protocol import ProtocolConfig
 
@@ -277,6 +308,8 @@ def _protocol(path: Path, t: dict) -> Dict[str, Any]:
         elif k not in fields or k == "record":
             raise _err(path, key, f"unknown key (ProtocolConfig has: quick, {', '.join(n for n in fields if n != 'record')})")
         out[k] = tuple(tuple(x) if isinstance(x, list) else x for x in v) if isinstance(v, list) else v
+        if k != "quick":
+            _like(path, key, out[k], _default(fields[k]), fields[k].type)
     try:
         protocol_config(out)
     except (TypeError, ValueError) as e:
@@ -301,6 +334,9 @@ def _testbed(path: Path, t: dict) -> Dict[str, Any]:
         if k not in fields:
             raise _err(path, f"testbed.{k}", f"unknown key (ModelOptions has: {', '.join(fields)})")
     out = {k: tuple(v) if isinstance(v, list) else v for k, v in t.items()}
+    mf = {f.name: f for f in dataclasses.fields(ModelOptions)}
+    for k, v in out.items():
+        _like(path, f"testbed.{k}", v, _default(mf[k]), mf[k].type)
     try:
         ModelOptions(**out)
     except (TypeError, ValueError) as e:
