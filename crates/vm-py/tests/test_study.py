@@ -287,3 +287,49 @@ def test_optimise_design_replays_on_resume(tmp_path):
     a, b = read_rows(full / "trials.csv")[1], read_rows(part / "trials.csv")[1]
     assert len(a) == 3 and _comparable(a) == _comparable(b)
     assert len({r["parameters.base_stiffness"] for r in a}) == 3
+
+
+def _optimise_study(tmp_path, sampler):
+    text = TINY.replace("values = [0.1, 0.6]", "range = [0.05, 0.6]\nlog = true").replace("steps = 2\n", "")
+    text += f'\n[design]\nkind = "optimise"\nsampler = "{sampler}"\nbatch = 2\n\n[budget]\npoints = 8\n'
+    return load_study(_write(tmp_path / f"{sampler}.toml", text))
+
+
+@pytest.mark.parametrize("sampler", ["tpe", "cmaes"])
+def test_optimisers_are_seeded_and_stay_in_range(tmp_path, sampler):
+    """Both Optuna samplers, told a synthetic objective (no trials): the same seed asks the
+    same points, every point within its (log) range."""
+    from vmgrasp.study.design import Optimiser
+
+    study = _optimise_study(tmp_path, sampler)
+
+    def asked():
+        opt, out = Optimiser(study), []
+        for start in range(0, 8, 2):
+            batch = {i: opt.ask() for i in range(start, start + 2)}
+            for i, p in batch.items():
+                opt.tell(i, -abs(p["parameters.base_stiffness"] - 0.2) - abs(p["parameters.phalanx_ratio"] - 1.0))
+            out += batch.values()
+        return out
+
+    a, b = asked(), asked()
+    assert a == b
+    assert len({p["parameters.base_stiffness"] for p in a}) == 8
+    for p in a:
+        assert 0.05 <= p["parameters.base_stiffness"] <= 0.6
+        assert 0.25 <= p["parameters.phalanx_ratio"] <= 4.0
+
+
+def test_random_design_is_seeded_and_in_range(tmp_path):
+    from vmgrasp.study.design import points_of
+
+    text = TINY.replace("values = [0.1, 0.6]", "values = [0.1, 0.6, 1.0]").replace("steps = 2\n", "")
+    text += '\n[design]\nkind = "random"\n\n[budget]\npoints = 20\n'
+    study = load_study(_write(tmp_path / "random.toml", text))
+    a, b = points_of(study), points_of(study)
+    assert a == b and len(a) == 20
+    assert {p["parameters.base_stiffness"] for p in a} == {0.1, 0.6, 1.0}
+    ps = [p["parameters.phalanx_ratio"] for p in a]
+    assert all(0.25 <= v <= 4.0 for v in ps)
+    # log-uniform: about half the draws below the geometric mean 1.0
+    assert 5 <= sum(v < 1.0 for v in ps) <= 15
