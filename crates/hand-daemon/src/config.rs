@@ -230,7 +230,8 @@ impl ShmConfig {
 impl DaemonConfig {
     /// Reads and validates a configuration file; errors name the file and the key.
     pub fn load(path: &Path) -> Result<Self, String> {
-        let text = std::fs::read_to_string(path).map_err(|e| format!("{}: cannot read: {e}", path.display()))?;
+        let text =
+            vm_core::text_file::read_text(path, vm_core::text_file::MAX_CONFIG_BYTES).map_err(|e| format!("{}: {e}", path.display()))?;
         let mut config = Self::parse(&text).map_err(|e| format!("{}: {e}", path.display()))?;
         config.path = Some(path.to_owned());
         Ok(config)

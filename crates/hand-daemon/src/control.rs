@@ -1182,11 +1182,15 @@ mod tests {
         assert!(e.starts_with("rejected object sphere") && e.contains("cylinder"), "{e}");
         let e = rig.send(object("box:half_extents=0.01/0.05/0.05")).unwrap_err();
         assert!(e.contains("box"), "{e}");
-        assert!(crate::ros::commands::parse_profile("configs/no-such-profile.toml").is_err());
+        // A profile path is read by the handler (the command thread), and a missing file rejected.
+        let e = rig
+            .send(crate::ros::commands::parse_profile("configs/no-such-profile.toml").unwrap())
+            .unwrap_err();
+        assert!(e.starts_with("rejected profile configs/no-such-profile.toml"), "{e}");
         assert!(rig.handler.mailboxes().commands.is_empty(), "nothing reaches the loop");
         rig.run(5);
         assert_eq!(rig.ctl.controller().object().unwrap(), now, "unchanged");
-        assert_eq!(rig.handler.counts().rejected, 2);
+        assert_eq!(rig.handler.counts().rejected, 3);
         assert_eq!(rig.handler.mailboxes().object_failures.load(Ordering::Relaxed), 0);
         // A controller without an object model.
         let mut rig = Rig::new("hand-centric_power-sphere");

@@ -172,6 +172,10 @@ pub struct RunSummary {
     pub shm: Option<ShmSummary>,
 }
 
+/// How long the end of a run waits for the command thread (s): longer than a bounded profile
+/// read ([`vm_core::text_file::READ_TIME_LIMIT`]) plus building its controller.
+pub const COMMAND_THREAD_GRACE: Duration = Duration::from_secs(4);
+
 /// Builds the hand port for `kind`.
 pub fn open_port(
     kind: HandKind,
@@ -312,6 +316,8 @@ pub fn run(request: &RunRequest, stop: &AtomicBool) -> Result<RunSummary, String
             control.set_mailboxes(Some(mail.clone()));
             let mut handler = CommandHandler::new(profile.clone(), config.clone(), mail)?;
             let command_stop = command_stop.clone();
+            let counts = Arc::new(std::sync::Mutex::new(CommandCounts::default()));
+            let thread_counts = counts.clone();
             let thread = std::thread::Builder::new()
                 .name("hand-commands".into())
                 .spawn(move || {
@@ -323,16 +329,16 @@ pub fn run(request: &RunRequest, stop: &AtomicBool) -> Result<RunSummary, String
                         let line = match handler.handle(command) {
                             Ok(line) | Err(line) => line,
                         };
+                        if let Ok(mut c) = thread_counts.lock() {
+                            *c = handler.counts();
+                        }
                         eprintln!("hand-daemon: command: {line}");
                         results.send(line);
                     }
                     handler.collect();
-                    let mut counts = handler.counts();
-                    counts.rejected += port_stats.stats().commands_rejected;
-                    counts
                 })
                 .map_err(|e| format!("cannot start the command thread: {e}"))?;
-            Some(thread)
+            Some((thread, counts, port_stats))
         }
         None => None,
     };
@@ -397,7 +403,26 @@ pub fn run(request: &RunRequest, stop: &AtomicBool) -> Result<RunSummary, String
     let shm = shm.map(|s| s.finish());
     command_stop.store(true, Ordering::Relaxed);
     let runtime_commands = match command_thread {
-        Some(t) => t.join().map_err(|_| "the command thread panicked".to_string())?,
+        Some((thread, counts, port_stats)) => {
+            // The command thread reads profile files, bounded in time by
+            // `vm_core::text_file::READ_TIME_LIMIT`; a read stuck in the kernel (a hung network
+            // file system) must not hold up the end of the run: it is left behind.
+            let deadline = Instant::now() + COMMAND_THREAD_GRACE;
+            while !thread.is_finished() && Instant::now() < deadline {
+                std::thread::sleep(Duration::from_millis(5));
+            }
+            if thread.is_finished() {
+                thread.join().map_err(|_| "the command thread panicked".to_string())?;
+            } else {
+                eprintln!(
+                    "hand-daemon: the command thread did not stop within {} s (a run-time command is still being read); left behind",
+                    COMMAND_THREAD_GRACE.as_secs_f64()
+                );
+            }
+            let mut counts = counts.lock().map(|c| *c).unwrap_or_default();
+            counts.rejected += port_stats.stats().commands_rejected;
+            counts
+        }
         None => CommandCounts::default(),
     };
     shared.io_stop.store(true, Ordering::Release);
@@ -512,7 +537,7 @@ fn recording_setup(
     profile: &Profile,
     hand: &vm_grasp::ShadowHand,
 ) -> Result<RecordingSetup, String> {
-    let profile_text = std::fs::read_to_string(&request.profile).map_err(|e| format!("{}: cannot read: {e}", request.profile.display()))?;
+    let profile_text = Profile::read_text(&request.profile).map_err(|e| e.to_string())?;
     let config_text = toml::to_string(config).map_err(|e| format!("cannot serialise the daemon configuration: {e}"))?;
     let ros = ros2_config(config).unwrap_or_default();
     Ok(RecordingSetup {

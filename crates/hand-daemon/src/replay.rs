@@ -169,7 +169,7 @@ pub fn control_loop(rec: &Recording, profile_override: Option<&std::path::Path>)
     let config_text = rec.attachment_text(CONFIG_ATTACHMENT).map_err(|e| e.to_string())?;
     let file = rec.path.display();
     if let Some(other) = profile_override {
-        let text = std::fs::read_to_string(other).map_err(|e| format!("--profile {}: cannot read: {e}", other.display()))?;
+        let text = vm_grasp::Profile::read_text(other).map_err(|e| format!("--profile {e}"))?;
         let theirs: toml::Value = toml::from_str(&text).map_err(|e| format!("--profile {}: {}", other.display(), e.message()))?;
         let ours: toml::Value =
             toml::from_str(profile_text).map_err(|e| format!("{file}: attachment {PROFILE_ATTACHMENT}: {}", e.message()))?;

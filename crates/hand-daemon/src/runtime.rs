@@ -5,7 +5,9 @@
 //! control loop and hands it over through a lock-free single-producer/single-consumer
 //! [`Ring`]:
 //! * `start` / `hold` / `release` go as they are ([`ControlCommand::Grasp`]);
-//! * a profile switch: the new [`Controller`] is built here (`Profile::controller`, with the
+//! * a profile switch: the profile file is read and validated here
+//!   ([`crate::ros::commands::load_profile`]: a regular file, at most 1 MiB, within 2 s), then
+//!   the new [`Controller`] is built here (`Profile::controller`, with the
 //!   daemon's rate and sub-steps) and moved, boxed, to the control thread, which swaps it in
 //!   between ticks and gives the old one back through a second ring, to be dropped here;
 //! * an object: checked here against a throwaway copy of the running controller (placement
@@ -206,6 +208,19 @@ impl CommandHandler {
     /// caller logs and publishes the result. Counts either way.
     pub fn handle(&mut self, command: RuntimeCommand) -> Result<String, String> {
         self.collect();
+        // A profile named by its path is read here (bounded: regular file, size and time),
+        // on the command thread, never on the I/O or control thread.
+        let command = match command {
+            RuntimeCommand::ProfilePath(path) => match crate::ros::commands::load_profile(&path) {
+                Ok(c) => c,
+                Err(reason) => {
+                    self.counts.rejected += 1;
+                    let what = RuntimeCommand::ProfilePath(path).describe();
+                    return Err(crate::ros::commands::bounded_report(format!("rejected {what}: {reason}")));
+                }
+            },
+            other => other,
+        };
         let what = command.describe();
         let result = self.prepare(command).and_then(|c| {
             self.mail
@@ -220,7 +235,7 @@ impl CommandHandler {
             }
             Err(reason) => {
                 self.counts.rejected += 1;
-                Err(format!("rejected {what}: {reason}"))
+                Err(crate::ros::commands::bounded_report(format!("rejected {what}: {reason}")))
             }
         }
     }
@@ -234,6 +249,7 @@ impl CommandHandler {
         }
         match command {
             RuntimeCommand::Grasp(g) => Ok(ControlCommand::Grasp(g)),
+            RuntimeCommand::ProfilePath(_) => Err("the profile was not loaded".into()),
             RuntimeCommand::SwitchProfile { profile, .. } => {
                 if self.switches_in_flight >= MAX_SWITCHES_IN_FLIGHT {
                     return Err("the previous profile switch is still in progress".into());

@@ -447,7 +447,7 @@ fn runtime_commands_arrive_and_bad_ones_are_rejected() {
         while let Some(c) = port.take_command() {
             match c {
                 RuntimeCommand::Grasp(_) => matched[0] = true,
-                RuntimeCommand::SwitchProfile { .. } => matched[1] = true,
+                RuntimeCommand::ProfilePath(_) | RuntimeCommand::SwitchProfile { .. } => matched[1] = true,
                 RuntimeCommand::SetObject(o) if o.spec.kind() == "sphere" => matched[2] = true,
                 RuntimeCommand::SetObject(_) => matched[3] = true,
             }
@@ -471,7 +471,7 @@ fn runtime_commands_arrive_and_bad_ones_are_rejected() {
 
     let mut got = Vec::new();
     let deadline = Instant::now() + Duration::from_secs(10);
-    while got.len() < 5 && Instant::now() < deadline {
+    while got.len() < 6 && Instant::now() < deadline {
         match port.take_command() {
             Some(c) => got.push(c),
             None => {
@@ -481,7 +481,9 @@ fn runtime_commands_arrive_and_bad_ones_are_rejected() {
     }
     let _ = port.poll(Duration::from_millis(200));
     assert!(port.take_command().is_none(), "only the good commands are queued");
-    assert_eq!(got.len(), 5, "{got:?}");
+    // Both profile paths are queued: the port checks a path's form only; the file is read by
+    // the consumer (the daemon's command thread), off the I/O thread.
+    assert_eq!(got.len(), 6, "{got:?}");
     // Commands of one topic keep their order.
     let grasps: Vec<GraspCommand> = got
         .iter()
@@ -491,7 +493,21 @@ fn runtime_commands_arrive_and_bad_ones_are_rejected() {
         })
         .collect();
     assert_eq!(grasps, [GraspCommand::Start, GraspCommand::Release], "{got:?}");
-    assert!(got.iter().any(|c| matches!(c, RuntimeCommand::SwitchProfile { profile, .. } if profile.config.params.kind().to_string() == "object-centric medium-wrap")));
+    let paths: Vec<&std::path::PathBuf> = got
+        .iter()
+        .filter_map(|c| match c {
+            RuntimeCommand::ProfilePath(p) => Some(p),
+            _ => None,
+        })
+        .collect();
+    assert_eq!(paths.len(), 2, "{got:?}");
+    assert!(matches!(
+        hand_daemon::ros::commands::load_profile(paths[0]),
+        Ok(RuntimeCommand::SwitchProfile { profile, .. }) if profile.config.params.kind().to_string() == "object-centric medium-wrap"
+    ));
+    assert!(hand_daemon::ros::commands::load_profile(paths[1])
+        .unwrap_err()
+        .contains("no-such-profile"));
     assert!(got
         .iter()
         .any(|c| matches!(c, RuntimeCommand::SetObject(o) if o.position == Some([0.0, 0.0, 0.1]))));
@@ -504,7 +520,7 @@ fn runtime_commands_arrive_and_bad_ones_are_rejected() {
             stats.commands_accepted - before.commands_accepted,
             stats.commands_rejected - before.commands_rejected
         ),
-        (5, 4),
+        (6, 3),
         "{stats:?}"
     );
     let mut reports = Vec::new();

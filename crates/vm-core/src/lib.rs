@@ -51,6 +51,7 @@ pub mod shape;
 pub mod sparse;
 pub mod spline;
 pub mod system;
+pub mod text_file;
 pub mod urdf;
 
 pub use component::{Component, Gain, GainLayout, Side};

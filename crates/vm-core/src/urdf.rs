@@ -94,7 +94,7 @@ pub struct PackageDirs {
 /// Reads a URDF file. Mesh `package://` URIs are resolved relative to the file.
 pub fn read_urdf_file(path: impl AsRef<Path>, packages: &PackageDirs) -> Result<UrdfRobot> {
     let path = path.as_ref();
-    let text = std::fs::read_to_string(path).map_err(|e| Error::Urdf {
+    let text = crate::text_file::read_text(path, crate::text_file::MAX_URDF_BYTES).map_err(|e| Error::Urdf {
         source_name: path.display().to_string(),
         message: e.to_string(),
     })?;

@@ -45,6 +45,9 @@ use crate::error::{GraspError, Result};
 use crate::hand::{ShadowHand, ACTUATOR_JOINTS};
 use crate::object::ObjectSpec;
 
+/// Largest profile file accepted (bytes).
+pub const MAX_PROFILE_BYTES: u64 = vm_core::text_file::MAX_CONFIG_BYTES;
+
 /// The sections a profile may have.
 const SECTIONS: [&str; 5] = ["controller", "object", "hand", "timing", "parameters"];
 
@@ -158,12 +161,19 @@ impl Profile {
     /// Reads and validates a profile file.
     pub fn load(path: impl AsRef<Path>) -> Result<Profile> {
         let path = path.as_ref();
-        let text = std::fs::read_to_string(path).map_err(|e| GraspError::Profile {
+        let text = Self::read_text(path)?;
+        Self::parse(&text, path)
+    }
+
+    /// A profile file's text: a regular file of at most [`MAX_PROFILE_BYTES`], read within
+    /// [`vm_core::text_file::READ_TIME_LIMIT`] (a FIFO, device or directory is refused without
+    /// blocking).
+    pub fn read_text(path: &Path) -> Result<String> {
+        vm_core::text_file::read_text(path, MAX_PROFILE_BYTES).map_err(|e| GraspError::Profile {
             file: path.to_owned(),
             key: "(file)".into(),
-            message: format!("cannot read: {e}"),
-        })?;
-        Self::parse(&text, path)
+            message: e.to_string(),
+        })
     }
 
     /// Parses and validates a profile; `path` names it in errors.

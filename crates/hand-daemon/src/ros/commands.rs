@@ -9,8 +9,14 @@
 //!
 //! A command that does not parse or validate is rejected with a reason (logged, published on
 //! the command-result topic, counted) and never reaches the control loop.
+//!
+//! Parsing here is cheap and bounded: a text longer than [`MAX_COMMAND_TEXT_BYTES`] is
+//! rejected unread, and a profile path is only checked for form ([`parse_profile`]); the file
+//! is read and validated on the daemon's command thread ([`load_profile`]), never on the
+//! thread that moves joint states. A command's text is echoed (logs, command-result topic)
+//! only as an [`excerpt`] of at most [`MAX_ECHO_CHARS`] characters.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use vm_grasp::profile::ObjectPlacement;
 use vm_grasp::{ObjectSpec, Profile};
@@ -21,6 +27,51 @@ use super::msg::Float64MultiArray;
 pub const MAX_OBJECT_SIZE_M: f64 = 0.5;
 /// Largest accepted distance of the object centre from the hand's world origin (m).
 pub const MAX_OBJECT_DISTANCE_M: f64 = 2.0;
+
+/// Longest run-time command text accepted (bytes): a grasp word, a profile path (Linux's
+/// `PATH_MAX` is 4096) or an object spec all fit.
+pub const MAX_COMMAND_TEXT_BYTES: usize = 4096;
+/// A command's text is echoed with at most this many characters, then "…".
+pub const MAX_ECHO_CHARS: usize = 120;
+/// A report line (logs, command-result topic) has at most this many characters, then "…".
+pub const MAX_REPORT_CHARS: usize = 512;
+
+/// At most `max_chars` characters of `text` (escaped as by `escape_debug`, so control
+/// characters cannot forge log lines), followed by "…" when cut.
+pub fn excerpt(text: &str, max_chars: usize) -> String {
+    let mut out = String::with_capacity(max_chars.min(text.len()) + 4);
+    let mut n = 0;
+    for c in text.chars().flat_map(char::escape_debug) {
+        if n == max_chars {
+            out.push('…');
+            return out;
+        }
+        out.push(c);
+        n += 1;
+    }
+    out
+}
+
+/// `line` cut to [`MAX_REPORT_CHARS`] characters (with "…"), for logs and topics.
+pub fn bounded_report(line: String) -> String {
+    match line.char_indices().nth(MAX_REPORT_CHARS) {
+        Some((cut, _)) => {
+            let mut line = line;
+            line.truncate(cut);
+            line.push('…');
+            line
+        }
+        None => line,
+    }
+}
+
+/// Rejects a command text longer than [`MAX_COMMAND_TEXT_BYTES`] before it is parsed.
+pub fn check_text_size(text: &str) -> Result<(), String> {
+    if text.len() > MAX_COMMAND_TEXT_BYTES {
+        return Err(format!("{} bytes, more than the {MAX_COMMAND_TEXT_BYTES} accepted", text.len()));
+    }
+    Ok(())
+}
 
 /// `/hand_daemon/grasp`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -49,6 +100,9 @@ impl GraspCommand {
 pub enum RuntimeCommand {
     /// Start, release or hold.
     Grasp(GraspCommand),
+    /// Switch to the profile in this file: read and validated by the consumer, off the I/O
+    /// thread ([`load_profile`]), which then sends a [`RuntimeCommand::SwitchProfile`].
+    ProfilePath(PathBuf),
     /// Switch to another profile; it has been read and validated already.
     SwitchProfile {
         /// The path as received.
@@ -67,8 +121,13 @@ impl RuntimeCommand {
     pub fn describe(&self) -> String {
         match self {
             RuntimeCommand::Grasp(g) => format!("grasp {}", g.as_str()),
+            RuntimeCommand::ProfilePath(path) => format!("profile {}", excerpt(&path.to_string_lossy(), MAX_ECHO_CHARS)),
             RuntimeCommand::SwitchProfile { path, profile } => {
-                format!("profile {} ({})", path.display(), profile.config.params.kind())
+                format!(
+                    "profile {} ({})",
+                    excerpt(&path.to_string_lossy(), MAX_ECHO_CHARS),
+                    profile.config.params.kind()
+                )
             }
             RuntimeCommand::SetObject(o) => {
                 let size = match o.spec {
@@ -90,24 +149,38 @@ impl RuntimeCommand {
 
 /// `start` | `release` | `hold` (surrounding white space and case ignored).
 pub fn parse_grasp(text: &str) -> Result<RuntimeCommand, String> {
+    check_text_size(text)?;
     let g = match text.trim().to_ascii_lowercase().as_str() {
         "start" => GraspCommand::Start,
         "release" => GraspCommand::Release,
         "hold" => GraspCommand::Hold,
-        _ => return Err(format!("'{}': expected start, release or hold", text.escape_debug())),
+        _ => return Err(format!("'{}': expected start, release or hold", excerpt(text, MAX_ECHO_CHARS))),
     };
     Ok(RuntimeCommand::Grasp(g))
 }
 
-/// A profile path: read and validated now, so a bad file changes nothing.
+/// A profile path (surrounding white space ignored): checked for form only here, so that the
+/// thread taking commands from DDS never opens a file; [`load_profile`] reads it.
 pub fn parse_profile(text: &str) -> Result<RuntimeCommand, String> {
+    check_text_size(text)?;
     let path = text.trim();
     if path.is_empty() {
         return Err("empty profile path".into());
     }
+    if path.contains('\0') {
+        return Err("the profile path contains a NUL character".into());
+    }
+    Ok(RuntimeCommand::ProfilePath(PathBuf::from(path)))
+}
+
+/// Reads and validates the profile a [`RuntimeCommand::ProfilePath`] names (a regular file of
+/// at most [`vm_grasp::profile::MAX_PROFILE_BYTES`], read within
+/// [`vm_core::text_file::READ_TIME_LIMIT`]; a FIFO, device or directory is refused without
+/// blocking). Call it off the I/O and control threads.
+pub fn load_profile(path: &Path) -> Result<RuntimeCommand, String> {
     let profile = Profile::load(path).map_err(|e| e.to_string())?;
     Ok(RuntimeCommand::SwitchProfile {
-        path: PathBuf::from(path),
+        path: path.to_owned(),
         profile: Box::new(profile),
     })
 }
@@ -196,6 +269,7 @@ pub fn parse_object_array(m: &Float64MultiArray) -> Result<RuntimeCommand, Strin
 /// The object in the command line's `--object` syntax, e.g.
 /// `cylinder:radius=0.03,half_length=0.1,position=0.02/0/0.1,rpy=0/0/0`.
 pub fn parse_object_spec(text: &str) -> Result<RuntimeCommand, String> {
+    check_text_size(text)?;
     let o = ObjectPlacement::parse(text.trim()).map_err(|e| e.to_string())?;
     check_placement(o)
 }
@@ -229,21 +303,50 @@ mod tests {
     #[test]
     fn profile_is_loaded_and_validated() {
         let path = vm_grasp::project_path("configs/hand-centric_power-sphere.toml");
-        match parse_profile(path.to_str().unwrap()).unwrap() {
+        let RuntimeCommand::ProfilePath(p) = parse_profile(&format!(" {}\n", path.display())).unwrap() else {
+            panic!("a path")
+        };
+        assert_eq!(p, path);
+        match load_profile(&p).unwrap() {
             RuntimeCommand::SwitchProfile { profile, .. } => {
                 assert_eq!(profile.config.params.kind().to_string(), "hand-centric power-sphere")
             }
             other => panic!("{other:?}"),
         }
-        let e = parse_profile("no/such/profile.toml").unwrap_err();
+        let e = load_profile(Path::new("no/such/profile.toml")).unwrap_err();
         assert!(e.contains("no/such/profile.toml"), "{e}");
         assert!(parse_profile("  ").unwrap_err().contains("empty"));
+        assert!(parse_profile("a\0b").unwrap_err().contains("NUL"));
+        let long = "x".repeat(MAX_COMMAND_TEXT_BYTES + 1);
+        assert!(parse_profile(&long).unwrap_err().contains("more than the 4096"));
         let dir = std::env::temp_dir().join(format!("hd-ros-cmd-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let broken = dir.join("broken.toml");
         std::fs::write(&broken, "[controller]\nstrategy = \"sideways\"\n").unwrap();
-        assert!(parse_profile(broken.to_str().unwrap()).is_err());
+        assert!(load_profile(&broken).is_err());
+        // Not a regular file, or too large: refused without reading it (or blocking).
+        for (path, why) in [(dir.clone(), "a directory"), (PathBuf::from("/dev/zero"), "a character device")] {
+            let e = load_profile(&path).unwrap_err();
+            assert!(e.contains(why), "{}: {e}", path.display());
+        }
+        let big = dir.join("big.toml");
+        std::fs::write(&big, vec![b'#'; vm_grasp::profile::MAX_PROFILE_BYTES as usize + 1]).unwrap();
+        assert!(load_profile(&big).unwrap_err().contains("too large"));
         std::fs::remove_dir_all(&dir).ok();
+    }
+
+    #[test]
+    fn echoes_are_bounded() {
+        assert_eq!(excerpt("hold", 10), "hold");
+        assert_eq!(excerpt("abcdef", 3), "abc…");
+        assert_eq!(excerpt("a\nb", 10), "a\\nb", "control characters are escaped");
+        let e = parse_grasp(&"z".repeat(1000)).unwrap_err();
+        assert!(e.len() < 200 && e.contains('…'), "{e}");
+        let line = bounded_report("é".repeat(MAX_REPORT_CHARS + 10));
+        assert_eq!(line.chars().count(), MAX_REPORT_CHARS + 1);
+        assert!(line.ends_with('…'));
+        let c = parse_profile(&"p".repeat(1000)).unwrap();
+        assert!(c.describe().chars().count() < MAX_ECHO_CHARS + 20, "{}", c.describe());
     }
 
     #[test]

@@ -195,7 +195,8 @@ impl RosConfig {
 
     /// Reads the `[ros2]` section of a daemon config file.
     pub fn load(path: &std::path::Path) -> Result<RosConfig, RosError> {
-        let text = std::fs::read_to_string(path).map_err(|e| RosError::Config(format!("{}: cannot read: {e}", path.display())))?;
+        let text = vm_core::text_file::read_text(path, vm_core::text_file::MAX_CONFIG_BYTES)
+            .map_err(|e| RosError::Config(format!("{}: {e}", path.display())))?;
         Self::from_daemon_toml(&text).map_err(|e| match e {
             RosError::Config(m) => RosError::Config(format!("{}: {m}", path.display())),
             other => other,

@@ -118,6 +118,17 @@ fn inc(a: &AtomicU64) {
     a.fetch_add(1, Ordering::Relaxed);
 }
 
+/// The first values of an object array, for a report (never all of a huge one).
+fn array_excerpt(data: &[f64]) -> String {
+    const SHOWN: usize = 12;
+    let mut text = format!("{:?}", &data[..data.len().min(SHOWN)]);
+    if data.len() > SHOWN {
+        text.truncate(text.len() - 1);
+        text.push_str(&format!(", … ({} values)]", data.len()));
+    }
+    text
+}
+
 /// Maps a joint-state message by name to [`JOINT_NAMES`] order. Any order is accepted; every
 /// hand joint must appear exactly once with a finite position (and velocity, if velocities are
 /// given). `ignore_unknown` skips names that are not hand joints (e.g. an arm's) instead of
@@ -548,7 +559,7 @@ impl RosPort {
         }
         for _ in 0..64 {
             match self.object.take() {
-                Ok(Some((m, _))) => arrived.push((self.object_topic.clone(), format!("{:?}", m.data), commands::parse_object_array(&m))),
+                Ok(Some((m, _))) => arrived.push((self.object_topic.clone(), array_excerpt(&m.data), commands::parse_object_array(&m))),
                 Ok(None) => break,
                 Err(e) => arrived.push((self.object_topic.clone(), String::new(), Err(format!("undecodable: {e}")))),
             }
@@ -575,15 +586,22 @@ impl RosPort {
                         }
                         Err(_) => {
                             inc(&self.counters.commands_rejected);
-                            format!("rejected {topic} '{}': the command queue is full", text.escape_debug())
+                            format!(
+                                "rejected {topic} '{}': the command queue is full",
+                                commands::excerpt(&text, commands::MAX_ECHO_CHARS)
+                            )
                         }
                     }
                 }
                 Err(reason) => {
                     inc(&self.counters.commands_rejected);
-                    format!("rejected {topic} '{}': {reason}", text.escape_debug())
+                    format!(
+                        "rejected {topic} '{}': {reason}",
+                        commands::excerpt(&text, commands::MAX_ECHO_CHARS)
+                    )
                 }
             };
+            let report = commands::bounded_report(report);
             eprintln!("hand-daemon: ros: {report}");
             if self.result_pub.publish(StringMsg { data: report }).is_err() {
                 inc(&self.counters.publish_failures);
