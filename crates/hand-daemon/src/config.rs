@@ -260,62 +260,123 @@ impl DaemonConfig {
         Ok(config)
     }
 
-    /// Checks every value; the message names the key.
+    /// Checks every value against [`RANGES`] (and the service name); the message names the
+    /// key and its range.
     pub fn validate(&self) -> Result<(), String> {
-        let c = &self.control;
-        if let Some(r) = c.rate_hz {
-            if !(r.is_finite() && r > 0.0 && r <= 20_000.0) {
-                return Err(format!("loop.rate_hz must be in (0, 20000] Hz, got {r}"));
-            }
-        }
-        if c.substeps == Some(0) {
-            return Err("loop.substeps must be ≥ 1".into());
-        }
-        if c.command_decimation == 0 {
-            return Err("loop.command_decimation must be ≥ 1".into());
-        }
-        if c.spin_us > 100_000 {
-            return Err(format!("loop.spin_us must be ≤ 100000 µs, got {}", c.spin_us));
-        }
-        for (key, priority) in [
-            ("realtime_priority", c.realtime_priority),
-            ("io_realtime_priority", c.io_realtime_priority),
-        ] {
-            if priority > 99 {
-                return Err(format!("loop.{key} must be 0 (off) or 1–99, got {priority}"));
-            }
-        }
-        let s = &self.safety;
-        if !(s.slew_rad_s.is_finite() && s.slew_rad_s > 0.0) {
-            return Err(format!("safety.slew_rad_s must be finite and > 0 rad/s, got {}", s.slew_rad_s));
-        }
-        if s.stale_periods == 0 {
-            return Err("safety.stale_periods must be ≥ 1".into());
-        }
-        if s.energy_bound_j.is_nan() || s.energy_bound_j <= 0.0 {
-            return Err(format!("safety.energy_bound_j must be > 0 J, got {}", s.energy_bound_j));
-        }
-        if !(s.startup_s.is_finite() && s.startup_s >= 0.0) {
-            return Err(format!("safety.startup_s must be finite and ≥ 0 s, got {}", s.startup_s));
-        }
-        if let Some(r) = self.sim.rate_hz {
-            if !(r.is_finite() && r > 0.0 && r <= 20_000.0) {
-                return Err(format!("sim.rate_hz must be in (0, 20000] Hz, got {r}"));
+        for r in RANGES {
+            if let Some(v) = (r.get)(self) {
+                r.check(v)?;
             }
         }
         self.sim.hand().validate().map_err(|e| format!("sim.{e}"))?;
         self.shm.validate()?;
+        // `[ros2]` is checked whichever hand runs: a file is valid or not, not per run.
+        let ros: crate::ros::RosConfig = toml::Value::Table(self.ros2.clone())
+            .try_into()
+            .map_err(|e: toml::de::Error| format!("[ros2]: {}", e.message().trim()))?;
+        ros.validate().map_err(|e| e.to_string())?;
         Ok(())
     }
 }
 
-fn span_hint(text: &str, e: &toml::de::Error) -> String {
-    match e.span() {
-        Some(span) => {
-            let line = text[..span.start.min(text.len())].matches('\n').count() + 1;
-            format!(" (line {line})")
+/// A numeric key of `daemon.toml` and its documented range (inclusive, in `unit`).
+pub struct KeyRange {
+    /// The dotted key, e.g. `loop.rate_hz`.
+    pub key: &'static str,
+    /// Smallest value accepted.
+    pub min: f64,
+    /// Largest value accepted.
+    pub max: f64,
+    /// Its unit ("" for counts).
+    pub unit: &'static str,
+    /// The value in a configuration (`None` = absent, the default applies elsewhere).
+    get: fn(&DaemonConfig) -> Option<f64>,
+}
+
+impl KeyRange {
+    /// `Err` naming the key and the range unless `min ≤ v ≤ max` (NaN fails).
+    pub fn check(&self, v: f64) -> Result<(), String> {
+        if v >= self.min && v <= self.max {
+            Ok(())
+        } else {
+            Err(format!(
+                "{} must be in [{}, {}]{}{}, got {v}",
+                self.key,
+                self.min,
+                self.max,
+                if self.unit.is_empty() { "" } else { " " },
+                self.unit
+            ))
         }
-        None => String::new(),
+    }
+}
+
+const fn range_of(key: &'static str, min: f64, max: f64, unit: &'static str, get: fn(&DaemonConfig) -> Option<f64>) -> KeyRange {
+    KeyRange { key, min, max, unit, get }
+}
+
+/// The range of `key` in [`RANGES`].
+pub fn range(key: &str) -> &'static KeyRange {
+    RANGES.iter().find(|r| r.key == key).expect("a key of RANGES")
+}
+
+/// Every numeric key of `[loop]`, `[safety]` and `[sim]`, with the range it is checked against
+/// when the file is read (`[ros2]`'s are in [`crate::ros::RosConfig::validate`]). The ranges
+/// bound what sizes memory and time (the loop rate sizes the queues that hold a second of
+/// ticks and bounds how long a stop signal waits for the next tick; sub-steps bound a tick's
+/// work), and keep the safety keys meaningful: none can be set so large that its check is
+/// switched off (an energy bound of `inf`, a stale limit of 2³² periods, a start-up of 1e300 s).
+pub const RANGES: &[KeyRange] = &[
+    range_of("loop.rate_hz", 10.0, 20_000.0, "Hz", |c| c.control.rate_hz),
+    range_of("loop.substeps", 1.0, 1000.0, "", |c| c.control.substeps.map(|n| n as f64)),
+    range_of("loop.command_decimation", 1.0, 100.0, "", |c| {
+        Some(c.control.command_decimation.into())
+    }),
+    range_of("loop.realtime_priority", 0.0, 99.0, "", |c| {
+        Some(c.control.realtime_priority.into())
+    }),
+    range_of("loop.io_realtime_priority", 0.0, 99.0, "", |c| {
+        Some(c.control.io_realtime_priority.into())
+    }),
+    // A CPU that is not there leaves the thread unpinned (with a note); the bound is a sanity one.
+    range_of("loop.cpu", 0.0, 65535.0, "", |c| c.control.cpu.map(|n| n as f64)),
+    range_of("loop.io_cpu", 0.0, 65535.0, "", |c| c.control.io_cpu.map(|n| n as f64)),
+    range_of("loop.spin_us", 0.0, 100_000.0, "µs", |c| Some(c.control.spin_us.into())),
+    range_of("safety.slew_rad_s", 0.001, 20.0, "rad/s", |c| Some(c.safety.slew_rad_s)),
+    range_of("safety.stale_periods", 1.0, 1000.0, "periods", |c| {
+        Some(c.safety.stale_periods.into())
+    }),
+    range_of("safety.energy_bound_j", 1e-6, 10.0, "J", |c| Some(c.safety.energy_bound_j)),
+    range_of("safety.startup_s", 0.0, 60.0, "s", |c| Some(c.safety.startup_s)),
+    range_of("sim.rate_hz", 1.0, 20_000.0, "Hz", |c| c.sim.rate_hz),
+    range_of("sim.time_constant_s", 0.0, 10.0, "s", |c| Some(c.sim.time_constant_s)),
+    range_of("sim.max_speed_rad_s", 0.001, 100.0, "rad/s", |c| Some(c.sim.max_speed_rad_s)),
+];
+
+/// " (line N, key table.key)" for a decoding error, so that a type or range error of serde
+/// names the key as the checks of [`DaemonConfig::validate`] do.
+fn span_hint(text: &str, e: &toml::de::Error) -> String {
+    let Some(span) = e.span() else {
+        return String::new();
+    };
+    let start = span.start.min(text.len());
+    let line_no = text[..start].matches('\n').count();
+    let mut table = "";
+    for l in text[..start].lines().rev() {
+        let t = l.trim();
+        if t.starts_with('[') {
+            table = t.trim_matches(|c| c == '[' || c == ']').trim();
+            break;
+        }
+    }
+    let line = text.lines().nth(line_no).unwrap_or("").trim();
+    match line.split_once('=') {
+        Some((k, _)) if !line.starts_with('[') && !k.trim().is_empty() => {
+            let k = k.trim().trim_matches('"');
+            let key = if table.is_empty() { k.to_string() } else { format!("{table}.{k}") };
+            format!(" (line {}, key {key})", line_no + 1)
+        }
+        _ => format!(" (line {})", line_no + 1),
     }
 }
 
@@ -360,8 +421,69 @@ mod tests {
             }
         );
         assert_eq!(DaemonConfig::default().shm.service, "hand_daemon/state");
+        // The issue's safety switches.
+        for (text, key) in [
+            ("[safety]\nenergy_bound_j = inf\n", "safety.energy_bound_j"),
+            ("[safety]\nstale_periods = 4294967295\n", "safety.stale_periods"),
+            ("[safety]\nstartup_s = 1e300\n", "safety.startup_s"),
+            ("[loop]\nrate_hz = 0.001\n", "loop.rate_hz"),
+            ("[loop]\nsubsteps = 1000000000\n", "loop.substeps"),
+        ] {
+            let e = DaemonConfig::parse(text).unwrap_err();
+            assert!(e.contains(key) && e.contains("must be in ["), "{text}: {e}");
+        }
         // [ros2] is the ROS 2 backend's: anything goes here.
         let c = DaemonConfig::parse("[ros2]\ndomain_id = 7\n").unwrap();
         assert_eq!(c.ros2["domain_id"].as_integer(), Some(7));
+    }
+
+    /// Every numeric key of `[loop]`, `[safety]` and `[sim]` (optional ones included) has a
+    /// range in [`RANGES`], and NaN, ±inf, ±1e300 (integers: −1, i64::MAX, a float) are
+    /// rejected with an error naming it.
+    #[test]
+    fn every_numeric_key_has_a_range() {
+        let mut full = DaemonConfig::default();
+        full.control.rate_hz = Some(125.0);
+        full.control.substeps = Some(10);
+        full.control.cpu = Some(0);
+        full.control.io_cpu = Some(0);
+        full.sim.rate_hz = Some(125.0);
+        let doc = toml::Table::try_from(&full).unwrap();
+        assert_eq!(DaemonConfig::parse(&toml::to_string(&doc).unwrap()).unwrap(), full);
+        let mut checked = 0;
+        let mut walked: Vec<&str> = Vec::new();
+        for (section, table) in &doc {
+            let Some(table) = table.as_table() else { continue };
+            if section == "ros2" {
+                continue;
+            }
+            for (name, value) in table {
+                let key = format!("{section}.{name}");
+                let bad: Vec<toml::Value> = match value {
+                    toml::Value::Integer(_) => vec![(-1).into(), i64::MAX.into(), 1e300.into()],
+                    toml::Value::Float(_) => [f64::NAN, f64::INFINITY, f64::NEG_INFINITY, 1e300, -1e300]
+                        .map(toml::Value::from)
+                        .to_vec(),
+                    _ => continue,
+                };
+                let r = RANGES
+                    .iter()
+                    .find(|r| r.key == key)
+                    .unwrap_or_else(|| panic!("{key} has no range in RANGES"));
+                walked.push(r.key);
+                for b in bad {
+                    let mut d = doc.clone();
+                    d[section].as_table_mut().unwrap().insert(name.clone(), b.clone());
+                    let e = DaemonConfig::parse(&toml::to_string(&d).unwrap()).expect_err(&format!("{key} = {b}"));
+                    assert!(e.contains(&key), "{key} = {b}: {e}");
+                    checked += 1;
+                }
+            }
+        }
+        let mut ranged: Vec<&str> = RANGES.iter().map(|r| r.key).collect();
+        ranged.sort();
+        walked.sort();
+        assert_eq!(walked, ranged, "every key of RANGES is a key of the file");
+        assert!(checked >= 3 * RANGES.len());
     }
 }

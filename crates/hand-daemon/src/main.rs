@@ -36,16 +36,17 @@ enum Command {
         /// [default: configs/daemon.toml if it exists, else built-in defaults].
         #[arg(long, value_name = "FILE")]
         config: Option<PathBuf>,
-        /// Stop after this many seconds of control ticks [default: run until SIGINT/SIGTERM].
-        #[arg(long, value_name = "S", value_parser = positive_seconds, allow_negative_numbers = true)]
+        /// Stop after this many seconds of control ticks, at most 31536000 (a year)
+        /// [default: run until SIGINT/SIGTERM].
+        #[arg(long, value_name = "S", value_parser = duration_seconds, allow_negative_numbers = true)]
         duration: Option<f64>,
-        /// Control ticks per second (overrides [loop] rate_hz) [default: 1 / the profile's
-        /// [timing] tick_s, 125 Hz].
-        #[arg(long, value_name = "HZ", value_parser = positive_seconds, allow_negative_numbers = true)]
+        /// Control ticks per second, 10 to 20000 (overrides [loop] rate_hz) [default: 1 / the
+        /// profile's [timing] tick_s, 125 Hz].
+        #[arg(long, value_name = "HZ", value_parser = loop_rate_hz, allow_negative_numbers = true)]
         rate_hz: Option<f64>,
-        /// Integration sub-steps per tick (overrides [loop] substeps) [default: the profile's
-        /// [timing] substeps, 10].
-        #[arg(long, value_name = "N", value_parser = clap::value_parser!(usize))]
+        /// Integration sub-steps per tick, 1 to 1000 (overrides [loop] substeps) [default: the
+        /// profile's [timing] substeps, 10].
+        #[arg(long, value_name = "N", value_parser = loop_substeps, allow_negative_numbers = true)]
         substeps: Option<usize>,
         /// Print the summary as JSON instead of a table.
         #[arg(long)]
@@ -100,9 +101,9 @@ enum Command {
         /// One JSON object per record (every record received; fields as in the README).
         #[arg(long)]
         json: bool,
-        /// Stop when no record arrived for S seconds: exit status 1 if none arrived at all
-        /// [default: wait for ever].
-        #[arg(long, value_name = "S", value_parser = positive_seconds, allow_negative_numbers = true)]
+        /// Stop when no record arrived for S seconds (at most a year): exit status 1 if none
+        /// arrived at all [default: wait for ever].
+        #[arg(long, value_name = "S", value_parser = duration_seconds, allow_negative_numbers = true)]
         timeout: Option<f64>,
     },
     /// Run a grasp profile's controller in free motion (virtual hand only, no physics) and
@@ -119,9 +120,9 @@ enum Command {
         /// ,position=X/Y/Z (m) and ,rpy=R/P/Y (rad) to override the placement policy.
         #[arg(long, value_name = "SPEC")]
         object: Option<vm_grasp::profile::ObjectPlacement>,
-        /// Simulated time in seconds [default: the controller's natural length: hand-centric
-        /// and feedback, the end of the schedule + 5 s; object-centric, 15 s].
-        #[arg(long, value_name = "S", value_parser = positive_seconds, allow_negative_numbers = true)]
+        /// Simulated time in seconds, at most 3600 [default: the controller's natural length:
+        /// hand-centric and feedback, the end of the schedule + 5 s; object-centric, 15 s].
+        #[arg(long, value_name = "S", value_parser = sim_seconds, allow_negative_numbers = true)]
         duration: Option<f64>,
         /// Print the summary as JSON instead of a table.
         #[arg(long)]
@@ -141,8 +142,8 @@ enum Command {
         /// [default: configs/daemon.toml if it exists, else built-in defaults].
         #[arg(long, value_name = "FILE")]
         config: Option<PathBuf>,
-        /// Stop after this many seconds [default: run until SIGINT/SIGTERM].
-        #[arg(long, value_name = "S", value_parser = positive_seconds, allow_negative_numbers = true)]
+        /// Stop after this many seconds, at most a year [default: run until SIGINT/SIGTERM].
+        #[arg(long, value_name = "S", value_parser = duration_seconds, allow_negative_numbers = true)]
         duration: Option<f64>,
         /// DDS domain id (overrides ros2.domain_id; 0..=232).
         #[arg(long, value_name = "N")]
@@ -150,8 +151,8 @@ enum Command {
         /// Listen to one command style only: shadow, forward or trajectory [default: all three].
         #[arg(long, value_name = "STYLE", value_parser = command_style)]
         style: Option<hand_daemon::ros::CommandStyle>,
-        /// Joint-state rate in Hz [default: 125].
-        #[arg(long, value_name = "HZ", value_parser = positive_seconds)]
+        /// Joint-state rate in Hz, 1 to 20000 [default: 125].
+        #[arg(long, value_name = "HZ", value_parser = fake_hand_rate_hz, allow_negative_numbers = true)]
         rate: Option<f64>,
         /// Run at SCHED_FIFO priority N (1–99), DDS threads included, as a real hand driver
         /// would (ros2_control's update loop runs at 50); falls back to the normal policy
@@ -187,11 +188,46 @@ fn hand_kind(s: &str) -> Result<hand_daemon::daemon::HandKind, String> {
     }
 }
 
-fn positive_seconds(s: &str) -> Result<f64, String> {
-    match s.parse::<f64>() {
-        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
-        Ok(v) => Err(format!("must be a finite number of seconds > 0, got {v}")),
-        Err(e) => Err(format!("not a number: {e}")),
+/// Longest `--duration` / `--timeout` (s): a year.
+const MAX_DURATION_S: f64 = 365.0 * 86_400.0;
+/// Longest `sim --duration` (s): a bound on how long the simulation computes.
+const MAX_SIM_DURATION_S: f64 = 3600.0;
+
+fn number(s: &str) -> Result<f64, String> {
+    s.parse::<f64>().map_err(|e| format!("not a number: {e}"))
+}
+
+fn seconds_up_to(s: &str, max: f64) -> Result<f64, String> {
+    match number(s)? {
+        v if v > 0.0 && v <= max => Ok(v),
+        v => Err(format!("must be a number of seconds in (0, {max}], got {v}")),
+    }
+}
+
+fn duration_seconds(s: &str) -> Result<f64, String> {
+    seconds_up_to(s, MAX_DURATION_S)
+}
+
+fn sim_seconds(s: &str) -> Result<f64, String> {
+    seconds_up_to(s, MAX_SIM_DURATION_S)
+}
+
+/// `--rate-hz`: the range of `[loop] rate_hz`.
+fn loop_rate_hz(s: &str) -> Result<f64, String> {
+    let v = number(s)?;
+    hand_daemon::config::range("loop.rate_hz").check(v).map(|_| v)
+}
+
+/// `--substeps`: the range of `[loop] substeps`.
+fn loop_substeps(s: &str) -> Result<usize, String> {
+    let v: i64 = s.parse().map_err(|e| format!("not a whole number: {e}"))?;
+    hand_daemon::config::range("loop.substeps").check(v as f64).map(|_| v as usize)
+}
+
+fn fake_hand_rate_hz(s: &str) -> Result<f64, String> {
+    match number(s)? {
+        v if (1.0..=20_000.0).contains(&v) => Ok(v),
+        v => Err(format!("must be in [1, 20000] Hz, got {v}")),
     }
 }
 

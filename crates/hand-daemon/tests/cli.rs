@@ -415,3 +415,125 @@ fn run_stops_cleanly_on_sigint_and_sigterm() {
         assert_eq!(s["commanded"].as_object().unwrap().len(), 20);
     }
 }
+
+/// Values that size memory or time, and safety keys set so that their check is off, are
+/// refused when the file is read, the error naming the file, the key and the range; none
+/// starts a run (each exits at once, not after a hang or an abort).
+#[test]
+fn run_refuses_values_out_of_range() {
+    let dir = std::env::temp_dir().join(format!("hand-daemon-ranges-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let head = "[controller]\nstrategy = \"hand-centric\"\ngrasp = \"power-sphere\"\n";
+    let good = "configs/hand-centric_power-sphere.toml";
+    let check = |args: &[&str], needles: &[&str]| {
+        let t = std::time::Instant::now();
+        let out = hand_daemon()
+            .arg("run")
+            .args(args)
+            .args(["--duration", "1", "--no-shm"])
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success(), "{args:?} ran: {err}");
+        assert!(t.elapsed() < std::time::Duration::from_secs(10), "{args:?} took {:?}", t.elapsed());
+        for n in needles {
+            assert!(err.contains(n), "{args:?}: no '{n}' in: {err}");
+        }
+    };
+    for (i, (extra, key, range)) in [
+        ("[timing]\ntick_s = 1e-9\n", "timing.tick_s", "[0.00005, 0.1]"),
+        ("[timing]\ntick_s = 1e-300\n", "timing.tick_s", "[0.00005, 0.1]"),
+        ("[timing]\ntick_s = 1e6\n", "timing.tick_s", "[0.00005, 0.1]"),
+        ("[timing]\nsubsteps = 1000000000\n", "timing.substeps", "[1, 1000]"),
+        (
+            "[hand]\ndisabled_actuators = { rh_RFJ0 = 1e300 }\n",
+            "hand.disabled_actuators.rh_RFJ0",
+            "rad",
+        ),
+        (
+            "[hand]\ndisabled_actuators = { rh_RFJ0 = 5.0 }\n",
+            "hand.disabled_actuators.rh_RFJ0",
+            "actuator's range",
+        ),
+        ("[parameters]\nstiffness = 1e300\n", "parameters.stiffness", "N·m/rad"),
+    ]
+    .iter()
+    .enumerate()
+    {
+        let p = dir.join(format!("profile{i}.toml"));
+        std::fs::write(&p, format!("{head}{extra}")).unwrap();
+        check(&["--profile", p.to_str().unwrap()], &[&format!("profile{i}.toml"), key, range]);
+    }
+    for (i, (text, key, range)) in [
+        ("[safety]\nenergy_bound_j = inf\n", "safety.energy_bound_j", "[0.000001, 10] J"),
+        ("[safety]\nstale_periods = 4294967295\n", "safety.stale_periods", "[1, 1000]"),
+        ("[safety]\nstartup_s = 1e300\n", "safety.startup_s", "[0, 60] s"),
+        ("[loop]\nrate_hz = 0.001\n", "loop.rate_hz", "[10, 20000] Hz"),
+        ("[loop]\nsubsteps = 1000000000\n", "loop.substeps", "[1, 1000]"),
+        ("[ros2]\nstate_delay_us = 4000000000\n", "ros2.state_delay_us", "[0, 100000]"),
+    ]
+    .iter()
+    .enumerate()
+    {
+        let c = dir.join(format!("daemon{i}.toml"));
+        std::fs::write(&c, text).unwrap();
+        check(
+            &["--profile", good, "--config", c.to_str().unwrap()],
+            &[&format!("daemon{i}.toml"), key, range],
+        );
+    }
+    for (flag, value, range) in [
+        ("--rate-hz", "0.001", "[10, 20000]"),
+        ("--substeps", "1000000000", "[1, 1000]"),
+        ("--substeps", "0", "[1, 1000]"),
+        ("--duration", "1e300", "31536000"),
+    ] {
+        check(&["--profile", good, flag, value], &[flag, range]);
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// SIGINT/SIGTERM stop the daemon within a bounded time in every phase: during the
+/// start-up move (a 30 s start-up), and waiting for a first joint state that never comes
+/// (`--hand ros2` with no hand on the domain).
+#[test]
+fn run_stops_on_a_signal_in_every_phase() {
+    use std::io::{BufRead, BufReader, Read};
+    let dir = std::env::temp_dir().join(format!("hand-daemon-phases-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let slow = dir.join("slow-startup.toml");
+    std::fs::write(&slow, "[safety]\nstartup_s = 30.0\n").unwrap();
+    let lonely = dir.join("no-hand.toml");
+    std::fs::write(&lonely, "[ros2]\ndomain_id = 57\n").unwrap();
+    for (config, hand, phase, signal) in [
+        (&slow, "sim", "start-up", libc::SIGINT),
+        (&lonely, "ros2", "waiting", libc::SIGTERM),
+    ] {
+        let mut child = hand_daemon()
+            .args(["run", "--profile", "configs/hand-centric_power-sphere.toml", "--json", "--no-shm"])
+            .args(["--hand", hand, "--config", config.to_str().unwrap()])
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        let mut stderr = BufReader::new(child.stderr.take().unwrap());
+        let mut line = String::new();
+        stderr.read_line(&mut line).unwrap();
+        assert!(line.contains("ticks"), "{phase}: {line}");
+        let t = std::time::Instant::now();
+        // SAFETY: signalling our own child by pid.
+        assert_eq!(unsafe { libc::kill(child.id() as libc::pid_t, signal) }, 0);
+        let status = child.wait().unwrap();
+        let took = t.elapsed();
+        let mut out = String::new();
+        child.stdout.take().unwrap().read_to_string(&mut out).unwrap();
+        let mut rest = String::new();
+        stderr.read_to_string(&mut rest).unwrap();
+        assert_eq!(status.code(), Some(0), "{phase} {signal}: {rest}");
+        assert!(took < std::time::Duration::from_secs(3), "{phase} {signal}: stopped after {took:?}");
+        let s: serde_json::Value = serde_json::from_str(&out).unwrap_or_else(|e| panic!("{phase}: {e}: {out}"));
+        assert_eq!(s["stopped_by"], "signal", "{phase}");
+        assert_eq!(s["phase"], phase, "{s}");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -204,6 +204,15 @@ impl DisabledActuators {
         let k = hand.actuator_index(name).ok_or_else(|| GraspError::Hand {
             message: format!("unknown actuator '{name}' (expected one of {:?})", ACTUATOR_JOINTS.map(|a| a.0)),
         })?;
+        let a = &hand.actuators()[k];
+        if !(a.lower..=a.upper).contains(&value) {
+            return Err(GraspError::Hand {
+                message: format!(
+                    "disabled actuator '{name}': held command {value} rad is outside its range [{}, {}] rad",
+                    a.lower, a.upper
+                ),
+            });
+        }
         self.hold[k] = Some(value);
         Ok(())
     }

@@ -45,6 +45,15 @@ use crate::error::{GraspError, Result};
 use crate::hand::{ShadowHand, ACTUATOR_JOINTS};
 use crate::object::ObjectSpec;
 
+/// `[timing] tick_s` range (s): a control loop of 10 Hz to 20 kHz. The upper end bounds how
+/// long a stop signal waits for the next tick; the lower end bounds the memory sized by ticks
+/// per second (queues hold about a second of ticks).
+pub const TICK_S_RANGE: (f64, f64) = (5e-5, 0.1);
+/// Most `[timing] substeps` (integration sub-steps per tick): the time a tick takes grows with it.
+pub const MAX_SUBSTEPS: usize = 1000;
+/// Largest object size (m): a radius, half length or half extent (the hand spans about 0.2 m).
+pub const MAX_OBJECT_SIZE_M: f64 = 0.5;
+
 /// Largest profile file accepted (bytes).
 pub const MAX_PROFILE_BYTES: u64 = vm_core::text_file::MAX_CONFIG_BYTES;
 
@@ -211,7 +220,26 @@ impl Profile {
 
     /// Builds the controller on `hand`.
     pub fn controller(&self, hand: &ShadowHand) -> Result<Controller> {
+        self.check_disabled(hand)?;
         Controller::new(hand, &self.config)
+    }
+
+    /// Each `[hand] disabled_actuators` value must be within its actuator's range on `hand`:
+    /// a held command outside it would drive a "broken" actuator to its end stop.
+    pub fn check_disabled(&self, hand: &ShadowHand) -> Result<()> {
+        for (name, value) in &self.config.disabled {
+            let Some(a) = hand.actuator_index(name).map(|k| &hand.actuators()[k]) else {
+                continue; // unknown names: Controller::new's error
+            };
+            if !(a.lower..=a.upper).contains(value) {
+                return Err(GraspError::Profile {
+                    file: self.path.clone(),
+                    key: format!("hand.disabled_actuators.{name}"),
+                    message: format!("must be within the actuator's range [{}, {}] rad, got {value}", a.lower, a.upper),
+                });
+            }
+        }
+        Ok(())
     }
 
     /// The controller's natural run length (s): hand-centric and feedback, the end of the
@@ -490,13 +518,10 @@ fn parse_profile(text: &str, path: &Path) -> std::result::Result<Profile, Bad> {
 
     // [hand]
     let hand: HandSection = decode("hand", doc.get("hand"), HandSection::default())?;
-    if hand.joint_damping < 0.0 {
-        return Err((
-            "hand.joint_damping".into(),
-            format!("must be ≥ 0 N·m·s/rad, got {}", hand.joint_damping),
-        ));
-    }
-    for name in hand.disabled_actuators.keys() {
+    Rules::new("hand").ge0("joint_damping", hand.joint_damping, ANGULAR_DAMPING)?;
+    for (name, value) in &hand.disabled_actuators {
+        // Within the actuator's range is checked against the hand ([`Profile::controller`]).
+        Rules::new("hand.disabled_actuators").signed(name, *value, ANGLE)?;
         if !ACTUATOR_JOINTS
             .iter()
             .any(|(n, _)| n == name || n.strip_prefix("rh_") == Some(name))
@@ -514,11 +539,20 @@ fn parse_profile(text: &str, path: &Path) -> std::result::Result<Profile, Bad> {
 
     // [timing]
     let timing: TimingSection = decode("timing", doc.get("timing"), TimingSection::default())?;
-    if timing.tick_s <= 0.0 {
-        return Err(("timing.tick_s".into(), format!("must be > 0 s, got {}", timing.tick_s)));
+    if !(TICK_S_RANGE.0..=TICK_S_RANGE.1).contains(&timing.tick_s) {
+        return Err((
+            "timing.tick_s".into(),
+            format!(
+                "must be in [{}, {}] s (a loop of 10 Hz to 20 kHz), got {}",
+                TICK_S_RANGE.0, TICK_S_RANGE.1, timing.tick_s
+            ),
+        ));
     }
-    if timing.substeps == 0 {
-        return Err(("timing.substeps".into(), "must be ≥ 1".into()));
+    if !(1..=MAX_SUBSTEPS).contains(&timing.substeps) {
+        return Err((
+            "timing.substeps".into(),
+            format!("must be in [1, {MAX_SUBSTEPS}], got {}", timing.substeps),
+        ));
     }
     let integrator = match timing.integrator {
         IntegratorName::ExplicitEuler => Integrator::ExplicitEuler,
@@ -582,10 +616,10 @@ fn object_from_section(s: &ObjectSection) -> std::result::Result<ObjectPlacement
         .shape
         .ok_or_else(|| ("shape".to_string(), "missing (\"cylinder\", \"sphere\" or \"box\")".to_string()))?;
     let size = |name: &str, v: f64| -> std::result::Result<f64, Bad> {
-        if v.is_finite() && v > 0.0 {
+        if v.is_finite() && v > 0.0 && v <= MAX_OBJECT_SIZE_M {
             Ok(v)
         } else {
-            Err((name.to_string(), format!("must be finite and > 0 m, got {v}")))
+            Err((name.to_string(), format!("must be in (0, {MAX_OBJECT_SIZE_M}] m, got {v}")))
         }
     };
     let need = |name: &str, v: Option<f64>| v.ok_or_else(|| (name.to_string(), format!("missing: a {} needs it (m)", shape_str(shape))));
@@ -632,6 +666,13 @@ fn object_from_section(s: &ObjectSection) -> std::result::Result<ObjectPlacement
             ObjectSpec::Box { half_extents: e }
         }
     };
+    let r = Rules { prefix: String::new() };
+    if let Some(p) = &s.position {
+        r.point("position", p, COORDINATE)?;
+    }
+    if let Some(a) = &s.rpy {
+        r.point("rpy", a, ANGLE)?;
+    }
     if s.rpy.is_some() && s.position.is_none() {
         return Err((
             "rpy".into(),
@@ -855,23 +896,38 @@ impl Rules {
         Rules::new(&format!("{}.{name}", self.prefix))
     }
     fn key(&self, name: &str) -> String {
-        format!("{}.{name}", self.prefix)
+        join_key(&self.prefix, name)
     }
-    /// Gains, stiffnesses, dampings, rates, lengths: ≥ 0.
-    fn ge0(&self, name: &str, v: f64, unit: &str) -> std::result::Result<(), Bad> {
-        if v >= 0.0 {
+    /// Gains, stiffnesses, dampings, rates, lengths: in [0, the quantity's largest].
+    fn ge0(&self, name: &str, v: f64, q: Quantity) -> std::result::Result<(), Bad> {
+        if (0.0..=q.max).contains(&v) {
             Ok(())
         } else {
-            Err((self.key(name), format!("must be ≥ 0 {unit}, got {v}")))
+            Err((self.key(name), format!("must be in [0, {}] {}, got {v}", q.max, q.unit)))
         }
     }
-    /// Masses, widths, ratios: > 0.
-    fn gt0(&self, name: &str, v: f64, unit: &str) -> std::result::Result<(), Bad> {
-        if v > 0.0 {
+    /// Masses, widths, ratios: in (0, the quantity's largest].
+    fn gt0(&self, name: &str, v: f64, q: Quantity) -> std::result::Result<(), Bad> {
+        if v > 0.0 && v <= q.max {
             Ok(())
         } else {
-            Err((self.key(name), format!("must be > 0 {unit}, got {v}")))
+            Err((self.key(name), format!("must be in (0, {}] {}, got {v}", q.max, q.unit)))
         }
+    }
+    /// Angles, world coordinates, signed forces: in [−largest, largest].
+    fn signed(&self, name: &str, v: f64, q: Quantity) -> std::result::Result<(), Bad> {
+        if v.abs() <= q.max {
+            Ok(())
+        } else {
+            Err((self.key(name), format!("must be in [-{}, {}] {}, got {v}", q.max, q.max, q.unit)))
+        }
+    }
+    /// A point (m, each coordinate signed).
+    fn point(&self, name: &str, v: &[f64; 3], q: Quantity) -> std::result::Result<(), Bad> {
+        for (i, x) in v.iter().enumerate() {
+            self.signed(&format!("{name}[{i}]"), *x, q)?;
+        }
+        Ok(())
     }
     /// The end of a ramp of the grasp coordinate that starts at c = 0: 0 < c ≤ 1.
     fn ramp_end(&self, name: &str, v: f64) -> std::result::Result<(), Bad> {
@@ -912,12 +968,60 @@ fn check_params(params: &ControllerParams) -> std::result::Result<(), Bad> {
     }
 }
 
-const N_M: &str = "N/m";
-const NS_M: &str = "N·s/m";
-const NM_RAD: &str = "N·m/rad";
-const NMS_RAD: &str = "N·m·s/rad";
-const S: &str = "s";
-const M: &str = "m";
+/// What a `[parameters]` number measures: its unit and the largest magnitude accepted.
+#[derive(Clone, Copy, Debug)]
+pub struct Quantity {
+    /// SI unit (empty for a ratio).
+    pub unit: &'static str,
+    /// Largest magnitude accepted: far above any value the thesis's controllers use (their
+    /// defaults and the project's profiles are 1–4 orders of magnitude below), low enough that
+    /// a typo of a few orders of magnitude, `1e300` or `inf` is an error, not a silently
+    /// unstable or inert controller.
+    pub max: f64,
+}
+
+/// Translational stiffness (N/m).
+pub const LINEAR_STIFFNESS: Quantity = Quantity { unit: "N/m", max: 1e5 };
+/// Translational damping (N·s/m).
+pub const LINEAR_DAMPING: Quantity = Quantity { unit: "N·s/m", max: 1e4 };
+/// Rotational stiffness (N·m/rad).
+pub const ANGULAR_STIFFNESS: Quantity = Quantity {
+    unit: "N·m/rad", max: 1e3
+};
+/// Rotational damping (N·m·s/rad).
+pub const ANGULAR_DAMPING: Quantity = Quantity {
+    unit: "N·m·s/rad",
+    max: 1e2,
+};
+/// A time of the grasp schedule (s).
+pub const SCHEDULE_TIME: Quantity = Quantity { unit: "s", max: 3600.0 };
+/// A length, offset or margin in the hand (m).
+pub const LENGTH: Quantity = Quantity { unit: "m", max: 1.0 };
+/// A world coordinate of a placement or a point in a finger frame (m, signed).
+pub const COORDINATE: Quantity = Quantity { unit: "m", max: 2.0 };
+/// A virtual mass or inertance (kg).
+pub const MASS: Quantity = Quantity { unit: "kg", max: 100.0 };
+/// A dimensionless ratio or factor.
+pub const RATIO: Quantity = Quantity { unit: "", max: 100.0 };
+/// An exponential decay rate with distance (1/m).
+pub const DECAY: Quantity = Quantity { unit: "1/m", max: 1e5 };
+/// A joint angle or angular band (rad, signed): two turns.
+pub const ANGLE: Quantity = Quantity {
+    unit: "rad",
+    max: 2.0 * std::f64::consts::TAU,
+};
+/// A virtual force (N, signed).
+pub const FORCE: Quantity = Quantity { unit: "N", max: 1e3 };
+
+/// Most knots of a rail spline (`rail_knots`): the thesis's rails have 3.
+pub const MAX_RAIL_KNOTS: usize = 64;
+
+const N_M: Quantity = LINEAR_STIFFNESS;
+const NS_M: Quantity = LINEAR_DAMPING;
+const NM_RAD: Quantity = ANGULAR_STIFFNESS;
+const NMS_RAD: Quantity = ANGULAR_DAMPING;
+const S: Quantity = SCHEDULE_TIME;
+const M: Quantity = LENGTH;
 
 fn check_tp_medium_wrap(r: &Rules, p: &tp_medium_wrap::Params) -> std::result::Result<(), Bad> {
     let tp_medium_wrap::Params {
@@ -931,19 +1035,26 @@ fn check_tp_medium_wrap(r: &Rules, p: &tp_medium_wrap::Params) -> std::result::R
         thumb_damping,
         thumb_abduction_damping,
         joint_stiffness,
-        thumb_repulsion_force: _, // N, any sign: negative repels, 0 = off
+        thumb_repulsion_force, // N, any sign: negative repels, 0 = off
         thumb_repulsion_width,
         schedule,
     } = p;
-    if rail_knots.len() < 2 {
-        return Err((r.key("rail_knots"), format!("needs at least 2 knots, got {}", rail_knots.len())));
+    r.signed("thumb_repulsion_force", *thumb_repulsion_force, FORCE)?;
+    if !(2..=MAX_RAIL_KNOTS).contains(&rail_knots.len()) {
+        return Err((
+            r.key("rail_knots"),
+            format!("needs 2 to {MAX_RAIL_KNOTS} knots, got {}", rail_knots.len()),
+        ));
+    }
+    for (i, k) in rail_knots.iter().enumerate() {
+        r.point(&format!("rail_knots[{i}]"), k, COORDINATE)?;
     }
     for i in 1..rail_knots.len() {
         if rail_knots[i] == rail_knots[i - 1] {
             return Err((format!("{}[{i}]", r.key("rail_knots")), "repeats the previous knot".into()));
         }
     }
-    r.gt0("cart_inertance", *cart_inertance, "kg")?;
+    r.gt0("cart_inertance", *cart_inertance, MASS)?;
     r.ge0("cart_stiffness", *cart_stiffness, N_M)?;
     r.ge0("cart_damping", *cart_damping, NS_M)?;
     r.ge0("fingertip_stiffness", *fingertip_stiffness, N_M)?;
@@ -960,13 +1071,16 @@ fn check_tp_medium_wrap(r: &Rules, p: &tp_medium_wrap::Params) -> std::result::R
         rail_travel,
         thumb_rest_length,
         thumb_rest_end,
-        thj4_open: _,   // rad, any angle
-        thj4_closed: _, // rad, any angle
+        thj4_open,   // rad, any angle
+        thj4_closed, // rad, any angle
         thj4_end,
         thj4_stiffness,
         thj4_release_end,
     } = schedule;
+    s.signed("thj4_open", *thj4_open, ANGLE)?;
+    s.signed("thj4_closed", *thj4_closed, ANGLE)?;
     s.ge0("t_start", *t_start, S)?;
+    s.ge0("t_end", *t_end, S)?;
     s.after("t_end", *t_end, "t_start", *t_start, " s")?;
     s.ge0("rail_travel", *rail_travel, M)?;
     s.ge0("thumb_rest_length", *thumb_rest_length, M)?;
@@ -985,28 +1099,37 @@ fn check_tp_power_sphere(r: &Rules, p: &tp_power_sphere::Params) -> std::result:
         wrist_damping,
         t_start,
         t_end,
-        spacing_angle: _, // rad, any angle
+        spacing_angle, // rad, any angle
         spread_end,
-        thumb_opposition: _, // rad
-        mcp_angle: _,        // rad
+        thumb_opposition, // rad
+        mcp_angle,        // rad
         mcp_start,
         mcp_end,
-        pip_angle: _, // rad
+        pip_angle, // rad
         pip_start,
         pip_end,
-        dip_angle: _, // rad
+        dip_angle, // rad
         dip_start,
-        thj5_angle: _, // rad
-        thj2_angle: _, // rad
-        thj1_angle: _, // rad
-        thj5_ramp: _,  // enum, checked by serde
+        thj5_angle,   // rad
+        thj2_angle,   // rad
+        thj1_angle,   // rad
+        thj5_ramp: _, // enum, checked by serde
     } = p;
+    r.signed("spacing_angle", *spacing_angle, ANGLE)?;
+    r.signed("thumb_opposition", *thumb_opposition, ANGLE)?;
+    r.signed("mcp_angle", *mcp_angle, ANGLE)?;
+    r.signed("pip_angle", *pip_angle, ANGLE)?;
+    r.signed("dip_angle", *dip_angle, ANGLE)?;
+    r.signed("thj5_angle", *thj5_angle, ANGLE)?;
+    r.signed("thj2_angle", *thj2_angle, ANGLE)?;
+    r.signed("thj1_angle", *thj1_angle, ANGLE)?;
     r.ge0("stiffness", *stiffness, NM_RAD)?;
     r.ge0("damping", *damping, NMS_RAD)?;
     r.ge0("lfj5_stiffness", *lfj5_stiffness, NM_RAD)?;
     r.ge0("wrist_stiffness", *wrist_stiffness, NM_RAD)?;
     r.ge0("wrist_damping", *wrist_damping, NMS_RAD)?;
     r.ge0("t_start", *t_start, S)?;
+    r.ge0("t_end", *t_end, S)?;
     r.after("t_end", *t_end, "t_start", *t_start, " s")?;
     r.ramp_end("spread_end", *spread_end)?;
     r.ramp_start("mcp_start", *mcp_start)?;
@@ -1022,15 +1145,15 @@ fn check_tp_lateral_pinch(r: &Rules, p: &tp_lateral_pinch::Params) -> std::resul
     let tp_lateral_pinch::Params {
         t_start,
         t_end,
-        thumb_target_offset: _, // m, any point of the index middle frame
+        thumb_target_offset, // m, any point of the index middle frame
         thumb_stiffness,
         phase1_end,
         thumb_damping,
         inward_start,
         target_motion: _, // enum
-        thj1_target: _,   // rad
+        thj1_target,      // rad
         thj1_stiffness,
-        ffj2_target: _, // rad
+        ffj2_target, // rad
         ffj2_stiffness,
         ffj2_start,
         lfj5_stiffness,
@@ -1038,7 +1161,11 @@ fn check_tp_lateral_pinch(r: &Rules, p: &tp_lateral_pinch::Params) -> std::resul
         j4_stiffness,
         joint_limit_stiffness,
     } = p;
+    r.point("thumb_target_offset", thumb_target_offset, COORDINATE)?;
+    r.signed("thj1_target", *thj1_target, ANGLE)?;
+    r.signed("ffj2_target", *ffj2_target, ANGLE)?;
     r.ge0("t_start", *t_start, S)?;
+    r.ge0("t_end", *t_end, S)?;
     r.after("t_end", *t_end, "t_start", *t_start, " s")?;
     r.ge0("thumb_stiffness", *thumb_stiffness, N_M)?;
     r.ramp_end("phase1_end", *phase1_end)?;
@@ -1074,23 +1201,24 @@ fn check_oc_medium_wrap(r: &Rules, p: &oc_medium_wrap::Params) -> std::result::R
         placement_margin,
         small_radius,
         small_offset,
-        small_placement_y: _, // m, a world y coordinate
+        small_placement_y, // m, a world y coordinate
         contact_damping,
         wrap_only_thumb: _, // an enum: serde rejects anything but "attracted" | "free"
         contact_start: _,   // an enum: "top" | "nearest"
         thumb_posture_stiffness,
         distal_coupling_stiffness,
     } = p;
+    r.signed("small_placement_y", *small_placement_y, COORDINATE)?;
     r.ge0("object_stiffness", *object_stiffness, N_M)?;
     r.ge0("object_damping", *object_damping, NS_M)?;
-    r.gt0("damper_gate_factor", *damper_gate_factor, "(× radius)")?;
-    r.gt0("contact_mass", *contact_mass, "kg")?;
+    r.gt0("damper_gate_factor", *damper_gate_factor, RATIO)?;
+    r.gt0("contact_mass", *contact_mass, MASS)?;
     r.ge0("base_stiffness", *base_stiffness, N_M)?;
-    r.gt0("phalanx_ratio", *phalanx_ratio, "")?;
-    r.gt0("finger_ratio", *finger_ratio, "")?;
+    r.gt0("phalanx_ratio", *phalanx_ratio, RATIO)?;
+    r.gt0("finger_ratio", *finger_ratio, RATIO)?;
     r.ge0("base_damping", *base_damping, NS_M)?;
     r.ge0("max_exponential_damping", *max_exponential_damping, NS_M)?;
-    r.ge0("exponential_decay", *exponential_decay, "1/m")?;
+    r.ge0("exponential_decay", *exponential_decay, DECAY)?;
     r.ge0("thumb_damping", *thumb_damping, NS_M)?;
     r.ge0("slider_damping", *slider_damping, NS_M)?;
     r.ge0("comeback_stiffness", *comeback_stiffness, N_M)?;
@@ -1121,31 +1249,35 @@ fn check_oc_power_sphere(r: &Rules, p: &oc_power_sphere::Params) -> std::result:
         thumb_damping,
         spacing_stiffness,
         spacing_damping,
-        spacing_angle: _,    // rad
-        thumb_opposition: _, // rad
+        spacing_angle,    // rad
+        thumb_opposition, // rad
         thumb_opposition_stiffness,
         wrist_stiffness,
         joint_limit_stiffness,
         small_radius,
-        placement_height: _, // m, a world z coordinate
+        placement_height, // m, a world z coordinate
         placement_gap,
-        small_placement_y: _, // m, a world y coordinate
+        small_placement_y, // m, a world y coordinate
         contact_damping,
         contact_start: _, // an enum: "top" | "nearest"
         thumb_posture_stiffness,
         distal_coupling_stiffness,
     } = p;
+    r.signed("spacing_angle", *spacing_angle, ANGLE)?;
+    r.signed("thumb_opposition", *thumb_opposition, ANGLE)?;
+    r.signed("placement_height", *placement_height, COORDINATE)?;
+    r.signed("small_placement_y", *small_placement_y, COORDINATE)?;
     r.ge0("object_stiffness", *object_stiffness, N_M)?;
     r.ge0("object_damping", *object_damping, NS_M)?;
-    r.gt0("damper_gate_factor", *damper_gate_factor, "(× radius)")?;
-    r.gt0("contact_mass", *contact_mass, "kg")?;
-    r.gt0("contact_inertia_factor", *contact_inertia_factor, "")?;
+    r.gt0("damper_gate_factor", *damper_gate_factor, RATIO)?;
+    r.gt0("contact_mass", *contact_mass, MASS)?;
+    r.gt0("contact_inertia_factor", *contact_inertia_factor, RATIO)?;
     r.ge0("base_stiffness", *base_stiffness, N_M)?;
-    r.gt0("phalanx_ratio", *phalanx_ratio, "")?;
-    r.gt0("finger_ratio", *finger_ratio, "")?;
+    r.gt0("phalanx_ratio", *phalanx_ratio, RATIO)?;
+    r.gt0("finger_ratio", *finger_ratio, RATIO)?;
     r.ge0("base_damping", *base_damping, NS_M)?;
     r.ge0("max_exponential_damping", *max_exponential_damping, NS_M)?;
-    r.ge0("exponential_decay", *exponential_decay, "1/m")?;
+    r.ge0("exponential_decay", *exponential_decay, DECAY)?;
     r.ge0("thumb_damping", *thumb_damping, NS_M)?;
     r.ge0("spacing_stiffness", *spacing_stiffness, NM_RAD)?;
     r.ge0("spacing_damping", *spacing_damping, NMS_RAD)?;
@@ -1180,14 +1312,17 @@ fn check_oc_lateral_pinch(r: &Rules, p: &oc_lateral_pinch::Params) -> std::resul
         thumb_centring_stiffness,
         thumb_centring_damping,
         joint_limit_stiffness,
-        index_face_x: _, // m, a world x coordinate
-        placement_y: _,  // m, a world y coordinate
-        bottom_z: _,     // m, a world z coordinate
+        index_face_x, // m, a world x coordinate
+        placement_y,  // m, a world y coordinate
+        bottom_z,     // m, a world z coordinate
     } = p;
+    r.signed("index_face_x", *index_face_x, COORDINATE)?;
+    r.signed("placement_y", *placement_y, COORDINATE)?;
+    r.signed("bottom_z", *bottom_z, COORDINATE)?;
     r.ge0("object_stiffness", *object_stiffness, N_M)?;
     r.ge0("object_damping", *object_damping, NS_M)?;
-    r.gt0("damper_gate_factor", *damper_gate_factor, "(× half thickness)")?;
-    r.gt0("contact_mass", *contact_mass, "kg")?;
+    r.gt0("damper_gate_factor", *damper_gate_factor, RATIO)?;
+    r.gt0("contact_mass", *contact_mass, MASS)?;
     r.ge0("index_normal_stiffness", *index_normal_stiffness, N_M)?;
     r.ge0("thumb_normal_stiffness", *thumb_normal_stiffness, N_M)?;
     r.ge0("tangential_stiffness", *tangential_stiffness, N_M)?;
@@ -1195,7 +1330,7 @@ fn check_oc_lateral_pinch(r: &Rules, p: &oc_lateral_pinch::Params) -> std::resul
     r.ge0("corner_damping", *corner_damping, NS_M)?;
     r.ge0("base_damping", *base_damping, NS_M)?;
     r.ge0("max_exponential_damping", *max_exponential_damping, NS_M)?;
-    r.ge0("exponential_decay", *exponential_decay, "1/m")?;
+    r.ge0("exponential_decay", *exponential_decay, DECAY)?;
     r.ge0("thumb_damping", *thumb_damping, NS_M)?;
     r.ge0("slider_damping", *slider_damping, NS_M)?;
     r.ge0("slider_limit_stiffness", *slider_limit_stiffness, N_M)?;
@@ -1214,7 +1349,7 @@ fn check_feedback(r: &Rules, p: &feedback_medium_wrap::Params) -> std::result::R
     } = p;
     check_tp_medium_wrap(&r.sub("wrap"), wrap)?;
     r.ge0("feedback_stiffness", *feedback_stiffness, NM_RAD)?;
-    r.ge0("feedback_band", *feedback_band, "rad")?;
+    r.ge0("feedback_band", *feedback_band, ANGLE)?;
     const COUPLED: [&str; 4] = ["rh_FFJ0", "rh_MFJ0", "rh_RFJ0", "rh_LFJ0"];
     for (i, name) in feedback_excluded.iter().enumerate() {
         if !COUPLED.iter().any(|c| c == name || c.strip_prefix("rh_") == Some(name)) {
@@ -1268,5 +1403,136 @@ mod tests {
         .unwrap_err()
         .to_string();
         assert!(e.contains("parameters.cart_stiffness"), "{e}");
+    }
+
+    /// Every numeric key of every controller's profile, with each section's defaults filled
+    /// in: NaN, ±inf and ±1e300 (and, for integers, −1 and i64::MAX) are rejected with an error
+    /// naming that key. A key added without a range fails here.
+    #[test]
+    fn every_numeric_key_has_a_range() {
+        fn numeric_leaves(v: &toml::Value, key: String, out: &mut Vec<(String, bool)>) {
+            match v {
+                toml::Value::Float(_) => out.push((key, false)),
+                toml::Value::Integer(_) => out.push((key, true)),
+                toml::Value::Array(a) => a
+                    .iter()
+                    .enumerate()
+                    .for_each(|(i, x)| numeric_leaves(x, format!("{key}[{i}]"), out)),
+                toml::Value::Table(t) => t.iter().for_each(|(k, x)| numeric_leaves(x, join_key(&key, k), out)),
+                _ => {}
+            }
+        }
+        fn set(v: &mut toml::Value, key: &str, new: toml::Value) {
+            let (head, rest) = match key.find(['.', '[']) {
+                Some(0) => {
+                    let close = key.find(']').unwrap();
+                    let i: usize = key[1..close].parse().unwrap();
+                    let rest = key[close + 1..].trim_start_matches('.');
+                    let slot = &mut v.as_array_mut().unwrap()[i];
+                    return if rest.is_empty() { *slot = new } else { set(slot, rest, new) };
+                }
+                Some(n) => (&key[..n], key[n..].trim_start_matches('.')),
+                None => (key, ""),
+            };
+            let slot = v.as_table_mut().unwrap().get_mut(head).unwrap();
+            if rest.is_empty() {
+                *slot = new;
+            } else {
+                set(slot, rest, new);
+            }
+        }
+        let kinds = [
+            ("hand-centric", "medium-wrap", None),
+            ("hand-centric", "power-sphere", None),
+            ("hand-centric", "lateral-pinch", None),
+            (
+                "object-centric",
+                "medium-wrap",
+                Some("shape = \"cylinder\"\nradius = 0.03\nhalf_length = 0.1"),
+            ),
+            ("object-centric", "power-sphere", Some("shape = \"sphere\"\nradius = 0.04")),
+            (
+                "object-centric",
+                "lateral-pinch",
+                Some("shape = \"box\"\nhalf_extents = [0.015, 0.065, 0.05]"),
+            ),
+            ("feedback", "medium-wrap", None),
+        ];
+        let mut checked = 0;
+        for (strategy, grasp, object) in kinds {
+            let mut text = format!("[controller]\nstrategy = \"{strategy}\"\ngrasp = \"{grasp}\"\n");
+            if let Some(o) = object {
+                text += &format!("[object]\n{o}\nposition = [0.0, -0.05, 0.33]\nrpy = [0.0, 0.0, 0.1]\n");
+            }
+            text += "[hand]\njoint_damping = 0.0001\ndisabled_actuators = { rh_RFJ0 = 0.0 }\n";
+            let base = Profile::parse(&text, "base.toml").unwrap();
+            // The controller's defaults, written out, so that every parameter is in the file.
+            let mut doc: toml::Value = toml::from_str(&text).unwrap();
+            let params = match &base.config.params {
+                ControllerParams::TpMediumWrap(p) => toml::Value::try_from(p),
+                ControllerParams::TpPowerSphere(p) => toml::Value::try_from(p),
+                ControllerParams::TpLateralPinch(p) => toml::Value::try_from(p),
+                ControllerParams::OcMediumWrap(p) => toml::Value::try_from(p),
+                ControllerParams::OcPowerSphere(p) => toml::Value::try_from(p),
+                ControllerParams::OcLateralPinch(p) => toml::Value::try_from(p),
+                ControllerParams::FeedbackMediumWrap(p) => toml::Value::try_from(p),
+            }
+            .unwrap();
+            let t = doc.as_table_mut().unwrap();
+            t.insert("parameters".into(), params);
+            t.insert("timing".into(), toml::Value::try_from(TimingSection::default()).unwrap());
+            Profile::parse(&toml::to_string(&doc).unwrap(), "full.toml").expect("the defaults are in range");
+            let mut keys = Vec::new();
+            numeric_leaves(&doc, String::new(), &mut keys);
+            assert!(keys.len() > 10, "{keys:?}");
+            for (key, integer) in keys {
+                let bad: Vec<toml::Value> = if integer {
+                    vec![(-1).into(), i64::MAX.into(), 1e300.into()]
+                } else {
+                    [f64::NAN, f64::INFINITY, f64::NEG_INFINITY, 1e300, -1e300]
+                        .map(toml::Value::from)
+                        .to_vec()
+                };
+                for value in bad {
+                    let mut d = doc.clone();
+                    set(&mut d, &key, value.clone());
+                    let e = match Profile::parse(&toml::to_string(&d).unwrap(), "bad.toml") {
+                        Ok(_) => panic!("{strategy} {grasp}: {key} = {value} accepted"),
+                        Err(e) => e.to_string(),
+                    };
+                    let named = key.split('[').next().unwrap();
+                    assert!(e.contains(named), "{strategy} {grasp}: {key} = {value}: {e}");
+                    checked += 1;
+                }
+            }
+        }
+        assert!(checked > 500, "{checked}");
+    }
+
+    /// The loop's timing and the held commands of disabled actuators are bounded.
+    #[test]
+    fn timing_and_disabled_actuators_are_bounded() {
+        let head = "[controller]\nstrategy = \"hand-centric\"\ngrasp = \"power-sphere\"\n";
+        for (extra, key, why) in [
+            ("[timing]\ntick_s = 1e-9\n", "timing.tick_s", "[0.00005, 0.1]"),
+            ("[timing]\ntick_s = 1e6\n", "timing.tick_s", "[0.00005, 0.1]"),
+            ("[timing]\nsubsteps = 1000000000\n", "timing.substeps", "[1, 1000]"),
+            ("[timing]\nsubsteps = 0\n", "timing.substeps", "[1, 1000]"),
+            (
+                "[hand]\ndisabled_actuators = { rh_RFJ0 = 1e300 }\n",
+                "hand.disabled_actuators.rh_RFJ0",
+                "rad",
+            ),
+        ] {
+            let e = Profile::parse(&format!("{head}{extra}"), "p.toml").unwrap_err().to_string();
+            assert!(e.contains(key) && e.contains(why), "{extra}: {e}");
+        }
+        // In the sign-and-magnitude range but outside RFJ0's [0, π]: refused against the hand.
+        let p = Profile::parse(&format!("{head}[hand]\ndisabled_actuators = {{ RFJ0 = 4.0 }}\n"), "p.toml").unwrap();
+        let hand = ShadowHand::project_default().unwrap();
+        let e = p.controller(&hand).err().expect("refused").to_string();
+        assert!(e.contains("hand.disabled_actuators.RFJ0") && e.contains("actuator's range"), "{e}");
+        let p = Profile::parse(&format!("{head}[hand]\ndisabled_actuators = {{ RFJ0 = 0.5 }}\n"), "p.toml").unwrap();
+        assert!(p.controller(&hand).is_ok());
     }
 }

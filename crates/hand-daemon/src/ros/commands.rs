@@ -425,7 +425,10 @@ mod tests {
         }
         assert!(parse_object_spec("cone:radius=1").unwrap_err().contains("cone"));
         assert!(parse_object_spec("sphere:radius=-1").is_err());
-        assert!(parse_object_spec("sphere:radius=0.04,position=9/0/0")
+        // Beyond the profile range of a coordinate (±2 m), or within it but too far from the hand.
+        let e = parse_object_spec("sphere:radius=0.04,position=9/0/0").unwrap_err();
+        assert!(e.contains("position[0]") && e.contains("[-2, 2] m"), "{e}");
+        assert!(parse_object_spec("sphere:radius=0.04,position=1.5/1.5/0")
             .unwrap_err()
             .contains("from the hand"));
     }

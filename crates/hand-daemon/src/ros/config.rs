@@ -237,25 +237,43 @@ impl RosConfig {
                 return bad(key, e.to_string());
             }
         }
-        if !(self.trajectory_time_from_start_s.is_finite() && self.trajectory_time_from_start_s >= 0.0) {
-            return bad(
-                "trajectory_time_from_start_s",
-                format!("must be finite and ≥ 0 s, got {}", self.trajectory_time_from_start_s),
-            );
-        }
-        if self.state_decimation == 0 {
-            return bad("state_decimation", "must be ≥ 1".into());
-        }
-        for (key, q) in [
-            ("subscription_qos", &self.subscription_qos),
-            ("publisher_qos", &self.publisher_qos),
-            ("command_qos", &self.command_qos),
-        ] {
-            if q.depth == 0 || q.depth > 1000 {
-                return bad(key, format!("depth must be 1..=1000, got {}", q.depth));
-            }
-            if q.max_blocking_ms > 1000 {
-                return bad(key, format!("max_blocking_ms must be ≤ 1000, got {}", q.max_blocking_ms));
+        // The numeric keys and their documented ranges (inclusive): the queue depths size
+        // memory, the delays and blocking times size how long the I/O thread waits.
+        let ranges = [
+            ("trajectory_time_from_start_s", self.trajectory_time_from_start_s, 0.0, 10.0, "s"),
+            ("state_decimation", self.state_decimation.into(), 1.0, 1000.0, ""),
+            ("state_delay_us", self.state_delay_us.into(), 0.0, 100_000.0, "µs"),
+            ("subscription_qos.depth", self.subscription_qos.depth as f64, 1.0, 1000.0, ""),
+            (
+                "subscription_qos.max_blocking_ms",
+                self.subscription_qos.max_blocking_ms as f64,
+                0.0,
+                1000.0,
+                "ms",
+            ),
+            ("publisher_qos.depth", self.publisher_qos.depth as f64, 1.0, 1000.0, ""),
+            (
+                "publisher_qos.max_blocking_ms",
+                self.publisher_qos.max_blocking_ms as f64,
+                0.0,
+                1000.0,
+                "ms",
+            ),
+            ("command_qos.depth", self.command_qos.depth as f64, 1.0, 1000.0, ""),
+            (
+                "command_qos.max_blocking_ms",
+                self.command_qos.max_blocking_ms as f64,
+                0.0,
+                1000.0,
+                "ms",
+            ),
+        ];
+        for (key, v, min, max, unit) in ranges {
+            if !(v >= min && v <= max) {
+                return bad(
+                    key,
+                    format!("must be in [{min}, {max}] {unit}, got {v}").trim_end().replace("  ", " "),
+                );
             }
         }
         Ok(())
@@ -328,5 +346,47 @@ mod tests {
         use ros2_client::qos::Reliability as R;
         assert_eq!(QosConfig::SENSOR.profile().reliability, R::BestEffort);
         assert!(matches!(QosConfig::RELIABLE.profile().reliability, R::Reliable { .. }));
+    }
+
+    /// Every numeric key of `[ros2]` (its QoS tables included) is range-checked: NaN, ±inf,
+    /// ±1e300 (integers: −1, i64::MAX, a float) are rejected with an error naming it.
+    #[test]
+    fn every_numeric_key_has_a_range() {
+        fn leaves(t: &toml::Table, prefix: &str, out: &mut Vec<(String, bool)>) {
+            for (k, v) in t {
+                let key = if prefix.is_empty() { k.clone() } else { format!("{prefix}.{k}") };
+                match v {
+                    toml::Value::Integer(_) => out.push((key, true)),
+                    toml::Value::Float(_) => out.push((key, false)),
+                    toml::Value::Table(t) => leaves(t, &key, out),
+                    _ => {}
+                }
+            }
+        }
+        let doc = toml::Table::try_from(RosConfig::default()).unwrap();
+        let mut keys = Vec::new();
+        leaves(&doc, "", &mut keys);
+        assert!(keys.len() >= 10, "{keys:?}");
+        for (key, integer) in keys {
+            let bad: Vec<toml::Value> = if integer {
+                vec![(-1).into(), i64::MAX.into(), 1e300.into()]
+            } else {
+                [f64::NAN, f64::INFINITY, f64::NEG_INFINITY, 1e300, -1e300]
+                    .map(toml::Value::from)
+                    .to_vec()
+            };
+            for b in bad {
+                let mut d = doc.clone();
+                let mut t = &mut d;
+                let parts: Vec<&str> = key.split('.').collect();
+                for p in &parts[..parts.len() - 1] {
+                    t = t.get_mut(*p).unwrap().as_table_mut().unwrap();
+                }
+                t.insert(parts[parts.len() - 1].to_string(), b.clone());
+                let text = toml::to_string(&toml::Table::from_iter([("ros2".to_string(), toml::Value::Table(d))])).unwrap();
+                let e = RosConfig::from_daemon_toml(&text).expect_err(&format!("{key} = {b}")).to_string();
+                assert!(e.contains(&key), "{key} = {b}: {e}");
+            }
+        }
     }
 }
