@@ -170,7 +170,35 @@ pub struct RunSummary {
     pub recording: Option<RecordingSummary>,
     /// The shared-memory state publisher; `None` when off.
     pub shm: Option<ShmSummary>,
+    /// Lines for stderr (progress, warnings, command verdicts) that were not written: the
+    /// write failed (a closed pipe or terminal) or stderr was too slow and its queue full.
+    pub stderr_lines_lost: u64,
 }
+
+impl RunSummary {
+    /// What the run lost of its outputs, if anything: the recording is incomplete (a write
+    /// error such as a full disk, or records dropped) or stderr lines were not written.
+    /// `hand-daemon run` then exits with [`EXIT_OUTPUT_LOST`].
+    pub fn outputs_lost(&self) -> Option<String> {
+        let mut lost = Vec::new();
+        if let Some(r) = &self.recording {
+            if let Some(e) = &r.error {
+                lost.push(format!("the recording is incomplete ({e}; {} records lost)", r.lost_records));
+            } else if r.dropped() > 0 {
+                lost.push(format!("the recording dropped {} records", r.dropped()));
+            }
+        }
+        if self.stderr_lines_lost > 0 {
+            lost.push(format!("{} stderr lines were not written", self.stderr_lines_lost));
+        }
+        (!lost.is_empty()).then(|| lost.join("; "))
+    }
+}
+
+/// Exit status of `hand-daemon run` when the run ended normally (final hold flushed, summary
+/// built) but an output failed: see [`RunSummary::outputs_lost`], or the summary itself could
+/// not be written to stdout.
+pub const EXIT_OUTPUT_LOST: u8 = 3;
 
 /// How long the end of a run waits for the command thread (s): longer than a bounded profile
 /// read ([`vm_core::text_file::READ_TIME_LIMIT`]) plus building its controller.
@@ -332,7 +360,7 @@ pub fn run(request: &RunRequest, stop: &AtomicBool) -> Result<RunSummary, String
                         if let Ok(mut c) = thread_counts.lock() {
                             *c = handler.counts();
                         }
-                        eprintln!("hand-daemon: command: {line}");
+                        crate::console::warn(format_args!("command: {line}"));
                         results.send(line);
                     }
                     handler.collect();
@@ -385,13 +413,14 @@ pub fn run(request: &RunRequest, stop: &AtomicBool) -> Result<RunSummary, String
         if request.progress && started.elapsed().as_secs_f64() >= next_report {
             next_report += 1.0;
             let s = &shared.stats;
-            eprintln!(
+            // Queued, never blocking: a closed or stalled stderr cannot stop this thread.
+            crate::console::line(format_args!(
                 "t = {:7.2} s  ticks {:>8}  misses {:>5}  p99 exec {:8.1} µs",
                 s.time_s(),
                 s.ticks.load(Ordering::Relaxed),
                 s.misses.load(Ordering::Relaxed),
                 s.exec.quantile(0.99) as f64 * 1e-3
-            );
+            ));
         }
     }
     let (control, mut realtime) = control_thread.join().map_err(|_| "the control thread panicked".to_string())?;
@@ -414,10 +443,10 @@ pub fn run(request: &RunRequest, stop: &AtomicBool) -> Result<RunSummary, String
             if thread.is_finished() {
                 thread.join().map_err(|_| "the command thread panicked".to_string())?;
             } else {
-                eprintln!(
-                    "hand-daemon: the command thread did not stop within {} s (a run-time command is still being read); left behind",
+                crate::console::warn(format_args!(
+                    "the command thread did not stop within {} s (a run-time command is still being read); left behind",
                     COMMAND_THREAD_GRACE.as_secs_f64()
-                );
+                ));
             }
             let mut counts = counts.lock().map(|c| *c).unwrap_or_default();
             counts.rejected += port_stats.stats().commands_rejected;
@@ -448,6 +477,9 @@ pub fn run(request: &RunRequest, stop: &AtomicBool) -> Result<RunSummary, String
     summary.recording = recording;
     summary.shm = shm;
     summary.io_realtime = io_realtime;
+    // What stderr lost, once what is queued is out (bounded: a stalled stderr counts as lost).
+    crate::console::flush(Duration::from_secs(1));
+    summary.stderr_lines_lost = crate::console::lines_lost();
     Ok(summary)
 }
 
@@ -508,7 +540,9 @@ fn start_shm(config: &DaemonConfig, control: &mut ControlLoop, period_s: f64) ->
                 }))
             }
             Err(e) => {
-                eprintln!("hand-daemon: shared memory off: {e} (choose another name with --shm-service NAME, or --no-shm)");
+                crate::console::warn(format_args!(
+                    "shared memory off: {e} (choose another name with --shm-service NAME, or --no-shm)"
+                ));
                 Ok(Some(ShmRun {
                     service,
                     publisher: None,
@@ -520,7 +554,7 @@ fn start_shm(config: &DaemonConfig, control: &mut ControlLoop, period_s: f64) ->
     #[cfg(not(feature = "shm"))]
     {
         let error = "built without the shm feature".to_string();
-        eprintln!("hand-daemon: shared memory off: {error}");
+        crate::console::warn(format_args!("shared memory off: {error}"));
         Ok(Some(ShmRun {
             service,
             error: Some(error),
@@ -626,6 +660,7 @@ pub fn summary(
         energy_j: control.controller().energy().total(),
         recording: None,
         shm: None,
+        stderr_lines_lost: 0,
     }
 }
 
@@ -738,8 +773,13 @@ impl fmt::Display for RunSummary {
                 r.dropped_state_records,
                 r.dropped_joint_states,
                 r.dropped_outputs,
-                r.error.as_ref().map_or(String::new(), |e| format!("; ERROR {e}"))
+                r.error
+                    .as_ref()
+                    .map_or(String::new(), |e| format!("; ERROR {e}: {} records lost", r.lost_records))
             )?;
+        }
+        if self.stderr_lines_lost > 0 {
+            writeln!(f, "stderr            {} lines not written", self.stderr_lines_lost)?;
         }
         writeln!(f, "\n{:<10} {:>10}   {:<10} {:>10}", "joint", "measured", "actuator", "commanded")?;
         let empty = NamedValues::default();

@@ -332,20 +332,20 @@ pub fn cli(request: &FakeHandRequest) -> Result<String, String> {
     }
     let hand = ShadowHand::project_default().map_err(|e| e.to_string())?;
     let stop = crate::rt::install_stop_signals();
-    eprintln!(
+    crate::console::line(format_args!(
         "hand-daemon fake-hand: domain {}, {} at {} Hz, listening to {}; Ctrl-C to stop",
         options.config.domain_id,
         options.config.joint_states_topic,
         options.rate_hz,
         options.styles.iter().map(|s| s.as_str()).collect::<Vec<_>>().join(", ")
-    );
+    ));
     // The whole run at the priority and CPU: the loop on this thread, and the DDS threads it
     // starts.
     let (summary, realtime) = crate::rt::with_inherited_scheduling(request.realtime_priority, request.cpu, || {
         run(&options, &hand, || stop.load(Ordering::Relaxed))
     });
     for note in &realtime.notes {
-        eprintln!("hand-daemon fake-hand: {note}");
+        crate::console::line(format_args!("hand-daemon fake-hand: {note}"));
     }
     let summary = summary.map_err(|e| e.to_string())?;
     Ok(if request.json {

@@ -7,6 +7,7 @@
 //! * [`sim_hand`] — the built-in simulated hand and its port.
 //! * [`rt`] — clock, absolute-deadline sleep, SCHED_FIFO / CPU pinning.
 //! * [`config`] — the daemon configuration, `configs/daemon.toml`.
+//! * [`console`] — stderr and stdout lines that never block or panic the run.
 //! * [`safety`] — the safety supervisor and the start-up move.
 //! * [`control`] — the control loop and the I/O loop.
 //! * [`stats`] — lock-free timing histograms.
@@ -19,6 +20,7 @@
 //! * [`replay`] — `hand-daemon replay`: a recording through the same controller code.
 
 pub mod config;
+pub mod console;
 pub mod control;
 pub mod daemon;
 pub mod fake_hand;

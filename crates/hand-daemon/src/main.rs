@@ -7,7 +7,7 @@ use clap::{Parser, Subcommand};
 
 /// Virtual-mechanism grasp control for the Shadow Dexterous Hand.
 #[derive(Parser, Debug)]
-#[command(version, about, long_about = None)]
+#[command(version, about, long_about = None, after_help = EXIT_STATUS)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -23,7 +23,9 @@ enum Command {
     },
     /// Run the daemon: the grasp profile's controller in a fixed-rate control loop driving a
     /// hand through the safety supervisor, with a progress line on stderr every second and a
-    /// summary at the end (also on SIGINT/SIGTERM, which hold the commands, flush and exit 0).
+    /// summary at the end (also on SIGINT/SIGTERM/SIGHUP, which hold the commands, flush and
+    /// exit 0).
+    #[command(after_help = EXIT_STATUS)]
     Run {
         /// The grasp profile (TOML), e.g. configs/object-centric_medium-wrap.toml.
         #[arg(long, value_name = "FILE")]
@@ -37,7 +39,7 @@ enum Command {
         #[arg(long, value_name = "FILE")]
         config: Option<PathBuf>,
         /// Stop after this many seconds of control ticks, at most 31536000 (a year)
-        /// [default: run until SIGINT/SIGTERM].
+        /// [default: run until SIGINT/SIGTERM/SIGHUP].
         #[arg(long, value_name = "S", value_parser = duration_seconds, allow_negative_numbers = true)]
         duration: Option<f64>,
         /// Control ticks per second, 10 to 20000 (overrides [loop] rate_hz) [default: 1 / the
@@ -170,6 +172,15 @@ enum Command {
     },
 }
 
+/// The exit statuses (`--help`).
+const EXIT_STATUS: &str = "Exit status:
+  0  done (run: the duration elapsed or SIGINT/SIGTERM/SIGHUP; the final hold was sent)
+  1  error: bad arguments, profile or configuration, or the run could not start
+  2  command-line syntax error
+  3  run: the run ended normally (final hold, summary), but an output failed: the recording
+     is incomplete (write error such as a full disk, or records dropped), stderr lines were
+     not written (a closed pipe or terminal), or the summary could not be written to stdout";
+
 fn command_style(s: &str) -> Result<hand_daemon::ros::CommandStyle, String> {
     use hand_daemon::ros::CommandStyle::*;
     match s {
@@ -256,6 +267,8 @@ fn watch(_: Option<String>, _: bool, _: bool, _: Option<f64>) -> Result<String, 
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    // `run`: what its outputs lost (exit status 3).
+    let mut output_lost: Option<String> = None;
     let result = match cli.command {
         Command::Info { urdf } => hand_daemon::info(&urdf).map_err(|e| e.to_string()),
         Command::Run {
@@ -285,11 +298,15 @@ fn main() -> ExitCode {
                 no_shm,
             };
             hand_daemon::daemon::run(&request, stop).map(|summary| {
-                if json {
+                let text = if json {
                     serde_json::to_string_pretty(&summary).expect("the summary serialises") + "\n"
                 } else {
                     summary.to_string()
+                };
+                if let Some(what) = summary.outputs_lost() {
+                    output_lost = Some(what);
                 }
+                text
             })
         }
         Command::Replay {
@@ -349,14 +366,26 @@ fn main() -> ExitCode {
             json,
         }),
     };
-    match result {
-        Ok(text) => {
-            print!("{text}");
-            ExitCode::SUCCESS
-        }
+    // No print!/eprintln!: they panic when the output is gone (a closed pipe or terminal).
+    let code = match result {
+        Ok(text) => match hand_daemon::console::stdout(&text) {
+            Ok(()) => match &output_lost {
+                Some(what) => {
+                    hand_daemon::console::warn(format_args!("outputs lost: {what}"));
+                    ExitCode::from(hand_daemon::daemon::EXIT_OUTPUT_LOST)
+                }
+                None => ExitCode::SUCCESS,
+            },
+            Err(e) => {
+                hand_daemon::console::warn(format_args!("cannot write the summary to stdout: {e}"));
+                ExitCode::from(hand_daemon::daemon::EXIT_OUTPUT_LOST)
+            }
+        },
         Err(e) => {
-            eprintln!("hand-daemon: {e}");
+            hand_daemon::console::warn(format_args!("{e}"));
             ExitCode::FAILURE
         }
-    }
+    };
+    hand_daemon::console::flush(std::time::Duration::from_secs(1));
+    code
 }

@@ -67,7 +67,9 @@ extern "C" fn on_stop_signal(_: libc::c_int) {
 pub fn install_stop_signals() -> &'static std::sync::atomic::AtomicBool {
     static INSTALLED: OnceLock<()> = OnceLock::new();
     INSTALLED.get_or_init(|| {
-        for signal in [libc::SIGINT, libc::SIGTERM] {
+        // SIGHUP: the terminal went away; the run ends as on SIGINT (hold, flush, summary),
+        // not killed mid-tick with the recording unfinished.
+        for signal in [libc::SIGINT, libc::SIGTERM, libc::SIGHUP] {
             // SAFETY: a zeroed sigaction with a plain handler and an empty mask is valid.
             unsafe {
                 let mut action: libc::sigaction = std::mem::zeroed();

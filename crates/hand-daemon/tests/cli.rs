@@ -493,7 +493,7 @@ fn run_refuses_values_out_of_range() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
-/// SIGINT/SIGTERM stop the daemon within a bounded time in every phase: during the
+/// SIGINT/SIGTERM/SIGHUP stop the daemon within a bounded time in every phase: during the
 /// start-up move (a 30 s start-up), and waiting for a first joint state that never comes
 /// (`--hand ros2` with no hand on the domain).
 #[test]
@@ -508,6 +508,7 @@ fn run_stops_on_a_signal_in_every_phase() {
     for (config, hand, phase, signal) in [
         (&slow, "sim", "start-up", libc::SIGINT),
         (&lonely, "ros2", "waiting", libc::SIGTERM),
+        (&slow, "sim", "start-up", libc::SIGHUP),
     ] {
         let mut child = hand_daemon()
             .args(["run", "--profile", "configs/hand-centric_power-sphere.toml", "--json", "--no-shm"])
@@ -535,5 +536,171 @@ fn run_stops_on_a_signal_in_every_phase() {
         assert_eq!(s["stopped_by"], "signal", "{phase}");
         assert_eq!(s["phase"], phase, "{s}");
     }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+fn read_recording(path: &std::path::Path) -> hand_daemon::recording::Recording {
+    hand_daemon::recording::Recording::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
+/// A closed stderr (the reader of the pipe went away after the first progress line) does
+/// not stop the run: it runs its duration, holds, flushes, prints the summary on stdout, and
+/// the summary and the exit status (3) say that stderr lines were lost.
+#[test]
+fn run_survives_a_closed_stderr() {
+    use std::io::{BufRead, BufReader, Read};
+    let mut child = hand_daemon()
+        .args(["run", "--profile", "configs/hand-centric_power-sphere.toml", "--json", "--no-shm"])
+        .args(["--duration", "3"])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut stderr = BufReader::new(child.stderr.take().unwrap());
+    let mut line = String::new();
+    stderr.read_line(&mut line).unwrap();
+    assert!(line.contains("ticks"), "{line}");
+    drop(stderr);
+    let mut out = String::new();
+    child.stdout.take().unwrap().read_to_string(&mut out).unwrap();
+    let status = child.wait().unwrap();
+    assert_eq!(status.code(), Some(3), "{out}");
+    let s: serde_json::Value = serde_json::from_str(&out).unwrap_or_else(|e| panic!("{e}: {out}"));
+    assert_eq!(s["stopped_by"], "duration", "{s}");
+    assert_eq!(s["ticks"], 375, "{s}");
+    assert_eq!(s["flushed"], true, "{s}");
+    assert!(s["stderr_lines_lost"].as_u64().unwrap() >= 1, "{s}");
+}
+
+/// `hand-daemon run … 2>&1 | head -1`: stdout and stderr one pipe, closed after the first
+/// line. The run still goes to its end (the recording is finished: its footer and end
+/// metadata are there) and exits 3 (the summary could not be written), not 101 (a panic).
+#[test]
+fn run_survives_head_closing_its_output() {
+    use std::io::{BufRead, BufReader};
+    let dir = std::env::temp_dir().join(format!("hand-daemon-head-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let rec = dir.join("run.mcap");
+    let (reader, writer) = std::io::pipe().unwrap();
+    let mut child = hand_daemon()
+        .args(["run", "--profile", "configs/hand-centric_power-sphere.toml", "--no-shm"])
+        .args(["--duration", "3", "--record", rec.to_str().unwrap()])
+        .stdout(writer.try_clone().unwrap())
+        .stderr(writer)
+        .spawn()
+        .unwrap();
+    let mut reader = BufReader::new(reader);
+    let mut line = String::new();
+    reader.read_line(&mut line).unwrap();
+    assert!(line.contains("ticks"), "{line}");
+    drop(reader);
+    let status = child.wait().unwrap();
+    assert_eq!(status.code(), Some(3), "{status:?}");
+    let r = read_recording(&rec);
+    assert_eq!(r.state_records.len(), 375, "every tick recorded");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// SIGHUP (the terminal closed) is a stop like SIGINT: hold, flush, summary, a finished
+/// recording, exit 0.
+#[test]
+fn run_stops_cleanly_on_sighup() {
+    use std::io::{BufRead, BufReader, Read};
+    let dir = std::env::temp_dir().join(format!("hand-daemon-hup-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let rec = dir.join("run.mcap");
+    let mut child = hand_daemon()
+        .args(["run", "--profile", "configs/hand-centric_power-sphere.toml", "--json", "--no-shm"])
+        .args(["--record", rec.to_str().unwrap()])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut stderr = BufReader::new(child.stderr.take().unwrap());
+    let mut line = String::new();
+    stderr.read_line(&mut line).unwrap();
+    assert!(line.contains("ticks"), "{line}");
+    // SAFETY: signalling our own child by pid.
+    assert_eq!(unsafe { libc::kill(child.id() as libc::pid_t, libc::SIGHUP) }, 0);
+    let status = child.wait().unwrap();
+    let mut out = String::new();
+    child.stdout.take().unwrap().read_to_string(&mut out).unwrap();
+    let mut rest = String::new();
+    stderr.read_to_string(&mut rest).unwrap();
+    assert_eq!(status.code(), Some(0), "{rest}");
+    let s: serde_json::Value = serde_json::from_str(&out).unwrap_or_else(|e| panic!("{e}: {out}"));
+    assert_eq!(s["stopped_by"], "signal", "{s}");
+    assert_eq!(s["flushed"], true, "{s}");
+    let r = read_recording(&rec);
+    assert_eq!(
+        r.state_records.len() as u64,
+        s["ticks"].as_u64().unwrap(),
+        "a finished recording of every tick"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// A full disk while recording (a file-size limit, RLIMIT_FSIZE, with SIGXFSZ ignored: the
+/// write fails with EFBIG as on a full file system): the loop keeps its ticks, the summary
+/// counts only what reached the file and the rest as lost, and the exit status is 3.
+#[test]
+fn run_survives_a_full_disk_while_recording() {
+    use std::os::unix::process::CommandExt;
+    let dir = std::env::temp_dir().join(format!("hand-daemon-full-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let rec = dir.join("run.mcap");
+    let mut cmd = hand_daemon();
+    cmd.args([
+        "run",
+        "--profile",
+        "configs/hand-centric_power-sphere.toml",
+        "--json",
+        "--quiet",
+        "--no-shm",
+    ])
+    .args(["--duration", "4", "--record", rec.to_str().unwrap()]);
+    // SAFETY: only async-signal-safe calls between fork and exec.
+    unsafe {
+        cmd.pre_exec(|| {
+            let limit = libc::rlimit {
+                rlim_cur: 48 * 1024,
+                rlim_max: 48 * 1024,
+            };
+            if libc::setrlimit(libc::RLIMIT_FSIZE, &limit) != 0 {
+                return Err(std::io::Error::last_os_error());
+            }
+            libc::signal(libc::SIGXFSZ, libc::SIG_IGN);
+            Ok(())
+        });
+    }
+    let out = cmd.output().unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(3), "{err}");
+    assert!(err.contains("recording stopped") && err.contains("outputs lost"), "{err}");
+    let s: serde_json::Value = serde_json::from_str(&text).unwrap_or_else(|e| panic!("{e}: {text}"));
+    assert_eq!(s["ticks"], 500, "the loop ran its ticks: {s}");
+    assert!(s["skipped_ticks"].as_u64().unwrap() < 25, "the loop kept its timing: {s}");
+    assert_eq!(s["flushed"], true, "{s}");
+    let r = &s["recording"];
+    assert!(r["error"].as_str().unwrap().contains("File too large"), "{r}");
+    let lost = r["lost_records"].as_u64().unwrap();
+    assert!(lost > 0, "{r}");
+    let n = |k: &str| r[k].as_u64().unwrap();
+    // Every message is written (and counted), dropped or lost, none twice: one state record
+    // per tick, one joint state per state received, a command and a virtual state per output.
+    let written = n("joint_states") + n("commands") + n("virtual_joint_states") + n("state_records");
+    let dropped = n("dropped_state_records") + n("dropped_joint_states") + 2 * n("dropped_outputs");
+    let produced = s["ticks"].as_u64().unwrap() + s["states_received"].as_u64().unwrap() + 2 * s["outputs_sent"].as_u64().unwrap();
+    assert_eq!(written + dropped + lost, produced, "{s}");
+    // What the summary calls written is in the file.
+    let file = hand_daemon::recording::Recording::read_recovering(&rec).unwrap();
+    assert!(file.truncated.is_some(), "the file is cut off");
+    assert!(
+        file.state_records.len() as u64 >= n("state_records"),
+        "{} in the file, {r}",
+        file.state_records.len()
+    );
+    assert!(std::fs::metadata(&rec).unwrap().len() <= 48 * 1024);
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -88,6 +88,9 @@ pub struct RecordingSummary {
     pub bytes: u64,
     /// The first write error, if any (nothing more was written after it).
     pub error: Option<String>,
+    /// Messages not in the file because of that error: those after it, and those before it
+    /// that were not yet flushed to the file (the counts above are of flushed messages only).
+    pub lost_records: u64,
 }
 
 impl RecordingSummary {
@@ -115,6 +118,18 @@ struct Channels {
 }
 
 type McapWriter = mcap::Writer<BufWriter<File>>;
+
+/// `e` and its causes ("… from writing: File too large (os error 27)"): mcap's own message
+/// does not say which I/O error it was.
+fn with_cause(e: &dyn std::error::Error) -> String {
+    let mut text = e.to_string();
+    let mut cause = e.source();
+    while let Some(c) = cause {
+        text += &format!(": {c}");
+        cause = c.source();
+    }
+    text
+}
 
 fn mcap_err(path: &Path, what: &str, e: mcap::McapError) -> String {
     format!("--record {}: cannot write {what}: {e}", path.display())
@@ -198,12 +213,20 @@ struct Sink {
     joint_state: JointState,
     commands: Float64MultiArray,
     summary: RecordingSummary,
+    /// Messages handed to the writer since its last successful flush (joint states, commands,
+    /// virtual joint states, state records): counted as written once flushed, as lost if the
+    /// file fails first.
+    unflushed: [u64; 4],
     path: PathBuf,
 }
 
 impl Sink {
-    fn write(&mut self, channel: u16, sequence: u64, log_time: u64) {
-        let Some(w) = &mut self.w else { return };
+    /// Hands the encoded message to the writer; `false` (and counted as lost) once the file failed.
+    fn write(&mut self, channel: u16, sequence: u64, log_time: u64) -> bool {
+        let Some(w) = &mut self.w else {
+            self.summary.lost_records += 1;
+            return false;
+        };
         let header = mcap::records::MessageHeader {
             channel_id: channel,
             sequence: sequence as u32,
@@ -211,16 +234,31 @@ impl Sink {
             publish_time: log_time,
         };
         if let Err(e) = w.write_to_known_channel(&header, &self.buf) {
-            self.fail(format!("{}: write failed: {e}", self.path.display()));
+            self.summary.lost_records += 1;
+            self.fail(format!("{}: write failed: {}", self.path.display(), with_cause(&e)));
+            return false;
         }
+        true
     }
 
     fn fail(&mut self, message: String) {
         if self.summary.error.is_none() {
-            eprintln!("hand-daemon: recording stopped: {message}");
+            crate::console::warn(format_args!("recording stopped: {message}"));
             self.summary.error = Some(message);
         }
+        // What the writer held but had not flushed did not reach the file.
+        self.summary.lost_records += self.unflushed.iter().sum::<u64>();
+        self.unflushed = [0; 4];
         self.w = None;
+    }
+
+    /// The messages handed to the writer are in the file now.
+    fn flushed(&mut self) {
+        let [j, c, v, r] = std::mem::take(&mut self.unflushed);
+        self.summary.joint_states += j;
+        self.summary.commands += c;
+        self.summary.virtual_joint_states += v;
+        self.summary.state_records += r;
     }
 
     fn encode<T: Serialize>(&mut self, value: &T) -> bool {
@@ -254,9 +292,8 @@ impl Sink {
 
     fn state(&mut self, version: u64, s: &MeasuredState) {
         let t = secs_to_ns(s.stamp_s);
-        if self.joint_state(t, &s.position, Some(&s.velocity)) {
-            self.write(self.ch.joint_states, version, t);
-            self.summary.joint_states += 1;
+        if self.joint_state(t, &s.position, Some(&s.velocity)) && self.write(self.ch.joint_states, version, t) {
+            self.unflushed[0] += 1;
         }
     }
 
@@ -266,27 +303,25 @@ impl Sink {
         let m = std::mem::take(&mut self.commands);
         let ok = self.encode(&m);
         self.commands = m;
-        if ok {
-            self.write(self.ch.commands, o.seq, sent_ns);
-            self.summary.commands += 1;
+        if ok && self.write(self.ch.commands, o.seq, sent_ns) {
+            self.unflushed[1] += 1;
         }
-        if self.joint_state(sent_ns, &o.virtual_q, None) {
-            self.write(self.ch.virtual_joint_states, o.seq, sent_ns);
-            self.summary.virtual_joint_states += 1;
+        if self.joint_state(sent_ns, &o.virtual_q, None) && self.write(self.ch.virtual_joint_states, o.seq, sent_ns) {
+            self.unflushed[2] += 1;
         }
     }
 
     fn record(&mut self, r: &StateRecord) {
-        if self.encode(r) {
-            self.write(self.ch.state_record, r.seq, secs_to_ns(r.clock_s));
-            self.summary.state_records += 1;
+        if self.encode(r) && self.write(self.ch.state_record, r.seq, secs_to_ns(r.clock_s)) {
+            self.unflushed[3] += 1;
         }
     }
 
     fn flush(&mut self) {
         if let Some(w) = &mut self.w {
-            if let Err(e) = w.flush() {
-                self.fail(format!("{}: flush failed: {e}", self.path.display()));
+            match w.flush() {
+                Ok(()) => self.flushed(),
+                Err(e) => self.fail(format!("{}: flush failed: {}", self.path.display(), with_cause(&e))),
             }
         }
     }
@@ -315,6 +350,7 @@ impl Recorder {
                 file: setup.path.display().to_string(),
                 ..RecordingSummary::default()
             },
+            unflushed: [0; 4],
             path: setup.path.clone(),
         };
         sink.commands.layout.dim[0].size = setup.actuator_names.len() as u32;
@@ -351,6 +387,8 @@ impl Recorder {
                             std::thread::sleep(Duration::from_millis(5));
                         }
                     }
+                    // Everything written is flushed (and counted) before the end metadata names it.
+                    sink.flush();
                     let s = &mut sink.summary;
                     s.dropped_state_records = records.dropped();
                     s.dropped_joint_states = io.dropped_states();
@@ -370,7 +408,7 @@ impl Recorder {
                             })
                             .and_then(|_| w.finish().map(|_| ()));
                         if let Err(e) = result {
-                            sink.fail(format!("{}: cannot finish: {e}", sink.path.display()));
+                            sink.fail(format!("{}: cannot finish: {}", sink.path.display(), with_cause(&e)));
                         }
                         drop(w);
                     }

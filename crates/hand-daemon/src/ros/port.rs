@@ -602,7 +602,7 @@ impl RosPort {
                 }
             };
             let report = commands::bounded_report(report);
-            eprintln!("hand-daemon: ros: {report}");
+            crate::console::warn(format_args!("ros: {report}"));
             if self.result_pub.publish(StringMsg { data: report }).is_err() {
                 inc(&self.counters.publish_failures);
             }
@@ -636,7 +636,7 @@ impl HandPort for RosPort {
             }
             if let Err(e) = self.poll.poll(&mut self.events, Some(wait)) {
                 if e.kind() != std::io::ErrorKind::Interrupted {
-                    eprintln!("hand-daemon: ros: poll failed: {e}");
+                    crate::console::warn(format_args!("ros: poll failed: {e}"));
                     return None;
                 }
             }
