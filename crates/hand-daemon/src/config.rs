@@ -342,7 +342,7 @@ pub const RANGES: &[KeyRange] = &[
     range_of("loop.cpu", 0.0, 65535.0, "", |c| c.control.cpu.map(|n| n as f64)),
     range_of("loop.io_cpu", 0.0, 65535.0, "", |c| c.control.io_cpu.map(|n| n as f64)),
     range_of("loop.spin_us", 0.0, 100_000.0, "µs", |c| Some(c.control.spin_us.into())),
-    range_of("safety.slew_rad_s", 0.001, 20.0, "rad/s", |c| Some(c.safety.slew_rad_s)),
+    range_of("safety.slew_rad_s", 0.001, 100.0, "rad/s", |c| Some(c.safety.slew_rad_s)),
     range_of("safety.stale_periods", 1.0, 1000.0, "periods", |c| {
         Some(c.safety.stale_periods.into())
     }),
