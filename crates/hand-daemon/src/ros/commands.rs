@@ -40,14 +40,12 @@ pub const MAX_REPORT_CHARS: usize = 512;
 /// characters cannot forge log lines), followed by "…" when cut.
 pub fn excerpt(text: &str, max_chars: usize) -> String {
     let mut out = String::with_capacity(max_chars.min(text.len()) + 4);
-    let mut n = 0;
-    for c in text.chars().flat_map(char::escape_debug) {
+    for (n, c) in text.chars().flat_map(char::escape_debug).enumerate() {
         if n == max_chars {
             out.push('…');
             return out;
         }
         out.push(c);
-        n += 1;
     }
     out
 }
