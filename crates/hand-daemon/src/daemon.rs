@@ -170,7 +170,39 @@ pub struct RunSummary {
     pub recording: Option<RecordingSummary>,
     /// The shared-memory state publisher; `None` when off.
     pub shm: Option<ShmSummary>,
+    /// Lines for stderr (progress, warnings, command verdicts) that were not written: the
+    /// write failed (a closed pipe or terminal) or stderr was too slow and its queue full.
+    pub stderr_lines_lost: u64,
 }
+
+impl RunSummary {
+    /// What the run lost of its outputs, if anything: the recording is incomplete (a write
+    /// error such as a full disk, or records dropped) or stderr lines were not written.
+    /// `hand-daemon run` then exits with [`EXIT_OUTPUT_LOST`].
+    pub fn outputs_lost(&self) -> Option<String> {
+        let mut lost = Vec::new();
+        if let Some(r) = &self.recording {
+            if let Some(e) = &r.error {
+                lost.push(format!("the recording is incomplete ({e}; {} records lost)", r.lost_records));
+            } else if r.dropped() > 0 {
+                lost.push(format!("the recording dropped {} records", r.dropped()));
+            }
+        }
+        if self.stderr_lines_lost > 0 {
+            lost.push(format!("{} stderr lines were not written", self.stderr_lines_lost));
+        }
+        (!lost.is_empty()).then(|| lost.join("; "))
+    }
+}
+
+/// Exit status of `hand-daemon run` when the run ended normally (final hold flushed, summary
+/// built) but an output failed: see [`RunSummary::outputs_lost`], or the summary itself could
+/// not be written to stdout.
+pub const EXIT_OUTPUT_LOST: u8 = 3;
+
+/// How long the end of a run waits for the command thread (s): longer than a bounded profile
+/// read ([`vm_core::text_file::READ_TIME_LIMIT`]) plus building its controller.
+pub const COMMAND_THREAD_GRACE: Duration = Duration::from_secs(4);
 
 /// Builds the hand port for `kind`.
 pub fn open_port(
@@ -312,6 +344,8 @@ pub fn run(request: &RunRequest, stop: &AtomicBool) -> Result<RunSummary, String
             control.set_mailboxes(Some(mail.clone()));
             let mut handler = CommandHandler::new(profile.clone(), config.clone(), mail)?;
             let command_stop = command_stop.clone();
+            let counts = Arc::new(std::sync::Mutex::new(CommandCounts::default()));
+            let thread_counts = counts.clone();
             let thread = std::thread::Builder::new()
                 .name("hand-commands".into())
                 .spawn(move || {
@@ -323,16 +357,16 @@ pub fn run(request: &RunRequest, stop: &AtomicBool) -> Result<RunSummary, String
                         let line = match handler.handle(command) {
                             Ok(line) | Err(line) => line,
                         };
-                        eprintln!("hand-daemon: command: {line}");
+                        if let Ok(mut c) = thread_counts.lock() {
+                            *c = handler.counts();
+                        }
+                        crate::console::warn(format_args!("command: {line}"));
                         results.send(line);
                     }
                     handler.collect();
-                    let mut counts = handler.counts();
-                    counts.rejected += port_stats.stats().commands_rejected;
-                    counts
                 })
                 .map_err(|e| format!("cannot start the command thread: {e}"))?;
-            Some(thread)
+            Some((thread, counts, port_stats))
         }
         None => None,
     };
@@ -379,13 +413,14 @@ pub fn run(request: &RunRequest, stop: &AtomicBool) -> Result<RunSummary, String
         if request.progress && started.elapsed().as_secs_f64() >= next_report {
             next_report += 1.0;
             let s = &shared.stats;
-            eprintln!(
+            // Queued, never blocking: a closed or stalled stderr cannot stop this thread.
+            crate::console::line(format_args!(
                 "t = {:7.2} s  ticks {:>8}  misses {:>5}  p99 exec {:8.1} µs",
                 s.time_s(),
                 s.ticks.load(Ordering::Relaxed),
                 s.misses.load(Ordering::Relaxed),
                 s.exec.quantile(0.99) as f64 * 1e-3
-            );
+            ));
         }
     }
     let (control, mut realtime) = control_thread.join().map_err(|_| "the control thread panicked".to_string())?;
@@ -397,7 +432,26 @@ pub fn run(request: &RunRequest, stop: &AtomicBool) -> Result<RunSummary, String
     let shm = shm.map(|s| s.finish());
     command_stop.store(true, Ordering::Relaxed);
     let runtime_commands = match command_thread {
-        Some(t) => t.join().map_err(|_| "the command thread panicked".to_string())?,
+        Some((thread, counts, port_stats)) => {
+            // The command thread reads profile files, bounded in time by
+            // `vm_core::text_file::READ_TIME_LIMIT`; a read stuck in the kernel (a hung network
+            // file system) must not hold up the end of the run: it is left behind.
+            let deadline = Instant::now() + COMMAND_THREAD_GRACE;
+            while !thread.is_finished() && Instant::now() < deadline {
+                std::thread::sleep(Duration::from_millis(5));
+            }
+            if thread.is_finished() {
+                thread.join().map_err(|_| "the command thread panicked".to_string())?;
+            } else {
+                crate::console::warn(format_args!(
+                    "the command thread did not stop within {} s (a run-time command is still being read); left behind",
+                    COMMAND_THREAD_GRACE.as_secs_f64()
+                ));
+            }
+            let mut counts = counts.lock().map(|c| *c).unwrap_or_default();
+            counts.rejected += port_stats.stats().commands_rejected;
+            counts
+        }
         None => CommandCounts::default(),
     };
     shared.io_stop.store(true, Ordering::Release);
@@ -423,6 +477,9 @@ pub fn run(request: &RunRequest, stop: &AtomicBool) -> Result<RunSummary, String
     summary.recording = recording;
     summary.shm = shm;
     summary.io_realtime = io_realtime;
+    // What stderr lost, once what is queued is out (bounded: a stalled stderr counts as lost).
+    crate::console::flush(Duration::from_secs(1));
+    summary.stderr_lines_lost = crate::console::lines_lost();
     Ok(summary)
 }
 
@@ -483,7 +540,9 @@ fn start_shm(config: &DaemonConfig, control: &mut ControlLoop, period_s: f64) ->
                 }))
             }
             Err(e) => {
-                eprintln!("hand-daemon: shared memory off: {e} (choose another name with --shm-service NAME, or --no-shm)");
+                crate::console::warn(format_args!(
+                    "shared memory off: {e} (choose another name with --shm-service NAME, or --no-shm)"
+                ));
                 Ok(Some(ShmRun {
                     service,
                     publisher: None,
@@ -495,7 +554,7 @@ fn start_shm(config: &DaemonConfig, control: &mut ControlLoop, period_s: f64) ->
     #[cfg(not(feature = "shm"))]
     {
         let error = "built without the shm feature".to_string();
-        eprintln!("hand-daemon: shared memory off: {error}");
+        crate::console::warn(format_args!("shared memory off: {error}"));
         Ok(Some(ShmRun {
             service,
             error: Some(error),
@@ -512,7 +571,7 @@ fn recording_setup(
     profile: &Profile,
     hand: &vm_grasp::ShadowHand,
 ) -> Result<RecordingSetup, String> {
-    let profile_text = std::fs::read_to_string(&request.profile).map_err(|e| format!("{}: cannot read: {e}", request.profile.display()))?;
+    let profile_text = Profile::read_text(&request.profile).map_err(|e| e.to_string())?;
     let config_text = toml::to_string(config).map_err(|e| format!("cannot serialise the daemon configuration: {e}"))?;
     let ros = ros2_config(config).unwrap_or_default();
     Ok(RecordingSetup {
@@ -601,6 +660,7 @@ pub fn summary(
         energy_j: control.controller().energy().total(),
         recording: None,
         shm: None,
+        stderr_lines_lost: 0,
     }
 }
 
@@ -713,8 +773,13 @@ impl fmt::Display for RunSummary {
                 r.dropped_state_records,
                 r.dropped_joint_states,
                 r.dropped_outputs,
-                r.error.as_ref().map_or(String::new(), |e| format!("; ERROR {e}"))
+                r.error
+                    .as_ref()
+                    .map_or(String::new(), |e| format!("; ERROR {e}: {} records lost", r.lost_records))
             )?;
+        }
+        if self.stderr_lines_lost > 0 {
+            writeln!(f, "stderr            {} lines not written", self.stderr_lines_lost)?;
         }
         writeln!(f, "\n{:<10} {:>10}   {:<10} {:>10}", "joint", "measured", "actuator", "commanded")?;
         let empty = NamedValues::default();

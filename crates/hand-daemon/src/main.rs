@@ -7,7 +7,7 @@ use clap::{Parser, Subcommand};
 
 /// Virtual-mechanism grasp control for the Shadow Dexterous Hand.
 #[derive(Parser, Debug)]
-#[command(version, about, long_about = None)]
+#[command(version, about, long_about = None, after_help = EXIT_STATUS)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -23,7 +23,9 @@ enum Command {
     },
     /// Run the daemon: the grasp profile's controller in a fixed-rate control loop driving a
     /// hand through the safety supervisor, with a progress line on stderr every second and a
-    /// summary at the end (also on SIGINT/SIGTERM, which hold the commands, flush and exit 0).
+    /// summary at the end (also on SIGINT/SIGTERM/SIGHUP, which hold the commands, flush and
+    /// exit 0).
+    #[command(after_help = EXIT_STATUS)]
     Run {
         /// The grasp profile (TOML), e.g. configs/object-centric_medium-wrap.toml.
         #[arg(long, value_name = "FILE")]
@@ -36,16 +38,17 @@ enum Command {
         /// [default: configs/daemon.toml if it exists, else built-in defaults].
         #[arg(long, value_name = "FILE")]
         config: Option<PathBuf>,
-        /// Stop after this many seconds of control ticks [default: run until SIGINT/SIGTERM].
-        #[arg(long, value_name = "S", value_parser = positive_seconds, allow_negative_numbers = true)]
+        /// Stop after this many seconds of control ticks, at most 31536000 (a year)
+        /// [default: run until SIGINT/SIGTERM/SIGHUP].
+        #[arg(long, value_name = "S", value_parser = duration_seconds, allow_negative_numbers = true)]
         duration: Option<f64>,
-        /// Control ticks per second (overrides [loop] rate_hz) [default: 1 / the profile's
-        /// [timing] tick_s, 125 Hz].
-        #[arg(long, value_name = "HZ", value_parser = positive_seconds, allow_negative_numbers = true)]
+        /// Control ticks per second, 10 to 20000 (overrides [loop] rate_hz) [default: 1 / the
+        /// profile's [timing] tick_s, 125 Hz].
+        #[arg(long, value_name = "HZ", value_parser = loop_rate_hz, allow_negative_numbers = true)]
         rate_hz: Option<f64>,
-        /// Integration sub-steps per tick (overrides [loop] substeps) [default: the profile's
-        /// [timing] substeps, 10].
-        #[arg(long, value_name = "N", value_parser = clap::value_parser!(usize))]
+        /// Integration sub-steps per tick, 1 to 1000 (overrides [loop] substeps) [default: the
+        /// profile's [timing] substeps, 10].
+        #[arg(long, value_name = "N", value_parser = loop_substeps, allow_negative_numbers = true)]
         substeps: Option<usize>,
         /// Print the summary as JSON instead of a table.
         #[arg(long)]
@@ -100,9 +103,9 @@ enum Command {
         /// One JSON object per record (every record received; fields as in the README).
         #[arg(long)]
         json: bool,
-        /// Stop when no record arrived for S seconds: exit status 1 if none arrived at all
-        /// [default: wait for ever].
-        #[arg(long, value_name = "S", value_parser = positive_seconds, allow_negative_numbers = true)]
+        /// Stop when no record arrived for S seconds (at most a year): exit status 1 if none
+        /// arrived at all [default: wait for ever].
+        #[arg(long, value_name = "S", value_parser = duration_seconds, allow_negative_numbers = true)]
         timeout: Option<f64>,
     },
     /// Run a grasp profile's controller in free motion (virtual hand only, no physics) and
@@ -119,9 +122,9 @@ enum Command {
         /// ,position=X/Y/Z (m) and ,rpy=R/P/Y (rad) to override the placement policy.
         #[arg(long, value_name = "SPEC")]
         object: Option<vm_grasp::profile::ObjectPlacement>,
-        /// Simulated time in seconds [default: the controller's natural length: hand-centric
-        /// and feedback, the end of the schedule + 5 s; object-centric, 15 s].
-        #[arg(long, value_name = "S", value_parser = positive_seconds, allow_negative_numbers = true)]
+        /// Simulated time in seconds, at most 3600 [default: the controller's natural length:
+        /// hand-centric and feedback, the end of the schedule + 5 s; object-centric, 15 s].
+        #[arg(long, value_name = "S", value_parser = sim_seconds, allow_negative_numbers = true)]
         duration: Option<f64>,
         /// Print the summary as JSON instead of a table.
         #[arg(long)]
@@ -141,8 +144,8 @@ enum Command {
         /// [default: configs/daemon.toml if it exists, else built-in defaults].
         #[arg(long, value_name = "FILE")]
         config: Option<PathBuf>,
-        /// Stop after this many seconds [default: run until SIGINT/SIGTERM].
-        #[arg(long, value_name = "S", value_parser = positive_seconds, allow_negative_numbers = true)]
+        /// Stop after this many seconds, at most a year [default: run until SIGINT/SIGTERM].
+        #[arg(long, value_name = "S", value_parser = duration_seconds, allow_negative_numbers = true)]
         duration: Option<f64>,
         /// DDS domain id (overrides ros2.domain_id; 0..=232).
         #[arg(long, value_name = "N")]
@@ -150,8 +153,8 @@ enum Command {
         /// Listen to one command style only: shadow, forward or trajectory [default: all three].
         #[arg(long, value_name = "STYLE", value_parser = command_style)]
         style: Option<hand_daemon::ros::CommandStyle>,
-        /// Joint-state rate in Hz [default: 125].
-        #[arg(long, value_name = "HZ", value_parser = positive_seconds)]
+        /// Joint-state rate in Hz, 1 to 20000 [default: 125].
+        #[arg(long, value_name = "HZ", value_parser = fake_hand_rate_hz, allow_negative_numbers = true)]
         rate: Option<f64>,
         /// Run at SCHED_FIFO priority N (1–99), DDS threads included, as a real hand driver
         /// would (ros2_control's update loop runs at 50); falls back to the normal policy
@@ -168,6 +171,15 @@ enum Command {
         json: bool,
     },
 }
+
+/// The exit statuses (`--help`).
+const EXIT_STATUS: &str = "Exit status:
+  0  done (run: the duration elapsed or SIGINT/SIGTERM/SIGHUP; the final hold was sent)
+  1  error: bad arguments, profile or configuration, or the run could not start
+  2  command-line syntax error
+  3  run: the run ended normally (final hold, summary), but an output failed: the recording
+     is incomplete (write error such as a full disk, or records dropped), stderr lines were
+     not written (a closed pipe or terminal), or the summary could not be written to stdout";
 
 fn command_style(s: &str) -> Result<hand_daemon::ros::CommandStyle, String> {
     use hand_daemon::ros::CommandStyle::*;
@@ -187,11 +199,46 @@ fn hand_kind(s: &str) -> Result<hand_daemon::daemon::HandKind, String> {
     }
 }
 
-fn positive_seconds(s: &str) -> Result<f64, String> {
-    match s.parse::<f64>() {
-        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
-        Ok(v) => Err(format!("must be a finite number of seconds > 0, got {v}")),
-        Err(e) => Err(format!("not a number: {e}")),
+/// Longest `--duration` / `--timeout` (s): a year.
+const MAX_DURATION_S: f64 = 365.0 * 86_400.0;
+/// Longest `sim --duration` (s): a bound on how long the simulation computes.
+const MAX_SIM_DURATION_S: f64 = 3600.0;
+
+fn number(s: &str) -> Result<f64, String> {
+    s.parse::<f64>().map_err(|e| format!("not a number: {e}"))
+}
+
+fn seconds_up_to(s: &str, max: f64) -> Result<f64, String> {
+    match number(s)? {
+        v if v > 0.0 && v <= max => Ok(v),
+        v => Err(format!("must be a number of seconds in (0, {max}], got {v}")),
+    }
+}
+
+fn duration_seconds(s: &str) -> Result<f64, String> {
+    seconds_up_to(s, MAX_DURATION_S)
+}
+
+fn sim_seconds(s: &str) -> Result<f64, String> {
+    seconds_up_to(s, MAX_SIM_DURATION_S)
+}
+
+/// `--rate-hz`: the range of `[loop] rate_hz`.
+fn loop_rate_hz(s: &str) -> Result<f64, String> {
+    let v = number(s)?;
+    hand_daemon::config::range("loop.rate_hz").check(v).map(|_| v)
+}
+
+/// `--substeps`: the range of `[loop] substeps`.
+fn loop_substeps(s: &str) -> Result<usize, String> {
+    let v: i64 = s.parse().map_err(|e| format!("not a whole number: {e}"))?;
+    hand_daemon::config::range("loop.substeps").check(v as f64).map(|_| v as usize)
+}
+
+fn fake_hand_rate_hz(s: &str) -> Result<f64, String> {
+    match number(s)? {
+        v if (1.0..=20_000.0).contains(&v) => Ok(v),
+        v => Err(format!("must be in [1, 20000] Hz, got {v}")),
     }
 }
 
@@ -220,6 +267,8 @@ fn watch(_: Option<String>, _: bool, _: bool, _: Option<f64>) -> Result<String, 
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    // `run`: what its outputs lost (exit status 3).
+    let mut output_lost: Option<String> = None;
     let result = match cli.command {
         Command::Info { urdf } => hand_daemon::info(&urdf).map_err(|e| e.to_string()),
         Command::Run {
@@ -249,11 +298,15 @@ fn main() -> ExitCode {
                 no_shm,
             };
             hand_daemon::daemon::run(&request, stop).map(|summary| {
-                if json {
+                let text = if json {
                     serde_json::to_string_pretty(&summary).expect("the summary serialises") + "\n"
                 } else {
                     summary.to_string()
+                };
+                if let Some(what) = summary.outputs_lost() {
+                    output_lost = Some(what);
                 }
+                text
             })
         }
         Command::Replay {
@@ -313,14 +366,26 @@ fn main() -> ExitCode {
             json,
         }),
     };
-    match result {
-        Ok(text) => {
-            print!("{text}");
-            ExitCode::SUCCESS
-        }
+    // No print!/eprintln!: they panic when the output is gone (a closed pipe or terminal).
+    let code = match result {
+        Ok(text) => match hand_daemon::console::stdout(&text) {
+            Ok(()) => match &output_lost {
+                Some(what) => {
+                    hand_daemon::console::warn(format_args!("outputs lost: {what}"));
+                    ExitCode::from(hand_daemon::daemon::EXIT_OUTPUT_LOST)
+                }
+                None => ExitCode::SUCCESS,
+            },
+            Err(e) => {
+                hand_daemon::console::warn(format_args!("cannot write the summary to stdout: {e}"));
+                ExitCode::from(hand_daemon::daemon::EXIT_OUTPUT_LOST)
+            }
+        },
         Err(e) => {
-            eprintln!("hand-daemon: {e}");
+            hand_daemon::console::warn(format_args!("{e}"));
             ExitCode::FAILURE
         }
-    }
+    };
+    hand_daemon::console::flush(std::time::Duration::from_secs(1));
+    code
 }

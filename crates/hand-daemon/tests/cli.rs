@@ -415,3 +415,292 @@ fn run_stops_cleanly_on_sigint_and_sigterm() {
         assert_eq!(s["commanded"].as_object().unwrap().len(), 20);
     }
 }
+
+/// Values that size memory or time, and safety keys set so that their check is off, are
+/// refused when the file is read, the error naming the file, the key and the range; none
+/// starts a run (each exits at once, not after a hang or an abort).
+#[test]
+fn run_refuses_values_out_of_range() {
+    let dir = std::env::temp_dir().join(format!("hand-daemon-ranges-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let head = "[controller]\nstrategy = \"hand-centric\"\ngrasp = \"power-sphere\"\n";
+    let good = "configs/hand-centric_power-sphere.toml";
+    let check = |args: &[&str], needles: &[&str]| {
+        let t = std::time::Instant::now();
+        let out = hand_daemon()
+            .arg("run")
+            .args(args)
+            .args(["--duration", "1", "--no-shm"])
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success(), "{args:?} ran: {err}");
+        assert!(t.elapsed() < std::time::Duration::from_secs(10), "{args:?} took {:?}", t.elapsed());
+        for n in needles {
+            assert!(err.contains(n), "{args:?}: no '{n}' in: {err}");
+        }
+    };
+    for (i, (extra, key, range)) in [
+        ("[timing]\ntick_s = 1e-9\n", "timing.tick_s", "[0.00005, 0.1]"),
+        ("[timing]\ntick_s = 1e-300\n", "timing.tick_s", "[0.00005, 0.1]"),
+        ("[timing]\ntick_s = 1e6\n", "timing.tick_s", "[0.00005, 0.1]"),
+        ("[timing]\nsubsteps = 1000000000\n", "timing.substeps", "[1, 1000]"),
+        (
+            "[hand]\ndisabled_actuators = { rh_RFJ0 = 1e300 }\n",
+            "hand.disabled_actuators.rh_RFJ0",
+            "rad",
+        ),
+        (
+            "[hand]\ndisabled_actuators = { rh_RFJ0 = 5.0 }\n",
+            "hand.disabled_actuators.rh_RFJ0",
+            "actuator's range",
+        ),
+        ("[parameters]\nstiffness = 1e300\n", "parameters.stiffness", "N·m/rad"),
+    ]
+    .iter()
+    .enumerate()
+    {
+        let p = dir.join(format!("profile{i}.toml"));
+        std::fs::write(&p, format!("{head}{extra}")).unwrap();
+        check(&["--profile", p.to_str().unwrap()], &[&format!("profile{i}.toml"), key, range]);
+    }
+    for (i, (text, key, range)) in [
+        ("[safety]\nenergy_bound_j = inf\n", "safety.energy_bound_j", "[0.000001, 10] J"),
+        ("[safety]\nstale_periods = 4294967295\n", "safety.stale_periods", "[1, 1000]"),
+        ("[safety]\nstartup_s = 1e300\n", "safety.startup_s", "[0, 60] s"),
+        ("[loop]\nrate_hz = 0.001\n", "loop.rate_hz", "[10, 20000] Hz"),
+        ("[loop]\nsubsteps = 1000000000\n", "loop.substeps", "[1, 1000]"),
+        ("[ros2]\nstate_delay_us = 4000000000\n", "ros2.state_delay_us", "[0, 100000]"),
+    ]
+    .iter()
+    .enumerate()
+    {
+        let c = dir.join(format!("daemon{i}.toml"));
+        std::fs::write(&c, text).unwrap();
+        check(
+            &["--profile", good, "--config", c.to_str().unwrap()],
+            &[&format!("daemon{i}.toml"), key, range],
+        );
+    }
+    for (flag, value, range) in [
+        ("--rate-hz", "0.001", "[10, 20000]"),
+        ("--substeps", "1000000000", "[1, 1000]"),
+        ("--substeps", "0", "[1, 1000]"),
+        ("--duration", "1e300", "31536000"),
+    ] {
+        check(&["--profile", good, flag, value], &[flag, range]);
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// SIGINT/SIGTERM/SIGHUP stop the daemon within a bounded time in every phase: during the
+/// start-up move (a 30 s start-up), and waiting for a first joint state that never comes
+/// (`--hand ros2` with no hand on the domain).
+#[test]
+fn run_stops_on_a_signal_in_every_phase() {
+    use std::io::{BufRead, BufReader, Read};
+    let dir = std::env::temp_dir().join(format!("hand-daemon-phases-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let slow = dir.join("slow-startup.toml");
+    std::fs::write(&slow, "[safety]\nstartup_s = 30.0\n").unwrap();
+    let lonely = dir.join("no-hand.toml");
+    std::fs::write(&lonely, "[ros2]\ndomain_id = 57\n").unwrap();
+    for (config, hand, phase, signal) in [
+        (&slow, "sim", "start-up", libc::SIGINT),
+        (&lonely, "ros2", "waiting", libc::SIGTERM),
+        (&slow, "sim", "start-up", libc::SIGHUP),
+    ] {
+        let mut child = hand_daemon()
+            .args(["run", "--profile", "configs/hand-centric_power-sphere.toml", "--json", "--no-shm"])
+            .args(["--hand", hand, "--config", config.to_str().unwrap()])
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        let mut stderr = BufReader::new(child.stderr.take().unwrap());
+        let mut line = String::new();
+        stderr.read_line(&mut line).unwrap();
+        assert!(line.contains("ticks"), "{phase}: {line}");
+        let t = std::time::Instant::now();
+        // SAFETY: signalling our own child by pid.
+        assert_eq!(unsafe { libc::kill(child.id() as libc::pid_t, signal) }, 0);
+        let status = child.wait().unwrap();
+        let took = t.elapsed();
+        let mut out = String::new();
+        child.stdout.take().unwrap().read_to_string(&mut out).unwrap();
+        let mut rest = String::new();
+        stderr.read_to_string(&mut rest).unwrap();
+        assert_eq!(status.code(), Some(0), "{phase} {signal}: {rest}");
+        assert!(took < std::time::Duration::from_secs(3), "{phase} {signal}: stopped after {took:?}");
+        let s: serde_json::Value = serde_json::from_str(&out).unwrap_or_else(|e| panic!("{phase}: {e}: {out}"));
+        assert_eq!(s["stopped_by"], "signal", "{phase}");
+        assert_eq!(s["phase"], phase, "{s}");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+fn read_recording(path: &std::path::Path) -> hand_daemon::recording::Recording {
+    hand_daemon::recording::Recording::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
+/// A closed stderr (the reader of the pipe went away after the first progress line) does
+/// not stop the run: it runs its duration, holds, flushes, prints the summary on stdout, and
+/// the summary and the exit status (3) say that stderr lines were lost.
+#[test]
+fn run_survives_a_closed_stderr() {
+    use std::io::{BufRead, BufReader, Read};
+    let mut child = hand_daemon()
+        .args(["run", "--profile", "configs/hand-centric_power-sphere.toml", "--json", "--no-shm"])
+        .args(["--duration", "3"])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut stderr = BufReader::new(child.stderr.take().unwrap());
+    let mut line = String::new();
+    stderr.read_line(&mut line).unwrap();
+    assert!(line.contains("ticks"), "{line}");
+    drop(stderr);
+    let mut out = String::new();
+    child.stdout.take().unwrap().read_to_string(&mut out).unwrap();
+    let status = child.wait().unwrap();
+    assert_eq!(status.code(), Some(3), "{out}");
+    let s: serde_json::Value = serde_json::from_str(&out).unwrap_or_else(|e| panic!("{e}: {out}"));
+    assert_eq!(s["stopped_by"], "duration", "{s}");
+    assert_eq!(s["ticks"], 375, "{s}");
+    assert_eq!(s["flushed"], true, "{s}");
+    assert!(s["stderr_lines_lost"].as_u64().unwrap() >= 1, "{s}");
+}
+
+/// `hand-daemon run … 2>&1 | head -1`: stdout and stderr one pipe, closed after the first
+/// line. The run still goes to its end (the recording is finished: its footer and end
+/// metadata are there) and exits 3 (the summary could not be written), not 101 (a panic).
+#[test]
+fn run_survives_head_closing_its_output() {
+    use std::io::{BufRead, BufReader};
+    let dir = std::env::temp_dir().join(format!("hand-daemon-head-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let rec = dir.join("run.mcap");
+    let (reader, writer) = std::io::pipe().unwrap();
+    let mut child = hand_daemon()
+        .args(["run", "--profile", "configs/hand-centric_power-sphere.toml", "--no-shm"])
+        .args(["--duration", "3", "--record", rec.to_str().unwrap()])
+        .stdout(writer.try_clone().unwrap())
+        .stderr(writer)
+        .spawn()
+        .unwrap();
+    let mut reader = BufReader::new(reader);
+    let mut line = String::new();
+    reader.read_line(&mut line).unwrap();
+    assert!(line.contains("ticks"), "{line}");
+    drop(reader);
+    let status = child.wait().unwrap();
+    assert_eq!(status.code(), Some(3), "{status:?}");
+    let r = read_recording(&rec);
+    assert_eq!(r.state_records.len(), 375, "every tick recorded");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// SIGHUP (the terminal closed) is a stop like SIGINT: hold, flush, summary, a finished
+/// recording, exit 0.
+#[test]
+fn run_stops_cleanly_on_sighup() {
+    use std::io::{BufRead, BufReader, Read};
+    let dir = std::env::temp_dir().join(format!("hand-daemon-hup-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let rec = dir.join("run.mcap");
+    let mut child = hand_daemon()
+        .args(["run", "--profile", "configs/hand-centric_power-sphere.toml", "--json", "--no-shm"])
+        .args(["--record", rec.to_str().unwrap()])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut stderr = BufReader::new(child.stderr.take().unwrap());
+    let mut line = String::new();
+    stderr.read_line(&mut line).unwrap();
+    assert!(line.contains("ticks"), "{line}");
+    // SAFETY: signalling our own child by pid.
+    assert_eq!(unsafe { libc::kill(child.id() as libc::pid_t, libc::SIGHUP) }, 0);
+    let status = child.wait().unwrap();
+    let mut out = String::new();
+    child.stdout.take().unwrap().read_to_string(&mut out).unwrap();
+    let mut rest = String::new();
+    stderr.read_to_string(&mut rest).unwrap();
+    assert_eq!(status.code(), Some(0), "{rest}");
+    let s: serde_json::Value = serde_json::from_str(&out).unwrap_or_else(|e| panic!("{e}: {out}"));
+    assert_eq!(s["stopped_by"], "signal", "{s}");
+    assert_eq!(s["flushed"], true, "{s}");
+    let r = read_recording(&rec);
+    assert_eq!(
+        r.state_records.len() as u64,
+        s["ticks"].as_u64().unwrap(),
+        "a finished recording of every tick"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// A full disk while recording (a file-size limit, RLIMIT_FSIZE, with SIGXFSZ ignored: the
+/// write fails with EFBIG as on a full file system): the loop keeps its ticks, the summary
+/// counts only what reached the file and the rest as lost, and the exit status is 3.
+#[test]
+fn run_survives_a_full_disk_while_recording() {
+    use std::os::unix::process::CommandExt;
+    let dir = std::env::temp_dir().join(format!("hand-daemon-full-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let rec = dir.join("run.mcap");
+    let mut cmd = hand_daemon();
+    cmd.args([
+        "run",
+        "--profile",
+        "configs/hand-centric_power-sphere.toml",
+        "--json",
+        "--quiet",
+        "--no-shm",
+    ])
+    .args(["--duration", "4", "--record", rec.to_str().unwrap()]);
+    // SAFETY: only async-signal-safe calls between fork and exec.
+    unsafe {
+        cmd.pre_exec(|| {
+            let limit = libc::rlimit {
+                rlim_cur: 48 * 1024,
+                rlim_max: 48 * 1024,
+            };
+            if libc::setrlimit(libc::RLIMIT_FSIZE, &limit) != 0 {
+                return Err(std::io::Error::last_os_error());
+            }
+            libc::signal(libc::SIGXFSZ, libc::SIG_IGN);
+            Ok(())
+        });
+    }
+    let out = cmd.output().unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(3), "{err}");
+    assert!(err.contains("recording stopped") && err.contains("outputs lost"), "{err}");
+    let s: serde_json::Value = serde_json::from_str(&text).unwrap_or_else(|e| panic!("{e}: {text}"));
+    assert_eq!(s["ticks"], 500, "the loop ran its ticks: {s}");
+    assert!(s["skipped_ticks"].as_u64().unwrap() < 25, "the loop kept its timing: {s}");
+    assert_eq!(s["flushed"], true, "{s}");
+    let r = &s["recording"];
+    assert!(r["error"].as_str().unwrap().contains("File too large"), "{r}");
+    let lost = r["lost_records"].as_u64().unwrap();
+    assert!(lost > 0, "{r}");
+    let n = |k: &str| r[k].as_u64().unwrap();
+    // Every message is written (and counted), dropped or lost, none twice: one state record
+    // per tick, one joint state per state received, a command and a virtual state per output.
+    let written = n("joint_states") + n("commands") + n("virtual_joint_states") + n("state_records");
+    let dropped = n("dropped_state_records") + n("dropped_joint_states") + 2 * n("dropped_outputs");
+    let produced = s["ticks"].as_u64().unwrap() + s["states_received"].as_u64().unwrap() + 2 * s["outputs_sent"].as_u64().unwrap();
+    assert_eq!(written + dropped + lost, produced, "{s}");
+    // What the summary calls written is in the file.
+    let file = hand_daemon::recording::Recording::read_recovering(&rec).unwrap();
+    assert!(file.truncated.is_some(), "the file is cut off");
+    assert!(
+        file.state_records.len() as u64 >= n("state_records"),
+        "{} in the file, {r}",
+        file.state_records.len()
+    );
+    assert!(std::fs::metadata(&rec).unwrap().len() <= 48 * 1024);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
