@@ -58,6 +58,18 @@ fn recorded() -> &'static (PathBuf, serde_json::Value) {
     })
 }
 
+/// Each chunk's header and records, as written.
+fn chunks(path: &Path) -> Vec<(mcap::records::ChunkHeader, Vec<u8>)> {
+    let bytes = std::fs::read(path).unwrap();
+    mcap::read::LinearReader::new(&bytes)
+        .unwrap()
+        .filter_map(|r| match r.unwrap() {
+            mcap::records::Record::Chunk { header, data } => Some((header, data.into_owned())),
+            _ => None,
+        })
+        .collect()
+}
+
 fn replay(args: &[&str], file: &Path) -> (bool, String, String) {
     let o = hand_daemon().arg("replay").arg(file).args(args).output().unwrap();
     let (out, err) = text(&o);
@@ -495,4 +507,21 @@ fn a_precomputing_loop_replays_bit_for_bit() {
     assert_eq!(summary["phase"], "running", "{summary}");
     let (ok, out, err) = replay(&["--verify", "--json"], &path);
     assert!(ok, "{out}\n{err}");
+}
+
+/// What the third-party readers need of every chunk: one zstd frame whose header states its
+/// content size (python-zstandard, and readers built on it, fail "could not determine content
+/// size in frame header" otherwise), equal to the chunk's uncompressed size.
+#[test]
+fn zstd_chunks_state_their_content_size() {
+    let (path, _) = recorded();
+    let chunks = chunks(path);
+    assert!(chunks.len() > 3, "{} chunks", chunks.len());
+    for (i, (header, data)) in chunks.iter().enumerate() {
+        assert_eq!(header.compression, "zstd", "chunk {i}");
+        let declared = zstd::zstd_safe::get_frame_content_size(data).unwrap();
+        assert_eq!(declared, Some(header.uncompressed_size), "chunk {i}: frame content size");
+        let inner = zstd::stream::decode_all(&data[..]).unwrap();
+        assert_eq!(inner.len() as u64, header.uncompressed_size, "chunk {i}: one frame");
+    }
 }

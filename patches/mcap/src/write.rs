@@ -1546,8 +1546,15 @@ enum Compressor<W: Write> {
     Null(W),
     // zstd's Encoder wrapper doesn't let us get the inner writer without calling finish(), so use
     // zio::Writer directly instead.
+    // The chunk's records are held in `records` and compressed in one go when the chunk
+    // finishes, with their size pledged first: the frame header then carries the content size,
+    // which readers that decompress without a size hint need (python-zstandard fails "could not
+    // determine content size in frame header"). A streamed frame cannot have it.
     #[cfg(feature = "zstd")]
-    Zstd(zio::Writer<W, zraw::Encoder<'static>>),
+    Zstd {
+        records: Vec<u8>,
+        writer: zio::Writer<W, zraw::Encoder<'static>>,
+    },
     #[cfg(feature = "lz4")]
     Lz4(lz4::Encoder<W>),
 }
@@ -1557,8 +1564,12 @@ impl<W: Write> Compressor<W> {
         match self {
             Compressor::Null(w) => (w, Ok(()), Default::default()),
             #[cfg(feature = "zstd")]
-            Compressor::Zstd(mut w) => {
-                let result = w.finish();
+            Compressor::Zstd { records, writer: mut w } => {
+                let result = w
+                    .operation_mut()
+                    .set_pledged_src_size(Some(records.len() as u64))
+                    .and_then(|()| w.write_all(&records))
+                    .and_then(|()| w.finish());
                 let (writer, enc) = w.into_inner();
                 (writer, result, Some(enc))
             }
@@ -1574,7 +1585,7 @@ impl<W: Write> Compressor<W> {
         match self {
             Compressor::Null(w) => w,
             #[cfg(feature = "zstd")]
-            Compressor::Zstd(w) => w.into_inner().0,
+            Compressor::Zstd { writer, .. } => writer.into_inner().0,
             #[cfg(feature = "lz4")]
             Compressor::Lz4(w) => w.finish().0,
         }
@@ -1586,7 +1597,10 @@ impl<W: Write> Write for Compressor<W> {
         match self {
             Compressor::Null(w) => w.write(buf),
             #[cfg(feature = "zstd")]
-            Compressor::Zstd(w) => w.write(buf),
+            Compressor::Zstd { records, .. } => {
+                records.extend_from_slice(buf);
+                Ok(buf.len())
+            }
             #[cfg(feature = "lz4")]
             Compressor::Lz4(w) => w.write(buf),
         }
@@ -1596,7 +1610,8 @@ impl<W: Write> Write for Compressor<W> {
         match self {
             Compressor::Null(w) => w.flush(),
             #[cfg(feature = "zstd")]
-            Compressor::Zstd(w) => w.flush(),
+            // Nothing is compressed before the chunk finishes.
+            Compressor::Zstd { .. } => Ok(()),
             #[cfg(feature = "lz4")]
             Compressor::Lz4(w) => w.flush(),
         }
@@ -1675,7 +1690,10 @@ impl<W: Write + Seek> ChunkWriter<W> {
                     Ok(enc) => enc,
                     Err(err) => return Err((sink.finalize().0.inner, err)),
                 };
-                Compressor::Zstd(zio::Writer::new(sink, enc))
+                Compressor::Zstd {
+                    records: Vec::new(),
+                    writer: zio::Writer::new(sink, enc),
+                }
             }
             #[cfg(feature = "lz4")]
             Some(Compression::Lz4) => {
