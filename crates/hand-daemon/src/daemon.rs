@@ -529,6 +529,7 @@ fn recording_setup(
         substeps: profile.config.settings.substeps,
         command_decimation: config.control.command_decimation,
         actuator_names: hand.actuators().iter().map(|a| a.name.to_string()).collect(),
+        publisher_qos: ros.publisher_qos,
     })
 }
 

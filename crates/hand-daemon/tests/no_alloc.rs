@@ -333,6 +333,7 @@ fn the_control_loop_with_the_recorder_attached_does_not_allocate() {
         substeps: profile.config.settings.substeps,
         command_decimation: config.control.command_decimation,
         actuator_names: hand.actuators().iter().map(|a| a.name.to_string()).collect(),
+        publisher_qos: hand_daemon::ros::config::QosConfig::RELIABLE,
     })
     .unwrap();
     control.add_tap(recorder.record_tap()).unwrap();

@@ -13,7 +13,7 @@
 //!
 //! Times are nanoseconds on the daemon's monotonic clock ([`crate::rt::now_ns`]: since the
 //! process started), not wall-clock time. Every channel has `offered_qos_profiles` metadata
-//! (an empty list) and message encoding `cdr`.
+//! as rosbag2 writes it ([`qos`]) and message encoding `cdr`.
 //!
 //! Attachments: [`PROFILE_ATTACHMENT`] (the profile's TOML text as loaded) and
 //! [`CONFIG_ATTACHMENT`] (the effective daemon configuration — file plus command-line
@@ -21,6 +21,7 @@
 //! controller, loop settings, CRC-32 of both attachments, joint and actuator names) and
 //! [`END_METADATA`] (written at a clean end: dropped records, applied run-time commands).
 
+pub mod qos;
 pub mod reader;
 pub mod schemas;
 pub mod writer;

@@ -63,6 +63,8 @@ pub struct RecordingSetup {
     pub command_decimation: u32,
     /// Actuator names, [`vm_grasp::hand::ACTUATOR_JOINTS`] order.
     pub actuator_names: Vec<String>,
+    /// `[ros2] publisher_qos`: the channels' `offered_qos_profiles` ([`super::qos`]).
+    pub publisher_qos: crate::ros::config::QosConfig,
 }
 
 /// What the recorder wrote (part of the run summary).
@@ -138,7 +140,10 @@ fn open(setup: &RecordingSetup) -> Result<(McapWriter, Channels), String> {
         schema(FLOAT64_MULTI_ARRAY).map_err(|e| mcap_err(path, "a schema", e))?,
         schema(STATE_RECORD).map_err(|e| mcap_err(path, "a schema", e))?,
     );
-    let qos = BTreeMap::from([("offered_qos_profiles".to_string(), String::new())]);
+    let qos = BTreeMap::from([(
+        "offered_qos_profiles".to_string(),
+        super::qos::offered_qos_profiles(&setup.publisher_qos),
+    )]);
     let mut commands_meta = qos.clone();
     commands_meta.insert("actuator_names".into(), setup.actuator_names.join(","));
     let ch = |e| mcap_err(path, "a channel", e);
