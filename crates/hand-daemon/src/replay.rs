@@ -7,7 +7,8 @@
 //! have no gaps), [`ControlLoop::tick_with`] runs with the record's tick, `clock_s` and
 //! input-fault totals and the joint state whose version (MCAP `sequence` on the joint-states
 //! channel) is the record's `measured_version`, rebuilt as a [`MeasuredState`] with
-//! `stamp_s` = its receive time (`log_time` × 10⁻⁹, the daemon clock's own formula) — `None`
+//! `stamp_s` = its receive time on the daemon's monotonic clock ((`log_time` −
+//! `ros_time_offset_ns`) × 10⁻⁹, the daemon clock's own formula; no wall clock is read) — `None`
 //! for version 0. The joint state must agree bit for bit with the record's own copy
 //! (`measured_stamp_s`, `measured_q`, `measured_qd`).
 //!

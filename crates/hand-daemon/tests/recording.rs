@@ -32,11 +32,23 @@ fn text(o: &Output) -> (String, String) {
     (String::from_utf8_lossy(&o.stdout).into(), String::from_utf8_lossy(&o.stderr).into())
 }
 
+/// Wall-clock time (ns since 1970).
+fn wall_ns() -> u64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .unwrap()
+        .as_nanos() as u64
+}
+
+/// The wall-clock times (ns since 1970) just before and after the run of [`recorded`].
+static RECORDED_DURING: OnceLock<(u64, u64)> = OnceLock::new();
+
 /// One sim recording (2.5 s of the object-centric medium wrap) and its run summary, shared.
 fn recorded() -> &'static (PathBuf, serde_json::Value) {
     static REC: OnceLock<(PathBuf, serde_json::Value)> = OnceLock::new();
     REC.get_or_init(|| {
         let path = dir().join("sim.mcap");
+        let before = wall_ns();
         let o = hand_daemon()
             .args([
                 "run",
@@ -52,6 +64,7 @@ fn recorded() -> &'static (PathBuf, serde_json::Value) {
             .arg(&path)
             .output()
             .unwrap();
+        RECORDED_DURING.get_or_init(|| (before, wall_ns()));
         let (out, err) = text(&o);
         assert!(o.status.success(), "{out}\n{err}");
         (path, serde_json::from_str(&out).unwrap())
@@ -524,4 +537,49 @@ fn zstd_chunks_state_their_content_size() {
         let inner = zstd::stream::decode_all(&data[..]).unwrap();
         assert_eq!(inner.len() as u64, header.uncompressed_size, "chunk {i}: one frame");
     }
+}
+
+/// `log_time` and the attachments' times are ROS time (wall clock) of the run, not the
+/// daemon's monotonic clock (which ROS 2 tools and Foxglove show as 1970); the state records
+/// keep the monotonic clock, and the offset in the metadata maps one to the other exactly.
+#[test]
+fn log_times_are_ros_time_and_state_records_keep_the_monotonic_clock() {
+    let (path, summary) = recorded();
+    let &(before, after) = RECORDED_DURING.get().unwrap();
+    let rec = Recording::read(path).unwrap();
+    assert_eq!(rec.start_key("format_version").unwrap(), "2");
+    let offset: u64 = rec.start_key("ros_time_offset_ns").unwrap().parse().unwrap();
+    assert_eq!(rec.ros_clock.offset_ns, offset);
+    let times = rec
+        .joint_states
+        .iter()
+        .chain(&rec.virtual_joint_states)
+        .map(|s| s.log_time_ns)
+        .chain(rec.commands.iter().map(|c| c.log_time_ns));
+    for t in times {
+        assert!(
+            before <= t && t <= after,
+            "log_time {t} outside the run's wall-clock {before}..{after}"
+        );
+    }
+    let bytes = std::fs::read(path).unwrap();
+    for r in mcap::read::ChunkFlattener::new(&bytes).unwrap() {
+        if let mcap::records::Record::Attachment { header, .. } = r.unwrap() {
+            assert!(before <= header.log_time && header.log_time <= after, "attachment {}", header.name);
+        }
+    }
+    // The monotonic clock: seconds since the daemon started.
+    let last = rec.state_records.last().unwrap();
+    assert!(
+        last.clock_s > 1.0 && last.clock_s < summary["wall_time_s"].as_f64().unwrap() + 30.0,
+        "{}",
+        last.clock_s
+    );
+    // A joint state's monotonic reception time, from its ROS-time log time, is the record's
+    // copy bit for bit, at or before the clock of the tick that read it.
+    let r = rec.state_records.iter().find(|r| r.measured_version > 0).unwrap();
+    let j = rec.joint_states.iter().find(|s| s.sequence == r.measured_version).unwrap();
+    assert_eq!(j.stamp_s.to_bits(), ((j.log_time_ns - offset) as f64 * 1e-9).to_bits());
+    assert_eq!(j.stamp_s.to_bits(), r.measured_stamp_s.to_bits());
+    assert!(j.stamp_s <= r.clock_s, "{} {}", j.stamp_s, r.clock_s);
 }

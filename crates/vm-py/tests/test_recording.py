@@ -149,8 +149,28 @@ def test_the_tick_read_the_recorded_joint_state_of_its_measured_version(run):
     idx = np.array([row[int(v)] for v in r.measured_version[used]])
     np.testing.assert_array_equal(bits(r.measured_q[used]), bits(js.position[idx]))
     np.testing.assert_array_equal(bits(r.measured_qd[used]), bits(js.velocity[idx]))
-    np.testing.assert_allclose(r.measured_stamp_s[used], js.time[idx], rtol=0, atol=1e-9)
+    # The monotonic reception time, recovered from the ROS-time log time exactly.
+    np.testing.assert_array_equal(bits(r.measured_stamp_s[used]), bits(js.time[idx]))
     assert (np.diff(r.measured_version.astype(np.int64)) >= 0).all()
+
+
+def test_log_times_are_ros_time_and_time_is_the_monotonic_clock(run):
+    _, rec, path = run
+    # The file was last written (finished) after its last message: the log times are wall-clock
+    # ROS time of this run, not the monotonic clock (which would read as 1970).
+    finished_ns = path.stat().st_mtime_ns
+    for log_time in (rec.joint_states.log_time_ns, rec.commands.log_time_ns, rec.virtual_joint_states.log_time_ns):
+        assert finished_ns - 60 * 10**9 < int(log_time[0]) <= int(log_time[-1]) <= finished_ns + 10**9
+    offset = rec.ros_time_offset_ns
+    assert int(rec.start_metadata["ros_time_offset_ns"]) == offset > 1_577_836_800 * 10**9
+    np.testing.assert_array_equal(
+        bits(rec.commands.time), bits((rec.commands.log_time_ns - np.uint64(offset)).astype(np.float64) * 1e-9)
+    )
+    assert 0 < rec.joint_states.time[0] < rec.records.clock_s[-1] < 60
+    # The joint states' header stamps are the same ROS time.
+    for topic, js in (("/joint_states", rec.joint_states), ("/hand_daemon/virtual_joint_states", rec.virtual_joint_states)):
+        stamps = [d.header.stamp.sec * 10**9 + d.header.stamp.nanosec for _, d in reference_decode(path)[topic]]
+        np.testing.assert_array_equal(js.log_time_ns, stamps, err_msg=topic)
 
 
 def test_published_ticks_match_the_commands_sent(run):

@@ -11,9 +11,13 @@
 //! | `[ros2] virtual_joint_states_topic` (`/hand_daemon/virtual_joint_states`) | `sensor_msgs/msg/JointState` | the virtual hand of each sent output | [`crate::io::Output::seq`] | send time |
 //! | [`STATE_RECORD_TOPIC`] | `hand_daemon_msgs/msg/StateRecord` | every control tick ([`crate::state_record::StateRecord`]) | its `seq` | the tick's `clock_s` |
 //!
-//! Times are nanoseconds on the daemon's monotonic clock ([`crate::rt::now_ns`]: since the
-//! process started), not wall-clock time. Every channel has `offered_qos_profiles` metadata
-//! as rosbag2 writes it ([`qos`]) and message encoding `cdr`.
+//! `log_time`, `publish_time` (= `log_time`), the joint states' header stamps and the
+//! attachments' times are ROS time: nanoseconds since 1970 (`CLOCK_REALTIME`), the daemon's
+//! monotonic clock ([`crate::rt::now_ns`]) plus one offset taken when the recording starts
+//! ([`clock`], metadata `ros_time_offset_ns`). The state records keep the monotonic clock
+//! (`clock_s`, `measured_stamp_s`), and `log_time - ros_time_offset_ns` is the monotonic
+//! reading exactly, so replay never reads the wall clock. Every channel has message encoding
+//! `cdr` and `offered_qos_profiles` metadata as rosbag2 writes it ([`qos`]).
 //!
 //! Attachments: [`PROFILE_ATTACHMENT`] (the profile's TOML text as loaded) and
 //! [`CONFIG_ATTACHMENT`] (the effective daemon configuration — file plus command-line
@@ -21,6 +25,7 @@
 //! controller, loop settings, CRC-32 of both attachments, joint and actuator names) and
 //! [`END_METADATA`] (written at a clean end: dropped records, applied run-time commands).
 
+pub mod clock;
 pub mod qos;
 pub mod reader;
 pub mod schemas;
@@ -47,7 +52,9 @@ pub const START_METADATA: &str = "hand_daemon";
 /// Metadata record written at a clean end.
 pub const END_METADATA: &str = "hand_daemon_end";
 /// Version of this layout (metadata key `format_version`).
-pub const FORMAT_VERSION: &str = "1";
+/// 2: times are ROS time (wall clock); 1: times were the daemon's monotonic clock (read as
+/// such: [`Recording::ros_clock`] is then the zero offset).
+pub const FORMAT_VERSION: &str = "2";
 /// Label of the commands' one `Float64MultiArray` dimension.
 pub const COMMANDS_LABEL: &str = "actuators";
 

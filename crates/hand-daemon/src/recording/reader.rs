@@ -10,6 +10,7 @@ use std::path::{Path, PathBuf};
 
 use vm_grasp::{N_ACTUATORS, N_JOINTS};
 
+use super::clock::RosClock;
 use super::schemas::{self, FLOAT64_MULTI_ARRAY, JOINT_STATE, STATE_RECORD};
 use super::{COMMANDS_TOPIC, START_METADATA, STATE_RECORD_TOPIC};
 use crate::ros::msg::{Float64MultiArray, JointState};
@@ -31,10 +32,11 @@ pub struct JointStateSample {
     /// The MCAP `sequence`: the joint state's version (measured), or the output's `seq`
     /// (virtual).
     pub sequence: u64,
-    /// `log_time` (ns on the daemon's monotonic clock).
+    /// `log_time` (ROS time: ns since 1970, as the header stamp).
     pub log_time_ns: u64,
-    /// Reception (measured) or send (virtual) time (s) = `log_time_ns` × 10⁻⁹, the value the
-    /// daemon's clock gave ([`crate::rt::now_s`] is computed the same way).
+    /// Reception (measured) or send (virtual) time on the daemon's monotonic clock (s) =
+    /// ([`Recording::ros_clock`]`.monotonic_ns(log_time_ns)`) × 10⁻⁹, the value the daemon's
+    /// clock gave ([`crate::rt::now_s`] is computed the same way).
     pub stamp_s: f64,
     /// Joint positions (rad), [`vm_grasp::JOINT_NAMES`] order.
     pub position: [f64; N_JOINTS],
@@ -47,7 +49,7 @@ pub struct JointStateSample {
 pub struct CommandSample {
     /// [`crate::io::Output::seq`].
     pub seq: u64,
-    /// Send time (ns on the daemon's monotonic clock).
+    /// Send time (ROS time, ns since 1970).
     pub log_time_ns: u64,
     /// Actuator commands (rad), [`vm_grasp::hand::ACTUATOR_JOINTS`] order.
     pub commands: [f64; N_ACTUATORS],
@@ -72,6 +74,9 @@ pub struct Recording {
     pub state_records: Vec<StateRecord>,
     /// Topics of the channels in the file.
     pub topics: Vec<String>,
+    /// ROS time ↔ the daemon's monotonic clock (metadata `ros_time_offset_ns`; zero for a
+    /// format-1 file, whose times were the monotonic clock).
+    pub ros_clock: RosClock,
     /// Why the file ends early (no footer, a cut-off or corrupt chunk), if it does.
     pub truncated: Option<String>,
 }
@@ -113,6 +118,11 @@ impl Recording {
         }
         rec.decode(&bytes)?;
         rec.check()?;
+        rec.ros_clock = rec.clock()?;
+        let clock = rec.ros_clock;
+        for s in rec.joint_states.iter_mut().chain(rec.virtual_joint_states.iter_mut()) {
+            s.stamp_s = clock.monotonic_ns(s.log_time_ns) as f64 * 1e-9;
+        }
         Ok(rec)
     }
 
@@ -288,6 +298,27 @@ impl Recording {
         }
     }
 
+    /// The clock offset the start metadata gives: format 2 writes `ros_time_offset_ns`,
+    /// format 1 recorded the monotonic clock itself.
+    fn clock(&self) -> Result<RosClock, RecordingError> {
+        match self.start_key("format_version")? {
+            "1" => Ok(RosClock::default()),
+            "2" => {
+                let v = self.start_key("ros_time_offset_ns")?;
+                let offset_ns = v.parse().map_err(|_| {
+                    self.error(format!(
+                        "metadata {START_METADATA}: ros_time_offset_ns '{v}' is not a whole number of nanoseconds"
+                    ))
+                })?;
+                Ok(RosClock { offset_ns })
+            }
+            v => Err(self.error(format!(
+                "metadata {START_METADATA}: format_version {v}, this build reads 1 and {}",
+                super::FORMAT_VERSION
+            ))),
+        }
+    }
+
     /// The start metadata record ([`START_METADATA`]).
     pub fn start_metadata(&self) -> Result<&BTreeMap<String, String>, RecordingError> {
         self.metadata
@@ -389,7 +420,8 @@ fn joint_sample(sequence: u64, log_time_ns: u64, m: &JointState) -> Result<Joint
     Ok(JointStateSample {
         sequence,
         log_time_ns,
-        stamp_s: log_time_ns as f64 * 1e-9,
+        // Set once the clock offset is known (Recording::read_recovering).
+        stamp_s: f64::NAN,
         position,
         velocity,
     })

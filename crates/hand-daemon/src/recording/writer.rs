@@ -18,6 +18,7 @@ use std::time::{Duration, Instant};
 use serde::Serialize;
 use vm_grasp::{JOINT_NAMES, N_JOINTS};
 
+use super::clock::RosClock;
 use super::schemas::{self, FLOAT64_MULTI_ARRAY, JOINT_STATE, STATE_RECORD};
 use super::{
     crc32, IoTap, COMMANDS_LABEL, COMMANDS_TOPIC, CONFIG_ATTACHMENT, END_METADATA, FORMAT_VERSION, IO_TAP_CAPACITY, PROFILE_ATTACHMENT,
@@ -122,7 +123,7 @@ fn mcap_err(path: &Path, what: &str, e: mcap::McapError) -> String {
     format!("--record {}: cannot write {what}: {e}", path.display())
 }
 
-fn open(setup: &RecordingSetup) -> Result<(McapWriter, Channels), String> {
+fn open(setup: &RecordingSetup, clock: RosClock) -> Result<(McapWriter, Channels), String> {
     let path = &setup.path;
     let file = File::create(path).map_err(|e| format!("--record {}: cannot create: {e}", path.display()))?;
     let options = mcap::WriteOptions::new()
@@ -153,7 +154,7 @@ fn open(setup: &RecordingSetup) -> Result<(McapWriter, Channels), String> {
         virtual_joint_states: w.add_channel(js, &setup.virtual_joint_states_topic, "cdr", &qos).map_err(ch)?,
         state_record: w.add_channel(sr, STATE_RECORD_TOPIC, "cdr", &qos).map_err(ch)?,
     };
-    let now = crate::rt::now_ns();
+    let now = clock.ros_ns(crate::rt::now_ns());
     for (name, text) in [(PROFILE_ATTACHMENT, &setup.profile_text), (CONFIG_ATTACHMENT, &setup.config_text)] {
         w.attach(&mcap::Attachment {
             log_time: now,
@@ -181,7 +182,11 @@ fn open(setup: &RecordingSetup) -> Result<(McapWriter, Channels), String> {
         ("actuator_names".into(), setup.actuator_names.join(",")),
         ("joint_states_topic".into(), setup.joint_states_topic.clone()),
         ("virtual_joint_states_topic".into(), setup.virtual_joint_states_topic.clone()),
-        ("clock".into(), "monotonic ns since the daemon started".into()),
+        (
+            "clock".into(),
+            "ROS time: log_time, publish_time and header stamps are CLOCK_REALTIME ns = the daemon's monotonic ns + ros_time_offset_ns; state records keep the monotonic clock".into(),
+        ),
+        ("ros_time_offset_ns".into(), clock.offset_ns.to_string()),
     ]);
     w.write_metadata(&mcap::records::Metadata {
         name: START_METADATA.into(),
@@ -199,6 +204,7 @@ fn secs_to_ns(s: f64) -> u64 {
 struct Sink {
     w: Option<McapWriter>,
     ch: Channels,
+    clock: RosClock,
     buf: Vec<u8>,
     joint_state: JointState,
     commands: Float64MultiArray,
@@ -207,6 +213,7 @@ struct Sink {
 }
 
 impl Sink {
+    /// Writes the encoded message in `buf`, logged at `log_time` (ROS time, ns).
     fn write(&mut self, channel: u16, sequence: u64, log_time: u64) {
         let Some(w) = &mut self.w else { return };
         let header = mcap::records::MessageHeader {
@@ -239,6 +246,7 @@ impl Sink {
         true
     }
 
+    /// Encodes a joint state stamped `stamp_ns` (ROS time).
     fn joint_state(&mut self, stamp_ns: u64, position: &[f64; N_JOINTS], velocity: Option<&[f64; N_JOINTS]>) -> bool {
         let m = &mut self.joint_state;
         m.header.stamp = Time {
@@ -258,7 +266,7 @@ impl Sink {
     }
 
     fn state(&mut self, version: u64, s: &MeasuredState) {
-        let t = secs_to_ns(s.stamp_s);
+        let t = self.clock.ros_ns(secs_to_ns(s.stamp_s));
         if self.joint_state(t, &s.position, Some(&s.velocity)) {
             self.write(self.ch.joint_states, version, t);
             self.summary.joint_states += 1;
@@ -266,6 +274,7 @@ impl Sink {
     }
 
     fn output(&mut self, sent_ns: u64, o: &crate::io::Output) {
+        let sent_ns = self.clock.ros_ns(sent_ns);
         self.commands.data.clear();
         self.commands.data.extend_from_slice(&o.commands);
         let m = std::mem::take(&mut self.commands);
@@ -283,7 +292,7 @@ impl Sink {
 
     fn record(&mut self, r: &StateRecord) {
         if self.encode(r) {
-            self.write(self.ch.state_record, r.seq, secs_to_ns(r.clock_s));
+            self.write(self.ch.state_record, r.seq, self.clock.ros_ns(secs_to_ns(r.clock_s)));
             self.summary.state_records += 1;
         }
     }
@@ -301,7 +310,8 @@ impl Recorder {
     /// Creates the file, writes the header, schemas, channels, attachments and the start
     /// metadata (flushed at once), and starts the recorder thread.
     pub fn start(setup: RecordingSetup) -> Result<Recorder, String> {
-        let (w, ch) = open(&setup)?;
+        let clock = RosClock::now();
+        let (w, ch) = open(&setup, clock)?;
         let records = Arc::new(Tap::new(RECORD_TAP_CAPACITY));
         let io = Arc::new(IoTap::new(IO_TAP_CAPACITY));
         let stop = Arc::new(AtomicBool::new(false));
@@ -309,6 +319,7 @@ impl Recorder {
         let mut sink = Sink {
             w: Some(w),
             ch,
+            clock,
             buf: Vec::with_capacity(4096),
             joint_state: JointState {
                 header: Header::default(),

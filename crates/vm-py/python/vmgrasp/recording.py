@@ -12,8 +12,12 @@ decoded with ``mcap_ros2`` from the ``ros2msg`` schemas in the file, and the sta
 whose CDR payload is the ``#[repr(C)]`` layout -- with the numpy dtype of
 :class:`vmgrasp.state.StateRecord`, after checking the file's schema field for field.
 
-Times are on the daemon's monotonic clock (s or ns since the daemon started), not wall-clock
-time. Units: s, rad, rad/s, J.
+``log_time_ns`` arrays are the files' MCAP log times: ROS time (ns since 1970, wall clock), as
+ROS 2 tools and Foxglove show them. ``time`` arrays and the state records' ``clock_s`` and
+``measured_stamp_s`` are the daemon's monotonic clock (s since the daemon started):
+``time = (log_time_ns - ros_time_offset_ns) * 1e-9`` with the offset of metadata
+``ros_time_offset_ns`` (:attr:`Recording.ros_time_offset_ns`; 0 in format-1 files, whose log
+times were the monotonic clock). Units: s, rad, rad/s, J.
 """
 
 from __future__ import annotations
@@ -159,8 +163,9 @@ class JointStates:
     time; ``sequence`` is the output's ``seq`` (:attr:`Commands.seq`), no velocities.
 
     Attributes:
-        time: (M,) ``log_time`` in s (= ``log_time_ns * 1e-9``, the daemon's clock reading).
-        log_time_ns: (M,) uint64 ``log_time`` (ns, monotonic clock).
+        time: (M,) reception/send time on the daemon's monotonic clock (s;
+            ``(log_time_ns - ros_time_offset_ns) * 1e-9``, the daemon's clock reading).
+        log_time_ns: (M,) uint64 ``log_time`` (ROS time, ns since 1970; = the header stamp).
         sequence: (M,) uint64 MCAP sequence (see above).
         position: (M, 24) joint positions (rad).
         velocity: (M, 24) joint velocities (rad/s); 0 where the message had none.
@@ -194,8 +199,8 @@ class Commands:
     one row per message in file order (K messages).
 
     Attributes:
-        time: (K,) send time (s, monotonic clock; ``log_time_ns * 1e-9``).
-        log_time_ns: (K,) uint64 send time (ns).
+        time: (K,) send time (s, monotonic clock; ``(log_time_ns - ros_time_offset_ns) * 1e-9``).
+        log_time_ns: (K,) uint64 send time (ROS time, ns since 1970).
         seq: (K,) uint64 the output's seq (MCAP sequence).
         commands: (K, 20) actuator commands (rad), :attr:`Recording.actuator_names` order.
     """
@@ -230,6 +235,8 @@ class Recording:
         topics: the channels' topics, sorted.
         library: the MCAP header's library (``hand-daemon <version>``).
         truncated: why the file ends early (read with ``recover=True``), else ``None``.
+        ros_time_offset_ns: ROS time (ns) = the daemon's monotonic clock (ns) + this (metadata
+            ``ros_time_offset_ns``; 0 for a format-1 file).
     """
 
     path: pathlib.Path
@@ -246,6 +253,7 @@ class Recording:
     topics: List[str]
     library: str
     truncated: Optional[str] = None
+    ros_time_offset_ns: int = 0
 
     @property
     def start_metadata(self) -> Dict[str, str]:
@@ -560,6 +568,7 @@ class _Reader:
             raise self.error(f"metadata {START_METADATA}: {len(joint_names)} joint names, expected {N_JOINTS}")
         if len(actuator_names) != N_ACTUATORS:
             raise self.error(f"metadata {START_METADATA}: {len(actuator_names)} actuator names, expected {N_ACTUATORS}")
+        offset = self.ros_time_offset(start)
         texts = {}
         for name, key in ((PROFILE_ATTACHMENT, "profile_crc32"), (CONFIG_ATTACHMENT, "config_crc32")):
             if name not in self.attachments:
@@ -578,10 +587,10 @@ class _Reader:
         return Recording(
             path=self.path,
             records=self.state_records(),
-            joint_states=self.joint_states(self.js, self.start("joint_states_topic", "/joint_states"), joint_names),
-            commands=self.commands(actuator_names),
+            joint_states=self.joint_states(self.js, self.start("joint_states_topic", "/joint_states"), joint_names, offset),
+            commands=self.commands(actuator_names, offset),
             virtual_joint_states=self.joint_states(
-                self.vjs, self.start("virtual_joint_states_topic", "/hand_daemon/virtual_joint_states"), joint_names
+                self.vjs, self.start("virtual_joint_states_topic", "/hand_daemon/virtual_joint_states"), joint_names, offset
             ),
             joint_names=joint_names,
             actuator_names=actuator_names,
@@ -592,7 +601,26 @@ class _Reader:
             topics=topics,
             library=self.library,
             truncated=truncated,
+            ros_time_offset_ns=offset,
         )
+
+    def ros_time_offset(self, start: Dict[str, str]) -> int:
+        """Format 2: metadata ``ros_time_offset_ns``; format 1 logged the monotonic clock."""
+        version = start.get("format_version")
+        if version is None:
+            raise self.error(f"metadata {START_METADATA}: no key format_version")
+        if version == "1":
+            return 0
+        if version != "2":
+            raise self.error(f"metadata {START_METADATA}: format_version {version}, this reader reads 1 and 2")
+        v = start.get("ros_time_offset_ns")
+        if v is None:
+            raise self.error(f"metadata {START_METADATA}: no key ros_time_offset_ns")
+        if not v.isdigit():
+            raise self.error(
+                f"metadata {START_METADATA}: ros_time_offset_ns '{v}' is not a whole number of nanoseconds"
+            )
+        return int(v)
 
     def state_records(self) -> StateRecords:
         n = len(self.recs)
@@ -612,7 +640,7 @@ class _Reader:
             )
         return StateRecords.from_structured(array)
 
-    def joint_states(self, msgs: List[Tuple[int, int, Any]], topic: str, names: List[str]) -> JointStates:
+    def joint_states(self, msgs: List[Tuple[int, int, Any]], topic: str, names: List[str], offset: int) -> JointStates:
         n, nj = len(msgs), len(names)
         position = np.zeros((n, nj))
         velocity = np.zeros((n, nj))
@@ -630,7 +658,7 @@ class _Reader:
                 raise self.error(f"channel {topic}: message {seq}: {len(m.velocity)} velocities, expected {nj} or none")
         log_time = np.array([t for _, t, _ in msgs], dtype=np.uint64)
         return JointStates(
-            time=log_time.astype(np.float64) * 1e-9,
+            time=(log_time - np.uint64(offset)).astype(np.float64) * 1e-9,
             log_time_ns=log_time,
             sequence=np.array([s for s, _, _ in msgs], dtype=np.uint64),
             position=position,
@@ -638,7 +666,7 @@ class _Reader:
             has_velocity=has_velocity,
         )
 
-    def commands(self, names: List[str]) -> Commands:
+    def commands(self, names: List[str], offset: int) -> Commands:
         n, na = len(self.cmds), len(names)
         commands = np.zeros((n, na))
         for i, (seq, _, m) in enumerate(self.cmds):
@@ -647,7 +675,7 @@ class _Reader:
             commands[i] = m.data
         log_time = np.array([t for _, t, _ in self.cmds], dtype=np.uint64)
         return Commands(
-            time=log_time.astype(np.float64) * 1e-9,
+            time=(log_time - np.uint64(offset)).astype(np.float64) * 1e-9,
             log_time_ns=log_time,
             seq=np.array([s for s, _, _ in self.cmds], dtype=np.uint64),
             commands=commands,
