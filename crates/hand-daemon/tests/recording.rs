@@ -539,6 +539,65 @@ fn zstd_chunks_state_their_content_size() {
     }
 }
 
+fn setup(path: &Path) -> hand_daemon::recording::RecordingSetup {
+    hand_daemon::recording::RecordingSetup {
+        path: path.to_owned(),
+        profile_path: "configs/object-centric_medium-wrap.toml".into(),
+        profile_text: std::fs::read_to_string(root().join("configs/object-centric_medium-wrap.toml")).unwrap(),
+        config_path: "defaults".into(),
+        config_text: String::new(),
+        joint_states_topic: "/joint_states".into(),
+        virtual_joint_states_topic: "/hand_daemon/virtual_joint_states".into(),
+        controller: "object-centric medium-wrap".into(),
+        hand: "sim".into(),
+        rate_hz: 125.0,
+        substeps: 1,
+        command_decimation: 1,
+        actuator_names: (0..vm_grasp::N_ACTUATORS).map(|k| format!("a{k}")).collect(),
+        publisher_qos: hand_daemon::ros::config::QosConfig::RELIABLE,
+    }
+}
+
+/// Chunks hold at most 64 KiB of records (README "Recording and replay"), also when records
+/// arrive faster than the recorder's periodic flush: 4000 state records queued at once fill
+/// chunks by size alone, and none may go over.
+#[test]
+fn chunks_hold_at_most_64_kib() {
+    use hand_daemon::recording::writer::CHUNK_SIZE;
+    use hand_daemon::recording::Recorder;
+    use hand_daemon::state_record::StateRecord;
+    assert_eq!(CHUNK_SIZE, 65536);
+    let path = dir().join("full-chunks.mcap");
+    let recorder = Recorder::start(setup(&path)).unwrap();
+    let tap = recorder.record_tap();
+    for seq in 1..=4000 {
+        tap.offer(&StateRecord {
+            seq,
+            tick: seq - 1,
+            clock_s: seq as f64 * 0.008,
+            ..StateRecord::default()
+        });
+    }
+    let summary = recorder.finish(0);
+    assert_eq!((summary.state_records, summary.dropped()), (4000, 0), "{summary:?}");
+    let sizes: Vec<u64> = chunks(&path).iter().map(|(h, _)| h.uncompressed_size).collect();
+    let largest = *sizes.iter().max().unwrap();
+    assert!(largest <= CHUNK_SIZE, "a chunk of {largest} bytes: {sizes:?}");
+    // Filled up to the limit (a record is ~0.9 kB), so the bound was what closed them.
+    assert!(largest > CHUNK_SIZE - 1024, "{sizes:?}");
+    assert_eq!(Recording::read(&path).unwrap().state_records.len(), 4000);
+    // The chunks of a real run too.
+    let (run, _) = recorded();
+    for (h, _) in chunks(run) {
+        assert!(
+            h.uncompressed_size <= CHUNK_SIZE,
+            "{}: a chunk of {} bytes",
+            run.display(),
+            h.uncompressed_size
+        );
+    }
+}
+
 /// `log_time` and the attachments' times are ROS time (wall clock) of the run, not the
 /// daemon's monotonic clock (which ROS 2 tools and Foxglove show as 1970); the state records
 /// keep the monotonic clock, and the offset in the metadata maps one to the other exactly.

@@ -1,8 +1,9 @@
 //! MCAP recordings (ROS 2 profile) of `hand-daemon run --record`, and reading them back.
 //!
 //! Layout of a recording (header profile `ros2`, library `hand-daemon <version>`, zstd chunks
-//! of at most [`writer::CHUNK_SIZE`] bytes, finished at least every [`writer::FLUSH_INTERVAL`]
-//! so that a file cut off by SIGKILL is readable up to its last complete chunk):
+//! of at most [`writer::CHUNK_SIZE`] bytes uncompressed, each one zstd frame whose header
+//! carries its content size, finished at least every [`writer::FLUSH_INTERVAL`] so that a file
+//! cut off by SIGKILL is readable up to its last complete chunk):
 //!
 //! | topic | schema (`ros2msg`) | what | MCAP `sequence` | `log_time` |
 //! |---|---|---|---|---|

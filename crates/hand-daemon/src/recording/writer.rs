@@ -28,8 +28,12 @@ use crate::io::MeasuredState;
 use crate::ros::msg::{Float64MultiArray, Header, JointState, Time};
 use crate::state_record::{StateRecord, Tap, STATE_RECORD_VERSION};
 
-/// Target uncompressed chunk size (bytes): a chunk is closed once it is larger.
+/// Largest uncompressed chunk (bytes): a chunk is closed before a message that would make it
+/// larger (the `mcap` writer's own `chunk_size` closes a chunk only once it is already over).
 pub const CHUNK_SIZE: u64 = 64 * 1024;
+/// Bytes of an MCAP Message record besides its data: opcode (1), record length (8),
+/// channel id (2), sequence (4), log time (8), publish time (8).
+const MESSAGE_RECORD_OVERHEAD: u64 = 31;
 /// The current chunk is closed and the file flushed at least this often.
 pub const FLUSH_INTERVAL: Duration = Duration::from_millis(250);
 /// Capacity of the state-record tap (≈ 30 s at 125 Hz).
@@ -205,6 +209,8 @@ struct Sink {
     w: Option<McapWriter>,
     ch: Channels,
     clock: RosClock,
+    /// Uncompressed bytes in the open chunk.
+    chunk_bytes: u64,
     buf: Vec<u8>,
     joint_state: JointState,
     commands: Float64MultiArray,
@@ -215,6 +221,10 @@ struct Sink {
 impl Sink {
     /// Writes the encoded message in `buf`, logged at `log_time` (ROS time, ns).
     fn write(&mut self, channel: u16, sequence: u64, log_time: u64) {
+        let size = MESSAGE_RECORD_OVERHEAD + self.buf.len() as u64;
+        if self.chunk_bytes > 0 && self.chunk_bytes + size > CHUNK_SIZE {
+            self.flush();
+        }
         let Some(w) = &mut self.w else { return };
         let header = mcap::records::MessageHeader {
             channel_id: channel,
@@ -222,8 +232,9 @@ impl Sink {
             log_time,
             publish_time: log_time,
         };
-        if let Err(e) = w.write_to_known_channel(&header, &self.buf) {
-            self.fail(format!("{}: write failed: {e}", self.path.display()));
+        match w.write_to_known_channel(&header, &self.buf) {
+            Ok(()) => self.chunk_bytes += size,
+            Err(e) => self.fail(format!("{}: write failed: {e}", self.path.display())),
         }
     }
 
@@ -297,7 +308,9 @@ impl Sink {
         }
     }
 
+    /// Closes the open chunk and flushes the file.
     fn flush(&mut self) {
+        self.chunk_bytes = 0;
         if let Some(w) = &mut self.w {
             if let Err(e) = w.flush() {
                 self.fail(format!("{}: flush failed: {e}", self.path.display()));
@@ -320,6 +333,7 @@ impl Recorder {
             w: Some(w),
             ch,
             clock,
+            chunk_bytes: 0,
             buf: Vec::with_capacity(4096),
             joint_state: JointState {
                 header: Header::default(),
