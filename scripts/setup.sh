@@ -25,11 +25,12 @@ if command -v python3 >/dev/null 2>&1 \
     python3 -m pip install --quiet --root-user-action=ignore iceoryx2==0.10.0
 fi
 cargo fetch --locked
-# Python readers for the MCAP interop test (crates/hand-daemon/tests/recording.rs runs
-# crates/hand-daemon/tests/decode_recording.py).
+# Python readers for the MCAP interop tests (crates/hand-daemon/tests/recording.rs runs
+# crates/hand-daemon/tests/decode_recording.py and read_recording_rosbags.py): the reference
+# readers, and rosbags as an independent one (zstandard, for its chunk check, comes with mcap).
 if command -v python3 >/dev/null 2>&1 \
-    && ! python3 -c "import importlib.metadata as m; assert m.version('mcap') == '1.6.0' and m.version('mcap-ros2-support') == '0.6.0'" 2>/dev/null; then
-    python3 -m pip install --quiet --root-user-action=ignore mcap==1.6.0 mcap-ros2-support==0.6.0
+    && ! python3 -c "import importlib.metadata as m; assert m.version('mcap') == '1.6.0' and m.version('mcap-ros2-support') == '0.6.0' and m.version('rosbags') == '0.11.9'; import zstandard" 2>/dev/null; then
+    python3 -m pip install --quiet --root-user-action=ignore mcap==1.6.0 mcap-ros2-support==0.6.0 rosbags==0.11.9 zstandard
 fi
 # Python side (crates/vm-py): the build backend and what the tests and examples use. pip does
 # not contact the index when these are already satisfied. The package itself is built and

@@ -1,7 +1,8 @@
 //! `run --record` and `replay`: a sim recording replays bit for bit, decodes with the
-//! reference Python readers, survives SIGKILL up to its last chunk, and bad input (truncated,
-//! corrupt, missing channels, unexpected schemas, another profile, a tampered attachment) is a
-//! clear error with a non-zero exit, never a panic.
+//! reference Python readers and with an independent one (rosbags), is on ROS time with zstd
+//! chunks of at most 64 KiB that state their content size, survives SIGKILL up to its last
+//! chunk, and bad input (truncated, corrupt, missing channels, unexpected schemas, another
+//! profile, a tampered attachment) is a clear error with a non-zero exit, never a panic.
 
 use std::collections::BTreeMap;
 use std::io::BufWriter;
@@ -641,4 +642,119 @@ fn log_times_are_ros_time_and_state_records_keep_the_monotonic_clock() {
     assert_eq!(j.stamp_s.to_bits(), ((j.log_time_ns - offset) as f64 * 1e-9).to_bits());
     assert_eq!(j.stamp_s.to_bits(), r.measured_stamp_s.to_bits());
     assert!(j.stamp_s <= r.clock_s, "{} {}", j.stamp_s, r.clock_s);
+}
+
+/// A third-party reader, PyPI `rosbags` (its own MCAP parser, types from the file's schemas,
+/// its own `offered_qos_profiles` parser), reads the recording: the message counts and values
+/// are the ones the daemon's run summary reports, the times are ROS time with header stamps
+/// equal to the log times, every channel offers the daemon's publisher QoS as rosbag2 writes
+/// it, and every chunk (checked with python-zstandard) is one zstd frame stating its content
+/// size and at most 64 KiB.
+#[test]
+fn rosbags_reads_what_the_daemon_reports() {
+    let (path, summary) = recorded();
+    let &(before, after) = RECORDED_DURING.get().unwrap();
+    let o = Command::new("python3")
+        .arg(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/read_recording_rosbags.py"))
+        .arg(path)
+        .output()
+        .expect("python3 (scripts/setup.sh installs rosbags==0.11.9)");
+    let (out, err) = text(&o);
+    assert!(o.status.success(), "rosbags read failed (run scripts/setup.sh for rosbags):\n{err}");
+    let py: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let r = &summary["recording"];
+    let topic = |t: &str| &py["topics"][t];
+    for (t, key) in [
+        ("/joint_states", "joint_states"),
+        (COMMANDS_TOPIC, "commands"),
+        ("/hand_daemon/virtual_joint_states", "virtual_joint_states"),
+        (STATE_RECORD_TOPIC, "state_records"),
+    ] {
+        assert_eq!(topic(t)["count"], r[key], "{t}: rosbags count vs summary recording.{key}");
+        assert!(r[key].as_u64().unwrap() > 10, "{r}");
+        for end in ["first_log_time", "last_log_time"] {
+            let ns = topic(t)[end].as_u64().unwrap();
+            assert!(
+                before <= ns && ns <= after,
+                "{t} {end} {ns}: not ROS time of the run ({before}..{after})"
+            );
+        }
+    }
+    assert_eq!(topic(STATE_RECORD_TOPIC)["count"], summary["ticks"]);
+    assert_eq!(topic(COMMANDS_TOPIC)["count"], summary["outputs_sent"]);
+    assert_eq!(topic("/joint_states")["count"], summary["states_received"]);
+    assert!(py["start_time"].as_u64().unwrap() >= before && py["end_time"].as_u64().unwrap() <= after + 1);
+    for t in ["/joint_states", "/hand_daemon/virtual_joint_states"] {
+        assert_eq!(topic(t)["msgtype"], "sensor_msgs/msg/JointState");
+        assert_eq!(topic(t)["header_stamp_equals_log_time"], true, "{t}");
+    }
+    // Values: the last command is the summary's last command, by actuator name (serde_json's
+    // default float parser may be 1 ulp off the printed shortest representation), and the
+    // Rust reader's bit for bit.
+    let close = |got: f64, want: f64| (got - want).abs() <= 4.0 * f64::EPSILON * want.abs().max(1.0);
+    let rec = Recording::read(path).unwrap();
+    let names: Vec<&str> = rec.start_key("actuator_names").unwrap().split(',').collect();
+    let last = &topic(COMMANDS_TOPIC)["last"];
+    assert_eq!(last["label"], "actuators");
+    let data: Vec<u64> = last["data"].as_array().unwrap().iter().map(|v| v.as_u64().unwrap()).collect();
+    assert_eq!(data.len(), names.len());
+    for (name, b) in names.iter().zip(&data) {
+        let (got, want) = (f64::from_bits(*b), summary["commanded"][*name].as_f64().unwrap());
+        assert!(close(got, want), "{name}: rosbags {got}, summary {want}");
+    }
+    assert_eq!(data, rec.commands.last().unwrap().commands.map(f64::to_bits));
+    // The last state record: the summary's solver time and phase, the Rust reader's values.
+    let sr = &topic(STATE_RECORD_TOPIC)["last"];
+    let solver_time = f64::from_bits(sr["time_s"].as_u64().unwrap());
+    assert!(
+        close(solver_time, summary["solver_time_s"].as_f64().unwrap()),
+        "{solver_time} {}",
+        summary["solver_time_s"]
+    );
+    assert_eq!(summary["phase"], "running");
+    assert_eq!(sr["phase"].as_u64().unwrap(), hand_daemon::state_record::phase::RUNNING as u64);
+    let r_last = rec.state_records.last().unwrap();
+    assert_eq!(sr["seq"].as_u64().unwrap(), r_last.seq);
+    assert_eq!(sr["clock_s"].as_u64().unwrap(), r_last.clock_s.to_bits());
+    let j = rec.joint_states.last().unwrap();
+    let pos: Vec<u64> = topic("/joint_states")["last"]["position"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_u64().unwrap())
+        .collect();
+    assert_eq!(pos, j.position.iter().map(|x| x.to_bits()).collect::<Vec<_>>());
+    assert_eq!(topic("/joint_states")["last"]["name"][23], vm_grasp::JOINT_NAMES[23]);
+    // QoS as rosbag2 writes it, parsed by rosbags: the daemon's publisher QoS ([ros2]
+    // publisher_qos, default reliable keep-last 10), volatile, infinite durations.
+    let infinite = serde_json::json!([9_223_372_036u64, 854_775_807u64]);
+    for (t, v) in py["topics"].as_object().unwrap() {
+        let qos = v["qos"].as_array().unwrap();
+        assert_eq!(qos.len(), 1, "{t}: {qos:?}");
+        let q = &qos[0];
+        assert_eq!(
+            (&q["history"], &q["depth"], &q["reliability"], &q["durability"], &q["liveliness"]),
+            (
+                &"KEEP_LAST".into(),
+                &10.into(),
+                &"RELIABLE".into(),
+                &"VOLATILE".into(),
+                &"AUTOMATIC".into()
+            ),
+            "{t}: {q}"
+        );
+        for d in ["deadline", "lifespan", "liveliness_lease_duration"] {
+            assert_eq!(q[d], infinite, "{t}: {d}");
+        }
+        assert_eq!(q["avoid_ros_namespace_conventions"], false);
+    }
+    // Chunks, as python-zstandard sees them.
+    let chunks = py["chunks"].as_array().unwrap();
+    assert!(chunks.len() > 3);
+    for (i, c) in chunks.iter().enumerate() {
+        assert!(c["error"].is_null(), "chunk {i}: {}", c["error"]);
+        assert_eq!(c["frame_content_size"], c["uncompressed_size"], "chunk {i}");
+        assert_eq!(c["decompressed_size"], c["uncompressed_size"], "chunk {i}");
+        assert!(c["uncompressed_size"].as_u64().unwrap() <= 65536, "chunk {i}: {c}");
+    }
 }
