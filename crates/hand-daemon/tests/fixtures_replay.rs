@@ -1,7 +1,7 @@
 //! The recorded fixtures (`tests/fixtures/*.mcap` at the repository root, one per controller,
 //! each `hand-daemon run --hand ros2` driving `hand-daemon fake-hand` over real DDS) replay bit
 //! for bit: any change of a controller's numerics fails here. Re-record on purpose with
-//! `scripts/record_fixtures.sh`.
+//! `scripts/record_fixtures.sh`. `tests/fixtures/format-1/` keeps a recording of the first format.
 
 use std::path::PathBuf;
 
@@ -60,4 +60,26 @@ fixtures! {
     object_centric_lateral_pinch => "object-centric_lateral-pinch",
     object_centric_medium_wrap => "object-centric_medium-wrap",
     object_centric_power_sphere => "object-centric_power-sphere",
+}
+
+/// A recording of the first format (`format_version` 1: times on the daemon's monotonic clock,
+/// made before recordings used ROS time) still reads, with a zero clock offset, and replays bit
+/// for bit.
+#[test]
+fn a_format_1_recording_still_replays() {
+    let path = PathBuf::from(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../tests/fixtures/format-1/object-centric_medium-wrap.mcap"
+    ));
+    let rec = Recording::read(&path).unwrap();
+    assert_eq!(rec.start_key("format_version").unwrap(), "1");
+    assert_eq!(rec.ros_clock.offset_ns, 0);
+    assert!(rec.joint_states[0].log_time_ns < 60_000_000_000, "monotonic times");
+    let request = ReplayRequest {
+        file: path.clone(),
+        profile: None,
+        verify: true,
+    };
+    let summary = replay_recording(&rec, &request).unwrap_or_else(|e| panic!("{e}"));
+    assert!(summary.identical && summary.command_messages_compared > 100, "{summary}");
 }
