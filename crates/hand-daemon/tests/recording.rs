@@ -1,7 +1,8 @@
 //! `run --record` and `replay`: a sim recording replays bit for bit, decodes with the
-//! reference Python readers, survives SIGKILL up to its last chunk, and bad input (truncated,
-//! corrupt, missing channels, unexpected schemas, another profile, a tampered attachment) is a
-//! clear error with a non-zero exit, never a panic.
+//! reference Python readers and with an independent one (rosbags), is on ROS time with zstd
+//! chunks of at most 64 KiB that state their content size, survives SIGKILL up to its last
+//! chunk, and bad input (truncated, corrupt, missing channels, unexpected schemas, another
+//! profile, a tampered attachment) is a clear error with a non-zero exit, never a panic.
 
 use std::collections::BTreeMap;
 use std::io::BufWriter;
@@ -32,11 +33,23 @@ fn text(o: &Output) -> (String, String) {
     (String::from_utf8_lossy(&o.stdout).into(), String::from_utf8_lossy(&o.stderr).into())
 }
 
+/// Wall-clock time (ns since 1970).
+fn wall_ns() -> u64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .unwrap()
+        .as_nanos() as u64
+}
+
+/// The wall-clock times (ns since 1970) just before and after the run of [`recorded`].
+static RECORDED_DURING: OnceLock<(u64, u64)> = OnceLock::new();
+
 /// One sim recording (2.5 s of the object-centric medium wrap) and its run summary, shared.
 fn recorded() -> &'static (PathBuf, serde_json::Value) {
     static REC: OnceLock<(PathBuf, serde_json::Value)> = OnceLock::new();
     REC.get_or_init(|| {
         let path = dir().join("sim.mcap");
+        let before = wall_ns();
         let o = hand_daemon()
             .args([
                 "run",
@@ -52,10 +65,23 @@ fn recorded() -> &'static (PathBuf, serde_json::Value) {
             .arg(&path)
             .output()
             .unwrap();
+        RECORDED_DURING.get_or_init(|| (before, wall_ns()));
         let (out, err) = text(&o);
         assert!(o.status.success(), "{out}\n{err}");
         (path, serde_json::from_str(&out).unwrap())
     })
+}
+
+/// Each chunk's header and records, as written.
+fn chunks(path: &Path) -> Vec<(mcap::records::ChunkHeader, Vec<u8>)> {
+    let bytes = std::fs::read(path).unwrap();
+    mcap::read::LinearReader::new(&bytes)
+        .unwrap()
+        .filter_map(|r| match r.unwrap() {
+            mcap::records::Record::Chunk { header, data } => Some((header, data.into_owned())),
+            _ => None,
+        })
+        .collect()
 }
 
 fn replay(args: &[&str], file: &Path) -> (bool, String, String) {
@@ -495,4 +521,240 @@ fn a_precomputing_loop_replays_bit_for_bit() {
     assert_eq!(summary["phase"], "running", "{summary}");
     let (ok, out, err) = replay(&["--verify", "--json"], &path);
     assert!(ok, "{out}\n{err}");
+}
+
+/// What the third-party readers need of every chunk: one zstd frame whose header states its
+/// content size (python-zstandard, and readers built on it, fail "could not determine content
+/// size in frame header" otherwise), equal to the chunk's uncompressed size.
+#[test]
+fn zstd_chunks_state_their_content_size() {
+    let (path, _) = recorded();
+    let chunks = chunks(path);
+    assert!(chunks.len() > 3, "{} chunks", chunks.len());
+    for (i, (header, data)) in chunks.iter().enumerate() {
+        assert_eq!(header.compression, "zstd", "chunk {i}");
+        let declared = zstd::zstd_safe::get_frame_content_size(data).unwrap();
+        assert_eq!(declared, Some(header.uncompressed_size), "chunk {i}: frame content size");
+        let inner = zstd::stream::decode_all(&data[..]).unwrap();
+        assert_eq!(inner.len() as u64, header.uncompressed_size, "chunk {i}: one frame");
+    }
+}
+
+fn setup(path: &Path) -> hand_daemon::recording::RecordingSetup {
+    hand_daemon::recording::RecordingSetup {
+        path: path.to_owned(),
+        profile_path: "configs/object-centric_medium-wrap.toml".into(),
+        profile_text: std::fs::read_to_string(root().join("configs/object-centric_medium-wrap.toml")).unwrap(),
+        config_path: "defaults".into(),
+        config_text: String::new(),
+        joint_states_topic: "/joint_states".into(),
+        virtual_joint_states_topic: "/hand_daemon/virtual_joint_states".into(),
+        controller: "object-centric medium-wrap".into(),
+        hand: "sim".into(),
+        rate_hz: 125.0,
+        substeps: 1,
+        command_decimation: 1,
+        actuator_names: (0..vm_grasp::N_ACTUATORS).map(|k| format!("a{k}")).collect(),
+        publisher_qos: hand_daemon::ros::config::QosConfig::RELIABLE,
+    }
+}
+
+/// Chunks hold at most 64 KiB of records (README "Recording and replay"), also when records
+/// arrive faster than the recorder's periodic flush: 4000 state records queued at once fill
+/// chunks by size alone, and none may go over.
+#[test]
+fn chunks_hold_at_most_64_kib() {
+    use hand_daemon::recording::writer::CHUNK_SIZE;
+    use hand_daemon::recording::Recorder;
+    use hand_daemon::state_record::StateRecord;
+    assert_eq!(CHUNK_SIZE, 65536);
+    let path = dir().join("full-chunks.mcap");
+    let recorder = Recorder::start(setup(&path)).unwrap();
+    let tap = recorder.record_tap();
+    for seq in 1..=4000 {
+        tap.offer(&StateRecord {
+            seq,
+            tick: seq - 1,
+            clock_s: seq as f64 * 0.008,
+            ..StateRecord::default()
+        });
+    }
+    let summary = recorder.finish(0);
+    assert_eq!((summary.state_records, summary.dropped()), (4000, 0), "{summary:?}");
+    let sizes: Vec<u64> = chunks(&path).iter().map(|(h, _)| h.uncompressed_size).collect();
+    let largest = *sizes.iter().max().unwrap();
+    assert!(largest <= CHUNK_SIZE, "a chunk of {largest} bytes: {sizes:?}");
+    // Filled up to the limit (a record is ~0.9 kB), so the bound was what closed them.
+    assert!(largest > CHUNK_SIZE - 1024, "{sizes:?}");
+    assert_eq!(Recording::read(&path).unwrap().state_records.len(), 4000);
+    // The chunks of a real run too.
+    let (run, _) = recorded();
+    for (h, _) in chunks(run) {
+        assert!(
+            h.uncompressed_size <= CHUNK_SIZE,
+            "{}: a chunk of {} bytes",
+            run.display(),
+            h.uncompressed_size
+        );
+    }
+}
+
+/// `log_time` and the attachments' times are ROS time (wall clock) of the run, not the
+/// daemon's monotonic clock (which ROS 2 tools and Foxglove show as 1970); the state records
+/// keep the monotonic clock, and the offset in the metadata maps one to the other exactly.
+#[test]
+fn log_times_are_ros_time_and_state_records_keep_the_monotonic_clock() {
+    let (path, summary) = recorded();
+    let &(before, after) = RECORDED_DURING.get().unwrap();
+    let rec = Recording::read(path).unwrap();
+    assert_eq!(rec.start_key("format_version").unwrap(), "2");
+    let offset: u64 = rec.start_key("ros_time_offset_ns").unwrap().parse().unwrap();
+    assert_eq!(rec.ros_clock.offset_ns, offset);
+    let times = rec
+        .joint_states
+        .iter()
+        .chain(&rec.virtual_joint_states)
+        .map(|s| s.log_time_ns)
+        .chain(rec.commands.iter().map(|c| c.log_time_ns));
+    for t in times {
+        assert!(
+            before <= t && t <= after,
+            "log_time {t} outside the run's wall-clock {before}..{after}"
+        );
+    }
+    let bytes = std::fs::read(path).unwrap();
+    for r in mcap::read::ChunkFlattener::new(&bytes).unwrap() {
+        if let mcap::records::Record::Attachment { header, .. } = r.unwrap() {
+            assert!(before <= header.log_time && header.log_time <= after, "attachment {}", header.name);
+        }
+    }
+    // The monotonic clock: seconds since the daemon started.
+    let last = rec.state_records.last().unwrap();
+    assert!(
+        last.clock_s > 1.0 && last.clock_s < summary["wall_time_s"].as_f64().unwrap() + 30.0,
+        "{}",
+        last.clock_s
+    );
+    // A joint state's monotonic reception time, from its ROS-time log time, is the record's
+    // copy bit for bit, at or before the clock of the tick that read it.
+    let r = rec.state_records.iter().find(|r| r.measured_version > 0).unwrap();
+    let j = rec.joint_states.iter().find(|s| s.sequence == r.measured_version).unwrap();
+    assert_eq!(j.stamp_s.to_bits(), ((j.log_time_ns - offset) as f64 * 1e-9).to_bits());
+    assert_eq!(j.stamp_s.to_bits(), r.measured_stamp_s.to_bits());
+    assert!(j.stamp_s <= r.clock_s, "{} {}", j.stamp_s, r.clock_s);
+}
+
+/// A third-party reader, PyPI `rosbags` (its own MCAP parser, types from the file's schemas,
+/// its own `offered_qos_profiles` parser), reads the recording: the message counts and values
+/// are the ones the daemon's run summary reports, the times are ROS time with header stamps
+/// equal to the log times, every channel offers the daemon's publisher QoS as rosbag2 writes
+/// it, and every chunk (checked with python-zstandard) is one zstd frame stating its content
+/// size and at most 64 KiB.
+#[test]
+fn rosbags_reads_what_the_daemon_reports() {
+    let (path, summary) = recorded();
+    let &(before, after) = RECORDED_DURING.get().unwrap();
+    let o = Command::new("python3")
+        .arg(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/read_recording_rosbags.py"))
+        .arg(path)
+        .output()
+        .expect("python3 (scripts/setup.sh installs rosbags==0.11.9)");
+    let (out, err) = text(&o);
+    assert!(o.status.success(), "rosbags read failed (run scripts/setup.sh for rosbags):\n{err}");
+    let py: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let r = &summary["recording"];
+    let topic = |t: &str| &py["topics"][t];
+    for (t, key) in [
+        ("/joint_states", "joint_states"),
+        (COMMANDS_TOPIC, "commands"),
+        ("/hand_daemon/virtual_joint_states", "virtual_joint_states"),
+        (STATE_RECORD_TOPIC, "state_records"),
+    ] {
+        assert_eq!(topic(t)["count"], r[key], "{t}: rosbags count vs summary recording.{key}");
+        assert!(r[key].as_u64().unwrap() > 10, "{r}");
+        for end in ["first_log_time", "last_log_time"] {
+            let ns = topic(t)[end].as_u64().unwrap();
+            assert!(
+                before <= ns && ns <= after,
+                "{t} {end} {ns}: not ROS time of the run ({before}..{after})"
+            );
+        }
+    }
+    assert_eq!(topic(STATE_RECORD_TOPIC)["count"], summary["ticks"]);
+    assert_eq!(topic(COMMANDS_TOPIC)["count"], summary["outputs_sent"]);
+    assert_eq!(topic("/joint_states")["count"], summary["states_received"]);
+    assert!(py["start_time"].as_u64().unwrap() >= before && py["end_time"].as_u64().unwrap() <= after + 1);
+    for t in ["/joint_states", "/hand_daemon/virtual_joint_states"] {
+        assert_eq!(topic(t)["msgtype"], "sensor_msgs/msg/JointState");
+        assert_eq!(topic(t)["header_stamp_equals_log_time"], true, "{t}");
+    }
+    // Values: the last command is the summary's last command, by actuator name (serde_json's
+    // default float parser may be 1 ulp off the printed shortest representation), and the
+    // Rust reader's bit for bit.
+    let close = |got: f64, want: f64| (got - want).abs() <= 4.0 * f64::EPSILON * want.abs().max(1.0);
+    let rec = Recording::read(path).unwrap();
+    let names: Vec<&str> = rec.start_key("actuator_names").unwrap().split(',').collect();
+    let last = &topic(COMMANDS_TOPIC)["last"];
+    assert_eq!(last["label"], "actuators");
+    let data: Vec<u64> = last["data"].as_array().unwrap().iter().map(|v| v.as_u64().unwrap()).collect();
+    assert_eq!(data.len(), names.len());
+    for (name, b) in names.iter().zip(&data) {
+        let (got, want) = (f64::from_bits(*b), summary["commanded"][*name].as_f64().unwrap());
+        assert!(close(got, want), "{name}: rosbags {got}, summary {want}");
+    }
+    assert_eq!(data, rec.commands.last().unwrap().commands.map(f64::to_bits));
+    // The last state record: the summary's solver time and phase, the Rust reader's values.
+    let sr = &topic(STATE_RECORD_TOPIC)["last"];
+    let solver_time = f64::from_bits(sr["time_s"].as_u64().unwrap());
+    assert!(
+        close(solver_time, summary["solver_time_s"].as_f64().unwrap()),
+        "{solver_time} {}",
+        summary["solver_time_s"]
+    );
+    assert_eq!(summary["phase"], "running");
+    assert_eq!(sr["phase"].as_u64().unwrap(), hand_daemon::state_record::phase::RUNNING as u64);
+    let r_last = rec.state_records.last().unwrap();
+    assert_eq!(sr["seq"].as_u64().unwrap(), r_last.seq);
+    assert_eq!(sr["clock_s"].as_u64().unwrap(), r_last.clock_s.to_bits());
+    let j = rec.joint_states.last().unwrap();
+    let pos: Vec<u64> = topic("/joint_states")["last"]["position"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_u64().unwrap())
+        .collect();
+    assert_eq!(pos, j.position.iter().map(|x| x.to_bits()).collect::<Vec<_>>());
+    assert_eq!(topic("/joint_states")["last"]["name"][23], vm_grasp::JOINT_NAMES[23]);
+    // QoS as rosbag2 writes it, parsed by rosbags: the daemon's publisher QoS ([ros2]
+    // publisher_qos, default reliable keep-last 10), volatile, infinite durations.
+    let infinite = serde_json::json!([9_223_372_036u64, 854_775_807u64]);
+    for (t, v) in py["topics"].as_object().unwrap() {
+        let qos = v["qos"].as_array().unwrap();
+        assert_eq!(qos.len(), 1, "{t}: {qos:?}");
+        let q = &qos[0];
+        assert_eq!(
+            (&q["history"], &q["depth"], &q["reliability"], &q["durability"], &q["liveliness"]),
+            (
+                &"KEEP_LAST".into(),
+                &10.into(),
+                &"RELIABLE".into(),
+                &"VOLATILE".into(),
+                &"AUTOMATIC".into()
+            ),
+            "{t}: {q}"
+        );
+        for d in ["deadline", "lifespan", "liveliness_lease_duration"] {
+            assert_eq!(q[d], infinite, "{t}: {d}");
+        }
+        assert_eq!(q["avoid_ros_namespace_conventions"], false);
+    }
+    // Chunks, as python-zstandard sees them.
+    let chunks = py["chunks"].as_array().unwrap();
+    assert!(chunks.len() > 3);
+    for (i, c) in chunks.iter().enumerate() {
+        assert!(c["error"].is_null(), "chunk {i}: {}", c["error"]);
+        assert_eq!(c["frame_content_size"], c["uncompressed_size"], "chunk {i}");
+        assert_eq!(c["decompressed_size"], c["uncompressed_size"], "chunk {i}");
+        assert!(c["uncompressed_size"].as_u64().unwrap() <= 65536, "chunk {i}: {c}");
+    }
 }

@@ -18,6 +18,7 @@ use std::time::{Duration, Instant};
 use serde::Serialize;
 use vm_grasp::{JOINT_NAMES, N_JOINTS};
 
+use super::clock::RosClock;
 use super::schemas::{self, FLOAT64_MULTI_ARRAY, JOINT_STATE, STATE_RECORD};
 use super::{
     crc32, IoTap, COMMANDS_LABEL, COMMANDS_TOPIC, CONFIG_ATTACHMENT, END_METADATA, FORMAT_VERSION, IO_TAP_CAPACITY, PROFILE_ATTACHMENT,
@@ -27,8 +28,12 @@ use crate::io::MeasuredState;
 use crate::ros::msg::{Float64MultiArray, Header, JointState, Time};
 use crate::state_record::{StateRecord, Tap, STATE_RECORD_VERSION};
 
-/// Target uncompressed chunk size (bytes): a chunk is closed once it is larger.
+/// Largest uncompressed chunk (bytes): a chunk is closed before a message that would make it
+/// larger (the `mcap` writer's own `chunk_size` closes a chunk only once it is already over).
 pub const CHUNK_SIZE: u64 = 64 * 1024;
+/// Bytes of an MCAP Message record besides its data: opcode (1), record length (8),
+/// channel id (2), sequence (4), log time (8), publish time (8).
+const MESSAGE_RECORD_OVERHEAD: u64 = 31;
 /// The current chunk is closed and the file flushed at least this often.
 pub const FLUSH_INTERVAL: Duration = Duration::from_millis(250);
 /// Capacity of the state-record tap (≈ 30 s at 125 Hz).
@@ -63,6 +68,8 @@ pub struct RecordingSetup {
     pub command_decimation: u32,
     /// Actuator names, [`vm_grasp::hand::ACTUATOR_JOINTS`] order.
     pub actuator_names: Vec<String>,
+    /// `[ros2] publisher_qos`: the channels' `offered_qos_profiles` ([`super::qos`]).
+    pub publisher_qos: crate::ros::config::QosConfig,
 }
 
 /// What the recorder wrote (part of the run summary).
@@ -135,7 +142,7 @@ fn mcap_err(path: &Path, what: &str, e: mcap::McapError) -> String {
     format!("--record {}: cannot write {what}: {e}", path.display())
 }
 
-fn open(setup: &RecordingSetup) -> Result<(McapWriter, Channels), String> {
+fn open(setup: &RecordingSetup, clock: RosClock) -> Result<(McapWriter, Channels), String> {
     let path = &setup.path;
     let file = File::create(path).map_err(|e| format!("--record {}: cannot create: {e}", path.display()))?;
     let options = mcap::WriteOptions::new()
@@ -153,7 +160,10 @@ fn open(setup: &RecordingSetup) -> Result<(McapWriter, Channels), String> {
         schema(FLOAT64_MULTI_ARRAY).map_err(|e| mcap_err(path, "a schema", e))?,
         schema(STATE_RECORD).map_err(|e| mcap_err(path, "a schema", e))?,
     );
-    let qos = BTreeMap::from([("offered_qos_profiles".to_string(), String::new())]);
+    let qos = BTreeMap::from([(
+        "offered_qos_profiles".to_string(),
+        super::qos::offered_qos_profiles(&setup.publisher_qos),
+    )]);
     let mut commands_meta = qos.clone();
     commands_meta.insert("actuator_names".into(), setup.actuator_names.join(","));
     let ch = |e| mcap_err(path, "a channel", e);
@@ -163,7 +173,7 @@ fn open(setup: &RecordingSetup) -> Result<(McapWriter, Channels), String> {
         virtual_joint_states: w.add_channel(js, &setup.virtual_joint_states_topic, "cdr", &qos).map_err(ch)?,
         state_record: w.add_channel(sr, STATE_RECORD_TOPIC, "cdr", &qos).map_err(ch)?,
     };
-    let now = crate::rt::now_ns();
+    let now = clock.ros_ns(crate::rt::now_ns());
     for (name, text) in [(PROFILE_ATTACHMENT, &setup.profile_text), (CONFIG_ATTACHMENT, &setup.config_text)] {
         w.attach(&mcap::Attachment {
             log_time: now,
@@ -191,7 +201,11 @@ fn open(setup: &RecordingSetup) -> Result<(McapWriter, Channels), String> {
         ("actuator_names".into(), setup.actuator_names.join(",")),
         ("joint_states_topic".into(), setup.joint_states_topic.clone()),
         ("virtual_joint_states_topic".into(), setup.virtual_joint_states_topic.clone()),
-        ("clock".into(), "monotonic ns since the daemon started".into()),
+        (
+            "clock".into(),
+            "ROS time: log_time, publish_time and header stamps are CLOCK_REALTIME ns = the daemon's monotonic ns + ros_time_offset_ns; state records keep the monotonic clock".into(),
+        ),
+        ("ros_time_offset_ns".into(), clock.offset_ns.to_string()),
     ]);
     w.write_metadata(&mcap::records::Metadata {
         name: START_METADATA.into(),
@@ -209,6 +223,9 @@ fn secs_to_ns(s: f64) -> u64 {
 struct Sink {
     w: Option<McapWriter>,
     ch: Channels,
+    clock: RosClock,
+    /// Uncompressed bytes in the open chunk.
+    chunk_bytes: u64,
     buf: Vec<u8>,
     joint_state: JointState,
     commands: Float64MultiArray,
@@ -221,8 +238,13 @@ struct Sink {
 }
 
 impl Sink {
-    /// Hands the encoded message to the writer; `false` (and counted as lost) once the file failed.
+    /// Hands the encoded message in `buf` to the writer, logged at `log_time` (ROS time, ns);
+    /// `false` (and counted as lost) once the file failed.
     fn write(&mut self, channel: u16, sequence: u64, log_time: u64) -> bool {
+        let size = MESSAGE_RECORD_OVERHEAD + self.buf.len() as u64;
+        if self.chunk_bytes > 0 && self.chunk_bytes + size > CHUNK_SIZE {
+            self.flush();
+        }
         let Some(w) = &mut self.w else {
             self.summary.lost_records += 1;
             return false;
@@ -238,6 +260,7 @@ impl Sink {
             self.fail(format!("{}: write failed: {}", self.path.display(), with_cause(&e)));
             return false;
         }
+        self.chunk_bytes += size;
         true
     }
 
@@ -272,6 +295,7 @@ impl Sink {
         true
     }
 
+    /// Encodes a joint state stamped `stamp_ns` (ROS time).
     fn joint_state(&mut self, stamp_ns: u64, position: &[f64; N_JOINTS], velocity: Option<&[f64; N_JOINTS]>) -> bool {
         let m = &mut self.joint_state;
         m.header.stamp = Time {
@@ -291,13 +315,14 @@ impl Sink {
     }
 
     fn state(&mut self, version: u64, s: &MeasuredState) {
-        let t = secs_to_ns(s.stamp_s);
+        let t = self.clock.ros_ns(secs_to_ns(s.stamp_s));
         if self.joint_state(t, &s.position, Some(&s.velocity)) && self.write(self.ch.joint_states, version, t) {
             self.unflushed[0] += 1;
         }
     }
 
     fn output(&mut self, sent_ns: u64, o: &crate::io::Output) {
+        let sent_ns = self.clock.ros_ns(sent_ns);
         self.commands.data.clear();
         self.commands.data.extend_from_slice(&o.commands);
         let m = std::mem::take(&mut self.commands);
@@ -312,12 +337,15 @@ impl Sink {
     }
 
     fn record(&mut self, r: &StateRecord) {
-        if self.encode(r) && self.write(self.ch.state_record, r.seq, secs_to_ns(r.clock_s)) {
+        let t = self.clock.ros_ns(secs_to_ns(r.clock_s));
+        if self.encode(r) && self.write(self.ch.state_record, r.seq, t) {
             self.unflushed[3] += 1;
         }
     }
 
+    /// Closes the open chunk and flushes the file.
     fn flush(&mut self) {
+        self.chunk_bytes = 0;
         if let Some(w) = &mut self.w {
             match w.flush() {
                 Ok(()) => self.flushed(),
@@ -331,7 +359,8 @@ impl Recorder {
     /// Creates the file, writes the header, schemas, channels, attachments and the start
     /// metadata (flushed at once), and starts the recorder thread.
     pub fn start(setup: RecordingSetup) -> Result<Recorder, String> {
-        let (w, ch) = open(&setup)?;
+        let clock = RosClock::now();
+        let (w, ch) = open(&setup, clock)?;
         let records = Arc::new(Tap::new(RECORD_TAP_CAPACITY));
         let io = Arc::new(IoTap::new(IO_TAP_CAPACITY));
         let stop = Arc::new(AtomicBool::new(false));
@@ -339,6 +368,8 @@ impl Recorder {
         let mut sink = Sink {
             w: Some(w),
             ch,
+            clock,
+            chunk_bytes: 0,
             buf: Vec::with_capacity(4096),
             joint_state: JointState {
                 header: Header::default(),
