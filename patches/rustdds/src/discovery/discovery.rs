@@ -733,6 +733,9 @@ impl Discovery {
       );
       match self.poll.poll(&mut events, Some(poll_timeout)) {
         Ok(_) => (),
+        // EINTR after a signal (SIGSTOP/SIGCONT, a debugger, strace) is not a failure:
+        // wait again instead of ending discovery.
+        Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
         Err(e) => {
           error!("Failed in waiting of poll in discovery. {e:?}");
           return;
