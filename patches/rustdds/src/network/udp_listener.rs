@@ -218,6 +218,13 @@ impl UDPListener {
 
     let mio_socket = Self::new_listening_socket(host, port, true, recv_buffer_size)?;
     let mut joined_multicast = false;
+    // Confined to `only_networks`: take only the groups joined here, on the
+    // interfaces joined here (Linux otherwise delivers a group joined by any
+    // socket on any interface).
+    #[cfg(target_os = "linux")]
+    if only_networks.is_some() {
+      socket2::SockRef::from(&mio_socket).set_multicast_all_v4(false)?;
+    }
 
     for multicast_if_ipaddr in get_local_multicast_ip_addrs_filtered(only_networks)? {
       match multicast_if_ipaddr {
@@ -254,6 +261,11 @@ impl UDPListener {
         "No multicast joins succeeded for group {multicast_group:?}; multicast locator will not \
          be advertised."
       );
+      // Confined to `only_networks`, a socket with no join hears nothing it
+      // should: do not keep it open.
+      if only_networks.is_some() {
+        return Err(io::Error::other("no multicast join on the allowed networks"));
+      }
     }
 
     Ok(Self {

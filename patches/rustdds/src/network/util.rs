@@ -220,6 +220,17 @@ fn get_local_unicast_locators_inner(
     .collect()
 }
 
+/// The address to bind unicast sockets to: the one IPv4 address of
+/// `only_networks`, else 0.0.0.0 (all interfaces: one socket cannot bind
+/// several addresses). Binding 0.0.0.0 under `only_networks` would let a peer
+/// on any local address reach the participant.
+pub fn unicast_bind_address(only_networks: Option<&[IpAddr]>) -> Ipv4Addr {
+  match only_networks {
+    Some([IpAddr::V4(a)]) => *a,
+    _ => Ipv4Addr::UNSPECIFIED,
+  }
+}
+
 /// Enumerates local interfaces that we may use for multicasting.
 ///
 /// The result of this function is used to set up senders and listeners.
