@@ -137,6 +137,10 @@ pub struct SafetyConfig {
     pub slew_rad_s: f64,
     /// A joint state older than this many control periods is stale: hold.
     pub stale_periods: u32,
+    /// No new joint state for this many control periods (≥ `stale_periods`) means the link to
+    /// the hand is lost: reported as the fault `link-lost` (summary phase, progress line,
+    /// fault bits) until a fresh state arrives. The commands are held either way.
+    pub link_lost_periods: u32,
     /// Stop the grasp and hold when the controller's total energy exceeds this (J).
     pub energy_bound_j: f64,
     /// Shortest start-up (s): the commands move from the measured posture to the pre-shape
@@ -150,6 +154,7 @@ impl Default for SafetyConfig {
         SafetyConfig {
             slew_rad_s: 3.0,
             stale_periods: 5,
+            link_lost_periods: 125,
             energy_bound_j: 0.1,
             startup_s: 1.0,
         }
@@ -291,6 +296,12 @@ impl DaemonConfig {
         if s.stale_periods == 0 {
             return Err("safety.stale_periods must be ≥ 1".into());
         }
+        if s.link_lost_periods < s.stale_periods {
+            return Err(format!(
+                "safety.link_lost_periods must be ≥ safety.stale_periods ({}), got {}",
+                s.stale_periods, s.link_lost_periods
+            ));
+        }
         if s.energy_bound_j.is_nan() || s.energy_bound_j <= 0.0 {
             return Err(format!("safety.energy_bound_j must be > 0 J, got {}", s.energy_bound_j));
         }
@@ -341,6 +352,7 @@ mod tests {
             ("[loop]\nratehz = 1.0\n", "ratehz"),
             ("[safety]\nslew_rad_s = 0.0\n", "safety.slew_rad_s"),
             ("[safety]\nstale_periods = 0\n", "safety.stale_periods"),
+            ("[safety]\nlink_lost_periods = 4\n", "safety.link_lost_periods"),
             ("[sim]\ntime_constant_s = -1.0\n", "sim.time_constant_s"),
             ("[bogus]\n", "bogus"),
             ("[shm]\nservice = \"\"\n", "shm.service"),

@@ -84,6 +84,8 @@ pub struct Shared {
     pub last_sent: AtomicU64,
     /// Tells the I/O thread to flush and stop.
     pub io_stop: AtomicBool,
+    /// Control → reporting: the link to the hand is lost now ([`Supervisor::link_lost`]).
+    pub link_lost: AtomicBool,
     /// The thread running [`ControlLoop::run`]. It parks where it waits for the I/O thread
     /// (a joint state with `trigger = "joint-states"`, the send before a precomputed step),
     /// and the I/O thread unparks it (a futex wake, allocation-free) instead of it polling.
@@ -412,6 +414,7 @@ impl ControlLoop {
             }
         };
         self.record.faults = hold;
+        self.shared.link_lost.store(self.supervisor.link_lost(), Ordering::Relaxed);
         self.take_commands(n);
         if self.phase == Phase::Waiting {
             // Start only from a good, fresh measurement; until then nothing is sent.
@@ -790,6 +793,7 @@ mod tests {
         SafetyConfig {
             slew_rad_s: 2.0,
             stale_periods: 5,
+            link_lost_periods: 20,
             energy_bound_j: 0.1,
             startup_s: 0.2,
         }

@@ -143,7 +143,9 @@ pub struct RunSummary {
     /// Length of the start-up move (s), once a joint state arrived.
     pub startup_s: Option<f64>,
     /// "waiting", "start-up", "running", "releasing", "idle" (at the pre-shape, waiting for
-    /// `start`), "held" (a `hold` command) or "stopped" (energy bound or controller fault).
+    /// `start`), "held" (a `hold` command), "stopped" (energy bound or controller fault) or
+    /// "link-lost" (no joint state for `[safety] link_lost_periods` at the end: the commands
+    /// are held; `faults.link_losses` counts every loss, also those that ended).
     pub phase: &'static str,
     /// Run-time commands (ROS 2): accepted and applied, rejected (with a logged reason).
     pub runtime_commands: CommandCounts,
@@ -380,11 +382,16 @@ pub fn run(request: &RunRequest, stop: &AtomicBool) -> Result<RunSummary, String
             next_report += 1.0;
             let s = &shared.stats;
             eprintln!(
-                "t = {:7.2} s  ticks {:>8}  misses {:>5}  p99 exec {:8.1} µs",
+                "t = {:7.2} s  ticks {:>8}  misses {:>5}  p99 exec {:8.1} µs{}",
                 s.time_s(),
                 s.ticks.load(Ordering::Relaxed),
                 s.misses.load(Ordering::Relaxed),
-                s.exec.quantile(0.99) as f64 * 1e-3
+                s.exec.quantile(0.99) as f64 * 1e-3,
+                if shared.link_lost.load(Ordering::Relaxed) {
+                    "  LINK LOST: no joint state from the hand, holding"
+                } else {
+                    ""
+                }
             );
         }
     }
@@ -553,6 +560,8 @@ pub fn summary(
     let actuator_names = || control.controller().hand().actuators().iter().map(|a| a.name);
     let phase = if control.supervisor().stopped() {
         "stopped"
+    } else if control.supervisor().link_lost() {
+        "link-lost"
     } else if control.held() {
         "held"
     } else {
@@ -669,10 +678,11 @@ impl fmt::Display for RunSummary {
         let c = &self.faults;
         writeln!(
             f,
-            "faults            no state {} ticks, stale {} ticks, dropped messages {} (non-finite {}, missing joint {}, unknown joint {}, \
-             malformed {})",
+            "faults            no state {} ticks, stale {} ticks, link lost {} times, dropped messages {} (non-finite {}, missing joint {}, \
+             unknown joint {}, malformed {})",
             c.no_state_ticks,
             c.stale_ticks,
+            c.link_losses,
             c.input_faults(),
             c.non_finite,
             c.missing_joint,

@@ -61,8 +61,11 @@ pub mod fault {
     /// Released by a run-time `release` command: moving back to the pre-shape, or waiting
     /// there for `start`.
     pub const RELEASED: u32 = 1 << 10;
+    /// The link to the hand is lost: no new joint state for `[safety] link_lost_periods`
+    /// control periods (also [`STALE`]; cleared by the next fresh state).
+    pub const LINK_LOST: u32 = 1 << 11;
     /// Any of the bits that mean "the commands are held".
-    pub const HOLDING: u32 = NO_STATE | STALE | INPUT | ENERGY | CONTROLLER | SHUTDOWN | COMMANDED_HOLD;
+    pub const HOLDING: u32 = NO_STATE | STALE | INPUT | ENERGY | CONTROLLER | SHUTDOWN | COMMANDED_HOLD | LINK_LOST;
 }
 
 /// What the control thread publishes.

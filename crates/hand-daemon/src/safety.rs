@@ -30,6 +30,8 @@ pub struct FaultCounts {
     pub no_state_ticks: u64,
     /// Ticks with a stale joint state.
     pub stale_ticks: u64,
+    /// Times the link to the hand was lost (no new joint state for `link_lost_periods`).
+    pub link_losses: u64,
     /// Dropped messages with a NaN/inf value.
     pub non_finite: u64,
     /// Dropped messages missing a hand joint.
@@ -68,6 +70,8 @@ pub struct Supervisor {
     latched: u32,
     input_totals: [u64; 4],
     counts: FaultCounts,
+    /// No new joint state for `link_lost_periods` (until the next fresh one).
+    link_lost: bool,
 }
 
 impl Supervisor {
@@ -107,6 +111,7 @@ impl Supervisor {
             latched: 0,
             input_totals: [0; 4],
             counts: FaultCounts::default(),
+            link_lost: false,
         })
     }
 
@@ -136,8 +141,9 @@ impl Supervisor {
     }
 
     /// The latest joint state, if usable: `Err(bits)` for none yet ([`fault::NO_STATE`]), stale
-    /// (older than `stale_periods` × period at `now_s`, [`fault::STALE`]) or non-finite
-    /// ([`fault::INPUT`], counted as a dropped message).
+    /// (older than `stale_periods` × period at `now_s`, [`fault::STALE`], and older than
+    /// `link_lost_periods` × period also [`fault::LINK_LOST`], counted once per loss) or
+    /// non-finite ([`fault::INPUT`], counted as a dropped message).
     pub fn check_state(&mut self, now_s: f64, latest: Option<MeasuredState>) -> Result<MeasuredState, u32> {
         let Some(state) = latest else {
             self.counts.no_state_ticks += 1;
@@ -148,10 +154,20 @@ impl Supervisor {
             return Err(fault::INPUT);
         }
         // (1 ns of slack for the rounding of the two clocks' sums.)
-        if now_s - state.stamp_s > self.params.stale_periods as f64 * self.period_s + 1e-9 {
+        let age_s = now_s - state.stamp_s;
+        if age_s > self.params.link_lost_periods as f64 * self.period_s + 1e-9 {
+            if !self.link_lost {
+                self.link_lost = true;
+                self.counts.link_losses += 1;
+            }
+            self.counts.stale_ticks += 1;
+            return Err(fault::STALE | fault::LINK_LOST);
+        }
+        if age_s > self.params.stale_periods as f64 * self.period_s + 1e-9 {
             self.counts.stale_ticks += 1;
             return Err(fault::STALE);
         }
+        self.link_lost = false;
         Ok(state)
     }
 
@@ -202,6 +218,12 @@ impl Supervisor {
             self.counts.controller_faults += 1;
             self.latched |= fault::CONTROLLER;
         }
+    }
+
+    /// Whether the link to the hand is lost now: the latest joint state was older than
+    /// `link_lost_periods` at the last check, and none fresh came since.
+    pub fn link_lost(&self) -> bool {
+        self.link_lost
     }
 
     /// Whether the grasp is stopped (a latched fault).
@@ -326,6 +348,7 @@ mod tests {
         SafetyConfig {
             slew_rad_s: 2.0,
             stale_periods: 5,
+            link_lost_periods: 20,
             energy_bound_j: 0.1,
             startup_s: 0.5,
         }
@@ -442,6 +465,33 @@ mod tests {
         assert!(out[k] > held[k]);
         // Before any state: NO_STATE.
         assert_eq!(s.check_state(0.0, None), Err(fault::NO_STATE));
+    }
+
+    /// A joint state older than `link_lost_periods` is a lost link: stale and LINK_LOST, one
+    /// loss counted however long it lasts, cleared by the next fresh state; a second silence
+    /// is a second loss.
+    #[test]
+    fn a_silent_hand_is_a_lost_link_until_a_state_arrives() {
+        let h = hand();
+        let mut s = started(&h);
+        let stamp = 1.0;
+        assert_eq!(s.check_state(stamp + 19.9 * PERIOD, Some(state(stamp))), Err(fault::STALE));
+        assert!(!s.link_lost(), "20 periods not yet reached");
+        for i in 0..50 {
+            let now = stamp + (20.1 + i as f64) * PERIOD;
+            assert_eq!(s.check_state(now, Some(state(stamp))), Err(fault::STALE | fault::LINK_LOST));
+        }
+        assert!(s.link_lost());
+        assert_eq!(s.counts().link_losses, 1, "one loss, however long");
+        let (_, bits) = s.filter(&[0.0; 20], fault::STALE | fault::LINK_LOST).unwrap();
+        assert!(bits & fault::LINK_LOST != 0, "the commands are held");
+        assert!(s.check_state(3.0, Some(state(3.0))).is_ok());
+        assert!(!s.link_lost(), "a fresh state restores the link");
+        assert_eq!(
+            s.check_state(3.0 + 21.0 * PERIOD, Some(state(3.0))),
+            Err(fault::STALE | fault::LINK_LOST)
+        );
+        assert_eq!(s.counts().link_losses, 2);
     }
 
     #[test]

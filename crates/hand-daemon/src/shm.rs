@@ -413,6 +413,7 @@ pub fn fault_names(bits: u32) -> String {
         (STARTUP, "startup"),
         (COMMANDED_HOLD, "hold"),
         (RELEASED, "released"),
+        (LINK_LOST, "link-lost"),
     ];
     let v: Vec<&str> = names.iter().filter(|(b, _)| bits & b != 0).map(|(_, n)| *n).collect();
     if v.is_empty() {

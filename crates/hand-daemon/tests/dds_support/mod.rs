@@ -34,6 +34,11 @@ impl ChildGuard {
         }
     }
 
+    /// The process id, while not waited for.
+    pub fn pid(&self) -> Option<u32> {
+        self.child.as_ref().map(Child::id)
+    }
+
     /// Sends SIGINT (a clean stop).
     pub fn interrupt(&self) {
         if let Some(c) = &self.child {

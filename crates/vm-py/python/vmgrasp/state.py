@@ -85,7 +85,7 @@ class StateRecord(ctypes.Structure):
     * ``commands`` (632, f64 x 20): actuator commands after the safety filter (rad).
     * ``faults`` (792, u32): fault bits of the tick (1 no state, 2 stale, 4 input dropped,
       8 energy stop, 16 controller fault, 32 clamped, 64 slew-limited, 128 shutdown,
-      256 start-up, 512 hold command, 1024 released).
+      256 start-up, 512 hold command, 1024 released, 2048 link lost).
     * ``published`` (796, u32): 1 if the tick sent commands, else 0.
     * ``energy_j`` (800, f64): total energy of the virtual mechanism (J).
     * ``period_s`` (808, f64): measured loop period ending at this tick (s; 0 for the first).
