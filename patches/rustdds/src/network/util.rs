@@ -166,13 +166,31 @@ pub fn localhost_spdp_peer_locators(
   own_participant_id: u16,
   max_participants: u16,
 ) -> Vec<Locator> {
-  (0..max_participants)
-    .filter(|pid| *pid != own_participant_id)
-    .map(|pid| {
-      Locator::from(SocketAddr::new(
-        IpAddr::V4(Ipv4Addr::LOCALHOST),
-        crate::network::constant::spdp_well_known_unicast_port(domain_id, pid),
-      ))
+  // 127.0.0.1 and this host's other IPv4 addresses: a same-host participant
+  // bound to a network card (Cyclone DDS with ROS 2's Jazzy localhost setting)
+  // drops datagrams that arrive on `lo` for 127.0.0.1, but takes those sent to
+  // its card's address. They are still delivered inside this host.
+  let mut hosts = vec![Ipv4Addr::LOCALHOST];
+  if let Ok(ifaces) = enumerate_interfaces() {
+    for ifa in ifaces {
+      if let IpAddr::V4(a) = ifa.ip {
+        if !ifa.is_loopback && !hosts.contains(&a) {
+          hosts.push(a);
+        }
+      }
+    }
+  }
+  hosts
+    .iter()
+    .flat_map(|host| {
+      (0..max_participants)
+        .filter(|pid| *pid != own_participant_id)
+        .map(move |pid| {
+          Locator::from(SocketAddr::new(
+            IpAddr::V4(*host),
+            crate::network::constant::spdp_well_known_unicast_port(domain_id, pid),
+          ))
+        })
     })
     .collect()
 }
@@ -252,7 +270,14 @@ fn get_local_multicast_ip_addrs_inner(
 ) -> Vec<IpAddr> {
   ifaces
     .iter()
-    .filter(|ifa| ifa.is_multicast)
+    // Loopback named in `only_networks` counts as multicast-capable even
+    // without the flag (Linux `lo` has none, yet delivers multicast to its
+    // local members): Cyclone DDS with ROS 2's Humble localhost setting
+    // announces itself only by multicast on `lo`.
+    .filter(|ifa| {
+      ifa.is_multicast
+        || (ifa.is_loopback && only_networks.is_some_and(|nets| nets.contains(&ifa.ip)))
+    })
     .filter(|ifa| only_networks.is_none_or(|nets| nets.contains(&ifa.ip)))
     .map(|ifa| ifa.ip)
     .filter(IpAddr::is_ipv4)
@@ -561,7 +586,8 @@ mod tests {
         ))
       })
       .collect();
-    assert_eq!(peers, expected);
+    // (then the same ports on this host's other addresses)
+    assert_eq!(&peers[..3], &expected[..]);
     assert!(peers
       .iter()
       .all(|l| SocketAddr::from(*l).ip().is_loopback()));
