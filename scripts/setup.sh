@@ -40,6 +40,9 @@ if ! command -v "$PYTHON" >/dev/null 2>&1; then
     exit 1
 fi
 "$PYTHON" -m pip install --quiet "maturin>=1.16,<2" "numpy>=1.21" pytest matplotlib
+# Eclipse Cyclone DDS (the middleware of rmw_cyclonedds; the wheel bundles the C library) as a
+# foreign ROS 2 peer of the daemon: crates/vm-py/tests/test_cyclonedds_interop.py.
+"$PYTHON" -m pip install --quiet "cyclonedds==11.0.1"
 # MuJoCo physics testbed (crates/vm-py/python/vmgrasp/testbed and its tests): the engine,
 # pinned; Debian's OSMesa for the benchmark's offscreen snapshots (run with MUJOCO_GL=osmesa).
 "$PYTHON" -m pip install --quiet "mujoco==4.0.1"
