@@ -5,9 +5,16 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
+/// `--version`: the package version and the ROS 2 distribution built for
+/// ([`hand_daemon::ros::ROS_DISTRIBUTION`]).
+#[cfg(feature = "jazzy")]
+const VERSION: &str = concat!(env!("CARGO_PKG_VERSION"), " (ROS 2 jazzy)");
+#[cfg(all(feature = "humble", not(feature = "jazzy")))]
+const VERSION: &str = concat!(env!("CARGO_PKG_VERSION"), " (ROS 2 humble)");
+
 /// Virtual-mechanism grasp control for the Shadow Dexterous Hand.
 #[derive(Parser, Debug)]
-#[command(version, about, long_about = None)]
+#[command(version = VERSION, about, long_about = None)]
 struct Cli {
     #[command(subcommand)]
     command: Command,

@@ -54,9 +54,16 @@ def _json(out: subprocess.CompletedProcess) -> dict:
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
+def built_distribution(hand_daemon) -> str:
+    """The ROS 2 distribution the daemon was built for (`hand-daemon --version`: "… (ROS 2 jazzy)")."""
+    out = subprocess.run([str(hand_daemon), "--version"], capture_output=True, text=True, timeout=30, check=True)
+    return out.stdout.split("(ROS 2 ")[1].split(")")[0]
+
+
 def run_interop(hand_daemon, domain, distro, order, style) -> dict:
     cmd = [sys.executable, str(PEER), "interop", "--daemon", str(hand_daemon), "--repo", str(REPO),
-           "--domain", str(domain), "--distro", distro, "--order", order, "--style", style, "--duration", "6"]
+           "--domain", str(domain), "--distro", distro, "--order", order, "--style", style, "--duration", "6",
+           "--graph-distro", built_distribution(hand_daemon)]
     out = subprocess.run(["unshare", "--net", "--", "sh", "-c", NIC + ' && exec "$@"', "sh", *cmd],
                          capture_output=True, text=True, timeout=90)
     return _json(out)

@@ -38,6 +38,35 @@ pub use port::{
 
 use vm_grasp::ShadowHand;
 
+/// The ROS 2 distribution this build speaks to (cargo feature `jazzy`, the default, or
+/// `humble`): the layout of the node-graph message `ros_discovery_info` differs (16-byte ids
+/// from Iron on, 24-byte ones up to Humble), so `ros2 node list` of the other one misses the
+/// node. Topics, types and QoS are the same for both.
+#[cfg(feature = "jazzy")]
+pub const ROS_DISTRIBUTION: &str = "jazzy";
+/// See the `jazzy` build.
+#[cfg(all(feature = "humble", not(feature = "jazzy")))]
+pub const ROS_DISTRIBUTION: &str = "humble";
+#[cfg(not(any(feature = "jazzy", feature = "humble")))]
+compile_error!("hand-daemon: enable the cargo feature `jazzy` (default) or `humble`, the ROS 2 distribution to speak to");
+
+#[cfg(test)]
+mod distribution_tests {
+    /// ros2-client was built for the distribution the feature names (its node ids' length).
+    #[test]
+    fn the_node_graph_layout_is_the_distributions() {
+        let (distro, gid) = (
+            ros2_client::distributions::COMPILED_ROS_DISTRO.as_str(),
+            ros2_client::gid::GID_LENGTH,
+        );
+        match super::ROS_DISTRIBUTION {
+            "jazzy" => assert_eq!((distro, gid), ("jazzy", 16)),
+            "humble" => assert_eq!((distro, gid), ("humble", 24)),
+            other => panic!("{other}"),
+        }
+    }
+}
+
 /// What can go wrong setting up ROS 2.
 #[derive(Debug, thiserror::Error)]
 pub enum RosError {
