@@ -137,6 +137,10 @@ pub struct SafetyConfig {
     pub slew_rad_s: f64,
     /// A joint state older than this many control periods is stale: hold.
     pub stale_periods: u32,
+    /// No new joint state for this many control periods (≥ `stale_periods`) means the link to
+    /// the hand is lost: reported as the fault `link-lost` (summary phase, progress line,
+    /// fault bits) until a fresh state arrives. The commands are held either way.
+    pub link_lost_periods: u32,
     /// Stop the grasp and hold when the controller's total energy exceeds this (J).
     pub energy_bound_j: f64,
     /// Shortest start-up (s): the commands move from the measured posture to the pre-shape
@@ -150,6 +154,7 @@ impl Default for SafetyConfig {
         SafetyConfig {
             slew_rad_s: 3.0,
             stale_periods: 5,
+            link_lost_periods: 125,
             energy_bound_j: 0.1,
             startup_s: 1.0,
         }
@@ -268,6 +273,13 @@ impl DaemonConfig {
                 r.check(v)?;
             }
         }
+        let s = &self.safety;
+        if s.link_lost_periods < s.stale_periods {
+            return Err(format!(
+                "safety.link_lost_periods must be ≥ safety.stale_periods ({}), got {}",
+                s.stale_periods, s.link_lost_periods
+            ));
+        }
         self.sim.hand().validate().map_err(|e| format!("sim.{e}"))?;
         self.shm.validate()?;
         // `[ros2]` is checked whichever hand runs: a file is valid or not, not per run.
@@ -346,6 +358,9 @@ pub const RANGES: &[KeyRange] = &[
     range_of("safety.stale_periods", 1.0, 1000.0, "periods", |c| {
         Some(c.safety.stale_periods.into())
     }),
+    range_of("safety.link_lost_periods", 1.0, 100_000.0, "periods", |c| {
+        Some(c.safety.link_lost_periods.into())
+    }),
     range_of("safety.energy_bound_j", 1e-6, 10.0, "J", |c| Some(c.safety.energy_bound_j)),
     range_of("safety.startup_s", 0.0, 60.0, "s", |c| Some(c.safety.startup_s)),
     range_of("sim.rate_hz", 1.0, 20_000.0, "Hz", |c| c.sim.rate_hz),
@@ -403,6 +418,7 @@ mod tests {
             ("[loop]\nratehz = 1.0\n", "ratehz"),
             ("[safety]\nslew_rad_s = 0.0\n", "safety.slew_rad_s"),
             ("[safety]\nstale_periods = 0\n", "safety.stale_periods"),
+            ("[safety]\nlink_lost_periods = 4\n", "safety.link_lost_periods"),
             ("[sim]\ntime_constant_s = -1.0\n", "sim.time_constant_s"),
             ("[bogus]\n", "bogus"),
             ("[shm]\nservice = \"\"\n", "shm.service"),
