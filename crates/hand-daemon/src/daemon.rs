@@ -195,12 +195,22 @@ impl RunSummary {
         }
         (!lost.is_empty()).then(|| lost.join("; "))
     }
+
+    /// The run ended with the link to the hand lost (phase `link-lost`): `hand-daemon run`
+    /// then exits with [`EXIT_LINK_LOST`].
+    pub fn link_lost(&self) -> bool {
+        self.phase == "link-lost"
+    }
 }
 
 /// Exit status of `hand-daemon run` when the run ended normally (final hold flushed, summary
 /// built) but an output failed: see [`RunSummary::outputs_lost`], or the summary itself could
 /// not be written to stdout.
 pub const EXIT_OUTPUT_LOST: u8 = 3;
+
+/// Exit status of `hand-daemon run` when the run ended with the link to the hand lost (no
+/// joint state for `[safety] link_lost_periods`): the summary says so, the status too.
+pub const EXIT_LINK_LOST: u8 = 4;
 
 /// How long the end of a run waits for the command thread (s): longer than a bounded profile
 /// read ([`vm_core::text_file::READ_TIME_LIMIT`]) plus building its controller.

@@ -186,7 +186,9 @@ const EXIT_STATUS: &str = "Exit status:
   2  command-line syntax error
   3  run: the run ended normally (final hold, summary), but an output failed: the recording
      is incomplete (write error such as a full disk, or records dropped), stderr lines were
-     not written (a closed pipe or terminal), or the summary could not be written to stdout";
+     not written (a closed pipe or terminal), or the summary could not be written to stdout
+  4  run: the run ended with the link to the hand lost (no joint state for
+     [safety] link_lost_periods; the commands were held), whatever else happened";
 
 fn command_style(s: &str) -> Result<hand_daemon::ros::CommandStyle, String> {
     use hand_daemon::ros::CommandStyle::*;
@@ -276,6 +278,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     // `run`: what its outputs lost (exit status 3).
     let mut output_lost: Option<String> = None;
+    let mut link_lost = false;
     let result = match cli.command {
         Command::Info { urdf } => hand_daemon::info(&urdf).map_err(|e| e.to_string()),
         Command::Run {
@@ -313,6 +316,7 @@ fn main() -> ExitCode {
                 if let Some(what) = summary.outputs_lost() {
                     output_lost = Some(what);
                 }
+                link_lost = summary.link_lost();
                 text
             })
         }
@@ -376,6 +380,12 @@ fn main() -> ExitCode {
     // No print!/eprintln!: they panic when the output is gone (a closed pipe or terminal).
     let code = match result {
         Ok(text) => match hand_daemon::console::stdout(&text) {
+            Ok(()) if link_lost => {
+                hand_daemon::console::warn(format_args!(
+                    "the link to the hand was lost: no joint state at the end of the run"
+                ));
+                ExitCode::from(hand_daemon::daemon::EXIT_LINK_LOST)
+            }
             Ok(()) => match &output_lost {
                 Some(what) => {
                     hand_daemon::console::warn(format_args!("outputs lost: {what}"));

@@ -126,15 +126,15 @@ fn dds_survives_a_stop_and_continue_of_either_process() {
 
 /// The hand goes away mid-run (fake-hand ends after 5 s, the daemon runs 9 s): no joint
 /// state for more than `link_lost_periods` → the progress line says LINK LOST, the summary's
-/// phase is `link-lost` and the loss is counted; the commands were held.
+/// phase is `link-lost`, the loss is counted and the exit status is 4; the commands were held.
 #[test]
 fn a_silent_hand_is_reported_as_a_lost_link() {
     let domain = 72;
     let dir = temp_dir("dds-silent");
     let hand_proc = fake_hand(domain, 5.0);
     let run = daemon(domain, 9.0, false, &dir);
-    let (ok, out, err) = run.wait(Duration::from_secs(40));
-    assert!(ok, "hand-daemon run failed:\n{out}\n{err}");
+    let (code, out, err) = run.wait_code(Duration::from_secs(40));
+    assert_eq!(code, Some(4), "a run that ends with the link lost exits 4:\n{out}\n{err}");
     let _ = hand_proc.wait(Duration::from_secs(10));
     std::fs::remove_dir_all(&dir).ok();
     let run: serde_json::Value = serde_json::from_str(&out).unwrap_or_else(|e| panic!("{e}: {out}\n{err}"));

@@ -48,7 +48,13 @@ impl ChildGuard {
     }
 
     /// Waits up to `timeout` for the exit; returns (success, stdout, stderr). Kills it on timeout.
-    pub fn wait(mut self, timeout: Duration) -> (bool, String, String) {
+    pub fn wait(self, timeout: Duration) -> (bool, String, String) {
+        let (code, out, err) = self.wait_code(timeout);
+        (code == Some(0), out, err)
+    }
+
+    /// As [`ChildGuard::wait`], with the exit code (`None`: killed by a signal or the timeout).
+    pub fn wait_code(mut self, timeout: Duration) -> (Option<i32>, String, String) {
         let mut child = self.child.take().expect("not waited yet");
         let deadline = Instant::now() + timeout;
         let status = loop {
@@ -71,8 +77,8 @@ impl ChildGuard {
             let _ = s.read_to_string(&mut err);
         }
         match status {
-            Some(s) => (s.success(), out, err),
-            None => (false, out, format!("{err}\n{} did not exit within {timeout:?}: killed", self.name)),
+            Some(s) => (s.code(), out, err),
+            None => (None, out, format!("{err}\n{} did not exit within {timeout:?}: killed", self.name)),
         }
     }
 }
