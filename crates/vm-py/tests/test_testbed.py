@@ -175,7 +175,9 @@ def test_cylinder_runs_the_whole_protocol():
     cfg = ProtocolConfig.quick()
     cfg.record = True
     r = run_trial(c, o, cfg)
-    assert 0 <= r.score <= 5
+    # The whole protocol: the posture servo holds the cylinder through the last shaking stage
+    # (thesis Table 4.1: score 5, "did not fall at all").
+    assert (r.score, r.dropped_in) == (5, None), (r.score, r.dropped_in, r.drop_time_s)
     assert c.got_qd
     assert r.contacts_at_start == 0  # pitfall 6: no interpenetration at t = 0
     assert r.contacts_closed > 0 and r.links_touching_closed >= 3
@@ -185,11 +187,13 @@ def test_cylinder_runs_the_whole_protocol():
     row = r.row()
     for key in ("score", "max_slip_mm", "max_penetration_mm", "contacts_at_start", "start_shift_mm"):
         assert key in row
-    # the base followed its trajectory: lifted by 10 cm before shaking
+    # every phase, in the protocol's order; the base followed its trajectory: lifted by 10 cm
+    # before shaking
+    phases = [str(p) for i, p in enumerate(r.trace["phase"]) if i == 0 or p != r.trace["phase"][i - 1]]
+    assert phases == ["close", "release", "lift", "hold", "shake1", "shake2", "shake3"], phases
     base = r.trace["base"]
     hold = r.trace["phase"] == "hold"
-    if hold.any():
-        assert base[hold][-1][2] == pytest.approx(0.10, abs=0.005)
+    assert base[hold][-1][2] == pytest.approx(0.10, abs=0.005)
 
 
 def test_controller_with_other_joint_names_is_refused():
@@ -230,8 +234,9 @@ def test_png_writer(tmp_path):
 
 
 def test_vmgrasp_controller_adapter_with_a_stand_in_core(monkeypatch):
-    """The adapter's calls follow vmgrasp's Profile/Controller API (_core.pyi); checked here
-    with a stand-in until the compiled bindings exist."""
+    """The adapter's calls follow vmgrasp's Profile/Controller API (_core.pyi), checked with a
+    stand-in core that records the calls (the compiled controllers in the loop are tested
+    below)."""
     import vmgrasp
     from vmgrasp.testbed.controllers import vmgrasp_controller
 
@@ -268,7 +273,9 @@ def test_vmgrasp_controller_adapter_with_a_stand_in_core(monkeypatch):
     c = vmgrasp_controller("configs/object-centric_medium-wrap.toml", o.object_spec())
     assert calls["object"] == "cylinder:radius=0.025,half_length=0.06"
     r = run_trial(c, o, ProtocolConfig.quick())
-    assert calls["qd"] and 0 <= r.score <= 5
+    # The stand-in steers as the posture servo, which holds the cylinder (see
+    # test_cylinder_runs_the_whole_protocol): the adapter drove it through the whole protocol.
+    assert calls["qd"] and (r.score, r.dropped_in) == (5, None), (r.score, r.dropped_in)
     assert r.placement == pytest.approx((0.0, -0.045, 0.3195715594994752))
 
 
