@@ -7,9 +7,9 @@
 //!    the same path with q̇ held constant (q̈ = 0).
 //!
 //! The differences are fourth-order (steps ±H, ±2H with H = 1e-6 s), so the tolerances can be
-//! tight (1e-7 + 1e-6 · scale) even where a distance field curves sharply. A mutation run
-//! against a copy of the crate (dropping or mis-scaling single terms of the kinematics, the
-//! coordinate operations and the shape Hessians) failed these tests for each of 30 mutations.
+//! tight (1e-7 + 1e-6 · scale) even where a distance field curves sharply. How many mutants
+//! of the kinematics, coordinates and shape distances these tests kill is measured by
+//! `scripts/mutants.sh vm-core` (cargo-mutants; it lists the survivors), not claimed here.
 //!
 //! Every coordinate of each model is checked at every sample; shape distances skip the samples
 //! that land within [`SHAPE_MARGIN`] of a non-smooth set of the distance field (counted, and
