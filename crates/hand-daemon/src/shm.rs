@@ -607,10 +607,27 @@ mod tests {
         assert!(service_name("").is_err() && service_name("iox2://x").is_err());
     }
 
+    /// A subscriber opened on one thread receives on another: it is `Send`, and its receive
+    /// path still works after the move.
     #[test]
     fn a_subscriber_can_move_between_threads() {
-        fn send<T: Send>() {}
-        send::<StateSubscriber>();
+        let service = unique("moved");
+        let sub = StateSubscriber::open(&service, SubscriberOptions::default()).unwrap();
+        let tap = Arc::new(Tap::new(64));
+        let publisher = ShmPublisher::start(&service, tap.clone(), Duration::from_micros(500)).unwrap();
+        offer(&tap, 1..=10);
+        wait_published(&publisher, 10);
+        let seqs = std::thread::spawn(move || {
+            let mut seqs = Vec::new();
+            while let Some(r) = sub.try_recv().unwrap() {
+                seqs.push(r.seq);
+            }
+            seqs
+        })
+        .join()
+        .unwrap();
+        publisher.stop();
+        assert_eq!(seqs, (1..=10).collect::<Vec<u64>>());
     }
 
     /// The offsets the README documents (readers in other languages declare them).

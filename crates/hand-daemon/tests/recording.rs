@@ -347,13 +347,23 @@ fn another_profile_or_a_tampered_attachment_is_an_error() {
     fails(&tampered, &["--verify"], &["attachment profile.toml", "CRC-32"]);
 }
 
-/// Damage anywhere (64 places, 16 bytes each) gives an error or a readable prefix, never a
+/// Damage anywhere (64 places, 16 bytes each) gives an error naming the file, or what the
+/// reader returns is a prefix of the undamaged recording (bit for bit) that says why it ends,
+/// or the whole recording where the damage missed the data (summary/index bytes); never a
 /// panic or an unbounded allocation.
 #[test]
 fn damage_anywhere_never_panics() {
     let (path, _) = recorded();
     let bytes = std::fs::read(path).unwrap();
+    let original = Recording::read(path).unwrap();
     let damaged = dir().join("damaged.mcap");
+    let (mut errors, mut prefixes, mut whole) = (0, 0, 0);
+    fn prefix_of<T: PartialEq + std::fmt::Debug>(what: &str, at: usize, got: &[T], all: &[T]) {
+        assert!(got.len() <= all.len(), "damage at {at}: {} {what}, the recording has {}", got.len(), all.len());
+        if let Some(k) = (0..got.len()).find(|&k| got[k] != all[k]) {
+            panic!("damage at {at}: {what}[{k}] read as {:?}, recorded {:?}", got[k], all[k]);
+        }
+    }
     for i in 0..64 {
         let at = 8 + (bytes.len() - 24) * i / 64;
         let mut b = bytes.clone();
@@ -361,15 +371,39 @@ fn damage_anywhere_never_panics() {
             *x = x.wrapping_mul(31).wrapping_add(7);
         }
         std::fs::write(&damaged, &b).unwrap();
-        if let Ok(rec) = Recording::read_recovering(&damaged) {
-            let request = hand_daemon::replay::ReplayRequest {
-                file: damaged.clone(),
-                profile: None,
-                verify: true,
-            };
-            let _ = hand_daemon::replay::replay_recording(&rec, &request);
+        match Recording::read_recovering(&damaged) {
+            Err(e) => {
+                assert_eq!(e.file, damaged, "damage at {at}: {e}");
+                assert!(!e.message.is_empty(), "damage at {at}");
+                errors += 1;
+            }
+            Ok(rec) => {
+                prefix_of("joint states", at, &rec.joint_states, &original.joint_states);
+                prefix_of("commands", at, &rec.commands, &original.commands);
+                prefix_of("virtual joint states", at, &rec.virtual_joint_states, &original.virtual_joint_states);
+                prefix_of("state records", at, &rec.state_records, &original.state_records);
+                let complete = rec.joint_states.len() == original.joint_states.len()
+                    && rec.commands.len() == original.commands.len()
+                    && rec.state_records.len() == original.state_records.len();
+                if complete {
+                    whole += 1;
+                } else {
+                    assert!(rec.truncated.is_some(), "damage at {at}: a shorter recording that does not say why it ends");
+                    prefixes += 1;
+                }
+                let request = hand_daemon::replay::ReplayRequest {
+                    file: damaged.clone(),
+                    profile: None,
+                    verify: true,
+                };
+                if let Err(e) = hand_daemon::replay::replay_recording(&rec, &request) {
+                    assert!(!e.is_empty(), "damage at {at}");
+                }
+            }
         }
     }
+    eprintln!("damage at 64 places: {errors} errors, {prefixes} readable prefixes, {whole} whole recordings");
+    assert!(errors + prefixes > 32, "most damage goes unnoticed: {errors} errors, {prefixes} prefixes, {whole} whole");
 }
 
 /// Run-time commands are not recorded: a recording in which some were applied is refused.
