@@ -40,6 +40,10 @@ if ! command -v "$PYTHON" >/dev/null 2>&1; then
     exit 1
 fi
 "$PYTHON" -m pip install --quiet "maturin>=1.16,<2" "numpy>=1.21" pytest matplotlib
+# Pinocchio (PyPI `pin`, with its cmeel wheels): the independent reference that
+# crates/vm-py/tests/test_builder.py compares the hand's kinematics and Jacobians with (a hard
+# test), and scripts/bench_pinocchio.py times. Pinned: the comparison is bitwise-tight (1e-12).
+"$PYTHON" -m pip install --quiet "pin==4.1.0"
 # MuJoCo physics testbed (crates/vm-py/python/vmgrasp/testbed and its tests): the engine,
 # pinned; Debian's OSMesa for the benchmark's offscreen snapshots (run with MUJOCO_GL=osmesa).
 "$PYTHON" -m pip install --quiet "mujoco==4.0.1"

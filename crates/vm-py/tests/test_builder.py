@@ -182,7 +182,10 @@ def test_hand_frame_jacobians_match_twists_and_finite_differences(hand):
 
 
 def test_hand_jacobians_match_pinocchio(hand):
-    pin = pytest.importorskip("pinocchio")
+    """Pinocchio (PyPI `pin`, installed by scripts/setup.sh) is the independent reference:
+    a hard test, failing where it is missing."""
+    import pinocchio as pin
+
     _, model = hand
     pm = pin.buildModelFromUrdf(str(URDF))
     pd = pm.createData()
