@@ -621,6 +621,69 @@ fn fk_matches_reference_at_random_configurations() {
     }
 }
 
+/// The Jacobians of every body's centre of mass (`<link>_mass_coord`, the points the
+/// controllers' springs act on) against the reference model's geometric Jacobian
+/// (column i = a_i × (c − o_i) for the joints that move the body, 0 elsewhere) and against
+/// central differences of the reference FK: the Rust-side counterpart of the Pinocchio
+/// comparison in crates/vm-py/tests/test_builder.py.
+#[test]
+fn com_jacobians_match_the_reference_geometric_jacobian() {
+    let model = hand_model();
+    let column_of: Vec<usize> = Q_ORDER.iter().map(|n| model.dof_id(n).unwrap()).collect();
+    let com = |q: &[f64; 24], link: &str, local: &V3| {
+        let (r, p) = reference_fk(q).pose[link];
+        add(&p, &mat_vec(&r, local))
+    };
+    let mut configurations = vec![[0.0; 24], preshape_medium_wrap()];
+    configurations.extend((300..306).map(pseudo_random_q));
+    let mut checked = 0;
+    for q in &configurations {
+        let data = data_at(&model, q);
+        let fk = reference_fk(q);
+        for (link, _, local, _) in reference_inertials() {
+            let id = model.coordinate_id(&format!("{link}_mass_coord")).unwrap();
+            let pattern = model.coordinate_pattern(id);
+            let jac = data.coordinate_jacobian(&model, id);
+            let c = com(q, &link, &local);
+            for k in 0..24 {
+                let reference: V3 = if fk.support[link.as_str()].contains(&k) {
+                    let (a, o) = fk.axes[k];
+                    cross(&a, &sub(&c, &o))
+                } else {
+                    Z0
+                };
+                let h = 1e-6;
+                let (mut up, mut down) = (*q, *q);
+                up[k] += h;
+                down[k] -= h;
+                let (cu, cd) = (com(&up, &link, &local), com(&down, &link, &local));
+                let got: V3 = match pattern.iter().position(|&col| col == column_of[k]) {
+                    Some(p) => [0, 1, 2].map(|row| jac[row * pattern.len() + p]),
+                    None => Z0,
+                };
+                for row in 0..3 {
+                    let fd = (cu[row] - cd[row]) / (2.0 * h);
+                    assert!(
+                        (got[row] - reference[row]).abs() < 1e-12,
+                        "{link} COM J[{row}, {}] = {:e}, reference {:e} (q = {q:?})",
+                        Q_ORDER[k],
+                        got[row],
+                        reference[row]
+                    );
+                    assert!(
+                        (reference[row] - fd).abs() < 1e-8,
+                        "{link} COM reference J[{row}, {}] = {:e}, central difference {fd:e}",
+                        Q_ORDER[k],
+                        reference[row]
+                    );
+                }
+                checked += 1;
+            }
+        }
+    }
+    assert_eq!(checked, configurations.len() * reference_inertials().len() * 24);
+}
+
 // ---------------------------------------------------------------------------------------------
 // 2. Structure: q order, frames, inertial coordinates and components, limits.
 // ---------------------------------------------------------------------------------------------
