@@ -496,22 +496,171 @@ fn check_firmness(runs: &[OcRun], closure: impl Fn(&OcRun) -> f64, what: &str) {
     }
 }
 
-// The issue's settle and clearance criteria are checked where the thesis' parameters meet them
-// in free motion. Where they do not (documented in the issue note, with numbers): the massive
-// thumb damper (c_th = 10 N·s/m on a 0.016–0.053 N/m contact spring, a time constant of minutes)
-// keeps the thumb creeping above 0.01 rad/s past 10 s for most sizes, and for the smallest
-// cylinders and spheres the proximal and middle phalanges cannot reach the surface at the
-// thesis' placement (they stop 1.2–4 cm away with their joints at the limits).
+// The free-motion criteria, stated once (the constants above): over a 15 s run every
+// virtual-hand joint speed stays below SETTLE_SPEED (0.01 rad/s) from some t < SETTLE_WITHIN
+// (10 s) on; no repulsed point is ever more than MAX_PENETRATION (3 mm) inside the object
+// model; every attracted point ends within MAX_CLEARANCE (1 cm) of the surface. Each is
+// checked for every size of every thesis controller below. Where the thesis' parameters miss
+// a criterion, the run's measured value is asserted instead, with its tolerance and the
+// reason (so a change of the numerics in either direction fails here):
+// * settling: with the thesis' soft contact grid (k = k_b·p^(phalanx/2)·f^(finger/4), down to
+//   ≈ 0.01 N/m) and its heavy damping (the exponential dampers, the massive thumb damper
+//   c_th = 10 N·s/m) the hand is still closing at 10 s: measured, the last joint above
+//   0.01 rad/s is a little-finger joint (LFJ1–LFJ3) for most sizes, the thumb (THJ1, THJ2)
+//   for the 4 and 2 cm cylinders, FFJ2 for every box; they settle at 10.5–13.3 s or not
+//   within the 15 s;
+// * clearance: for the smaller cylinders and spheres some phalanges cannot reach the surface
+//   at the thesis' placement (they stop 1.4–4 cm away with their joints at the limits).
+// The tuned profiles (configs/tuned/, below) meet every criterion at every size.
+
+/// What a run gives for the settle criterion.
+#[derive(Clone, Copy, Debug)]
+enum Settle {
+    /// Meets it.
+    Within,
+    /// Misses it: the last joint above SETTLE_SPEED is `joint`, at `settle_s` (±0.25 s; the
+    /// run length OC_DURATION if it never settles, and then its speed at the end is `speed`
+    /// rad/s, ±10 %).
+    Misses { joint: &'static str, settle_s: f64, speed: f64 },
+}
+
+/// What a run gives for the clearance criterion.
+#[derive(Clone, Copy, Debug)]
+enum Clearance {
+    /// Meets it.
+    Within,
+    /// Misses it: the worst attracted point `point` ends `distance` m (±1 mm) from the
+    /// surface.
+    Misses { point: &'static str, distance: f64 },
+}
+
+/// The settle criterion for every run, against its expectation (one per run: no subsets).
+fn check_settles_each(runs: &[OcRun], expected: &[Settle]) {
+    assert_eq!(runs.len(), expected.len(), "one expectation per run");
+    let mut bad = Vec::new();
+    for (r, e) in runs.iter().zip(expected) {
+        let settled = r.settle_time < SETTLE_WITHIN;
+        match *e {
+            Settle::Within if !settled => bad.push(format!(
+                "{:?}: settles at {:.3} s (last above {SETTLE_SPEED} rad/s: {} at {:.4} rad/s); below 0.02 rad/s from {:.3} s, below 0.05 rad/s from {:.3} s",
+                r.object, r.settle_time, r.last_fast_joint.0, r.last_fast_joint.1, r.looser_settle[0], r.looser_settle[1]
+            )),
+            Settle::Within => {}
+            Settle::Misses { joint, settle_s, speed } => {
+                let (got_joint, got_speed) = r.last_fast_joint;
+                let never = settle_s >= OC_DURATION;
+                if settled {
+                    bad.push(format!(
+                        "{:?}: now settles at {:.3} s; it was measured to miss (see above): make it Settle::Within",
+                        r.object, r.settle_time
+                    ));
+                } else if got_joint != joint
+                    || (r.settle_time - settle_s).abs() > 0.25
+                    || (never && (got_speed - speed).abs() > 0.1 * speed)
+                {
+                    bad.push(format!(
+                        "{:?}: last above {SETTLE_SPEED} rad/s: {got_joint} at {:.3} s ({got_speed:.4} rad/s); measured before: {joint} at {settle_s:.3} s ± 0.25 s{}",
+                        r.object,
+                        r.settle_time,
+                        if never { format!(" ({speed:.4} rad/s ± 10 % at the end)") } else { String::new() }
+                    ));
+                }
+            }
+        }
+    }
+    assert!(
+        bad.is_empty(),
+        "settle criterion ({SETTLE_SPEED} rad/s within {SETTLE_WITHIN} s):\n{}",
+        bad.join("\n")
+    );
+}
+
+/// The clearance criterion for every run, against its expectation (one per run).
+fn check_clearances_each(runs: &[OcRun], expected: &[Clearance]) {
+    assert_eq!(runs.len(), expected.len(), "one expectation per run");
+    let mut bad = Vec::new();
+    for (r, e) in runs.iter().zip(expected) {
+        let (worst, d) = worst_clearance(r);
+        let within = d.abs() <= MAX_CLEARANCE;
+        match *e {
+            Clearance::Within if !within => bad.push(format!("{:?}: {worst} ends {d:.4} m from the surface", r.object)),
+            Clearance::Within => {}
+            Clearance::Misses { point, distance } => {
+                if within {
+                    bad.push(format!(
+                        "{:?}: now within {MAX_CLEARANCE} m (worst {worst} {d:.4} m); it was measured to miss (see above): make it Clearance::Within",
+                        r.object
+                    ));
+                } else if worst != point || (d - distance).abs() > 0.001 {
+                    bad.push(format!(
+                        "{:?}: worst {worst} ends {d:.5} m from the surface; measured before: {point} {distance:.5} m ± 1 mm",
+                        r.object
+                    ));
+                }
+            }
+        }
+    }
+    assert!(
+        bad.is_empty(),
+        "clearance criterion ({MAX_CLEARANCE} m at {OC_DURATION} s):\n{}",
+        bad.join("\n")
+    );
+}
+
+/// Radius 4, 3, 2 and 1 cm: none settles within 10 s with the thesis' parameters (see above).
+#[test]
+fn object_centric_medium_wrap_settles_within_10_s() {
+    check_settles_each(
+        cylinder_runs(),
+        &[
+            Settle::Misses {
+                joint: "rh_THJ2",
+                settle_s: 15.0,
+                speed: 0.032,
+            },
+            Settle::Misses {
+                joint: "rh_LFJ2",
+                settle_s: 11.616,
+                speed: 0.0,
+            },
+            Settle::Misses {
+                joint: "rh_THJ1",
+                settle_s: 15.0,
+                speed: 0.0701,
+            },
+            Settle::Misses {
+                joint: "rh_LFJ1",
+                settle_s: 15.0,
+                speed: 0.0605,
+            },
+        ],
+    );
+}
 
 #[test]
 fn object_centric_medium_wrap_penetrates_at_most_3_mm() {
     check_penetration(cylinder_runs());
 }
 
-/// Radius 4 and 3 cm (the tangent placement); at 2 and 1 cm some phalanges cannot reach.
+/// Radius 4 and 3 cm (the tangent placement) meet it; at 2 and 1 cm some phalanges cannot
+/// reach.
 #[test]
 fn object_centric_medium_wrap_attracted_points_end_within_1_cm() {
-    check_clearances(&cylinder_runs()[..2]);
+    check_clearances_each(
+        cylinder_runs(),
+        &[
+            Clearance::Within,
+            Clearance::Within,
+            Clearance::Misses {
+                point: "mfprox",
+                distance: 0.01362,
+            },
+            Clearance::Misses {
+                point: "thmiddle",
+                distance: 0.03216,
+            },
+        ],
+    );
 }
 
 /// Sum of J1 + J2 + J3 over FF/MF/RF/LF grows as the cylinder shrinks.
@@ -520,10 +669,25 @@ fn object_centric_medium_wrap_smaller_cylinder_closes_more() {
     check_firmness(cylinder_runs(), |r| finger_flexion(&r.final_q), "finger flexion (rad)");
 }
 
-/// The 5.5 cm sphere settles within 10 s with the thesis' parameters.
+/// Radius 5.5 cm settles within 10 s; 3.5 and 2 cm do not (see above).
 #[test]
 fn object_centric_power_sphere_settles_within_10_s() {
-    check_settles(&sphere_runs()[..1]);
+    check_settles_each(
+        sphere_runs(),
+        &[
+            Settle::Within,
+            Settle::Misses {
+                joint: "rh_LFJ3",
+                settle_s: 10.472,
+                speed: 0.0,
+            },
+            Settle::Misses {
+                joint: "rh_LFJ1",
+                settle_s: 15.0,
+                speed: 0.0179,
+            },
+        ],
+    );
 }
 
 #[test]
@@ -531,16 +695,55 @@ fn object_centric_power_sphere_penetrates_at_most_3_mm() {
     check_penetration(sphere_runs());
 }
 
-/// The 5.5 cm sphere; for 3.5 and 2 cm the slow thumb and the proximal phalanges stay out.
+/// The 5.5 cm sphere meets it; for 3.5 and 2 cm the slow thumb and the proximal phalanges
+/// stay out.
 #[test]
 fn object_centric_power_sphere_attracted_points_end_within_1_cm() {
-    check_clearances(&sphere_runs()[..1]);
+    check_clearances_each(
+        sphere_runs(),
+        &[
+            Clearance::Within,
+            Clearance::Misses {
+                point: "thmiddle",
+                distance: 0.01983,
+            },
+            Clearance::Misses {
+                point: "thmiddle",
+                distance: 0.03993,
+            },
+        ],
+    );
 }
 
 /// Sum of J1 + J2 + J3 over FF/MF/RF/LF grows as the sphere shrinks.
 #[test]
 fn object_centric_power_sphere_smaller_sphere_closes_more() {
     check_firmness(sphere_runs(), |r| finger_flexion(&r.final_q), "finger flexion (rad)");
+}
+
+/// Half thickness 2, 1.25 and 0.75 cm: the index (FFJ2) still closes past 10 s (see above).
+#[test]
+fn object_centric_lateral_pinch_settles_within_10_s() {
+    check_settles_each(
+        box_runs(),
+        &[
+            Settle::Misses {
+                joint: "rh_FFJ2",
+                settle_s: 13.248,
+                speed: 0.0,
+            },
+            Settle::Misses {
+                joint: "rh_FFJ2",
+                settle_s: 12.256,
+                speed: 0.0,
+            },
+            Settle::Misses {
+                joint: "rh_FFJ2",
+                settle_s: 12.048,
+                speed: 0.0,
+            },
+        ],
+    );
 }
 
 #[test]
@@ -550,7 +753,7 @@ fn object_centric_lateral_pinch_penetrates_at_most_3_mm() {
 
 #[test]
 fn object_centric_lateral_pinch_attracted_points_end_within_1_cm() {
-    check_clearances(box_runs());
+    check_clearances_each(box_runs(), &[Clearance::Within, Clearance::Within, Clearance::Within]);
 }
 
 /// The index face stays at a constant distance from the index (the placement policy), so the
@@ -886,15 +1089,26 @@ fn feedback_is_inert_while_the_mismatch_stays_in_the_band() {
         "feedback: first tick with a mismatch > 0.8·band: {first_near_band:?} ({:?} rad), first divergence from k_f = 0: {first_divergence:?}",
         first_near_band.map(|k| mismatch[k])
     );
-    match (first_divergence, first_near_band) {
-        (None, _) => {}
-        (Some(d), Some(n)) => assert!(
-            d >= n,
-            "the feedback acted at tick {d} (mismatch {:.4} rad) although the mismatch first neared the band at tick {n}",
-            mismatch[d]
-        ),
-        (Some(d), None) => panic!("the feedback acted at tick {d} with every mismatch below {:.3} rad", 0.8 * band),
-    }
+    // And it does act: the thumb's initial whip leaves the band (a mismatch above it at the
+    // end of some tick), so the run must diverge from the one without feedback. (Not
+    // necessarily in that tick: a mismatch just above the band at a tick's end exerted
+    // almost nothing during it; measured: 0.0500 rad at tick 2, first divergence at tick 4.)
+    let first_out = mismatch
+        .iter()
+        .position(|&m| m > band)
+        .expect("the thumb's initial whip moves more than the band within a tick");
+    let n = first_near_band.expect("a tick beyond the band is beyond 0.8·band");
+    let Some(d) = first_divergence else {
+        panic!(
+            "the feedback never acted, although the mismatch left the band at tick {first_out} ({:.4} rad)",
+            mismatch[first_out]
+        );
+    };
+    assert!(
+        d >= n,
+        "the feedback acted at tick {d} (mismatch {:.4} rad) although the mismatch first neared the band at tick {n}",
+        mismatch[d]
+    );
 }
 
 // ---------------------------------------------------------------------------------------------

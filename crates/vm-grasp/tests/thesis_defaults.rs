@@ -13,8 +13,7 @@
 
 use toml::Value;
 use vm_grasp::controllers::{
-    feedback_medium_wrap, oc_lateral_pinch, oc_medium_wrap, oc_power_sphere, tp_lateral_pinch, tp_medium_wrap, tp_power_sphere,
-    HandParams,
+    feedback_medium_wrap, oc_lateral_pinch, oc_medium_wrap, oc_power_sphere, tp_lateral_pinch, tp_medium_wrap, tp_power_sphere, HandParams,
 };
 
 /// Where a value is written.
@@ -34,7 +33,12 @@ enum Expect {
     /// The source's value.
     Same(Value, Src),
     /// The thesis text's value where its code differs (spec §12): the profile follows the text.
-    TextOverCode { value: Value, src: Src, code: Value, id: &'static str },
+    TextOverCode {
+        value: Value,
+        src: Src,
+        code: Value,
+        id: &'static str,
+    },
     /// A documented departure: the profile holds `ours`, the thesis `thesis`.
     Departure {
         ours: Value,
@@ -163,7 +167,10 @@ fn oc_medium_wrap_rows() -> Vec<(&'static str, Expect)> {
         ),
         (
             "parameters.knuckle_stiffness",
-            Same(f(0.0), Spec("§6.1 joint springs", "the four J4 springs are commented out in the .jl")),
+            Same(
+                f(0.0),
+                Spec("§6.1 joint springs", "the four J4 springs are commented out in the .jl"),
+            ),
         ),
         (
             "parameters.placement_margin",
@@ -183,11 +190,20 @@ fn oc_medium_wrap_rows() -> Vec<(&'static str, Expect)> {
         ),
         (
             "parameters.contact_start",
-            Same(s("top"), Spec("§6.1 contact points item 4", "at q = 0 the contact point sits at the top of the cylinder")),
+            Same(
+                s("top"),
+                Spec(
+                    "§6.1 contact points item 4",
+                    "at q = 0 the contact point sits at the top of the cylinder",
+                ),
+            ),
         ),
         (
             "parameters.wrap_only_thumb",
-            Same(s("attracted"), Spec("§6.1 contact points", "the 14 attracted frames, thumb included, for every radius")),
+            Same(
+                s("attracted"),
+                Spec("§6.1 contact points", "the 14 attracted frames, thumb included, for every radius"),
+            ),
         ),
         (
             "parameters.contact_damping",
@@ -256,7 +272,10 @@ fn oc_power_sphere_rows() -> Vec<(&'static str, Expect)> {
         ),
         (
             "parameters.damper_gate_factor",
-            Same(f(1.1), Text("§5.2.1", "damper threshold higher than the spring's, typically by a factor of 1.1")),
+            Same(
+                f(1.1),
+                Text("§5.2.1", "damper threshold higher than the spring's, typically by a factor of 1.1"),
+            ),
         ),
         (
             "parameters.contact_inertia_factor",
@@ -280,7 +299,10 @@ fn oc_power_sphere_rows() -> Vec<(&'static str, Expect)> {
         ),
         (
             "parameters.wrist_stiffness",
-            Same(f(0.0), Spec("§6.2 massive thumb damper", "the WRJ1 spring is commented out in the .jl")),
+            Same(
+                f(0.0),
+                Spec("§6.2 massive thumb damper", "the WRJ1 spring is commented out in the .jl"),
+            ),
         ),
         (
             "parameters.small_radius",
@@ -300,7 +322,10 @@ fn oc_power_sphere_rows() -> Vec<(&'static str, Expect)> {
         ),
         (
             "parameters.contact_start",
-            Same(s("top"), Spec("§6.2 contact points", "at q = 0 every contact point is at the north pole")),
+            Same(
+                s("top"),
+                Spec("§6.2 contact points", "at q = 0 every contact point is at the north pole"),
+            ),
         ),
         (
             "parameters.contact_damping",
@@ -343,7 +368,10 @@ fn oc_lateral_pinch_rows() -> Vec<(&'static str, Expect)> {
         ("parameters.exponential_decay", Same(f(460.0), TableC(T, "α"))),
         (
             "parameters.damper_gate_factor",
-            Same(f(1.1), Text("§5.2.1", "damper threshold higher than the spring's, typically by a factor of 1.1")),
+            Same(
+                f(1.1),
+                Text("§5.2.1", "damper threshold higher than the spring's, typically by a factor of 1.1"),
+            ),
         ),
         (
             "parameters.thumb_damping",
@@ -364,7 +392,10 @@ fn oc_lateral_pinch_rows() -> Vec<(&'static str, Expect)> {
         ),
         (
             "parameters.slider_damping",
-            Same(f(0.05), Spec("§6.3 sub-mechanism item 6 (D8)", "LinearDamper 0.05 on each prismatic joint")),
+            Same(
+                f(0.05),
+                Spec("§6.3 sub-mechanism item 6 (D8)", "LinearDamper 0.05 on each prismatic joint"),
+            ),
         ),
         (
             "parameters.slider_limit_stiffness",
@@ -372,7 +403,10 @@ fn oc_lateral_pinch_rows() -> Vec<(&'static str, Expect)> {
         ),
         (
             "parameters.slider_margin",
-            Same(f(0.015), Spec("§6.3 sub-mechanism item 7 (D8)", "bounds ±(w − 0.015), ±(0.05 − 0.015)")),
+            Same(
+                f(0.015),
+                Spec("§6.3 sub-mechanism item 7 (D8)", "bounds ±(w − 0.015), ±(0.05 − 0.015)"),
+            ),
         ),
         (
             "parameters.thumb_centring_stiffness",
@@ -413,7 +447,10 @@ fn appendix_c_decay_rates_match_their_20_percent_distances_except_d6() {
     // D6: the named exception, with its numbers.
     let (alpha, d) = (460.0f64, 0.005);
     let left = (-alpha * d).exp();
-    assert!((left - 0.1).abs() < 0.001, "Table C.3: exp(−460·0.005) = {left:.4}, spec D6 says 10 %");
+    assert!(
+        (left - 0.1).abs() < 0.001,
+        "Table C.3: exp(−460·0.005) = {left:.4}, spec D6 says 10 %"
+    );
     assert!((-(0.2f64.ln()) / d - 321.9).abs() < 0.05, "spec D6: the text's formula gives 321.9");
 }
 
@@ -432,12 +469,18 @@ fn tp_medium_wrap_schedule(prefix: &str, t_start: f64, t_end: f64, feedback: boo
         row("t_start", Same(f(t_start), sched)),
         row("t_end", Same(f(t_end), sched)),
         row("rail_travel", Same(f(0.25), Spec("§5.1 schedule", "rail target 0.25·c"))),
-        row("thumb_rest_length", Same(f(0.12), Spec("§5.1 schedule", "th spring length 0.12·(1 − c/0.6)"))),
+        row(
+            "thumb_rest_length",
+            Same(f(0.12), Spec("§5.1 schedule", "th spring length 0.12·(1 − c/0.6)")),
+        ),
         row("thumb_rest_end", Same(f(0.6), Spec("§5.1 schedule", "th spring length, c ≤ 0.6"))),
         row("thj4_open", Same(f(1.22), Spec("§5.1 schedule", "THJ4 target 1.22 − 0.42·(c/0.4)"))),
         row("thj4_closed", Same(f(0.8), Spec("§5.1 schedule", "THJ4 target 1.22 → 0.80"))),
         row("thj4_end", Same(f(0.4), Spec("§5.1 schedule", "THJ4 target, c ≤ 0.4"))),
-        row("thj4_stiffness", Same(f(0.01), Spec("§5.1 schedule", "THJ4 spring 0.01·(1 − c/0.5)"))),
+        row(
+            "thj4_stiffness",
+            Same(f(0.01), Spec("§5.1 schedule", "THJ4 spring 0.01·(1 − c/0.5)")),
+        ),
         row("thj4_release_end", Same(f(0.5), Spec("§5.1 schedule", "THJ4 spring, c ≤ 0.5"))),
     ]
 }
@@ -463,19 +506,31 @@ fn tp_medium_wrap_params(prefix: &str, cart_stiffness: Expect) -> Vec<(String, E
         row("cart_damping", Same(f(1.0), Spec("§5.1 cart components", "CartDamper 1.0"))),
         row("fingertip_stiffness", Same(f(1.0), Spec("§5.1 VMS", "xx position spring 3×3 1.0"))),
         row("fingertip_damping", Same(f(0.1), Spec("§5.1 VMS", "xx position damper 3×3 0.1"))),
-        row("thumb_stiffness", Same(f(0.1), Spec("§5.1 VMS", "th position error LinearSpring 0.1"))),
-        row("thumb_damping", Same(f(0.1), Spec("§5.1 VMS", "th position error LinearDamper 0.1"))),
+        row(
+            "thumb_stiffness",
+            Same(f(0.1), Spec("§5.1 VMS", "th position error LinearSpring 0.1")),
+        ),
+        row(
+            "thumb_damping",
+            Same(f(0.1), Spec("§5.1 VMS", "th position error LinearDamper 0.1")),
+        ),
         row(
             "thumb_abduction_damping",
             Same(f(0.001), Spec("§5.1 VMS", "th j4 angle error LinearDamper 0.001")),
         ),
-        row("joint_stiffness", Same(f(0.01), Spec("§5.1 VMS", "LFJ5, FF/MF/RF/LF J4, WRJ1 LinearSpring 0.01"))),
+        row(
+            "joint_stiffness",
+            Same(f(0.01), Spec("§5.1 VMS", "LFJ5, FF/MF/RF/LF J4, WRJ1 LinearSpring 0.01")),
+        ),
         row(
             "thumb_repulsion_force",
             Departure {
                 ours: f(0.0),
                 thesis: f(-10.0),
-                src: Text("§4.2.1", "a Gaussian spring between the thumb and the index distal phalanx (−10 N in the notebook)"),
+                src: Text(
+                    "§4.2.1",
+                    "a Gaussian spring between the thumb and the index distal phalanx (−10 N in the notebook)",
+                ),
                 id: "D12",
                 why: "absent in the thesis' ROS code (.jl); a named parameter turns it on",
             },
@@ -530,9 +585,18 @@ fn tp_power_sphere_rows() -> Vec<(String, Expect)> {
     rows.extend([
         ("parameters.stiffness", Same(f(0.01), Spec("§5.2 mechanisms", "K = 0.01"))),
         ("parameters.damping", Same(f(0.001), Spec("§5.2 mechanisms", "D = 0.001"))),
-        ("parameters.lfj5_stiffness", Same(f(0.001), Spec("§5.2 VMS", "lf j5 angular spring 0.001"))),
-        ("parameters.wrist_stiffness", Same(f(0.01), Spec("§5.2 VMS", "wr j1 angular spring 0.01"))),
-        ("parameters.wrist_damping", Same(f(0.01), Spec("§5.2 VMS", "wr j1 angular damper 0.01"))),
+        (
+            "parameters.lfj5_stiffness",
+            Same(f(0.001), Spec("§5.2 VMS", "lf j5 angular spring 0.001")),
+        ),
+        (
+            "parameters.wrist_stiffness",
+            Same(f(0.01), Spec("§5.2 VMS", "wr j1 angular spring 0.01")),
+        ),
+        (
+            "parameters.wrist_damping",
+            Same(f(0.01), Spec("§5.2 VMS", "wr j1 angular damper 0.01")),
+        ),
         ("parameters.t_start", Same(f(20.0), t("t_start = 20 s"))),
         ("parameters.t_end", Same(f(30.0), t("t_end = 30 s"))),
         ("parameters.spacing_angle", Same(f(0.5), t("finger spacing 0.5·(c/0.3)"))),
@@ -571,9 +635,15 @@ fn tp_lateral_pinch_rows() -> Vec<(String, Expect)> {
         ("parameters.t_end", Same(f(20.0), t("t_end = 20 s"))),
         (
             "parameters.thumb_target_offset",
-            Same(v3([0.012, 0.0, 0.0]), v("th target position FramePoint(rh_ffmiddle, (0.012, 0, 0))")),
+            Same(
+                v3([0.012, 0.0, 0.0]),
+                v("th target position FramePoint(rh_ffmiddle, (0.012, 0, 0))"),
+            ),
         ),
-        ("parameters.thumb_stiffness", Same(f(0.5), t("phase 1: th position spring 0.5·(c/0.6)"))),
+        (
+            "parameters.thumb_stiffness",
+            Same(f(0.5), t("phase 1: th position spring 0.5·(c/0.6)")),
+        ),
         ("parameters.phase1_end", Same(f(0.6), t("phase 1, c < 0.6"))),
         ("parameters.thumb_damping", Same(f(0.1), v("th position error LinearDamper 0.1"))),
         ("parameters.inward_start", Same(f(0.8), t("phase 2, c > 0.8"))),
@@ -587,7 +657,10 @@ fn tp_lateral_pinch_rows() -> Vec<(String, Expect)> {
             },
         ),
         ("parameters.thj1_target", Same(f(1.5), v("th j1 target angle 1.5"))),
-        ("parameters.thj1_stiffness", Same(f(0.01), t("th j1 angular spring 0.01·(c − 0.8)/0.2"))),
+        (
+            "parameters.thj1_stiffness",
+            Same(f(0.01), t("th j1 angular spring 0.01·(c − 0.8)/0.2")),
+        ),
         ("parameters.ffj2_target", Same(f(1.57), v("ff j2 angle target 1.57 (D15)"))),
         ("parameters.ffj2_stiffness", Same(f(0.01), t("ff j2 spring 0.01·(c − 0.3)/0.7"))),
         ("parameters.ffj2_start", Same(f(0.3), t("ff j2 spring, c > 0.3"))),
@@ -716,7 +789,9 @@ fn check(what: &str, table: &toml::Table, rows: &[(String, Expect)]) -> Vec<Stri
             TextOverCode { value, src, code, id } => {
                 if !same(got, value) {
                     let note = if same(got, code) { " (the thesis code's value)" } else { "" };
-                    bad.push(format!("{what}: {key} = {got}{note}, the thesis text's {value} ({src}; code {code}, spec {id})"));
+                    bad.push(format!(
+                        "{what}: {key} = {got}{note}, the thesis text's {value} ({src}; code {code}, spec {id})"
+                    ));
                 }
             }
             Departure {
