@@ -359,7 +359,12 @@ fn damage_anywhere_never_panics() {
     let damaged = dir().join("damaged.mcap");
     let (mut errors, mut prefixes, mut whole) = (0, 0, 0);
     fn prefix_of<T: PartialEq + std::fmt::Debug>(what: &str, at: usize, got: &[T], all: &[T]) {
-        assert!(got.len() <= all.len(), "damage at {at}: {} {what}, the recording has {}", got.len(), all.len());
+        assert!(
+            got.len() <= all.len(),
+            "damage at {at}: {} {what}, the recording has {}",
+            got.len(),
+            all.len()
+        );
         if let Some(k) = (0..got.len()).find(|&k| got[k] != all[k]) {
             panic!("damage at {at}: {what}[{k}] read as {:?}, recorded {:?}", got[k], all[k]);
         }
@@ -380,7 +385,12 @@ fn damage_anywhere_never_panics() {
             Ok(rec) => {
                 prefix_of("joint states", at, &rec.joint_states, &original.joint_states);
                 prefix_of("commands", at, &rec.commands, &original.commands);
-                prefix_of("virtual joint states", at, &rec.virtual_joint_states, &original.virtual_joint_states);
+                prefix_of(
+                    "virtual joint states",
+                    at,
+                    &rec.virtual_joint_states,
+                    &original.virtual_joint_states,
+                );
                 prefix_of("state records", at, &rec.state_records, &original.state_records);
                 let complete = rec.joint_states.len() == original.joint_states.len()
                     && rec.commands.len() == original.commands.len()
@@ -388,7 +398,10 @@ fn damage_anywhere_never_panics() {
                 if complete {
                     whole += 1;
                 } else {
-                    assert!(rec.truncated.is_some(), "damage at {at}: a shorter recording that does not say why it ends");
+                    assert!(
+                        rec.truncated.is_some(),
+                        "damage at {at}: a shorter recording that does not say why it ends"
+                    );
                     prefixes += 1;
                 }
                 let request = hand_daemon::replay::ReplayRequest {
@@ -403,7 +416,10 @@ fn damage_anywhere_never_panics() {
         }
     }
     eprintln!("damage at 64 places: {errors} errors, {prefixes} readable prefixes, {whole} whole recordings");
-    assert!(errors + prefixes > 32, "most damage goes unnoticed: {errors} errors, {prefixes} prefixes, {whole} whole");
+    assert!(
+        errors + prefixes > 32,
+        "most damage goes unnoticed: {errors} errors, {prefixes} prefixes, {whole} whole"
+    );
 }
 
 /// Run-time commands are not recorded: a recording in which some were applied is refused.
