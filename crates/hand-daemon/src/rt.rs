@@ -228,21 +228,16 @@ mod tests {
     use super::*;
 
     /// A thread started inside the scope runs at the scope's priority; the caller gets its
-    /// own policy back. Without the permission both stay normal and the status says so.
+    /// own policy back. As root it is granted; without the permission both stay normal and
+    /// the status says so.
     #[test]
     fn threads_started_in_the_scope_inherit_its_priority() {
-        fn policy_of_current_thread() -> (i32, i32) {
-            let mut param = libc::sched_param { sched_priority: 0 };
-            // SAFETY: queries of the calling thread.
-            unsafe {
-                let policy = libc::sched_getscheduler(0);
-                libc::sched_getparam(0, &mut param);
-                (policy, param.sched_priority)
-            }
-        }
         let before = policy_of_current_thread();
         let (child, status) = with_inherited_scheduling(Some(7), None, || std::thread::spawn(policy_of_current_thread).join().unwrap());
         assert_eq!(policy_of_current_thread(), before, "the caller keeps its policy");
+        if is_root() {
+            assert_eq!(status.fifo_priority, Some(7), "as root SCHED_FIFO is granted: {:?}", status.notes);
+        }
         match status.fifo_priority {
             Some(p) => {
                 assert_eq!(p, 7);
@@ -266,6 +261,9 @@ mod tests {
         let last = *before.last().expect("a CPU");
         let (child, status) = with_inherited_scheduling(None, Some(last), || std::thread::spawn(cpus_of_current_thread).join().unwrap());
         assert_eq!(cpus_of_current_thread(), before, "the caller keeps its CPU set");
+        if is_root() {
+            assert_eq!(status.cpu, Some(last), "as root the pinning is granted: {:?}", status.notes);
+        }
         match status.cpu {
             Some(c) => {
                 assert_eq!(c, last);
@@ -300,5 +298,138 @@ mod tests {
         let s = make_current_thread_realtime(None, Some(usize::MAX));
         assert_eq!(s.cpu, None);
         assert!(!s.notes.is_empty());
+    }
+
+    fn policy_of_current_thread() -> (i32, i32) {
+        let mut param = libc::sched_param { sched_priority: 0 };
+        // SAFETY: queries of the calling thread.
+        unsafe {
+            let policy = libc::sched_getscheduler(0);
+            libc::sched_getparam(0, &mut param);
+            (policy, param.sched_priority)
+        }
+    }
+
+    /// Locked memory of this process (`VmLck` in /proc/self/status, kB).
+    fn locked_kb() -> u64 {
+        let status = std::fs::read_to_string("/proc/self/status").unwrap();
+        let line = status.lines().find(|l| l.starts_with("VmLck:")).expect("VmLck line");
+        line.split_whitespace().nth(1).unwrap().parse().unwrap()
+    }
+
+    /// The PM QoS CPU latency in force (µs): reading the device gives the current target.
+    fn dma_latency_us() -> i32 {
+        let bytes = std::fs::read("/dev/cpu_dma_latency").unwrap();
+        i32::from_ne_bytes(bytes[..4].try_into().unwrap())
+    }
+
+    fn is_root() -> bool {
+        // SAFETY: plain query.
+        unsafe { libc::geteuid() == 0 }
+    }
+
+    /// As root (CI runs as root) every real-time setting takes effect: SCHED_FIFO at the
+    /// asked priority and the pinning, seen by the kernel's own queries; `mlockall` (the
+    /// process' locked memory becomes non-zero, and zero again on drop) and
+    /// `/dev/cpu_dma_latency` = 0 while held. Not as root, the refusals are what
+    /// `fallback_when_refused` checks; here only that a grant and a note exclude each other.
+    #[test]
+    fn as_root_sched_fifo_mlockall_and_dma_latency_take_effect() {
+        let cpu = *core_affinity::get_core_ids().unwrap().first().map(|c| &c.id).unwrap();
+        let (status, policy, cpus) = std::thread::spawn(move || {
+            let status = make_current_thread_realtime(Some(10), Some(cpu));
+            let cpus: Vec<usize> = core_affinity::get_core_ids().unwrap().iter().map(|c| c.id).collect();
+            (status, policy_of_current_thread(), cpus)
+        })
+        .join()
+        .unwrap();
+        if !is_root() {
+            eprintln!("not root: SCHED_FIFO {:?}, notes {:?}", status.fifo_priority, status.notes);
+            assert_eq!(
+                status.fifo_priority.is_some() && status.cpu.is_some(),
+                status.notes.is_empty(),
+                "{status:?}"
+            );
+            return;
+        }
+        assert_eq!(
+            status,
+            RtStatus {
+                fifo_priority: Some(10),
+                cpu: Some(cpu),
+                notes: vec![]
+            }
+        );
+        assert_eq!(policy, (libc::SCHED_FIFO, 10), "the kernel's view of the thread");
+        assert_eq!(cpus, vec![cpu], "the kernel's affinity of the thread");
+        let held = LowLatency::request();
+        assert!(held.notes.is_empty(), "{:?}", held.notes);
+        assert!(locked_kb() > 0, "mlockall: VmLck {} kB", locked_kb());
+        assert_eq!(dma_latency_us(), 0, "/dev/cpu_dma_latency while held");
+        drop(held);
+        assert_eq!(locked_kb(), 0, "munlockall on drop");
+    }
+
+    /// Where the settings are refused, the loop runs on with a note for each: checked in a
+    /// child process (this test binary again, running this test with
+    /// `HAND_DAEMON_REFUSED_CHILD` set) that has no real-time rights — RLIMIT_RTPRIO and
+    /// RLIMIT_MEMLOCK 0, and, started as root, switched to `nobody` (which drops every
+    /// capability and the right to open the root-only device).
+    #[test]
+    fn fallback_when_refused() {
+        if std::env::var_os("HAND_DAEMON_REFUSED_CHILD").is_some() {
+            refused_child();
+            println!("refused_child: every refusal noted");
+            return;
+        }
+        use std::os::unix::process::CommandExt;
+        let mut child = std::process::Command::new(std::env::current_exe().unwrap());
+        child
+            .args(["--exact", "rt::tests::fallback_when_refused", "--nocapture", "--test-threads", "1"])
+            .env("HAND_DAEMON_REFUSED_CHILD", "1");
+        // SAFETY: setrlimit is async-signal-safe; nothing else runs between fork and exec.
+        unsafe {
+            child.pre_exec(|| {
+                let zero = libc::rlimit { rlim_cur: 0, rlim_max: 0 };
+                for resource in [libc::RLIMIT_RTPRIO, libc::RLIMIT_MEMLOCK] {
+                    if libc::setrlimit(resource, &zero) != 0 {
+                        return Err(std::io::Error::last_os_error());
+                    }
+                }
+                Ok(())
+            });
+        }
+        let out = child.output().unwrap();
+        let text = format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+        assert!(out.status.success(), "{text}");
+        assert!(
+            text.contains("refused_child: every refusal noted"),
+            "the child ran the checks: {text}"
+        );
+    }
+
+    /// The checks of [`fallback_when_refused`] in its child.
+    fn refused_child() {
+        if is_root() {
+            // SAFETY: plain syscalls; glibc applies them to every thread of the process.
+            unsafe {
+                assert_eq!(libc::setgid(65534), 0, "setgid: {}", std::io::Error::last_os_error());
+                assert_eq!(libc::setuid(65534), 0, "setuid: {}", std::io::Error::last_os_error());
+            }
+        }
+        let before = policy_of_current_thread();
+        let status = make_current_thread_realtime(Some(10), None);
+        assert_eq!(status.fifo_priority, None, "{status:?}");
+        assert!(
+            status.notes.iter().any(|n| n.contains("SCHED_FIFO 10 not permitted")),
+            "{:?}",
+            status.notes
+        );
+        assert_eq!(policy_of_current_thread(), before, "the thread runs on at its policy");
+        let held = LowLatency::request();
+        assert_eq!(held.notes.len(), 2, "{:?}", held.notes);
+        assert!(held.notes[0].starts_with("mlockall not permitted"), "{:?}", held.notes);
+        assert!(held.notes[1].starts_with("/dev/cpu_dma_latency not writable"), "{:?}", held.notes);
+        assert_eq!(locked_kb(), 0);
     }
 }

@@ -84,7 +84,15 @@ fn sim_prints_a_json_summary() {
     }
     assert!(s["energy_j"].as_f64().unwrap().is_finite());
     assert!(s["wall_time_s"].as_f64().unwrap() > 0.0);
-    assert!(s["settle_time_s"].is_null() || s["settle_time_s"].as_f64().unwrap() <= 3.0);
+    // 3 s into the wrap the fingers still close (the thesis' wrap takes about 10 s): no settle
+    // time, and the final speed says why (above the 0.01 rad/s a settled joint stays below).
+    let speed = s["final_max_speed_rad_s"].as_f64().unwrap();
+    assert!(
+        s["settle_time_s"].is_null(),
+        "settled at {} with the hand still closing",
+        s["settle_time_s"]
+    );
+    assert!(speed > vm_grasp::sim::SETTLE_SPEED, "final max speed {speed} rad/s");
     let object = &s["object"];
     assert_eq!(object["kind"], "cylinder");
     assert_eq!(object["radius"].as_f64(), Some(0.03));
@@ -234,14 +242,34 @@ fn run_with_the_sim_hand_prints_a_json_summary() {
     assert_eq!(s["substeps"].as_u64(), Some(10));
     assert_eq!(s["stopped_by"], "duration");
     assert_eq!(s["ticks"].as_u64(), Some(188), "1.5 s of 8 ms ticks");
-    for key in ["period_us", "period_error_us", "wake_latency_us", "exec_us"] {
-        for p in ["p50", "p99", "p999", "max"] {
-            assert!(s[key][p].as_f64().unwrap() >= 0.0, "{key}.{p}");
-        }
+    let ticks = s["ticks"].as_u64().unwrap();
+    // One execution time per tick, one period and one wake-up between two ticks' wake-ups
+    // (the period is wake-to-wake); each histogram's percentiles in order.
+    for (key, count) in [
+        ("exec_us", ticks),
+        ("wake_latency_us", ticks),
+        ("period_us", ticks - 1),
+        ("period_error_us", ticks - 1),
+    ] {
+        assert_eq!(s[key]["count"].as_u64(), Some(count), "{key}.count");
+        let p: Vec<f64> = ["p50", "p99", "p999", "max"].iter().map(|p| s[key][p].as_f64().unwrap()).collect();
+        assert!(
+            p[0] >= 0.0 && p.windows(2).all(|w| w[0] <= w[1]),
+            "{key}: p50 ≤ p99 ≤ p99.9 ≤ max: {p:?}"
+        );
     }
+    assert!(s["exec_us"]["p50"].as_f64().unwrap() > 0.0, "a tick takes time");
     let p50 = s["period_us"]["p50"].as_f64().unwrap();
     assert!((p50 - 8000.0).abs() < 1000.0, "{p50}");
-    assert!(s["deadline_misses"].as_u64().is_some());
+    // A tick misses its deadline when its wake latency plus its execution time exceed the
+    // period, so a miss needs max wake latency + max execution time > 8 ms.
+    let misses = s["deadline_misses"].as_u64().unwrap();
+    let worst = s["wake_latency_us"]["max"].as_f64().unwrap() + s["exec_us"]["max"].as_f64().unwrap();
+    assert!(misses <= ticks, "{misses} misses in {ticks} ticks");
+    assert!(
+        misses == 0 || worst > 8000.0,
+        "{misses} misses although no tick took longer than {worst} µs"
+    );
     assert!(s["realtime"]["notes"].is_array());
     let measured = s["measured"].as_object().unwrap();
     assert_eq!(measured.len(), 24);
@@ -255,19 +283,23 @@ fn run_with_the_sim_hand_prints_a_json_summary() {
     assert!(thj4 > 1.0 && thj4 <= 1.2217304763960306 + 1e-12, "{thj4}: within THJ4's limit");
     assert!(measured["rh_THJ4"].as_f64().unwrap() > 0.5, "the sim hand follows");
     let faults = s["faults"].as_object().unwrap();
+    let count = |key: &str| faults[key].as_u64().unwrap_or_else(|| panic!("faults.{key}: {faults:?}"));
+    // The built-in sim hand sends every joint, finite and well-formed: no message is dropped
+    // and nothing stops the grasp.
     for key in [
-        "no_state_ticks",
-        "stale_ticks",
         "non_finite",
         "missing_joint",
         "unknown_joint",
         "malformed",
         "energy_stops",
-        "hold_ticks",
+        "controller_faults",
     ] {
-        assert!(faults[key].as_u64().is_some(), "{key}");
+        assert_eq!(count(key), 0, "faults.{key}: {faults:?}");
     }
-    assert_eq!(faults["energy_stops"].as_u64(), Some(0));
+    // Its states can come late on a loaded machine (stale), or not yet at the first tick: each
+    // such tick, and only such a tick, holds the command.
+    assert_eq!(count("hold_ticks"), count("no_state_ticks") + count("stale_ticks"), "{faults:?}");
+    assert!(count("hold_ticks") * 10 <= ticks, "{faults:?} in {ticks} ticks");
     assert_eq!(s["flushed"], true);
     assert!(s["states_received"].as_u64().unwrap() > 100);
 }

@@ -209,10 +209,14 @@ fn an_absent_subscriber_does_not_matter() {
 
 /// A subscriber that never reads (its buffer overflows), a `watch` process SIGKILLed mid-run
 /// with its samples unreleased, and a late subscriber that reads only once, long after it
-/// joined: the loop runs every tick, every record is published, the run exits 0.
+/// joined: the loop runs every tick, every record is published, the run exits 0, and the loop
+/// runs as a daemon without subscribers started at the same time (same machine load): median
+/// tick execution time within 1.5× + 20 µs of it, deadline misses within 2 % of the ticks of
+/// its misses.
 #[test]
 fn slow_and_crashed_subscribers_do_not_affect_the_loop() {
     let service = unique_service("slow-crashed");
+    let baseline = run(&unique_service("slow-crashed-baseline"), "6");
     let never_reads = StateSubscriber::open(
         &service,
         SubscriberOptions {
@@ -249,6 +253,29 @@ fn slow_and_crashed_subscribers_do_not_affect_the_loop() {
     assert!(seqs.windows(2).all(|w| w[1] == w[0] + 1), "{seqs:?}");
     let s = summary(daemon);
     assert_every_tick_published(&s, 750);
+    let b = summary(baseline);
+    assert_every_tick_published(&b, 750);
+    let exec_p50 = |s: &serde_json::Value| s["exec_us"]["p50"].as_f64().unwrap();
+    let misses = |s: &serde_json::Value| s["deadline_misses"].as_u64().unwrap();
+    eprintln!(
+        "with subscribers: exec p50 {:.1} µs, {} misses; without: {:.1} µs, {} misses",
+        exec_p50(&s),
+        misses(&s),
+        exec_p50(&b),
+        misses(&b)
+    );
+    assert!(
+        exec_p50(&s) <= 1.5 * exec_p50(&b) + 20.0,
+        "median tick {:.1} µs with the subscribers, {:.1} µs without",
+        exec_p50(&s),
+        exec_p50(&b)
+    );
+    assert!(
+        misses(&s) <= misses(&b) + 750 / 50,
+        "{} deadline misses with the subscribers, {} without",
+        misses(&s),
+        misses(&b)
+    );
 }
 
 /// A daemon killed with SIGKILL leaves its publisher's resources behind; the next daemon on
