@@ -1,0 +1,68 @@
+#!/usr/bin/env bash
+# A small mutation run (cargo-mutants): mutates single expressions of the code the tests claim
+# to pin down and reports the mutants the tests do not kill. Slow, so not part of
+# scripts/test.sh. Scopes:
+#
+#   scripts/mutants.sh [safety]   hand-daemon's safety supervisor (crates/hand-daemon/src/safety.rs),
+#                                 against hand-daemon's unit tests and tests/safety_supervisor.rs
+#   scripts/mutants.sh vm-core    vm-core's kinematics, dynamics and coordinates
+#                                 (kinematics.rs, dynamics.rs, coordinate.rs), against vm-core's tests
+#   scripts/mutants.sh all        both
+#
+# Environment: MUTANTS_JOBS (default 1: the project's machines have 2 cores), MUTANTS_TIMEOUT
+# (seconds per test run, default 300), MUTANTS_OUT (default target/mutants). Extra arguments
+# after the scope go to cargo-mutants (e.g. `--re 'fn filter'` or `--list`).
+#
+# The results are in $MUTANTS_OUT/<scope>/mutants.out/ (missed.txt: the survivors, caught.txt,
+# timeout.txt, unviable.txt). The exit status is cargo-mutants': 0 when every viable mutant
+# was killed, 2 when some survived.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+scope="${1:-safety}"
+[ $# -gt 0 ] && shift
+jobs="${MUTANTS_JOBS:-1}"
+timeout="${MUTANTS_TIMEOUT:-300}"
+out="${MUTANTS_OUT:-target/mutants}"
+version=27.1.0
+if ! cargo mutants --version 2>/dev/null | grep -q "$version"; then
+    cargo install cargo-mutants --locked --version "$version"
+fi
+
+run() {
+    local name=$1
+    shift
+    mkdir -p "$out/$name"
+    local status=0
+    cargo mutants --jobs "$jobs" --timeout "$timeout" --output "$out/$name" "$@" || status=$?
+    echo "mutants ($name): $(wc -l < "$out/$name/mutants.out/caught.txt") caught," \
+        "$(wc -l < "$out/$name/mutants.out/missed.txt") missed," \
+        "$(wc -l < "$out/$name/mutants.out/timeout.txt") timed out," \
+        "$(wc -l < "$out/$name/mutants.out/unviable.txt") unviable"
+    if [ -s "$out/$name/mutants.out/missed.txt" ]; then
+        echo "surviving mutants ($name):"
+        sed 's/^/  /' "$out/$name/mutants.out/missed.txt"
+    fi
+    return $status
+}
+
+status=0
+case "$scope" in
+    safety | all)
+        # The supervisor's own tests: hand-daemon's unit tests and the integration test of the
+        # supervisor (the DDS, shared-memory and CLI tests take minutes each and add little).
+        run safety -p hand-daemon --file crates/hand-daemon/src/safety.rs "$@" \
+            -- --lib --test safety_supervisor || status=$?
+        ;;&
+    vm-core | all)
+        run vm-core -p vm-core \
+            --file crates/vm-core/src/kinematics.rs \
+            --file crates/vm-core/src/dynamics.rs \
+            --file crates/vm-core/src/coordinate.rs "$@" || status=$?
+        ;;
+    safety) ;;
+    *)
+        echo "mutants.sh: unknown scope '$scope' (safety, vm-core or all)" >&2
+        exit 64
+        ;;
+esac
+exit $status
