@@ -28,9 +28,14 @@
 //! let mut data = Data::new(&model);
 //! data.q_mut()[0] = 0.1;
 //! for _ in 0..100 {
-//!     step(&model, &mut data).unwrap();
+//!     step(&model, &mut data).unwrap(); // one 0.8 ms step (the default settings)
 //! }
-//! assert!(data.q()[0] < 0.1);
+//! // It swings as a pendulum: θ(t) = 0.1 cos(ωt), ω = √(g/l), here at t = 0.08 s (it falls
+//! // 6.2 mrad), to within the default semi-implicit Euler's first-order phase error
+//! // ≈ 0.1·sin(ωt)·ω·dt/2 = 6e-5 rad.
+//! let omega = (9.81f64 / 0.5).sqrt();
+//! let exact = 0.1 * (omega * 0.08).cos();
+//! assert!((data.q()[0] - exact).abs() < 1e-4, "{} vs {exact}", data.q()[0]);
 //! ```
 #![warn(missing_docs)]
 
