@@ -34,6 +34,7 @@ run() {
     mkdir -p "$out/$name"
     local status=0
     cargo mutants --jobs "$jobs" --timeout "$timeout" --output "$out/$name" "$@" || status=$?
+    [ -f "$out/$name/mutants.out/caught.txt" ] || return $status # e.g. --list
     echo "mutants ($name): $(wc -l < "$out/$name/mutants.out/caught.txt") caught," \
         "$(wc -l < "$out/$name/mutants.out/missed.txt") missed," \
         "$(wc -l < "$out/$name/mutants.out/timeout.txt") timed out," \
