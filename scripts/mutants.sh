@@ -13,6 +13,13 @@
 # (seconds per test run, default 300), MUTANTS_OUT (default target/mutants). Extra arguments
 # after the scope go to cargo-mutants (e.g. `--re 'fn filter'` or `--list`).
 #
+# MUTANTS_IN_PLACE=1 mutates this tree in place and reuses its target/ (no copy, no fresh
+# build; do not edit the tree meanwhile).
+#
+# Measured here (cargo-mutants 27.1.0, in place, the safety scope narrowed with
+# `--re check_energy`): 13 mutants, 13 caught, 9 min on the shared 2-core machine. The full
+# safety scope has 168 mutants, not yet run.
+#
 # The results are in $MUTANTS_OUT/<scope>/mutants.out/ (missed.txt: the survivors, caught.txt,
 # timeout.txt, unviable.txt). The exit status is cargo-mutants': 0 when every viable mutant
 # was killed, 2 when some survived.
@@ -33,7 +40,9 @@ run() {
     shift
     mkdir -p "$out/$name"
     local status=0
-    cargo mutants --jobs "$jobs" --timeout "$timeout" --output "$out/$name" "$@" || status=$?
+    local extra=()
+    [ "${MUTANTS_IN_PLACE:-0}" = 1 ] && extra+=(--in-place)
+    cargo mutants "${extra[@]}" --jobs "$jobs" --timeout "$timeout" --output "$out/$name" "$@" || status=$?
     [ -f "$out/$name/mutants.out/caught.txt" ] || return $status # e.g. --list
     echo "mutants ($name): $(wc -l < "$out/$name/mutants.out/caught.txt") caught," \
         "$(wc -l < "$out/$name/mutants.out/missed.txt") missed," \
