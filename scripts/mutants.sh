@@ -40,9 +40,10 @@ run() {
     shift
     mkdir -p "$out/$name"
     local status=0
-    local extra=()
-    [ "${MUTANTS_IN_PLACE:-0}" = 1 ] && extra+=(--in-place)
-    cargo mutants "${extra[@]}" --jobs "$jobs" --timeout "$timeout" --output "$out/$name" "$@" || status=$?
+    local extra=(--jobs "$jobs")
+    # In place there is one tree, so one job (cargo-mutants refuses --jobs with it).
+    [ "${MUTANTS_IN_PLACE:-0}" = 1 ] && extra=(--in-place)
+    cargo mutants "${extra[@]}" --timeout "$timeout" --output "$out/$name" "$@" || status=$?
     [ -f "$out/$name/mutants.out/caught.txt" ] || return $status # e.g. --list
     echo "mutants ($name): $(wc -l < "$out/$name/mutants.out/caught.txt") caught," \
         "$(wc -l < "$out/$name/mutants.out/missed.txt") missed," \
