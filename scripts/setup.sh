@@ -44,6 +44,10 @@ fi
 # Eclipse Cyclone DDS (the middleware of rmw_cyclonedds; the wheel bundles the C library) as a
 # foreign ROS 2 peer of the daemon: crates/vm-py/tests/test_cyclonedds_interop.py.
 "$PYTHON" -m pip install --quiet "cyclonedds==11.0.1"
+# Pinocchio (PyPI `pin`, with its cmeel wheels): the independent reference that
+# crates/vm-py/tests/test_builder.py compares the hand's kinematics and Jacobians with (a hard
+# test), and scripts/bench_pinocchio.py times. Pinned: the comparison is bitwise-tight (1e-12).
+"$PYTHON" -m pip install --quiet "pin==4.1.0"
 # MuJoCo physics testbed (crates/vm-py/python/vmgrasp/testbed and its tests): the engine,
 # pinned; Debian's OSMesa for the benchmark's offscreen snapshots (run with MUJOCO_GL=osmesa).
 "$PYTHON" -m pip install --quiet "mujoco==4.0.1"
