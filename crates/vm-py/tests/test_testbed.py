@@ -52,7 +52,7 @@ def test_testbed_modules_do_not_import_the_compiled_core_at_import_time():
 
 
 def test_model_has_the_urdf_joints_and_the_driver_actuators():
-    tb = build_testbed()
+    tb = build_testbed(options=ModelOptions(servo="legacy"))
     m = tb.model
     urdf = urdf_joint_table(default_urdf())
     hinges = [m.joint(j).name for j in range(m.njnt) if m.jnt_type[j] == mujoco.mjtJoint.mjJNT_HINGE]
@@ -81,15 +81,16 @@ def test_model_has_the_urdf_joints_and_the_driver_actuators():
     assert m.dof_damping[dof[0]] == pytest.approx(0.5) and m.dof_damping[dof[5]] == pytest.approx(0.05)
 
 
-def test_j0_tendon_reaches_j1_plus_j2():
-    tb = build_testbed(options=ModelOptions(gravity=False))
+@pytest.mark.parametrize("servo", ["shadow", "legacy"])
+def test_j0_tendon_reaches_j1_plus_j2(servo):
+    tb = build_testbed(options=ModelOptions(gravity=False, servo=servo))
     tb.set_hand_posture(np.zeros(24))
     tb.set_base_target(np.zeros(3))
     cmd = np.zeros(20)
     for f in ("FF", "MF", "RF", "LF"):
         cmd[ACTUATOR_NAMES.index(f"rh_{f}J0")] = 1.2
     tb.set_commands(cmd)
-    tb.step(750)  # 1.5 s
+    tb.step(int(round(1.5 / tb.model.opt.timestep)))  # 1.5 s
     q = tb.q_measured()
     for f in ("FF", "MF", "RF", "LF"):
         j1, j2 = q[JOINT_NAMES.index(f"rh_{f}J1")], q[JOINT_NAMES.index(f"rh_{f}J2")]
@@ -392,7 +393,7 @@ def test_object_centric_controller_holds_through_the_protocol(grasp):
 
 
 def test_actuator_kp_scale_scales_the_hand_servos_only():
-    tb = build_testbed(options=ModelOptions(actuator_kp_scale=5.0))
+    tb = build_testbed(options=ModelOptions(actuator_kp_scale=5.0, servo="legacy"))
     m = tb.model
     a = tb.actuator_ids[ACTUATOR_NAMES.index("rh_FFJ0")]
     assert m.actuator_gainprm[a, 0] == pytest.approx(2.5) and m.actuator_biasprm[a, 1] == pytest.approx(-2.5)

@@ -32,7 +32,7 @@ from typing import Dict, List, Optional, Sequence
 import numpy as np
 
 from .controllers import PostureServoController, vmgrasp_controller
-from .model import ModelOptions, project_root
+from .model import GRIP_GROUPS, SERVOS, ModelOptions, project_root
 from .objects import GRASPS, TestObject, load_objects, select
 from .protocol import ProtocolConfig, TrialResult, run_trial
 
@@ -100,6 +100,7 @@ def parse_args(argv: Optional[Sequence[str]] = None) -> argparse.Namespace:
     p.add_argument("--out", default=None, help="output folder (default: <repo>/target/testbed/<strategy>)")
     p.add_argument("--snapshots", action="store_true", help="PNG per phase (needs MUJOCO_GL=osmesa headless)")
     p.add_argument("--profiles", default=None, metavar="DIR", help="folder of the <strategy>_<grasp>.toml profiles (default: <repo>/configs; e.g. configs/tuned)")
+    p.add_argument("--servo", choices=SERVOS, default="shadow", help="hand servo model: shadow = the driver's position PID at 1 kHz (default), legacy = testbed.md's MuJoCo position actuators")
     p.add_argument("--kp-scale", type=float, default=1.0, help="factor on the hand actuators' position gains (ModelOptions.actuator_kp_scale)")
     p.add_argument("--tell-start-shift", action="store_true", help="tell the controller the start shift that clears the hand (ProtocolConfig.tell_start_shift)")
     p.add_argument("--daemon", nargs="?", const="", default=None, metavar="PATH", help="drive the hand with hand-daemon run --hand ros2 over DDS (PATH: the binary; default: find it)")
@@ -149,11 +150,23 @@ def summary_rows(strategy: str, objects: List[TestObject], results: Dict[str, Li
                 "Dropped in": ", ".join(f"{k}×{v}" for k, v in sorted(drops.items())) or "–",
                 "Max slip (mm)": f"{max(max(r.slip_mm.values(), default=0.0) for r in rs):.1f}",
                 "Max pen. (mm)": f"{max(r.max_penetration_mm for r in rs):.2f}",
+                "Grip closed (N)": _grip_text([r.grip_closed_N for r in rs]),
+                "Grip held (N)": _grip_text([r.grip_held_N for r in rs]),
                 "Thesis shaking": str(th.get("shaking", "–")) if thesis_key else f"HC {th_hc.get('shaking', '–')} / OC {th_oc.get('shaking', '–')}",
                 "Thesis manual": str(th.get("manual", "–")) if thesis_key else f"HC {th_hc.get('manual', '–')} / OC {th_oc.get('manual', '–')}",
             }
         )
     return rows
+
+
+def _grip_text(grips: List[Dict[str, float]]) -> str:
+    """Mean total normal force and the per-finger means (ff/mf/rf/lf/th/palm) over the trials
+    that have one."""
+    grips = [g for g in grips if g]
+    if not grips:
+        return "–"
+    per = [float(np.mean([g[k] for g in grips])) for k in GRIP_GROUPS]
+    return f"{sum(per):.1f} (" + "/".join(f"{v:.1f}" for v in per) + ")"
 
 
 def markdown_table(rows: List[Dict[str, str]]) -> str:
@@ -198,7 +211,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
                 from .snapshot import Snapshots
 
                 snaps = Snapshots(out / "snapshots", f"{obj.name}_t{k}", cameras=("side", "front"))
-            options = ModelOptions(actuator_kp_scale=args.kp_scale)
+            options = ModelOptions(servo=args.servo, actuator_kp_scale=args.kp_scale)
             if args.daemon is not None:
                 from .daemon import run_daemon_trial
 
@@ -238,7 +251,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         f"# Shaking test, strategy {args.strategy}\n\n"
         f"{args.trials} trial(s) per object, seed {args.seed}; position noise ±{1000 * args.position_noise:.0f} mm, "
         f"size noise ±{100 * args.size_noise:.0f} %, mass ×{args.mass_range[0]}–{args.mass_range[1]}, "
-        f"friction ×{args.friction_range[0]}–{args.friction_range[1]}; hand servo kp ×{args.kp_scale:g}; {'quick' if args.quick else 'thesis'} timings. "
+        f"friction ×{args.friction_range[0]}–{args.friction_range[1]}; hand servo {args.servo}, kp ×{args.kp_scale:g}; {'quick' if args.quick else 'thesis'} timings. "
         f"Score (Table 4.1): 0 grasp failed, 1 fell while lifting, 2/3/4 fell in shaking stage 1/2/3, 5 held.\n\n"
     )
     (out / "summary.md").write_text(header + table)

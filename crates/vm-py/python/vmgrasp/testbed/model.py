@@ -5,9 +5,12 @@ and then edited with ``mujoco.MjSpec`` (facts in ``shared/design/testbed.md``):
 
 * the 24 URDF hinge joints, names and ranges as in the URDF (checked by name), with damping
   0.05 N·m·s/rad (wrist 0.5), armature 2e-4 kg·m² and frictionloss 0.01 N·m;
-* 20 position actuators in the Shadow driver's order (``ACTUATOR_JOINTS``), kp and force range
-  per testbed.md, ``ctrlrange`` = joint range; FF/MF/RF/LF J0 drive a fixed tendon J1 + J2
-  (ctrlrange 0..π): one torque kp·(ctrl − (J1 + J2)) on both joints, the split is free;
+* 20 actuators in the Shadow driver's order (``ACTUATOR_JOINTS``); FF/MF/RF/LF J0 drive a fixed
+  tendon J1 + J2: one torque on both joints, the split is free. Two servo models
+  (``ModelOptions.servo``): ``"shadow"`` (default) = the real hand's host-side position PID at
+  1 kHz with its deadband and max_force clamp, from Shadow's public driver configuration
+  (:mod:`.servo`; physics at 1 ms); ``"legacy"`` = MuJoCo position actuators with testbed.md's
+  Menagerie gains (kp fingers 1 N·m/rad, ±1 N·m; physics at 2 ms), the model before issue 13;
 * collision geometry: the URDF's primitives (palm and metacarpal boxes, forearm cylinder;
   phalanx cylinders become capsules of the same radius and overall length by default, see
   ``ModelOptions.phalanx_geom``); contacts ``solref 0.005 1``, ``solimp 0.5 0.99 0.0001``,
@@ -40,6 +43,7 @@ except ImportError as e:  # pragma: no cover
     raise ImportError("vmgrasp.testbed needs MuJoCo: pip install mujoco (see scripts/setup.sh)") from e
 
 from .objects import Part, TestObject
+from .servo import ServoGains, ShadowServo, si_gains
 
 #: The 24 hand joints in URDF (model q) order (vm-grasp ``hand::JOINT_NAMES``).
 JOINT_NAMES: Tuple[str, ...] = (
@@ -77,8 +81,9 @@ ACTUATOR_JOINTS: Tuple[Tuple[str, Tuple[str, ...]], ...] = (
 )
 ACTUATOR_NAMES: Tuple[str, ...] = tuple(a for a, _ in ACTUATOR_JOINTS)
 
-#: Position-servo gain kp (N·m/rad) and force limit (N·m) per actuator (testbed.md, after the
-#: Menagerie Shadow hand E3M5).
+#: Legacy servo (``ModelOptions.servo = "legacy"``): position-servo gain kp (N·m/rad) and force
+#: limit (N·m) per actuator (testbed.md, after the Menagerie Shadow hand E3M5; a simulation
+#: convenience 5-10× softer than Shadow's driver).
 ACTUATOR_GAINS: Dict[str, Tuple[float, float]] = {
     "rh_WRJ1": (8.0, 5.0),
     "rh_WRJ2": (10.0, 10.0),
@@ -108,6 +113,17 @@ HAND_EXCLUDES: Tuple[Tuple[str, str], ...] = (
     ("rh_lfmetacarpal", "rh_thproximal"),
     ("rh_thproximal", "rh_thmiddle"),
 )
+
+#: Per-finger groups of the grip report (:meth:`Testbed.finger_normal_forces`).
+GRIP_GROUPS = ("ff", "mf", "rf", "lf", "th", "palm")
+
+
+def grip_group(body: str) -> str:
+    """The grip group of a hand body: its finger (``rh_ffdistal`` → ff; ``rh_lfmetacarpal`` →
+    lf), else palm."""
+    key = body[3:5] if body.startswith("rh_") else ""
+    return key if key in GRIP_GROUPS[:5] else "palm"
+
 
 FINGERTIP_BODIES = ("rh_fftip", "rh_mftip", "rh_rftip", "rh_lftip", "rh_thtip")
 BASE_AXES = ("x", "y", "z")
@@ -190,11 +206,18 @@ class HandPose:
 DEFAULT_ORIENTATION = {"medium-wrap": "thumb-up", "power-sphere": "palm-down", "lateral-pinch": "palm-down"}
 
 
+SERVOS = ("shadow", "legacy")
+
+
 @dataclass
 class ModelOptions:
-    """Physics parameters (defaults: testbed.md)."""
+    """Physics parameters (defaults: testbed.md; the servo: :mod:`.servo`)."""
 
-    timestep: float = 0.002
+    #: Hand servo model: "shadow" (the driver's position PID at 1 kHz, :mod:`.servo`) or
+    #: "legacy" (MuJoCo position actuators with testbed.md's gains).
+    servo: str = "shadow"
+    #: Physics step (s); None: 1 ms with the shadow servo (the driver's 1 kHz loop), 2 ms legacy.
+    timestep: Optional[float] = None
     #: "capsule": each phalanx cylinder becomes a capsule of the same radius and overall
     #: length (smooth analytic contacts); "cylinder": the URDF's cylinders as they are.
     phalanx_geom: str = "capsule"
@@ -208,7 +231,7 @@ class ModelOptions:
     armature: float = 2e-4
     frictionloss: float = 0.01
     #: Factor on every hand actuator's position gain kp (the force limits stay): a stiffer or
-    #: softer hand servo than testbed.md's (fingers 1 N·m/rad) for sensitivity runs.
+    #: softer hand servo for sensitivity runs (either servo model).
     actuator_kp_scale: float = 1.0
     gravity: bool = True
     #: Base servo bandwidth (rad/s) and damping ratio.
@@ -250,6 +273,25 @@ def urdf_joint_table(urdf: Path) -> Dict[str, Tuple[str, float, float]]:
     return out
 
 
+def urdf_effort_table(urdf: Path) -> Dict[str, float]:
+    """name → ``<limit effort>`` (N·m) of every joint with limits in the URDF."""
+    import xml.etree.ElementTree as ET
+
+    out = {}
+    for j in ET.parse(urdf).getroot().iter("joint"):
+        lim = j.find("limit")
+        if lim is not None and lim.get("effort") is not None:
+            out[j.get("name")] = float(lim.get("effort"))
+    return out
+
+
+def model_timestep(opt: "ModelOptions") -> float:
+    """The physics step (s): ``opt.timestep``, else 1 ms (shadow servo) / 2 ms (legacy)."""
+    if opt.timestep is not None:
+        return float(opt.timestep)
+    return 0.001 if opt.servo == "shadow" else 0.002
+
+
 _GEOM = mujoco.mjtGeom
 _SHAPE_TYPES = {
     "cylinder": _GEOM.mjGEOM_CYLINDER,
@@ -275,7 +317,9 @@ def build_spec(
     spec.modelname = "shadow_testbed"
 
     # --- options
-    spec.option.timestep = opt.timestep
+    if opt.servo not in SERVOS:
+        raise ValueError(f"ModelOptions.servo: unknown servo model {opt.servo!r}; one of {SERVOS}")
+    spec.option.timestep = model_timestep(opt)
     spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC if opt.cone == "elliptic" else mujoco.mjtCone.mjCONE_PYRAMIDAL
     spec.option.impratio = opt.impratio
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
@@ -330,9 +374,8 @@ def build_spec(
         j.damping = [0.0, 0.0, 0.0]
 
     # --- actuators: hand (driver order), then base
+    efforts = urdf_effort_table(urdf)
     for name, joints in ACTUATOR_JOINTS:
-        kp, force = ACTUATOR_GAINS[name]
-        kp *= opt.actuator_kp_scale
         act = spec.add_actuator(name=name)
         if len(joints) == 2:
             t = spec.add_tendon(name=name + "_tendon")
@@ -346,8 +389,20 @@ def build_spec(
             act.target = joints[0]
             _, lo, hi = urdf_joints[joints[0]]
             act.ctrlrange = [lo, hi]
-        act.set_to_position(kp=kp)
-        act.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE
+        if opt.servo == "legacy":
+            kp, force = ACTUATOR_GAINS[name]
+            act.set_to_position(kp=kp * opt.actuator_kp_scale)
+            act.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE
+        else:
+            # ctrl = the servo's P torque (N·m, written every step by ShadowServo), bias = −kd·v
+            # (implicit in implicitfast), the sum clamped to the stall torque like max_force.
+            g = si_gains(name, efforts, opt.actuator_kp_scale)
+            force = g.stall
+            act.gaintype = mujoco.mjtGain.mjGAIN_FIXED
+            act.gainprm = [1.0] + [0.0] * (len(act.gainprm) - 1)
+            act.biastype = mujoco.mjtBias.mjBIAS_AFFINE
+            act.biasprm = [0.0, 0.0, -g.kd] + [0.0] * (len(act.biasprm) - 3)
+            act.ctrllimited = mujoco.mjtLimited.mjLIMITED_FALSE
         act.forcelimited = mujoco.mjtLimited.mjLIMITED_TRUE
         act.forcerange = [-force, force]
     for axis in BASE_AXES:
@@ -458,8 +513,11 @@ class Testbed:
         self.hand_qadr = m.jnt_qposadr[self.joint_ids].copy()
         self.hand_dadr = m.jnt_dofadr[self.joint_ids].copy()
         self.actuator_ids = np.array([mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, n) for n in ACTUATOR_NAMES])
-        self.ctrl_lo = m.actuator_ctrlrange[self.actuator_ids, 0].copy()
-        self.ctrl_hi = m.actuator_ctrlrange[self.actuator_ids, 1].copy()
+        # command ranges: J0 0..π (the tendon), single joints their joint range (the driver's
+        # clamp_command; MuJoCo's ctrlrange with the legacy servo)
+        jrange = {n: m.jnt_range[j] for n, j in zip(JOINT_NAMES, jid)}
+        self.ctrl_lo = np.array([0.0 if len(js) == 2 else jrange[js[0]][0] for _, js in ACTUATOR_JOINTS])
+        self.ctrl_hi = np.array([math.pi if len(js) == 2 else jrange[js[0]][1] for _, js in ACTUATOR_JOINTS])
         self.base_joint_ids = np.array([mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, f"base_{a}") for a in BASE_AXES])
         self.base_qadr = m.jnt_qposadr[self.base_joint_ids].copy()
         self.base_dadr = m.jnt_dofadr[self.base_joint_ids].copy()
@@ -469,6 +527,7 @@ class Testbed:
         self.hand_body_ids = np.array([i for i in range(m.nbody) if m.body(i).name.startswith("rh_")])
         self._is_hand_body = np.zeros(m.nbody, dtype=bool)
         self._is_hand_body[self.hand_body_ids] = True
+        self._grip_group = {int(b): grip_group(m.body(int(b)).name) for b in self.hand_body_ids}
         #: The mass the base servos move (hand; the object adds little and is ignored).
         self.base_mass = float(m.body_subtreemass[forearm])
         w, z = options.base_omega, options.base_zeta
@@ -491,6 +550,18 @@ class Testbed:
         # actuator coupling: which joints each actuator drives (indices into JOINT_NAMES)
         idx = {n: i for i, n in enumerate(JOINT_NAMES)}
         self.actuator_joint_idx = [tuple(idx[j] for j in js) for _, js in ACTUATOR_JOINTS]
+        #: The latest position command per actuator (rad, ACTUATOR_NAMES order).
+        self.command = np.zeros(len(ACTUATOR_NAMES))
+        self.servo: Optional[ShadowServo] = None
+        if options.servo == "shadow":
+            coupling = np.zeros((len(ACTUATOR_NAMES), len(JOINT_NAMES)))
+            for a, js in enumerate(self.actuator_joint_idx):
+                coupling[a, list(js)] = 1.0
+            urdf = Path(options.urdf) if options.urdf else default_urdf()
+            efforts = urdf_effort_table(urdf)
+            self.servo_gains: List[ServoGains] = [si_gains(n, efforts, options.actuator_kp_scale) for n in ACTUATOR_NAMES]
+            self.servo = ShadowServo(self.servo_gains, coupling)
+            self._kd = np.array([g.kd for g in self.servo_gains])
         mujoco.mj_forward(m, self.data)
 
     # ---- hand state and commands
@@ -507,10 +578,29 @@ class Testbed:
         return np.array([sum(q[j] for j in js) for js in self.actuator_joint_idx])
 
     def set_commands(self, commands: Sequence[float]) -> np.ndarray:
-        """Writes the 20 commands (rad, ACTUATOR_NAMES order), clipped to the ctrl ranges."""
+        """The 20 position commands (rad, ACTUATOR_NAMES order), clipped to the command ranges:
+        the legacy servo's ctrl; the shadow servo's demand until the next command."""
         c = np.clip(np.asarray(commands, dtype=float), self.ctrl_lo, self.ctrl_hi)
-        self.data.ctrl[self.actuator_ids] = c
+        self.command[:] = c
+        if self.servo is None:
+            self.data.ctrl[self.actuator_ids] = c
+        else:
+            self.servo.set_command(c)
         return c
+
+    def servo_update(self) -> None:
+        """The shadow servo's 1 kHz step on the current state (P torque to ctrl, d term on or
+        off); nothing with the legacy servo (MuJoCo's position actuators)."""
+        if self.servo is None:
+            return
+        torque, in_db = self.servo.update(self.data.qpos[self.hand_qadr])
+        self.data.ctrl[self.actuator_ids] = torque
+        self.model.actuator_biasprm[self.actuator_ids, 2] = np.where(in_db, 0.0, -self._kd)
+
+    def physics_step(self) -> None:
+        """One physics step with the hand servo: the servo update, then ``mj_step``."""
+        self.servo_update()
+        mujoco.mj_step(self.model, self.data)
 
     def set_hand_posture(self, q: Sequence[float]) -> None:
         """Puts the hand at posture ``q`` (24, rad), at rest, with the matching commands."""
@@ -519,7 +609,9 @@ class Testbed:
             raise ValueError(f"posture must have 24 values, not {q.shape}")
         self.data.qpos[self.hand_qadr] = q
         self.data.qvel[self.hand_dadr] = 0.0
-        self.set_commands(self.commands_from_posture(q))
+        c = self.set_commands(self.commands_from_posture(q))
+        if self.servo is not None:
+            self.servo.reset(c)
         mujoco.mj_forward(self.model, self.data)
 
     # ---- base
@@ -609,6 +701,27 @@ class Testbed:
             "max_penetration": pen_all,
         }
 
+    def finger_normal_forces(self) -> Dict[str, float]:
+        """Normal force (N) of the hand on the object now, summed per finger (``GRIP_GROUPS``:
+        ff, mf, rf, lf, th, and palm = palm, wrist and forearm), from MuJoCo's contact forces."""
+        m, d = self.model, self.data
+        out = {g: 0.0 for g in GRIP_GROUPS}
+        if not self.has_object:
+            return out
+        f6 = np.zeros(6)
+        for i in range(d.ncon):
+            c = d.contact[i]
+            b1, b2 = m.geom_bodyid[c.geom[0]], m.geom_bodyid[c.geom[1]]
+            if b1 == self.object_body and self._is_hand_body[b2]:
+                hand = b2
+            elif b2 == self.object_body and self._is_hand_body[b1]:
+                hand = b1
+            else:
+                continue
+            mujoco.mj_contactForce(m, d, i, f6)
+            out[self._grip_group[hand]] += float(f6[0])
+        return out
+
     def hand_hand_pairs(self) -> List[Tuple[str, str, float]]:
         m, d = self.model, self.data
         out = []
@@ -620,7 +733,12 @@ class Testbed:
         return out
 
     def step(self, n: int = 1) -> None:
-        mujoco.mj_step(self.model, self.data, nstep=n)
+        """``n`` physics steps, each with the servo update."""
+        if self.servo is None:
+            mujoco.mj_step(self.model, self.data, nstep=n)
+            return
+        for _ in range(n):
+            self.physics_step()
 
 
 def build_testbed(

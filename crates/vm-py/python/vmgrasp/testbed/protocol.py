@@ -36,7 +36,7 @@ import numpy as np
 
 import mujoco
 
-from .model import ACTUATOR_NAMES, DEFAULT_ORIENTATION, JOINT_NAMES, HandPose, ModelOptions, ObjectPlacement, Testbed, build_testbed
+from .model import ACTUATOR_NAMES, DEFAULT_ORIENTATION, GRIP_GROUPS, JOINT_NAMES, HandPose, ModelOptions, ObjectPlacement, Testbed, build_testbed
 from .objects import TestObject
 from .placement import policy_position
 
@@ -122,6 +122,10 @@ class TrialResult:
     #: Mean hand-object contact count per phase.
     mean_contacts: Dict[str, float]
     peak_base_acc: Dict[str, float]
+    #: Normal force of each finger on the object (N, ``GRIP_GROUPS``) at the end of closing
+    #: (support on) and its mean over the hold phase (empty if the object dropped before).
+    grip_closed_N: Dict[str, float]
+    grip_held_N: Dict[str, float]
     sim_time_s: float
     wall_time_s: float
     placement: Tuple[float, float, float]
@@ -150,6 +154,10 @@ class TrialResult:
             "sim_time_s": round(self.sim_time_s, 3),
             "wall_time_s": round(self.wall_time_s, 3),
         }
+        for name, grip in (("closed", self.grip_closed_N), ("held", self.grip_held_N)):
+            for g in GRIP_GROUPS:
+                d[f"grip_{name}_{g}_N"] = round(grip[g], 3) if g in grip else ""
+            d[f"grip_{name}_total_N"] = round(sum(grip.values()), 3) if grip else ""
         return d
 
 
@@ -323,6 +331,9 @@ def run_trial(
     dropped_in: Optional[str] = None
     drop_t: Optional[float] = None
     closed_contacts = closed_links = 0
+    grip_closed: Dict[str, float] = {}
+    grip_hold_sum = {g: 0.0 for g in GRIP_GROUPS}
+    grip_hold_n = 0
     trace: Dict[str, list] = {"t": [], "phase": [], "base": [], "obj_palm": [], "contacts": []}
 
     t = 0.0
@@ -345,6 +356,7 @@ def run_trial(
             # end of closing: record, then release the support
             cc = tb.contacts()
             closed_contacts, closed_links = int(cc["hand_object"]), int(cc["links_touching"])
+            grip_closed = tb.finger_normal_forces()
             support_disp = float(np.linalg.norm(tb.object_position() - p_start))
             tb.release_support()
             released = True
@@ -359,13 +371,17 @@ def run_trial(
             p, v, a = seg.f(min(t - seg_t0, seg.duration))
             tb.set_base_target(p, v, a)
             peak_acc[phase] = max(peak_acc.get(phase, 0.0), float(np.linalg.norm(a)))
-            mujoco.mj_step(m, d)
+            tb.physics_step()
             t += m.opt.timestep
         # measurements
         cc = tb.contacts()
         max_pen = max(max_pen, cc["hand_object_penetration"])
         contact_sum[phase] = contact_sum.get(phase, 0.0) + cc["hand_object"]
         contact_n[phase] = contact_n.get(phase, 0) + 1
+        if phase == "hold":
+            for g, f in tb.finger_normal_forces().items():
+                grip_hold_sum[g] += f
+            grip_hold_n += 1
         pos, rot = tb.object_in_palm()
         if released:
             disp = float(np.linalg.norm(pos - ref_pos))
@@ -408,6 +424,8 @@ def run_trial(
         slip_deg=slip_deg,
         mean_contacts={k: contact_sum[k] / contact_n[k] for k in contact_sum},
         peak_base_acc=peak_acc,
+        grip_closed_N=grip_closed,
+        grip_held_N={g: v / grip_hold_n for g, v in grip_hold_sum.items()} if grip_hold_n else {},
         sim_time_s=t,
         wall_time_s=time.perf_counter() - wall0,
         placement=place,
