@@ -6,6 +6,7 @@ use vm_core::{
 
 use crate::controllers::{self, Built, ContactPlan, HandParams, ObjectModel};
 use crate::error::{GraspError, Result};
+use crate::grip::{self, Grip};
 use crate::hand::{Commands, DisabledActuators, ShadowHand, JOINT_NAMES, N_JOINTS};
 use crate::object::ObjectSpec;
 
@@ -105,6 +106,16 @@ impl ControllerParams {
         ControllerKind { strategy, grasp }
     }
 
+    /// The grip of an object-centric controller (`None` for the others).
+    pub fn grip(&self) -> Option<&Grip> {
+        match self {
+            ControllerParams::OcMediumWrap(p) => Some(&p.grip),
+            ControllerParams::OcPowerSphere(p) => Some(&p.grip),
+            ControllerParams::OcLateralPinch(p) => Some(&p.grip),
+            _ => None,
+        }
+    }
+
     /// The thesis' defaults for a controller kind.
     pub fn defaults(kind: ControllerKind) -> Result<Self> {
         use Grasp::*;
@@ -179,6 +190,8 @@ struct ObjectRuntime {
     /// The barrier dampers' gates.
     dampers: Vec<BoundsHandle>,
     contacts: ContactHandles,
+    /// The squeeze depth the geometry has now (m; [`crate::grip`]).
+    squeeze: f64,
 }
 
 /// Run-time handles that move the contact sub-mechanisms with the object.
@@ -264,6 +277,7 @@ pub struct Controller {
     q_robot: Vec<f64>,
     qd_robot: Vec<f64>,
     object: Option<ObjectRuntime>,
+    grip: Grip,
 }
 
 impl Controller {
@@ -344,6 +358,7 @@ impl Controller {
                     dampers,
                     contacts: ContactHandles::resolve(&model, &m.contacts)?,
                     model: m,
+                    squeeze: 0.0,
                 })
             }
             None => None,
@@ -363,6 +378,7 @@ impl Controller {
             q_robot: vec![0.0; nr],
             qd_robot: vec![0.0; nr],
             object,
+            grip: config.params.grip().copied().unwrap_or_default(),
         };
         let pre_shape = controller.pre_shape;
         controller.set_measured(&pre_shape, &[0.0; N_JOINTS]);
@@ -379,6 +395,12 @@ impl Controller {
     /// One control tick at time `t` (s since the controller started) with the measured joint
     /// positions and velocities, by joint in [`JOINT_NAMES`] order. Allocation-free.
     pub fn step(&mut self, t: f64, q_measured: &[f64; N_JOINTS], qd_measured: &[f64; N_JOINTS]) -> Result<()> {
+        if self.grip.is_on() {
+            if let Some(o) = &self.object {
+                let depth = self.grip.depth_on(&o.model.spec, t);
+                self.squeeze_to(depth)?;
+            }
+        }
         self.set_measured(q_measured, qd_measured);
         let schedule = &self.schedule;
         control_step_with(&self.model, &mut self.data, t, &self.q_robot, &self.qd_robot, |data, t_sub| {
@@ -481,22 +503,6 @@ impl Controller {
             });
         }
         spec.validate()?;
-        let (size, shape_size) = match spec {
-            ObjectSpec::Cylinder { radius, half_length } => (
-                radius,
-                ShapeSize::Cylinder {
-                    radius,
-                    half_height: half_length,
-                },
-            ),
-            ObjectSpec::Sphere { radius } => (radius, ShapeSize::Ball { radius }),
-            ObjectSpec::Box { half_extents } => (
-                half_extents[0],
-                ShapeSize::Cuboid {
-                    half_extents: Vec3::from(half_extents),
-                },
-            ),
-        };
         if let (ContactHandles::Box { margin, .. }, ObjectSpec::Box { half_extents: [_, w, h] }) = (&o.contacts, spec) {
             if w <= *margin || h <= *margin {
                 return Err(GraspError::Object {
@@ -504,63 +510,31 @@ impl Controller {
                 });
             }
         }
-        let data = &mut self.data;
-        let shape_pose = spec.shape_pose(&pose);
-        for &h in &o.shapes {
-            data.set_shape_size(h, shape_size)?;
-            data.set_shape_pose(h, shape_pose)?;
-        }
-        for &h in &o.dampers {
-            data.set_bounds(h, -size, (o.model.gate_factor - 1.0) * size)?;
-        }
-        match &o.contacts {
-            ContactHandles::None => {}
-            ContactHandles::Wrap(list) => {
-                let axis = pose.rotation * Vec3::x();
-                for (root, tip, hand_point) in list {
-                    let axial = axis.dot(&(hand_point - pose.translation));
-                    data.set_joint_origin(
-                        *root,
-                        vm_core::Pose {
-                            rotation: pose.rotation,
-                            translation: pose.translation + axial * axis,
-                        },
-                    )?;
-                    data.set_joint_origin(*tip, vm_core::Pose::from_translation(Vec3::new(0.0, 0.0, size)))?;
-                }
-            }
-            ContactHandles::Sphere(list) => {
-                for (root, tip) in list {
-                    data.set_joint_origin(*root, pose)?;
-                    data.set_joint_origin(*tip, vm_core::Pose::from_translation(Vec3::new(0.0, 0.0, size)))?;
-                }
-            }
-            ContactHandles::Box {
-                contacts,
-                margin,
-                ext_corner,
-                int_corner,
-                box_position,
-            } => {
-                let ObjectSpec::Box { half_extents: [t, w, h] } = spec else {
-                    unreachable!("checked above")
-                };
-                for c in contacts {
-                    data.set_joint_origin(c.base, pose)?;
-                    data.set_joint_origin(c.face, vm_core::Pose::from_translation(Vec3::new(c.side * t, 0.0, 0.0)))?;
-                    for ((lower, upper), half) in c.sliders.iter().zip([w, h]) {
-                        data.set_constant_scalar(*lower, -half + margin)?;
-                        data.set_constant_scalar(*upper, half - margin)?;
-                    }
-                }
-                data.set_constant(*ext_corner, pose.transform_point(&Vec3::new(-t, w, -h)).as_slice())?;
-                data.set_constant(*int_corner, pose.transform_point(&Vec3::new(-t, -w, -h)).as_slice())?;
-                data.set_constant(*box_position, pose.translation.as_slice())?;
-            }
-        }
+        // the squeeze on the new object: the same depth unless the new object is too small for it
+        let squeeze = o.squeeze.min(grip::MAX_SQUEEZE_FRACTION * size_of(&spec));
+        apply_geometry(o, &mut self.data, &grip::shrunk(&spec, squeeze), &pose)?;
+        o.squeeze = squeeze;
         o.model.spec = spec;
         o.model.pose = pose;
         Ok(())
+    }
+
+    /// Shrinks the modelled object by `depth` (m) across the grasp, keeping the told object
+    /// ([`Controller::object`]) and its pose. Allocation-free; nothing when unchanged.
+    fn squeeze_to(&mut self, depth: f64) -> Result<()> {
+        let Some(o) = self.object.as_mut() else { return Ok(()) };
+        if depth == o.squeeze {
+            return Ok(());
+        }
+        let (spec, pose) = (o.model.spec, o.model.pose);
+        apply_geometry(o, &mut self.data, &grip::shrunk(&spec, depth), &pose)?;
+        o.squeeze = depth;
+        Ok(())
+    }
+
+    /// The squeeze depth the object model has now (m; 0 with the grip off or before it starts).
+    pub fn squeeze_depth(&self) -> f64 {
+        self.object.as_ref().map_or(0.0, |o| o.squeeze)
     }
 
     /// Where this controller's placement policy puts `spec` (allocates: call it off the control
@@ -613,6 +587,90 @@ impl Controller {
         let id = self.model.coordinate_id(name)?;
         Ok(self.data.coordinate_value(&self.model, id).to_vec())
     }
+}
+
+/// The size a squeeze takes from (m): radius, or a box's half thickness.
+fn size_of(spec: &ObjectSpec) -> f64 {
+    match *spec {
+        ObjectSpec::Cylinder { radius, .. } | ObjectSpec::Sphere { radius } => radius,
+        ObjectSpec::Box { half_extents } => half_extents[0],
+    }
+}
+
+/// Puts the object model's geometry (barriers' shapes, damper gates, contact sub-mechanisms)
+/// at `spec` and `pose`. Allocation-free.
+fn apply_geometry(o: &ObjectRuntime, data: &mut Data, spec: &ObjectSpec, pose: &vm_core::Pose) -> Result<()> {
+    let pose = *pose;
+    let (size, shape_size) = match *spec {
+        ObjectSpec::Cylinder { radius, half_length } => (
+            radius,
+            ShapeSize::Cylinder {
+                radius,
+                half_height: half_length,
+            },
+        ),
+        ObjectSpec::Sphere { radius } => (radius, ShapeSize::Ball { radius }),
+        ObjectSpec::Box { half_extents } => (
+            half_extents[0],
+            ShapeSize::Cuboid {
+                half_extents: Vec3::from(half_extents),
+            },
+        ),
+    };
+    let shape_pose = spec.shape_pose(&pose);
+    for &h in &o.shapes {
+        data.set_shape_size(h, shape_size)?;
+        data.set_shape_pose(h, shape_pose)?;
+    }
+    for &h in &o.dampers {
+        data.set_bounds(h, -size, (o.model.gate_factor - 1.0) * size)?;
+    }
+    match &o.contacts {
+        ContactHandles::None => {}
+        ContactHandles::Wrap(list) => {
+            let axis = pose.rotation * Vec3::x();
+            for (root, tip, hand_point) in list {
+                let axial = axis.dot(&(hand_point - pose.translation));
+                data.set_joint_origin(
+                    *root,
+                    vm_core::Pose {
+                        rotation: pose.rotation,
+                        translation: pose.translation + axial * axis,
+                    },
+                )?;
+                data.set_joint_origin(*tip, vm_core::Pose::from_translation(Vec3::new(0.0, 0.0, size)))?;
+            }
+        }
+        ContactHandles::Sphere(list) => {
+            for (root, tip) in list {
+                data.set_joint_origin(*root, pose)?;
+                data.set_joint_origin(*tip, vm_core::Pose::from_translation(Vec3::new(0.0, 0.0, size)))?;
+            }
+        }
+        ContactHandles::Box {
+            contacts,
+            margin,
+            ext_corner,
+            int_corner,
+            box_position,
+        } => {
+            let ObjectSpec::Box { half_extents: [t, w, h] } = *spec else {
+                unreachable!("a box controller models a box")
+            };
+            for c in contacts {
+                data.set_joint_origin(c.base, pose)?;
+                data.set_joint_origin(c.face, vm_core::Pose::from_translation(Vec3::new(c.side * t, 0.0, 0.0)))?;
+                for ((lower, upper), half) in c.sliders.iter().zip([w, h]) {
+                    data.set_constant_scalar(*lower, -half + margin)?;
+                    data.set_constant_scalar(*upper, half - margin)?;
+                }
+            }
+            data.set_constant(*ext_corner, pose.transform_point(&Vec3::new(-t, w, -h)).as_slice())?;
+            data.set_constant(*int_corner, pose.transform_point(&Vec3::new(-t, -w, -h)).as_slice())?;
+            data.set_constant(*box_position, pose.translation.as_slice())?;
+        }
+    }
+    Ok(())
 }
 
 #[cfg(test)]

@@ -17,6 +17,7 @@
 pub mod controller;
 pub mod controllers;
 pub mod error;
+pub mod grip;
 pub mod hand;
 pub mod object;
 pub mod profile;

@@ -42,6 +42,7 @@ use crate::controllers::{
     feedback_medium_wrap, oc_lateral_pinch, oc_medium_wrap, oc_power_sphere, tp_lateral_pinch, tp_medium_wrap, tp_power_sphere, HandParams,
 };
 use crate::error::{GraspError, Result};
+use crate::grip::Grip;
 use crate::hand::{ShadowHand, ACTUATOR_JOINTS};
 use crate::object::ObjectSpec;
 
@@ -1070,6 +1071,7 @@ fn check_oc_medium_wrap(r: &Rules, p: &oc_medium_wrap::Params) -> std::result::R
         contact_start: _,   // an enum: "top" | "nearest"
         thumb_posture_stiffness,
         distal_coupling_stiffness,
+        grip,
     } = p;
     r.ge0("object_stiffness", *object_stiffness, N_M)?;
     r.ge0("object_damping", *object_damping, NS_M)?;
@@ -1092,7 +1094,8 @@ fn check_oc_medium_wrap(r: &Rules, p: &oc_medium_wrap::Params) -> std::result::R
     r.ge0("small_offset", *small_offset, M)?;
     r.ge0("contact_damping", *contact_damping, NS_M)?;
     r.ge0("thumb_posture_stiffness", *thumb_posture_stiffness, NM_RAD)?;
-    r.ge0("distal_coupling_stiffness", *distal_coupling_stiffness, NM_RAD)
+    r.ge0("distal_coupling_stiffness", *distal_coupling_stiffness, NM_RAD)?;
+    check_grip(&r.sub("grip"), grip)
 }
 
 fn check_oc_power_sphere(r: &Rules, p: &oc_power_sphere::Params) -> std::result::Result<(), Bad> {
@@ -1124,6 +1127,7 @@ fn check_oc_power_sphere(r: &Rules, p: &oc_power_sphere::Params) -> std::result:
         contact_start: _, // an enum: "top" | "nearest"
         thumb_posture_stiffness,
         distal_coupling_stiffness,
+        grip,
     } = p;
     r.ge0("object_stiffness", *object_stiffness, N_M)?;
     r.ge0("object_damping", *object_damping, NS_M)?;
@@ -1146,7 +1150,8 @@ fn check_oc_power_sphere(r: &Rules, p: &oc_power_sphere::Params) -> std::result:
     r.ge0("placement_gap", *placement_gap, M)?;
     r.ge0("contact_damping", *contact_damping, NS_M)?;
     r.ge0("thumb_posture_stiffness", *thumb_posture_stiffness, NM_RAD)?;
-    r.ge0("distal_coupling_stiffness", *distal_coupling_stiffness, NM_RAD)
+    r.ge0("distal_coupling_stiffness", *distal_coupling_stiffness, NM_RAD)?;
+    check_grip(&r.sub("grip"), grip)
 }
 
 fn check_oc_lateral_pinch(r: &Rules, p: &oc_lateral_pinch::Params) -> std::result::Result<(), Bad> {
@@ -1173,6 +1178,7 @@ fn check_oc_lateral_pinch(r: &Rules, p: &oc_lateral_pinch::Params) -> std::resul
         index_face_x: _, // m, a world x coordinate
         placement_y: _,  // m, a world y coordinate
         bottom_z: _,     // m, a world z coordinate
+        grip,
     } = p;
     r.ge0("object_stiffness", *object_stiffness, N_M)?;
     r.ge0("object_damping", *object_damping, NS_M)?;
@@ -1192,8 +1198,30 @@ fn check_oc_lateral_pinch(r: &Rules, p: &oc_lateral_pinch::Params) -> std::resul
     r.ge0("slider_margin", *slider_margin, M)?;
     r.ge0("thumb_centring_stiffness", *thumb_centring_stiffness, N_M)?;
     r.ge0("thumb_centring_damping", *thumb_centring_damping, NS_M)?;
-    r.ge0("joint_limit_stiffness", *joint_limit_stiffness, NM_RAD)
+    r.ge0("joint_limit_stiffness", *joint_limit_stiffness, NM_RAD)?;
+    check_grip(&r.sub("grip"), grip)
 }
+
+fn check_grip(r: &Rules, g: &Grip) -> std::result::Result<(), Bad> {
+    let Grip {
+        squeeze_depth,
+        start_s,
+        ramp_s,
+    } = g;
+    r.ge0("squeeze_depth", *squeeze_depth, M)?;
+    if *squeeze_depth > MAX_SQUEEZE_DEPTH {
+        return Err((
+            r.key("squeeze_depth"),
+            format!("must be ≤ {MAX_SQUEEZE_DEPTH} m (a squeeze, not a different object), got {squeeze_depth}"),
+        ));
+    }
+    r.ge0("start_s", *start_s, S)?;
+    r.ge0("ramp_s", *ramp_s, S)
+}
+
+/// The deepest squeeze a profile may ask for (m): 2 cm, more than any finger's servo turns into
+/// force before its limit (a finger J3 saturates at 0.1 rad, 1 cm at a 10 cm lever).
+const MAX_SQUEEZE_DEPTH: f64 = 0.02;
 
 fn check_feedback(r: &Rules, p: &feedback_medium_wrap::Params) -> std::result::Result<(), Bad> {
     let feedback_medium_wrap::Params {

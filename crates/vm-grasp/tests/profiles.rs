@@ -509,6 +509,32 @@ fn bad_profiles_name_the_file_and_the_key() {
             hc("power-sphere", "[parameters]\nmcp_angle = nan"),
             "parameters.mcp_angle",
         ),
+        // The grip.
+        (
+            "negative squeeze",
+            oc_mw("[parameters.grip]\nsqueeze_depth = -0.001"),
+            "parameters.grip.squeeze_depth",
+        ),
+        (
+            "too deep a squeeze",
+            oc_mw("[parameters.grip]\nsqueeze_depth = 0.05"),
+            "parameters.grip.squeeze_depth",
+        ),
+        (
+            "unknown grip key",
+            oc_mw("[parameters.grip]\ndepth = 0.003"),
+            "parameters.grip.depth",
+        ),
+        (
+            "negative grip start",
+            oc_mw("[parameters.grip]\nstart_s = -1.0"),
+            "parameters.grip.start_s",
+        ),
+        (
+            "negative grip ramp",
+            oc_mw("[parameters.grip]\nramp_s = -1.0"),
+            "parameters.grip.ramp_s",
+        ),
         // Syntax.
         (
             "syntax error",

@@ -10,6 +10,7 @@ use vm_core::{virtual_mechanism as vm, Component, Coordinate, Gain, Joint, Joint
 use super::{add_contact_springs, add_object_barriers, finish, hand_pair, posture, Barrier, Built, HandParams};
 use crate::controller::ScheduleSpec;
 use crate::error::{GraspError, Result};
+use crate::grip::Grip;
 use crate::hand::ShadowHand;
 use crate::object::ObjectSpec;
 
@@ -63,6 +64,9 @@ pub struct Params {
     pub placement_y: f64,
     /// Height of the box's bottom face (m, world z).
     pub bottom_z: f64,
+    /// Grip force (`[parameters.grip]`, [`crate::grip`]): the object model shrinks by a squeeze
+    /// depth once the contacts have settled. Not in the thesis (depth 0 = off).
+    pub grip: Grip,
 }
 
 impl Default for Params {
@@ -90,6 +94,7 @@ impl Default for Params {
             index_face_x: 0.042,
             placement_y: -0.03,
             bottom_z: 0.32,
+            grip: Grip::default(),
         }
     }
 }

@@ -9,6 +9,7 @@ use super::{
 };
 use crate::controller::ScheduleSpec;
 use crate::error::{GraspError, Result};
+use crate::grip::Grip;
 use crate::hand::ShadowHand;
 use crate::object::{circle_center_tangent_to_lines, ObjectSpec};
 
@@ -78,6 +79,9 @@ pub struct Params {
     /// (one J0 actuator for both). Not in the thesis (0 = off): there J1 and J2 are free to
     /// trade against each other while both phalanges stay on the surface.
     pub distal_coupling_stiffness: f64,
+    /// Grip force (`[parameters.grip]`, [`crate::grip`]): the object model shrinks by a squeeze
+    /// depth once the contacts have settled. Not in the thesis (depth 0 = off).
+    pub grip: Grip,
 }
 
 /// Whether the thumb's two contact springs exist in the wrap-only branch.
@@ -119,6 +123,7 @@ impl Default for Params {
             contact_start: ContactStart::Top,
             thumb_posture_stiffness: 0.0,
             distal_coupling_stiffness: 0.0,
+            grip: Grip::default(),
         }
     }
 }

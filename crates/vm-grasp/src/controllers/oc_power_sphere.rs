@@ -9,6 +9,7 @@ use super::{
 };
 use crate::controller::ScheduleSpec;
 use crate::error::{GraspError, Result};
+use crate::grip::Grip;
 use crate::hand::ShadowHand;
 use crate::object::ObjectSpec;
 
@@ -80,6 +81,9 @@ pub struct Params {
     /// Springs on J1 − J2 of FF/MF/RF/LF (N·m/rad), as the real hand's coupled distal joints.
     /// Not in the thesis (0 = off).
     pub distal_coupling_stiffness: f64,
+    /// Grip force (`[parameters.grip]`, [`crate::grip`]): the object model shrinks by a squeeze
+    /// depth once the contacts have settled. Not in the thesis (depth 0 = off).
+    pub grip: Grip,
 }
 
 impl Default for Params {
@@ -112,6 +116,7 @@ impl Default for Params {
             contact_start: ContactStart::Top,
             thumb_posture_stiffness: 0.0,
             distal_coupling_stiffness: 0.0,
+            grip: Grip::default(),
         }
     }
 }
