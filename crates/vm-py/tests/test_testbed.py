@@ -52,7 +52,7 @@ def test_testbed_modules_do_not_import_the_compiled_core_at_import_time():
 
 
 def test_model_has_the_urdf_joints_and_the_driver_actuators():
-    tb = build_testbed()
+    tb = build_testbed(options=ModelOptions(servo="legacy"))
     m = tb.model
     urdf = urdf_joint_table(default_urdf())
     hinges = [m.joint(j).name for j in range(m.njnt) if m.jnt_type[j] == mujoco.mjtJoint.mjJNT_HINGE]
@@ -81,15 +81,16 @@ def test_model_has_the_urdf_joints_and_the_driver_actuators():
     assert m.dof_damping[dof[0]] == pytest.approx(0.5) and m.dof_damping[dof[5]] == pytest.approx(0.05)
 
 
-def test_j0_tendon_reaches_j1_plus_j2():
-    tb = build_testbed(options=ModelOptions(gravity=False))
+@pytest.mark.parametrize("servo", ["shadow", "legacy"])
+def test_j0_tendon_reaches_j1_plus_j2(servo):
+    tb = build_testbed(options=ModelOptions(gravity=False, servo=servo))
     tb.set_hand_posture(np.zeros(24))
     tb.set_base_target(np.zeros(3))
     cmd = np.zeros(20)
     for f in ("FF", "MF", "RF", "LF"):
         cmd[ACTUATOR_NAMES.index(f"rh_{f}J0")] = 1.2
     tb.set_commands(cmd)
-    tb.step(750)  # 1.5 s
+    tb.step(int(round(1.5 / tb.model.opt.timestep)))  # 1.5 s
     q = tb.q_measured()
     for f in ("FF", "MF", "RF", "LF"):
         j1, j2 = q[JOINT_NAMES.index(f"rh_{f}J1")], q[JOINT_NAMES.index(f"rh_{f}J2")]
@@ -389,17 +390,38 @@ def test_object_centric_controller_holds_through_the_protocol(grasp):
     """Issue 7: the object-centric controller in the loop (8 ms ticks, measured q and qd,
     2 ms physics) closes on a representative object of the thesis' set in its natural closing
     time and holds it through lift and the three shaking stages (quick timings: one cycle
-    per stage, the thesis' accelerations): score >= 4."""
+    per stage, the thesis' accelerations): score >= 4. With the soft servo it was written for
+    (issue 7, now `servo="legacy"`): with Shadow's driver servo (the default since issue 13)
+    the small wooden piece falls in shaking stage 1 (score 2, REPORT.md), a known regression
+    of that object; the default servo's holding tests are the ones below."""
     o = objects_by_name(load_objects())[GRASP_OBJECTS[grasp]]
     c = _oc_controller(grasp, o)
-    r = run_trial(c, o, ProtocolConfig.quick())
+    r = run_trial(c, o, ProtocolConfig.quick(), ModelOptions(servo="legacy"))
     assert r.contacts_at_start == 0
     assert r.contacts_closed > 0
     assert r.score >= 4, (r.score, r.dropped_in, r.slip_mm, r.contacts_closed, r.links_touching_closed)
 
 
+#: Issue 13: for each grasp an object the object-centric controller dropped at release with the
+#: earlier soft servo (REPORT.md, issue 7: metal can 0, petanque ball 0, dragon ball 0) and
+#: holds with Shadow's driver servo (the testbed default). The billiard ball, the issue's
+#: suggestion for the sphere, still drops: its thumb does not close (REPORT.md).
+HELD_SINCE_ISSUE_13 = {"medium-wrap": "metal_can", "power-sphere": "petanque_ball", "lateral-pinch": "dragon_ball"}
+
+
+@pytest.mark.parametrize("grasp", sorted(HELD_SINCE_ISSUE_13))
+def test_object_centric_controller_holds_what_the_soft_servo_dropped(grasp):
+    o = objects_by_name(load_objects())[HELD_SINCE_ISSUE_13[grasp]]
+    c = _oc_controller(grasp, o)
+    r = run_trial(c, o, ProtocolConfig.quick())
+    assert r.contacts_at_start == 0
+    assert r.score >= 4, (r.score, r.dropped_in, r.slip_mm, r.grip_closed_N)
+    # the grip report: the object is squeezed by more than its weight at the end of closing
+    assert sum(r.grip_closed_N.values()) > 9.81 * o.mass, r.grip_closed_N
+
+
 def test_actuator_kp_scale_scales_the_hand_servos_only():
-    tb = build_testbed(options=ModelOptions(actuator_kp_scale=5.0))
+    tb = build_testbed(options=ModelOptions(actuator_kp_scale=5.0, servo="legacy"))
     m = tb.model
     a = tb.actuator_ids[ACTUATOR_NAMES.index("rh_FFJ0")]
     assert m.actuator_gainprm[a, 0] == pytest.approx(2.5) and m.actuator_biasprm[a, 1] == pytest.approx(-2.5)
