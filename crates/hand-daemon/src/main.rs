@@ -381,9 +381,7 @@ fn main() -> ExitCode {
     let code = match result {
         Ok(text) => match hand_daemon::console::stdout(&text) {
             Ok(()) if link_lost => {
-                hand_daemon::console::warn(format_args!(
-                    "the link to the hand was lost: no joint state at the end of the run"
-                ));
+                hand_daemon::console::warn(format_args!("the link to the hand was lost: no joint state at the end of the run"));
                 ExitCode::from(hand_daemon::daemon::EXIT_LINK_LOST)
             }
             Ok(()) => match &output_lost {

@@ -227,7 +227,36 @@ fn oc_medium_wrap_rows() -> Vec<(&'static str, Expect)> {
             },
         ),
     ]);
+    rows.extend(grip_rows());
     rows
+}
+
+/// The grip ("firmness", thesis §7.2 perspective) of the three object-centric profiles: a
+/// project option, off (no squeeze) by default; its timing keys only act when it is on.
+fn grip_rows() -> Vec<(&'static str, Expect)> {
+    vec![
+        (
+            "parameters.grip.squeeze_depth",
+            ProjectOption {
+                off: f(0.0),
+                why: "no squeeze in the thesis: its object model is the told object (§5.2)",
+            },
+        ),
+        (
+            "parameters.grip.start_s",
+            ProjectOption {
+                off: f(10.0),
+                why: "inactive while squeeze_depth = 0; 10 s = the thesis' convergence time",
+            },
+        ),
+        (
+            "parameters.grip.ramp_s",
+            ProjectOption {
+                off: f(2.0),
+                why: "inactive while squeeze_depth = 0",
+            },
+        ),
+    ]
 }
 
 /// Table C.2 (object-centric power sphere) and spec §6.2.
@@ -349,6 +378,7 @@ fn oc_power_sphere_rows() -> Vec<(&'static str, Expect)> {
             },
         ),
     ]);
+    rows.extend(grip_rows());
     rows
 }
 
@@ -429,6 +459,7 @@ fn oc_lateral_pinch_rows() -> Vec<(&'static str, Expect)> {
             Same(f(0.32), Spec("§6.3 box placement", "the bottom face is at z = 0.32")),
         ),
     ]);
+    rows.extend(grip_rows());
     rows
 }
 
