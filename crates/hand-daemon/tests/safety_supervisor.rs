@@ -17,6 +17,7 @@ fn params() -> SafetyConfig {
     SafetyConfig {
         slew_rad_s: 2.0,
         stale_periods: 5,
+        link_lost_periods: 125,
         energy_bound_j: 0.1,
         startup_s: 0.5,
     }
