@@ -175,25 +175,17 @@ pub struct RunSummary {
     /// Lines for stderr (progress, warnings, command verdicts) that were not written: the
     /// write failed (a closed pipe or terminal) or stderr was too slow and its queue full.
     pub stderr_lines_lost: u64,
+    /// DDS publish calls that failed (`--hand ros2`; e.g. a reliable send window that stayed
+    /// full): those commands or diagnostics did not go out. 0 for the simulated hand.
+    pub dds_publish_failures: u64,
 }
 
 impl RunSummary {
     /// What the run lost of its outputs, if anything: the recording is incomplete (a write
-    /// error such as a full disk, or records dropped) or stderr lines were not written.
-    /// `hand-daemon run` then exits with [`EXIT_OUTPUT_LOST`].
+    /// error such as a full disk, or records dropped), stderr lines were not written, or DDS
+    /// publish calls failed. `hand-daemon run` then exits with [`EXIT_OUTPUT_LOST`].
     pub fn outputs_lost(&self) -> Option<String> {
-        let mut lost = Vec::new();
-        if let Some(r) = &self.recording {
-            if let Some(e) = &r.error {
-                lost.push(format!("the recording is incomplete ({e}; {} records lost)", r.lost_records));
-            } else if r.dropped() > 0 {
-                lost.push(format!("the recording dropped {} records", r.dropped()));
-            }
-        }
-        if self.stderr_lines_lost > 0 {
-            lost.push(format!("{} stderr lines were not written", self.stderr_lines_lost));
-        }
-        (!lost.is_empty()).then(|| lost.join("; "))
+        outputs_lost(self.recording.as_ref(), self.stderr_lines_lost, self.dds_publish_failures)
     }
 
     /// The run ended with the link to the hand lost (phase `link-lost`): `hand-daemon run`
@@ -201,6 +193,25 @@ impl RunSummary {
     pub fn link_lost(&self) -> bool {
         self.phase == "link-lost"
     }
+}
+
+/// What a run lost of its outputs (see [`RunSummary::outputs_lost`]).
+fn outputs_lost(recording: Option<&RecordingSummary>, stderr_lines_lost: u64, dds_publish_failures: u64) -> Option<String> {
+    let mut lost = Vec::new();
+    if let Some(r) = recording {
+        if let Some(e) = &r.error {
+            lost.push(format!("the recording is incomplete ({e}; {} records lost)", r.lost_records));
+        } else if r.dropped() > 0 {
+            lost.push(format!("the recording dropped {} records", r.dropped()));
+        }
+    }
+    if stderr_lines_lost > 0 {
+        lost.push(format!("{stderr_lines_lost} stderr lines were not written"));
+    }
+    if dds_publish_failures > 0 {
+        lost.push(format!("{dds_publish_failures} DDS publish calls failed"));
+    }
+    (!lost.is_empty()).then(|| lost.join("; "))
 }
 
 /// Exit status of `hand-daemon run` when the run ended normally (final hold flushed, summary
@@ -448,7 +459,7 @@ pub fn run(request: &RunRequest, stop: &AtomicBool) -> Result<RunSummary, String
     let wall_time_s = started.elapsed().as_secs_f64();
     let shm = shm.map(|s| s.finish());
     command_stop.store(true, Ordering::Relaxed);
-    let runtime_commands = match command_thread {
+    let (runtime_commands, dds_publish_failures) = match command_thread {
         Some((thread, counts, port_stats)) => {
             // The command thread reads profile files, bounded in time by
             // `vm_core::text_file::READ_TIME_LIMIT`; a read stuck in the kernel (a hung network
@@ -466,10 +477,11 @@ pub fn run(request: &RunRequest, stop: &AtomicBool) -> Result<RunSummary, String
                 ));
             }
             let mut counts = counts.lock().map(|c| *c).unwrap_or_default();
-            counts.rejected += port_stats.stats().commands_rejected;
-            counts
+            let port = port_stats.stats();
+            counts.rejected += port.commands_rejected;
+            (counts, port.publish_failures)
         }
-        None => CommandCounts::default(),
+        None => (CommandCounts::default(), 0),
     };
     shared.io_stop.store(true, Ordering::Release);
     let mut io_realtime = io.join().map_err(|_| "the I/O thread panicked".to_string())?;
@@ -493,6 +505,7 @@ pub fn run(request: &RunRequest, stop: &AtomicBool) -> Result<RunSummary, String
     );
     summary.recording = recording;
     summary.shm = shm;
+    summary.dds_publish_failures = dds_publish_failures;
     summary.io_realtime = io_realtime;
     // What stderr lost, once what is queued is out (bounded: a stalled stderr counts as lost).
     crate::console::flush(Duration::from_secs(1));
@@ -681,6 +694,7 @@ pub fn summary(
         recording: None,
         shm: None,
         stderr_lines_lost: 0,
+        dds_publish_failures: 0,
     }
 }
 
@@ -802,6 +816,9 @@ impl fmt::Display for RunSummary {
         if self.stderr_lines_lost > 0 {
             writeln!(f, "stderr            {} lines not written", self.stderr_lines_lost)?;
         }
+        if self.dds_publish_failures > 0 {
+            writeln!(f, "DDS               {} publish calls failed", self.dds_publish_failures)?;
+        }
         writeln!(f, "\n{:<10} {:>10}   {:<10} {:>10}", "joint", "measured", "actuator", "commanded")?;
         let empty = NamedValues::default();
         let measured = self.measured.as_ref().unwrap_or(&empty);
@@ -815,5 +832,18 @@ impl fmt::Display for RunSummary {
             writeln!(f, "{left}   {right}")?;
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn failed_dds_publishes_are_outputs_lost() {
+        assert_eq!(outputs_lost(None, 0, 0), None);
+        let lost = outputs_lost(None, 2, 3).expect("something was lost");
+        assert!(lost.contains("2 stderr lines were not written"), "{lost}");
+        assert!(lost.contains("3 DDS publish calls failed"), "{lost}");
     }
 }

@@ -186,7 +186,8 @@ const EXIT_STATUS: &str = "Exit status:
   2  command-line syntax error
   3  run: the run ended normally (final hold, summary), but an output failed: the recording
      is incomplete (write error such as a full disk, or records dropped), stderr lines were
-     not written (a closed pipe or terminal), or the summary could not be written to stdout
+     not written (a closed pipe or terminal), DDS publish calls failed, or the summary could
+     not be written to stdout
   4  run: the run ended with the link to the hand lost (no joint state for
      [safety] link_lost_periods; the commands were held), whatever else happened";
 

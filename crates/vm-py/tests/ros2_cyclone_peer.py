@@ -286,7 +286,9 @@ def interop(a) -> dict:
     report = {"distro": a.distro, "order": a.order, "style": a.style}
     daemon = None
     if a.order == "daemon-first":
-        daemon = Daemon(a.daemon, a.repo, a.domain, a.style, a.duration)
+        # Its head start added: the daemon then runs as long with the peer as in the other
+        # order, so the plan below (its last step 4.5 s after matching) ends inside the run.
+        daemon = Daemon(a.daemon, a.repo, a.domain, a.style, a.duration + a.head_start)
         time.sleep(a.head_start)
     peer = Peer(a.domain, CONFIGS[a.distro], gid_len=24 if a.graph_distro == "humble" else 16)
     peer_up = time.monotonic()
