@@ -511,7 +511,7 @@ impl Controller {
             }
         }
         // the squeeze on the new object: the same depth unless the new object is too small for it
-        let squeeze = o.squeeze.min(grip::MAX_SQUEEZE_FRACTION * size_of(&spec));
+        let squeeze = o.squeeze.min(grip::max_depth(&spec));
         apply_geometry(o, &mut self.data, &grip::shrunk(&spec, squeeze), &pose)?;
         o.squeeze = squeeze;
         o.model.spec = spec;
@@ -589,33 +589,20 @@ impl Controller {
     }
 }
 
-/// The size a squeeze takes from (m): radius, or a box's half thickness.
-fn size_of(spec: &ObjectSpec) -> f64 {
-    match *spec {
-        ObjectSpec::Cylinder { radius, .. } | ObjectSpec::Sphere { radius } => radius,
-        ObjectSpec::Box { half_extents } => half_extents[0],
-    }
-}
-
 /// Puts the object model's geometry (barriers' shapes, damper gates, contact sub-mechanisms)
 /// at `spec` and `pose`. Allocation-free.
 fn apply_geometry(o: &ObjectRuntime, data: &mut Data, spec: &ObjectSpec, pose: &vm_core::Pose) -> Result<()> {
     let pose = *pose;
-    let (size, shape_size) = match *spec {
-        ObjectSpec::Cylinder { radius, half_length } => (
+    let size = spec.across();
+    let shape_size = match *spec {
+        ObjectSpec::Cylinder { radius, half_length } => ShapeSize::Cylinder {
             radius,
-            ShapeSize::Cylinder {
-                radius,
-                half_height: half_length,
-            },
-        ),
-        ObjectSpec::Sphere { radius } => (radius, ShapeSize::Ball { radius }),
-        ObjectSpec::Box { half_extents } => (
-            half_extents[0],
-            ShapeSize::Cuboid {
-                half_extents: Vec3::from(half_extents),
-            },
-        ),
+            half_height: half_length,
+        },
+        ObjectSpec::Sphere { radius } => ShapeSize::Ball { radius },
+        ObjectSpec::Box { half_extents } => ShapeSize::Cuboid {
+            half_extents: Vec3::from(half_extents),
+        },
     };
     let shape_pose = spec.shape_pose(&pose);
     for &h in &o.shapes {

@@ -69,16 +69,14 @@ impl Grip {
     /// [`MAX_SQUEEZE_FRACTION`] of the object's radius or half thickness (a 1.25 mm-thin box
     /// gets a 0.6 mm squeeze per face, not faces that cross).
     pub fn depth_on(&self, object: &ObjectSpec, t: f64) -> f64 {
-        self.depth_at(t).min(MAX_SQUEEZE_FRACTION * squeezed_size(object))
+        self.depth_at(t).min(max_depth(object))
     }
 }
 
-/// The size the squeeze takes from (m): radius, or the box's half thickness.
-fn squeezed_size(object: &ObjectSpec) -> f64 {
-    match *object {
-        ObjectSpec::Cylinder { radius, .. } | ObjectSpec::Sphere { radius } => radius,
-        ObjectSpec::Box { half_extents } => half_extents[0],
-    }
+/// The deepest squeeze `object` takes (m): [`MAX_SQUEEZE_FRACTION`] of its extent across the
+/// grasp ([`ObjectSpec::across`]).
+pub fn max_depth(object: &ObjectSpec) -> f64 {
+    MAX_SQUEEZE_FRACTION * object.across()
 }
 
 /// `object` shrunk by `depth` (m) across the grasp (radius; box half thickness).

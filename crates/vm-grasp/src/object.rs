@@ -58,6 +58,16 @@ impl ObjectSpec {
         }
     }
 
+    /// The object's extent across the grasp (m): the radius of a cylinder or sphere, a box's
+    /// half thickness (`half_extents[0]`, the axis between the pinching faces). The contact
+    /// points sit at it, the damper gates scale with it, and a grip squeezes it.
+    pub fn across(&self) -> f64 {
+        match *self {
+            ObjectSpec::Cylinder { radius, .. } | ObjectSpec::Sphere { radius } => radius,
+            ObjectSpec::Box { half_extents } => half_extents[0],
+        }
+    }
+
     /// The primitive's name.
     pub fn kind(&self) -> &'static str {
         match self {
