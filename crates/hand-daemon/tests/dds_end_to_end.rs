@@ -8,29 +8,15 @@ mod dds_support;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
-use dds_support::{controller_tick, drive, repo_root, ChildGuard};
+use dds_support::{controller_tick, drive, fake_hand, repo_root, ChildGuard};
 use hand_daemon::io::{HandPort, InputFault, Output};
 use hand_daemon::ros::msg::{Float64MultiArray, Header, JointState, StringMsg};
 use hand_daemon::ros::node::RosNode;
 use hand_daemon::ros::{CommandStyle, GraspCommand, QosConfig, RosConfig, RosPort, RuntimeCommand};
 use vm_grasp::{ShadowHand, JOINT_NAMES, N_ACTUATORS, N_JOINTS};
 
-fn fake_hand(domain: u16, style: Option<&str>, duration_s: f64) -> ChildGuard {
-    let mut args: Vec<String> = [
-        "fake-hand",
-        "--json",
-        "--domain-id",
-        &domain.to_string(),
-        "--duration",
-        &duration_s.to_string(),
-    ]
-    .iter()
-    .map(|s| s.to_string())
-    .collect();
-    if let Some(s) = style {
-        args.extend(["--style".to_string(), s.to_string()]);
-    }
-    ChildGuard::spawn(&PathBuf::from(env!("CARGO_BIN_EXE_hand-daemon")), &args, &repo_root(), "fake-hand")
+fn binary() -> PathBuf {
+    PathBuf::from(env!("CARGO_BIN_EXE_hand-daemon"))
 }
 
 fn config(domain: u16, style: CommandStyle) -> RosConfig {
@@ -60,7 +46,7 @@ fn a_grasp_runs_against_the_fake_hand_over_dds() {
     let hand = ShadowHand::project_default().unwrap();
     let profile = vm_grasp::Profile::load(repo_root().join("configs/object-centric_power-sphere.toml")).unwrap();
     let mut controller = profile.controller(&hand).unwrap();
-    let child = fake_hand(domain, Some("shadow"), 12.0);
+    let child = fake_hand(&binary(), domain, Some("shadow"), 12.0);
     let mut port = RosPort::open(&config(domain, CommandStyle::Shadow), &hand).unwrap();
     let report = drive(&mut port, Duration::from_secs(7), profile.tick_s, controller_tick(&mut controller));
     let stats = port.stats();
@@ -117,7 +103,7 @@ fn the_daemon_runs_a_grasp_against_the_fake_hand() {
     std::fs::create_dir_all(&dir).unwrap();
     let config = dir.join("daemon.toml");
     std::fs::write(&config, format!("[ros2]\ndomain_id = {domain}\n")).unwrap();
-    let child = fake_hand(domain, None, 20.0);
+    let child = fake_hand(&binary(), domain, None, 20.0);
     let args: Vec<String> = [
         "run",
         "--profile",
@@ -192,7 +178,7 @@ fn the_daemon_applies_and_rejects_run_time_commands() {
     std::fs::create_dir_all(&dir).unwrap();
     let config = dir.join("daemon.toml");
     std::fs::write(&config, format!("[ros2]\ndomain_id = {domain}\n")).unwrap();
-    let child = fake_hand(domain, None, 30.0);
+    let child = fake_hand(&binary(), domain, None, 30.0);
     let args: Vec<String> = [
         "run",
         "--profile",
@@ -279,7 +265,7 @@ fn the_daemon_applies_and_rejects_run_time_commands() {
 /// A fixed target posture sent in `style` reaches the fake hand and the hand gets there.
 fn fixed_target_reaches_the_hand(domain: u16, style: CommandStyle, style_name: &str) {
     let hand = ShadowHand::project_default().unwrap();
-    let child = fake_hand(domain, None, 10.0);
+    let child = fake_hand(&binary(), domain, None, 10.0);
     let mut port = RosPort::open(&config(domain, style), &hand).unwrap();
     let mut target = [0.0; N_ACTUATORS];
     for (k, a) in hand.actuators().iter().enumerate() {

@@ -14,26 +14,11 @@ mod dds_support;
 use std::path::PathBuf;
 use std::time::Duration;
 
-use dds_support::{repo_root, ChildGuard};
+use dds_support::{fake_hand, repo_root, ChildGuard};
 use vm_grasp::ShadowHand;
 
 fn binary() -> PathBuf {
     PathBuf::from(env!("CARGO_BIN_EXE_hand-daemon"))
-}
-
-fn fake_hand(domain: u16, duration_s: f64) -> ChildGuard {
-    let args: Vec<String> = [
-        "fake-hand",
-        "--json",
-        "--domain-id",
-        &domain.to_string(),
-        "--duration",
-        &duration_s.to_string(),
-    ]
-    .iter()
-    .map(|s| s.to_string())
-    .collect();
-    ChildGuard::spawn(&binary(), &args, &repo_root(), "fake-hand")
 }
 
 /// `hand-daemon run --hand ros2` for `duration_s` in `domain`, summary as JSON on stdout,
@@ -89,7 +74,7 @@ fn temp_dir(name: &str) -> PathBuf {
 fn dds_survives_a_stop_and_continue_of_either_process() {
     let domain = 71;
     let dir = temp_dir("dds-stop");
-    let hand_proc = fake_hand(domain, 40.0);
+    let hand_proc = fake_hand(&binary(), domain, None, 40.0);
     let run = daemon(domain, 12.0, true, &dir);
     // The grasp is running (discovery and the 1 s start-up are over).
     std::thread::sleep(Duration::from_secs(4));
@@ -131,7 +116,7 @@ fn dds_survives_a_stop_and_continue_of_either_process() {
 fn a_silent_hand_is_reported_as_a_lost_link() {
     let domain = 72;
     let dir = temp_dir("dds-silent");
-    let hand_proc = fake_hand(domain, 5.0);
+    let hand_proc = fake_hand(&binary(), domain, None, 5.0);
     let run = daemon(domain, 9.0, false, &dir);
     let (code, out, err) = run.wait_code(Duration::from_secs(40));
     assert_eq!(code, Some(4), "a run that ends with the link lost exits 4:\n{out}\n{err}");

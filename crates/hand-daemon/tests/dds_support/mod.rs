@@ -11,6 +11,26 @@ use std::time::{Duration, Instant};
 use hand_daemon::io::{HandPort, InputFault, MeasuredState, Output};
 use vm_grasp::{Commands, Controller, N_ACTUATORS, N_JOINTS};
 
+/// `hand-daemon fake-hand` (the binary `program`) in `domain` for `duration_s` (summary as
+/// JSON on stdout), in `style` (its default when `None`).
+pub fn fake_hand(program: &Path, domain: u16, style: Option<&str>, duration_s: f64) -> ChildGuard {
+    let mut args: Vec<String> = [
+        "fake-hand",
+        "--json",
+        "--domain-id",
+        &domain.to_string(),
+        "--duration",
+        &duration_s.to_string(),
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    if let Some(s) = style {
+        args.extend(["--style".to_string(), s.to_string()]);
+    }
+    ChildGuard::spawn(program, &args, &repo_root(), "fake-hand")
+}
+
 /// A child process that is killed (and reaped) when dropped, e.g. when a test fails.
 pub struct ChildGuard {
     child: Option<Child>,
