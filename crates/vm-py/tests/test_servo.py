@@ -200,11 +200,11 @@ def test_back_emf_is_the_full_pwm_torque_over_the_velocity_limit():
 
 
 def test_the_gravity_loaded_wrist_limit_cycles_at_its_deadband_without_back_emf():
-    """Palm down (the power sphere's and lateral pinch's orientation), gravity loads WRJ1 with
-    ≈ 0.44 N·m: its static error ≈ 2 mrad sits at its 3 mrad deadband. With a new demand every
-    8 ms (as every controller sends) and a free joint inside the deadband, the wrist falls in
-    and out of it: a limit cycle. The motors' back-EMF (the default) ends it."""
-    orientation = DEFAULT_ORIENTATION["lateral-pinch"]
+    """Palm down (the power sphere's orientation), gravity loads WRJ1 with ≈ 0.44 N·m: its
+    static error ≈ 2 mrad sits at its 3 mrad deadband. With a new demand every 8 ms (as every
+    controller sends) and a free joint inside the deadband, the wrist falls in and out of it: a
+    limit cycle. The motors' back-EMF (the default) ends it."""
+    orientation = DEFAULT_ORIENTATION["power-sphere"]
 
     def wrist_speed_rms(back_emf: str) -> float:
         tb = build_testbed(hand_pose=HandPose.preset(orientation, (0.0, -0.05, 0.33)), options=ModelOptions(back_emf=back_emf))
@@ -221,6 +221,6 @@ def test_the_gravity_loaded_wrist_limit_cycles_at_its_deadband_without_back_emf(
                     speeds.append(tb.qd_measured()[wrj1])
         return float(np.sqrt(np.mean(np.square(speeds))))
 
-    assert DEFAULT_ORIENTATION["power-sphere"] == orientation
+    assert orientation == "palm-down"
     assert wrist_speed_rms("off") > 0.05  # rad/s; measured 0.105
     assert wrist_speed_rms("wrist") < 0.03  # measured 0.015

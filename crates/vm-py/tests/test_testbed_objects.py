@@ -26,11 +26,9 @@ HOLDS = 4
 MISS_TOLERANCE = 1
 
 #: Objects the default object-centric controller does not hold with quick timings: name →
-#: (measured score, why). REPORT.md "Issue 13" has the analysis.
-KNOWN_MISSES = {
-    "hunger_games": (3, "3 cm book, 20 cm tall: it pivots about the line through the thumb and index contacts and falls in shaking stage 2"),
-    "sapiens": (1, "4 cm, 600 g book: pivots as hunger_games and falls in the lift"),
-}
+#: (measured score, why). REPORT.md "Issue 13" has the analysis. None since 2026-12-24 (the
+#: two books, hunger_games 3 and sapiens 1, hold with the lateral pinch thumb up).
+KNOWN_MISSES: dict = {}
 
 OBJECTS = load_objects()
 

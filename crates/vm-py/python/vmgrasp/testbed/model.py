@@ -219,8 +219,13 @@ class HandPose:
 
 
 #: The grasp's default hand orientation: medium wrap thumb up (upright cylinder, as the thesis
-#: observed its objects grasped); power sphere and lateral pinch palm down.
-DEFAULT_ORIENTATION = {"medium-wrap": "thumb-up", "power-sphere": "palm-down", "lateral-pinch": "palm-down"}
+#: observed its objects grasped); power sphere palm down (the ball hangs in the fingers);
+#: lateral pinch thumb up, the box lying flat between the thumb above and the index below (the
+#: thesis: "the thumb moves into position just above the index finger middle phalanx", §4.2.3;
+#: the fingers on "the top and bottom surfaces of a box-like object", §5.2.4). Until issue 13
+#: (2026-12-24) the pinch was palm down: the book's weight then shears the pinch and its centre
+#: hangs ≈ 10 cm out along the fingers, which MuJoCo's point contacts cannot hold (REPORT.md).
+DEFAULT_ORIENTATION = {"medium-wrap": "thumb-up", "power-sphere": "palm-down", "lateral-pinch": "thumb-up"}
 
 
 SERVOS = ("shadow", "legacy")
