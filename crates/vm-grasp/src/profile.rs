@@ -1260,7 +1260,8 @@ fn check_oc_power_sphere(r: &Rules, p: &oc_power_sphere::Params) -> std::result:
         wrist_stiffness,
         joint_limit_stiffness,
         small_radius,
-        placement_height, // m, a world z coordinate
+        placement_height,       // m, a world z coordinate
+        large_placement_height, // m, a world z coordinate
         placement_gap,
         small_placement_y, // m, a world y coordinate
         contact_damping,
@@ -1272,6 +1273,7 @@ fn check_oc_power_sphere(r: &Rules, p: &oc_power_sphere::Params) -> std::result:
     r.signed("spacing_angle", *spacing_angle, ANGLE)?;
     r.signed("thumb_opposition", *thumb_opposition, ANGLE)?;
     r.signed("placement_height", *placement_height, COORDINATE)?;
+    r.signed("large_placement_height", *large_placement_height, COORDINATE)?;
     r.signed("small_placement_y", *small_placement_y, COORDINATE)?;
     r.ge0("object_stiffness", *object_stiffness, N_M)?;
     r.ge0("object_damping", *object_damping, NS_M)?;

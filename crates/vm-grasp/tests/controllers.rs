@@ -411,12 +411,13 @@ fn cylinder_runs() -> &'static [OcRun] {
 
 /// The power sphere with Appendix C's constant thumb damper (`thumb_fade_radius = 0`; the
 /// default fades it on balls below R 3.25 cm, issue 13, tested in `power_sphere_thumb.rs`)
-/// and no grip, the ball placed as the thesis code does (`placement_gap` 0.021 m; the
-/// default 0.01 is its notebook's, issue 13).
+/// and no grip, the ball placed as the thesis code does (`placement_gap` 0.021 m, one height
+/// 0.33 m; the defaults, issue 13: the notebook's 0.01 and large balls at 0.35).
 fn thesis_power_sphere() -> ControllerParams {
     ControllerParams::OcPowerSphere(vm_grasp::controllers::oc_power_sphere::Params {
         thumb_fade_radius: 0.0,
         placement_gap: 0.021,
+        large_placement_height: 0.33,
         grip: Grip::default(),
         ..Default::default()
     })
@@ -789,14 +790,13 @@ fn object_centric_lateral_pinch_thinner_box_closes_more() {
 }
 
 /// Semi-implicit Euler gives the same qualitative result as the thesis' explicit Euler, and
-/// nearly the same grasp (object-centric power sphere, R = 5.5 cm; no grip, whose squeeze
-/// after 10 s the settle criterion would count as motion).
+/// nearly the same grasp (the thesis' object-centric power sphere, R = 5.5 cm: no grip, whose
+/// squeeze after 10 s the settle criterion would count as motion, and its placement; the
+/// default places a ball this large 2 cm further out, `large_placement_height`, where the
+/// thumb under the thesis' constant damper is still closing at 0.011 rad/s at 15 s).
 #[test]
 fn object_centric_power_sphere_semi_implicit_euler_agrees() {
-    let params = ControllerParams::OcPowerSphere(vm_grasp::controllers::oc_power_sphere::Params {
-        grip: Grip::default(),
-        ..Default::default()
-    });
+    let params = thesis_power_sphere();
     let ball = ObjectSpec::Sphere { radius: 0.055 };
     let (explicit, semi) = std::thread::scope(|s| {
         let a = s.spawn(|| run_object_centric(params.clone(), ball, explicit_euler()));

@@ -77,7 +77,11 @@ fn a_new_object_is_the_same_as_building_for_it() {
 #[test]
 fn moving_the_object_moves_the_grasp() {
     let hand = ShadowHand::project_default().unwrap();
-    let sphere = ObjectSpec::Sphere { radius: 0.04 };
+    // A 3 cm ball: below the profile's thumb_fade_radius, so the thumb closes on it too (on
+    // larger balls the thesis' constant thumb damper holds the thumb back for minutes, and the
+    // profile places them 2 cm further out, `large_placement_height`: the thumb ends off them
+    // in free motion whether the ball moves or not).
+    let sphere = ObjectSpec::Sphere { radius: 0.03 };
     let mut c = Controller::new(&hand, &config(Grasp::PowerSphere, sphere, None)).unwrap();
     let mut pose = c.object().unwrap().1;
     run(&mut c, 500);

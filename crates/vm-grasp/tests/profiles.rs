@@ -759,13 +759,19 @@ fn free_motion_summary_of_a_short_run() {
     };
     assert_eq!(params.placement_gap, 0.01);
     assert!((o.position.unwrap()[1] + 0.04 + params.placement_gap).abs() < 1e-12);
+    // A 4 cm ball is large (R ≥ thumb_fade_radius): at the large balls' height.
+    assert!(0.04 >= params.thumb_fade_radius && params.large_placement_height != params.placement_height);
+    assert_eq!(o.position.unwrap()[2], params.large_placement_height);
     // Commands are the clamped virtual posture, J0 = J1 + J2.
     let ffj0 = s.commands.get("rh_FFJ0").unwrap();
     let (ff1, ff2) = (s.final_q.get("rh_FFJ1").unwrap(), s.final_q.get("rh_FFJ2").unwrap());
     let half_pi = std::f64::consts::FRAC_PI_2;
     assert!((ffj0 - (ff1.clamp(0.0, half_pi) + ff2.clamp(0.0, half_pi))).abs() < 1e-12);
-    // The fingers have closed on the ball from the pre-shape.
-    assert!(s.final_q.get("rh_MFJ3").unwrap() > 0.1, "{:?}", s.final_q);
+    // The fingers have closed on the ball from the pre-shape (all three flexion joints at 0):
+    // the middle finger's flexion J1 + J2 + J3 after 1 s (0.185 rad on the 4 cm ball, which
+    // sits at large_placement_height).
+    let mf_flexion: f64 = ["rh_MFJ1", "rh_MFJ2", "rh_MFJ3"].iter().map(|j| s.final_q.get(j).unwrap()).sum();
+    assert!(mf_flexion > 0.15, "{:?}", s.final_q);
 
     // Hand-centric: no object metrics; before the schedule starts only the thumb pre-shaping
     // moves, and it settles.

@@ -346,6 +346,16 @@ fn oc_power_sphere_rows() -> Vec<(&'static str, Expect)> {
             Same(f(0.33), Spec("§6.2 ball placement (D4)", "centre z = 0.33")),
         ),
         (
+            "parameters.large_placement_height",
+            Departure {
+                ours: f(0.35),
+                thesis: f(0.33),
+                src: Spec("§6.2 ball placement (D4)", "centre z = 0.33 for every ball"),
+                id: "issue 13",
+                why: "balls the thumb hangs back from (R ≥ thumb_fade_radius) sit 2 cm further along the fingers, whose distal phalanges then close under the hanging ball instead of a little-finger–thumb pinch",
+            },
+        ),
+        (
             "parameters.placement_gap",
             Departure {
                 ours: f(0.01),

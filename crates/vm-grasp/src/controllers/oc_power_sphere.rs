@@ -75,8 +75,17 @@ pub struct Params {
     pub joint_limit_stiffness: f64,
     /// Below this radius the ball is placed for a fingertip pinch (m): thesis d < 4 cm.
     pub small_radius: f64,
-    /// Height of the ball centre (m, world z).
+    /// Height of the ball centre (m, world z); a ball of radius ≥ `thumb_fade_radius` (and
+    /// not small) is placed at `large_placement_height` instead.
     pub placement_height: f64,
+    /// Height of the centre of a large ball (m, world z): radius ≥ `thumb_fade_radius`, where
+    /// the thesis' constant thumb damper holds the thumb back and the fingers alone close on
+    /// the ball. Not in the thesis, which has one height (= `placement_height`, 0.33); 0.35
+    /// (issue 13): 2 cm further along the fingers their distal phalanges close under the
+    /// hanging ball's equator (a cage) instead of pinching it between the little finger and the
+    /// thumb, which the MuJoCo testbed's randomised balls slip out of (REPORT.md). Smaller
+    /// balls keep `placement_height`: the fading thumb reaches them from there, not from 0.35.
+    pub large_placement_height: f64,
     /// Gap between the palm plane and a large ball (m): centre y = −R − gap. The thesis'
     /// text places the ball "tangent to the palm", its code 0.021, its notebook 0.01 (spec D4);
     /// the default is the notebook's (issue 13: with the code's the randomised testbed balls
@@ -132,6 +141,7 @@ impl Default for Params {
             joint_limit_stiffness: 0.01,
             small_radius: 0.02,
             placement_height: 0.33,
+            large_placement_height: 0.35,
             placement_gap: 0.01,
             small_placement_y: -0.11,
             contact_damping: 0.0,
@@ -154,14 +164,21 @@ pub fn pre_shape() -> [f64; 24] {
     ])
 }
 
-/// The thesis' ball placement (code values; the thesis gives no numbers, spec D4).
+/// The thesis' ball placement (code values; the thesis gives no numbers, spec D4), with the
+/// large balls' own height (`large_placement_height`; the thesis' when it equals
+/// `placement_height`).
 pub fn placement(params: &Params, radius: f64) -> Pose {
     let y = if radius < params.small_radius {
         params.small_placement_y
     } else {
         -radius - params.placement_gap
     };
-    Pose::from_translation(Vec3::new(0.0, y, params.placement_height))
+    let z = if radius >= params.small_radius && radius >= params.thumb_fade_radius {
+        params.large_placement_height
+    } else {
+        params.placement_height
+    };
+    Pose::from_translation(Vec3::new(0.0, y, z))
 }
 
 /// The massive thumb damper on `ee thmiddle diff`: the thesis' constant one, or, on a ball
@@ -303,4 +320,37 @@ pub(crate) fn build(
         schedule: ScheduleSpec::None,
         object: Some(object),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The three radius bands of the placement: small balls (fingertip pinch), the balls the
+    /// thumb travels to (below `thumb_fade_radius`) and the large ones, each at its height.
+    #[test]
+    fn placement_puts_each_radius_band_at_its_height() {
+        let p = Params::default();
+        let centre = |radius: f64| placement(&p, radius).translation;
+        let small = centre(0.015);
+        assert_eq!((small.y, small.z), (p.small_placement_y, p.placement_height));
+        for radius in [p.small_radius, 0.025, p.thumb_fade_radius - 1e-6] {
+            let c = centre(radius);
+            assert_eq!((c.y, c.z), (-radius - p.placement_gap, p.placement_height), "R {radius}");
+        }
+        for radius in [p.thumb_fade_radius, 0.04, 0.055] {
+            let c = centre(radius);
+            assert_eq!((c.y, c.z), (-radius - p.placement_gap, p.large_placement_height), "R {radius}");
+        }
+        assert!(p.large_placement_height > p.placement_height);
+        // One height for every ball when the two are equal (the thesis).
+        let thesis = Params {
+            large_placement_height: p.placement_height,
+            thumb_fade_radius: 0.0,
+            ..p.clone()
+        };
+        for radius in [0.015, 0.025, 0.04] {
+            assert_eq!(placement(&thesis, radius).translation.z, 0.33);
+        }
+    }
 }

@@ -34,6 +34,8 @@ SPH_SMALL_RADIUS = 0.02
 SPH_SMALL_Y = -0.11
 SPH_GAP = 0.01  # placement_gap: the thesis notebook's (its code: 0.021; issue 13)
 SPH_Z = 0.33
+SPH_Z_LARGE = 0.35  # large_placement_height: balls of radius ≥ SPH_FADE_RADIUS (issue 13)
+SPH_FADE_RADIUS = 0.0325  # thumb_fade_radius
 # oc_lateral_pinch defaults
 BOX_INDEX_FACE_X = 0.042
 BOX_Y = -0.03
@@ -51,7 +53,8 @@ def policy_position(model: Dict[str, object]) -> Tuple[float, float, float]:
     if kind == "sphere":
         r = float(model["radius"])  # type: ignore[arg-type]
         y = SPH_SMALL_Y if r < SPH_SMALL_RADIUS else -r - SPH_GAP
-        return (0.0, y, SPH_Z)
+        z = SPH_Z_LARGE if r >= max(SPH_SMALL_RADIUS, SPH_FADE_RADIUS) else SPH_Z
+        return (0.0, y, z)
     if kind == "box":
         t, _, h = (float(v) for v in model["half_extents"])  # type: ignore[union-attr]
         return (BOX_INDEX_FACE_X + t, BOX_Y, BOX_BOTTOM_Z + h)
