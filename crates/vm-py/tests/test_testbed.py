@@ -24,7 +24,7 @@ from vmgrasp.testbed import (
     run_trial,
 )
 from vmgrasp.testbed.controllers import PRE_SHAPES, commands_from_posture
-from vmgrasp.testbed.model import ModelOptions, default_urdf, urdf_joint_table
+from vmgrasp.testbed.model import ModelOptions, ObjectPlacement, default_urdf, urdf_joint_table
 from vmgrasp.testbed.objects import ObjectsError, objects_by_name, parse_object
 from vmgrasp.testbed.placement import find_daemon, placement_from_daemon, policy_position
 from vmgrasp.testbed.protocol import base_schedule
@@ -500,3 +500,52 @@ def test_tell_start_shift_moves_the_told_object_with_the_real_one():
     assert r.start_shift_mm != (0.0, 0.0, 0.0)
     assert np.asarray(c.object["position"]) == pytest.approx(told0 + np.asarray(r.start_shift_mm) / 1000.0, abs=1e-9)
     assert np.asarray(c.object["rotation"]) == pytest.approx(np.eye(3), abs=1e-12)
+
+
+def _resting_penetration(name: str, push_n: float, solimp) -> float:
+    """How deep (m) the object ``name`` sinks into the floor, pressed down with ``push_n`` (N)
+    plus its weight, after 0.3 s at rest, with the contact impedance ``solimp``."""
+    o = objects_by_name(load_objects())[name]
+    tb = build_testbed(o, ObjectPlacement((0.0, -0.05, 0.33)), options=ModelOptions(solimp=solimp))
+    radius = float(o.model["radius"])
+    tb.move_object([-0.5, -0.5, radius + 0.001])  # on the floor, far from the hand
+    tb.release_support()
+    tb.data.xfrc_applied[tb.object_body, 2] = -push_n
+    for _ in range(300):
+        tb.physics_step()
+    m, d = tb.model, tb.data
+    floor = m.geom("floor").id
+    depths = [-d.contact[i].dist for i in range(d.ncon) if floor in (d.contact[i].geom[0], d.contact[i].geom[1])]
+    assert depths, "the object rests on the floor"
+    return max(depths)
+
+
+def test_light_objects_sink_into_contacts_by_force_per_mass_and_the_default_keeps_it_shallow():
+    """MuJoCo's soft contacts: a body of mass m pressed with F sinks ≈ (1 − dmax)·τ²·F/m (τ =
+    solref's time constant). The 2.7 g ping pong ball under a grip-sized 30 N sinks 2.8 mm with
+    testbed.md's dmax 0.99 (the ball then creeps out of a squeezing hand, issue 13) and a tenth
+    of that with the default 0.999; a 700 g petanque ball barely sinks with either (less than
+    solimp's 0.1 mm width, where the impedance is still below dmax and the formula overstates
+    the stiffness)."""
+    tau = ModelOptions().solref[0]
+    old = (0.5, 0.99, 0.0001)
+    assert ModelOptions().solimp == (0.5, 0.999, 0.0001)
+    mass = objects_by_name(load_objects())["ping_pong_ball"].mass
+    assert mass == 0.0027
+    depths = {}
+    for solimp in (old, ModelOptions().solimp):
+        depths[solimp] = _resting_penetration("ping_pong_ball", 30.0, solimp)
+        expected = (1.0 - solimp[1]) * tau**2 * (30.0 + mass * 9.81) / mass
+        assert depths[solimp] == pytest.approx(expected, rel=0.2), solimp
+        assert _resting_penetration("petanque_ball", 30.0, solimp) < 0.0001, solimp
+    assert depths[old] > 0.002  # m; measured 2.8 mm
+    assert depths[ModelOptions().solimp] < 0.0005  # measured 0.3 mm
+
+
+def test_bench_refuses_a_bad_solimp():
+    from vmgrasp.testbed.bench import parse_args
+
+    assert parse_args(["--solimp", "0.5,0.99,0.0001"]).solimp == (0.5, 0.99, 0.0001)
+    for bad in ("0.5,0.99", "0.5,1.0,0.0001", "0.5,0.99,0", "a,b,c"):
+        with pytest.raises(SystemExit):
+            parse_args(["--solimp", bad])

@@ -83,6 +83,17 @@ def _range(text: str) -> tuple:
     return (lo, hi)
 
 
+def _solimp(text: str) -> tuple:
+    """MuJoCo solimp ``d0,dmax,width``: 0 < d0, dmax < 1, width > 0 (m)."""
+    try:
+        d0, dmax, width = (float(v) for v in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"need three numbers d0,dmax,width, not {text!r}") from None
+    if not (0 < d0 < 1 and 0 < dmax < 1 and width > 0):
+        raise argparse.ArgumentTypeError(f"need 0 < d0, dmax < 1 and width > 0, not {text!r}")
+    return (d0, dmax, width)
+
+
 def parse_args(argv: Optional[Sequence[str]] = None) -> argparse.Namespace:
     p = argparse.ArgumentParser(prog="python -m vmgrasp.testbed.bench", description=__doc__.split("\n\n")[0])
     p.add_argument("--strategy", choices=STRATEGIES, default="posture-servo")
@@ -103,6 +114,7 @@ def parse_args(argv: Optional[Sequence[str]] = None) -> argparse.Namespace:
     p.add_argument("--profiles", default=None, metavar="DIR", help="folder of the <strategy>_<grasp>.toml profiles (default: <repo>/configs; e.g. configs/tuned)")
     p.add_argument("--servo", choices=SERVOS, default="shadow", help="hand servo model: shadow = the driver's position PID at 1 kHz (default), legacy = testbed.md's MuJoCo position actuators")
     p.add_argument("--kp-scale", type=float, default=1.0, help="factor on the hand actuators' position gains (ModelOptions.actuator_kp_scale)")
+    p.add_argument("--solimp", type=_solimp, default=ModelOptions.solimp, metavar="D0,DMAX,WIDTH", help="contact impedance, MuJoCo solimp d0, dmax, width (m) (ModelOptions.solimp; default 0.5,0.999,0.0001; testbed.md's 0.5,0.99,0.0001 before issue 13)")
     p.add_argument("--back-emf", choices=BACK_EMF_SCOPES, default="wrist", help="the motors' back-EMF as joint damping (full-PWM torque / velocity limit) on the wrist actuators (default), on all, or off (ModelOptions.back_emf; shadow servo only)")
     p.add_argument("--pad-patch-radius", type=float, default=0.0, metavar="M", help="soft fingertip pads: contact patch radius (m) of the distal phalanges, torsional friction (3π/16)·μ·a with condim 4 (ModelOptions.pad_patch_radius; default 0 = point contacts)")
     p.add_argument("--tell-start-shift", action="store_true", help="tell the controller the start shift that clears the hand (ProtocolConfig.tell_start_shift)")
@@ -214,7 +226,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
                 from .snapshot import Snapshots
 
                 snaps = Snapshots(out / "snapshots", f"{obj.name}_t{k}", cameras=("side", "front"))
-            options = ModelOptions(servo=args.servo, actuator_kp_scale=args.kp_scale, pad_patch_radius=args.pad_patch_radius, back_emf=args.back_emf)
+            options = ModelOptions(servo=args.servo, actuator_kp_scale=args.kp_scale, pad_patch_radius=args.pad_patch_radius, back_emf=args.back_emf, solimp=args.solimp)
             if args.daemon is not None:
                 from .daemon import run_daemon_trial
 
@@ -254,7 +266,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         f"# Shaking test, strategy {args.strategy}\n\n"
         f"{args.trials} trial(s) per object, seed {args.seed}; position noise ±{1000 * args.position_noise:.0f} mm, "
         f"size noise ±{100 * args.size_noise:.0f} %, mass ×{args.mass_range[0]}–{args.mass_range[1]}, "
-        f"friction ×{args.friction_range[0]}–{args.friction_range[1]}; hand servo {args.servo}, kp ×{args.kp_scale:g}, back-EMF {args.back_emf if args.servo == 'shadow' else 'n/a'}, pad patch radius {1000 * args.pad_patch_radius:g} mm; {'quick' if args.quick else 'thesis'} timings. "
+        f"friction ×{args.friction_range[0]}–{args.friction_range[1]}; hand servo {args.servo}, kp ×{args.kp_scale:g}, back-EMF {args.back_emf if args.servo == 'shadow' else 'n/a'}, pad patch radius {1000 * args.pad_patch_radius:g} mm, contact solimp {','.join(f'{v:g}' for v in args.solimp)}; {'quick' if args.quick else 'thesis'} timings. "
         f"Score (Table 4.1): 0 grasp failed, 1 fell while lifting, 2/3/4 fell in shaking stage 1/2/3, 5 held.\n\n"
     )
     (out / "summary.md").write_text(header + table)

@@ -13,8 +13,9 @@ and then edited with ``mujoco.MjSpec`` (facts in ``shared/design/testbed.md``):
   Menagerie gains (kp fingers 1 N·m/rad, ±1 N·m; physics at 2 ms), the model before issue 13;
 * collision geometry: the URDF's primitives (palm and metacarpal boxes, forearm cylinder;
   phalanx cylinders become capsules of the same radius and overall length by default, see
-  ``ModelOptions.phalanx_geom``); contacts ``solref 0.005 1``, ``solimp 0.5 0.99 0.0001``,
-  friction 1, elliptic cones, impratio 10, timestep 2 ms, ``implicitfast``;
+  ``ModelOptions.phalanx_geom``); contacts ``solref 0.005 1``, ``solimp 0.5 0.999 0.0001``
+  (testbed.md's dmax 0.99 until issue 13: ``ModelOptions.solimp``), friction 1, elliptic
+  cones, impratio 10, timestep 2 ms, ``implicitfast``;
 * a movable base: three world-axis slide joints on ``rh_forearm`` with stiff position servos
   (feed-forward of the trajectory's velocity, acceleration and gravity, see
   :meth:`Testbed.set_base_target`), so that the hand can lift and shake;
@@ -245,7 +246,13 @@ class ModelOptions:
     phalanx_geom: str = "capsule"
     hand_friction: float = 1.0
     solref: Tuple[float, float] = (0.005, 1.0)
-    solimp: Tuple[float, float, float] = (0.5, 0.99, 0.0001)
+    #: Contact impedance (MuJoCo solimp: d0, dmax, width m). MuJoCo's contacts are soft in
+    #: acceleration units: pressed with a force F, a body of mass m sinks ≈ (1 − dmax)·τ²·F/m
+    #: (τ = solref's time constant), so a light object sinks into the fingers under a grip: the
+    #: 2.7 g ping pong ball under its ≈ 30 N 2.8 mm with testbed.md's dmax 0.99 (14 % of its
+    #: radius: squeezed, it creeps out of the hand; REPORT.md, issue 13), 0.3 mm with 0.999.
+    #: MuJoCo allows dmax up to 0.9999.
+    solimp: Tuple[float, float, float] = (0.5, 0.999, 0.0001)
     impratio: float = 10.0
     cone: str = "elliptic"
     joint_damping: float = 0.05
