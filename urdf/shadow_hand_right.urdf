@@ -4,7 +4,7 @@
 
   This file was written from scratch by this project from published kinematic
   data (joint origins, axes, limits, masses, centres of mass and inertias of the
-  Shadow Dexterous Hand as documented in shared/design/grasp-controllers.md,
+  Shadow Dexterous Hand as documented in docs/spec/grasp-controllers.md,
   section 3). It contains no third-party mesh files and is not generated from
   any third-party xacro. All geometry (visual and collision) is made of URDF
   primitives (box, cylinder) sized to the real hand.

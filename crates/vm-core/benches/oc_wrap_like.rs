@@ -1,4 +1,4 @@
-//! A 52-DoF system shaped like the object-centric medium wrap (`shared/design/grasp-controllers.md`
+//! A 52-DoF system shaped like the object-centric medium wrap (`docs/spec/grasp-controllers.md`
 //! §6.1, stiffness grid §7): the virtual Shadow hand (24 DoF) plus 14 two-DoF sliding contact
 //! chains around a cylinder along world x, with the contact springs and the cylinder barrier.
 //!

@@ -1,7 +1,7 @@
 //! The project's Shadow hand URDF through the whole pipeline: import, compile, forward
 //! kinematics, mass matrix; plus `package://` resolution.
 //!
-//! Reference values come from `shared/design/grasp-controllers.md` (§2.1 q order, §2.4 mass
+//! Reference values come from `docs/spec/grasp-controllers.md` (§2.1 q order, §2.4 mass
 //! matrix facts, §3.2 joint table and exact limits, §3.3 inertials, §3.4 and §6.1 world positions)
 //! and from an independent forward-kinematics / mass-matrix implementation written in this file
 //! from the spec's joint table (plain `[f64; 3]` arithmetic, nothing from vm-core's kinematics).

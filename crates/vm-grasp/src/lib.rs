@@ -1,7 +1,7 @@
 //! # vm-grasp: the Shadow hand and the thesis' grasp controllers
 //!
 //! The seven virtual-mechanism controllers of the thesis, built from [`vm_core`] parts exactly
-//! as `shared/design/grasp-controllers.md` specifies, configured by TOML grasp profiles:
+//! as `docs/spec/grasp-controllers.md` specifies, configured by TOML grasp profiles:
 //!
 //! | strategy | grasp | object model |
 //! |---|---|---|

@@ -1,5 +1,5 @@
 //! Free-motion tests of the seven grasp controllers (issue 3, "Tests"; spec
-//! `shared/design/grasp-controllers.md` §5 hand-centric, §6 object-centric, §6.4 feedback).
+//! `docs/spec/grasp-controllers.md` §5 hand-centric, §6 object-centric, §6.4 feedback).
 //!
 //! Only the virtual hand is simulated: 8 ms ticks of 10 × 0.8 ms sub-steps with the thesis'
 //! explicit Euler (one test repeats a run with semi-implicit Euler). The measured hand is the

@@ -1,6 +1,6 @@
 //! The profile defaults against the thesis, independently of the code: every value below is
-//! typed in from the thesis (`shared/seed/thesis.txt`: Appendix C, Tables C.1–C.3, and the
-//! text) or from the spec's parameter tables (`shared/design/grasp-controllers.md` §5–§6, the
+//! typed in from the thesis (cited in `docs/README.md`: Appendix C, Tables C.1–C.3, and the
+//! text) or from the spec's parameter tables (`docs/spec/grasp-controllers.md` §5–§6, the
 //! thesis code's values), each with its table and row. Both the files in `configs/` and the
 //! code's `Params::default()` must hold them. Where the profile departs from the thesis on
 //! purpose (spec §12, D1–D25), the departure is named here with both values; options of this

@@ -1,5 +1,5 @@
 //! The seven controllers, each built from vm-core parts exactly as the specification
-//! (`shared/design/grasp-controllers.md` §4–§6) describes, plus the pieces they share.
+//! (`docs/spec/grasp-controllers.md` §4–§6) describes, plus the pieces they share.
 
 pub mod feedback_medium_wrap;
 pub mod oc_lateral_pinch;

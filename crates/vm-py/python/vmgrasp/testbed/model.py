@@ -1,7 +1,7 @@
 """MuJoCo model of the right Shadow hand from the project's URDF, a movable base, one object.
 
 Built with MuJoCo's URDF import (``fusestatic="false"`` so that every URDF link keeps its body)
-and then edited with ``mujoco.MjSpec`` (facts in ``shared/design/testbed.md``):
+and then edited with ``mujoco.MjSpec`` (facts in ``docs/design/testbed.md``):
 
 * the 24 URDF hinge joints, names and ranges as in the URDF (checked by name), with damping
   0.05 N·m·s/rad (wrist 0.5), armature 2e-4 kg·m² and frictionloss 0.01 N·m;
