@@ -18,6 +18,10 @@
 //! * [`daemon`] — `hand-daemon run` (threads, progress, summary).
 //! * [`recording`] — `run --record`: the MCAP recorder thread and the recording reader.
 //! * [`replay`] — `hand-daemon replay`: a recording through the same controller code.
+//! * [`ros`] — the ROS 2 (DDS) hand port: messages, topics, the command styles, the hand side.
+//! * [`runtime`] — run-time commands (profile, object, stop) from a command thread to the
+//!   control thread.
+//! * [`fake_hand`] — `hand-daemon fake-hand`: the simulated hand as a separate DDS process.
 
 pub mod config;
 pub mod console;
