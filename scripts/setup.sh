@@ -7,6 +7,10 @@ if ! command -v cargo >/dev/null 2>&1; then
     echo "setup: cargo not found; install the Rust toolchain (rustup) first" >&2
     exit 1
 fi
+# rustfmt and clippy: scripts/test.sh fails on unformatted code and clippy warnings.
+if ! cargo fmt --version >/dev/null 2>&1 || ! cargo clippy --version >/dev/null 2>&1; then
+    rustup component add rustfmt clippy
+fi
 # C compiler for crates that build bundled C code.
 if ! command -v cc >/dev/null 2>&1; then
     apt-get update && apt-get install -y --no-install-recommends build-essential

@@ -24,6 +24,13 @@ else
     echo "1 failed" >>"$pylog"
 fi
 [ "$status" -ne 0 ] || status=$pystatus
+# Lint: the code style the README's "Style" holds the project to; unformatted code or a clippy
+# warning fails the run (after the tests, so their counts are always there).
+fmt=ok
+cargo fmt --all -- --check || fmt=FAILED
+clippy=ok
+cargo clippy --workspace --all-targets --locked -- -D warnings || clippy=FAILED
+if [ "$fmt$clippy" != okok ] && [ "$status" -eq 0 ]; then status=1; fi
 # One closing line for the whole run: cargo prints one `test result:` line per test binary
 # (the last often a doc-test binary with nothing in it), pytest one summary line.
 awk '/^test result:/ { for (i = 1; i <= NF; i++) { if ($(i) ~ /^passed;?$/) p += $(i-1); if ($(i) ~ /^failed;?$/) f += $(i-1) } }
@@ -37,5 +44,6 @@ pe=$(echo "$pyline" | grep -oE '[0-9]+ errors?' | grep -oE '[0-9]+' || echo 0)
 # A pytest run that failed without a summary line (it crashed) counts as one failure.
 if [ "$pystatus" -ne 0 ] && [ $((pf + pe)) -eq 0 ]; then pe=1; fi
 echo "cargo: $cp passed, $cf failed; pytest: $pp passed, $((pf + pe)) failed"
+echo "lint: cargo fmt --check $fmt, cargo clippy -D warnings $clippy"
 echo "tests: $((cp + pp)) passed, $((cf + pf + pe)) failed"
 exit "$status"
