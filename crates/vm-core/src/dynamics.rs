@@ -5,10 +5,10 @@ use crate::coordinate::CoordOp;
 use crate::coordinate::MAX_COORDINATE_LEN;
 use crate::data::{Data, Energy};
 use crate::error::{Error, Result};
-use crate::integrator::MassSolver;
 use crate::kinematics::{active_kinematics, update_active_coordinates};
 use crate::math::{Mat3, Vec3};
 use crate::model::Model;
+use crate::settings::MassSolver;
 use crate::sparse::{dense_cholesky, dense_cholesky_solve};
 
 /// Kinematics, coordinates, forces, mass matrix and the virtual accelerations q̈ᵛ = M⁻¹ f at
