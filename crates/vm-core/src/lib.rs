@@ -39,6 +39,7 @@
 //! ```
 #![warn(missing_docs)]
 
+mod compile;
 pub mod component;
 pub mod coordinate;
 pub mod data;
