@@ -4,7 +4,7 @@ use crate::coordinate::{CoordInfo, CoordKernel, CoordOp, NORM_EPSILON};
 use crate::data::Data;
 use crate::math::{axis_angle, Mat3, Vec3};
 use crate::model::{JointOp, Model};
-use crate::shape::signed_distance_world;
+use crate::shape::{signed_distance_world, ShapeState};
 
 /// Frame poses, twists and velocity-product accelerations (world frame, at each frame's
 /// origin), and each dof's world motion axis, from `data.q` and `data.qd`.
@@ -149,7 +149,8 @@ pub fn update_active_coordinates(model: &Model, data: &mut Data) {
                     let CoordOp::FrameAngularVelocity { frame } = c.op else {
                         unreachable!("an angular-velocity run")
                     };
-                    write3(z, zd, za, c.z, &Vec3::zeros(), &omega[frame], &omega_dot[frame]);
+                    let (x, v, a) = angular_velocity_motion(&omega[frame], &omega_dot[frame]);
+                    write3(z, zd, za, c.z, &x, &v, &a);
                 }
             }
             CoordKernel::JointSubspace => {
@@ -157,9 +158,8 @@ pub fn update_active_coordinates(model: &Model, data: &mut Data) {
                     let CoordOp::JointSubspace { dof } = c.op else {
                         unreachable!("a joint-subspace run")
                     };
-                    z[c.z] = q[dof];
-                    zd[c.z] = qd[dof];
-                    za[c.z] = 0.0;
+                    let (x, v, a) = joint_subspace_motion(q, qd, dof);
+                    write1(z, zd, za, c.z, x, v, a);
                 }
             }
             CoordKernel::Constant1 => {
@@ -167,9 +167,7 @@ pub fn update_active_coordinates(model: &Model, data: &mut Data) {
                     let CoordOp::Constant { param } = c.op else {
                         unreachable!("a constant run")
                     };
-                    z[c.z] = params[param];
-                    zd[c.z] = 0.0;
-                    za[c.z] = 0.0;
+                    write_constant(z, zd, za, c.z, &params[param..param + 1]);
                 }
             }
             CoordKernel::Difference1 => differences::<1>(model, coords, z, zd, za),
@@ -179,15 +177,8 @@ pub fn update_active_coordinates(model: &Model, data: &mut Data) {
                     let CoordOp::ShapeDistance { point, shape } = c.op else {
                         unreachable!("a shape-distance run")
                     };
-                    let p = model.coords[point].z;
-                    let x = Vec3::new(z[p], z[p + 1], z[p + 2]);
-                    let xd = Vec3::new(zd[p], zd[p + 1], zd[p + 2]);
-                    let xa = Vec3::new(za[p], za[p + 1], za[p + 2]);
-                    let (d, normal, hessian, rotation) = signed_distance_world(&shapes[shape], &model.hulls, &x);
-                    let xd_local = rotation.transpose() * xd;
-                    z[c.z] = d;
-                    zd[c.z] = normal.dot(&xd);
-                    za[c.z] = normal.dot(&xa) + xd_local.dot(&(hessian * xd_local));
+                    let (x, v, a, normal) = shape_distance_motion(model, &shapes[shape], z, zd, za, model.coords[point].z);
+                    write1(z, zd, za, c.z, x, v, a);
                     shape_normal[shape] = normal;
                 }
             }
@@ -206,6 +197,59 @@ fn frame_point_motion(pos: &Vec3, vel: &Vec3, acc: &Vec3, w: &Vec3, w_dot: &Vec3
     (x, v, a)
 }
 
+/// z, ż, α of a frame's angular velocity: no configuration (z = 0), ż = ω, α = ω̇.
+#[inline(always)]
+fn angular_velocity_motion(w: &Vec3, w_dot: &Vec3) -> (Vec3, Vec3, Vec3) {
+    (Vec3::zeros(), *w, *w_dot)
+}
+
+/// z, ż, α of a joint subspace: the dof's q, q̇ and no velocity-product term.
+#[inline(always)]
+fn joint_subspace_motion(q: &[f64], qd: &[f64], dof: usize) -> (f64, f64, f64) {
+    (q[dof], qd[dof], 0.0)
+}
+
+/// A constant: z = `value`, at rest.
+#[inline(always)]
+fn write_constant(z: &mut [f64], zd: &mut [f64], za: &mut [f64], o: usize, value: &[f64]) {
+    let n = value.len();
+    z[o..o + n].copy_from_slice(value);
+    zd[o..o + n].fill(0.0);
+    za[o..o + n].fill(0.0);
+}
+
+/// Rows `o..o + len` = rows `a..` + `sign` · rows `b..` of z, ż and α (a sum, or a difference
+/// with `sign` −1).
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn sum_or_difference_rows(z: &mut [f64], zd: &mut [f64], za: &mut [f64], o: usize, a: usize, b: usize, sign: f64, len: usize) {
+    for r in 0..len {
+        z[o + r] = z[a + r] + sign * z[b + r];
+        zd[o + r] = zd[a + r] + sign * zd[b + r];
+        za[o + r] = za[a + r] + sign * za[b + r];
+    }
+}
+
+/// d, ḋ, d̈ (velocity-product part) of the signed distance from the point at `z[p..p + 3]` to
+/// `shape`, and the outward normal (world axes): ḋ = n·ẋ, d̈ = n·α + ẋᵀ H ẋ with the shape's
+/// Hessian H in its own axes.
+#[inline(always)]
+fn shape_distance_motion(model: &Model, shape: &ShapeState, z: &[f64], zd: &[f64], za: &[f64], p: usize) -> (f64, f64, f64, Vec3) {
+    let x = Vec3::new(z[p], z[p + 1], z[p + 2]);
+    let xd = Vec3::new(zd[p], zd[p + 1], zd[p + 2]);
+    let xa = Vec3::new(za[p], za[p + 1], za[p + 2]);
+    let (d, normal, hessian, rotation) = signed_distance_world(shape, &model.hulls, &x);
+    let xd_local = rotation.transpose() * xd;
+    (d, normal.dot(&xd), normal.dot(&xa) + xd_local.dot(&(hessian * xd_local)), normal)
+}
+
+#[inline(always)]
+fn write1(z: &mut [f64], zd: &mut [f64], za: &mut [f64], o: usize, x: f64, v: f64, a: f64) {
+    z[o] = x;
+    zd[o] = v;
+    za[o] = a;
+}
+
 #[inline(always)]
 fn write3(z: &mut [f64], zd: &mut [f64], za: &mut [f64], o: usize, x: &Vec3, v: &Vec3, a: &Vec3) {
     z[o..o + 3].copy_from_slice(x.as_slice());
@@ -220,14 +264,9 @@ fn differences<const N: usize>(model: &Model, coords: &[CoordInfo], z: &mut [f64
         let CoordOp::Difference { a, b, .. } = c.op else {
             unreachable!("a difference run")
         };
-        let (a, b, o) = (model.coords[a].z, model.coords[b].z, c.z);
-        // The generic path's `a + (−1)·b`: negation is exact and IEEE defines a − b as
-        // a + (−b), so this is the same value, bit for bit.
-        for r in 0..N {
-            z[o + r] = z[a + r] - z[b + r];
-            zd[o + r] = zd[a + r] - zd[b + r];
-            za[o + r] = za[a + r] - za[b + r];
-        }
+        // Exactly the generic path's rows, with N known: the compiler folds `+ (−1)·b` into
+        // `− b` (the same value: the negation is exact).
+        sum_or_difference_rows(z, zd, za, c.z, model.coords[a].z, model.coords[b].z, -1.0, N);
     }
 }
 
@@ -267,18 +306,14 @@ pub(crate) fn evaluate_coordinates(model: &Model, data: &mut Data, range: std::o
         let n = cols.len();
         let (o, jo) = (c.z, c.jac);
         let with_jacobian = all_jacobians || c.needs_jacobian;
-        let write3 = |buf: &mut [f64], v: &Vec3| buf[o..o + 3].copy_from_slice(v.as_slice());
         match c.op {
             CoordOp::FrameOrigin { frame } | CoordOp::FramePoint { frame, .. } => {
                 let delta = match c.op {
                     CoordOp::FramePoint { point, .. } => rot[frame] * point,
                     _ => Vec3::zeros(),
                 };
-                let w = omega[frame];
-                let x = pos[frame] + delta;
-                write3(z, &x);
-                write3(zd, &(vel[frame] + w.cross(&delta)));
-                write3(za, &(acc[frame] + omega_dot[frame].cross(&delta) + w.cross(&w.cross(&delta))));
+                let (x, v, a) = frame_point_motion(&pos[frame], &vel[frame], &acc[frame], &omega[frame], &omega_dot[frame], &delta);
+                write3(z, zd, za, o, &x, &v, &a);
                 if with_jacobian {
                     for (k, &d) in cols.iter().enumerate() {
                         let col = dof_ang[d].cross(&x) + dof_lin[d];
@@ -289,9 +324,8 @@ pub(crate) fn evaluate_coordinates(model: &Model, data: &mut Data, range: std::o
                 }
             }
             CoordOp::FrameAngularVelocity { frame } => {
-                write3(z, &Vec3::zeros());
-                write3(zd, &omega[frame]);
-                write3(za, &omega_dot[frame]);
+                let (x, v, a) = angular_velocity_motion(&omega[frame], &omega_dot[frame]);
+                write3(z, zd, za, o, &x, &v, &a);
                 if with_jacobian {
                     for (k, &d) in cols.iter().enumerate() {
                         let col = dof_ang[d];
@@ -302,26 +336,19 @@ pub(crate) fn evaluate_coordinates(model: &Model, data: &mut Data, range: std::o
                 }
             }
             CoordOp::JointSubspace { dof } => {
-                z[o] = q[dof];
-                zd[o] = qd[dof];
-                za[o] = 0.0;
+                let (x, v, a) = joint_subspace_motion(q, qd, dof);
+                write1(z, zd, za, o, x, v, a);
                 if with_jacobian {
                     jac[jo] = 1.0;
                 }
             }
             CoordOp::Constant { param } => {
-                z[o..o + c.len].copy_from_slice(&params[param..param + c.len]);
-                zd[o..o + c.len].fill(0.0);
-                za[o..o + c.len].fill(0.0);
+                write_constant(z, zd, za, o, &params[param..param + c.len]);
             }
             CoordOp::Difference { a, b, map_a, map_b } | CoordOp::Sum { a, b, map_a, map_b } => {
                 let sign = if matches!(c.op, CoordOp::Sum { .. }) { 1.0 } else { -1.0 };
                 let (ca, cb) = (&model.coords[a], &model.coords[b]);
-                for r in 0..c.len {
-                    z[o + r] = z[ca.z + r] + sign * z[cb.z + r];
-                    zd[o + r] = zd[ca.z + r] + sign * zd[cb.z + r];
-                    za[o + r] = za[ca.z + r] + sign * za[cb.z + r];
-                }
+                sum_or_difference_rows(z, zd, za, o, ca.z, cb.z, sign, c.len);
                 if with_jacobian {
                     jac[jo..jo + c.len * n].fill(0.0);
                     let (na, nb) = (ca.ncols(), cb.ncols());
@@ -399,12 +426,10 @@ pub(crate) fn evaluate_coordinates(model: &Model, data: &mut Data, range: std::o
                 let zw = Vec3::new(z[s.z], z[s.z + 1], z[s.z + 2]);
                 let zdw = Vec3::new(zd[s.z], zd[s.z + 1], zd[s.z + 2]);
                 let zaw = Vec3::new(za[s.z], za[s.z + 1], za[s.z + 2]);
-                write3(z, &(rt * zw));
-                write3(zd, &(rt * (zdw - w.cross(&zw))));
-                write3(
-                    za,
-                    &(rt * (zaw - 2.0 * w.cross(&zdw) + w.cross(&w.cross(&zw)) - omega_dot[frame].cross(&zw))),
-                );
+                let x = rt * zw;
+                let v = rt * (zdw - w.cross(&zw));
+                let a = rt * (zaw - 2.0 * w.cross(&zdw) + w.cross(&w.cross(&zw)) - omega_dot[frame].cross(&zw));
+                write3(z, zd, za, o, &x, &v, &a);
                 if !with_jacobian {
                     continue;
                 }
@@ -428,14 +453,8 @@ pub(crate) fn evaluate_coordinates(model: &Model, data: &mut Data, range: std::o
             }
             CoordOp::ShapeDistance { point, shape } => {
                 let p = &model.coords[point];
-                let x = Vec3::new(z[p.z], z[p.z + 1], z[p.z + 2]);
-                let xd = Vec3::new(zd[p.z], zd[p.z + 1], zd[p.z + 2]);
-                let xa = Vec3::new(za[p.z], za[p.z + 1], za[p.z + 2]);
-                let (d, normal, hessian, rotation) = signed_distance_world(&shapes[shape], &model.hulls, &x);
-                let xd_local = rotation.transpose() * xd;
-                z[o] = d;
-                zd[o] = normal.dot(&xd);
-                za[o] = normal.dot(&xa) + xd_local.dot(&(hessian * xd_local));
+                let (x, v, a, normal) = shape_distance_motion(model, &shapes[shape], z, zd, za, p.z);
+                write1(z, zd, za, o, x, v, a);
                 shape_normal[shape] = normal;
                 for k in 0..if with_jacobian { n } else { 0 } {
                     jac[jo + k] = normal.x * jac[p.jac + k] + normal.y * jac[p.jac + n + k] + normal.z * jac[p.jac + 2 * n + k];
