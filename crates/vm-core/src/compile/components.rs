@@ -161,65 +161,98 @@ fn compile_component(
     coords: &[CoordInfo],
     params: &mut Vec<f64>,
 ) -> Result<ComponentInfo> {
-    let item = describe("component", name);
-    let ci = &coords[coord];
-    let invalid = |message: String| Error::invalid(item.clone(), message);
-    let need_configuration = || -> Result<()> {
-        if ci.has_configuration {
-            Ok(())
-        } else {
-            Err(invalid(format!(
-                "coordinate '{}' has no configuration; a spring needs one",
-                ci.name
-            )))
-        }
+    let checks = Checks {
+        item: describe("component", name),
+        coord: &coords[coord],
     };
-    let need_len3 = |what: &str| -> Result<()> {
-        if ci.len == 3 {
+    if side == Side::System && c.is_inertance() {
+        return Err(checks.invalid("inertances belong to the virtual mechanism; system-level components must be springs or dampers".into()));
+    }
+    let param = params.len();
+    let kind = component_kind(c, &checks, offset, params)?;
+    Ok(ComponentInfo {
+        name: name.to_owned(),
+        side,
+        coord,
+        param,
+        kind,
+        mass_scatter: (0, 0),
+        rigid_body: false,
+        weightless: false,
+    })
+}
+
+/// The checks of one component against its coordinate; the messages name the component.
+struct Checks<'a> {
+    item: String,
+    coord: &'a CoordInfo,
+}
+
+impl Checks<'_> {
+    fn invalid(&self, message: String) -> Error {
+        Error::invalid(self.item.clone(), message)
+    }
+
+    /// Springs need a configuration (not an angular velocity).
+    fn configuration(&self) -> Result<()> {
+        if self.coord.has_configuration {
             Ok(())
         } else {
-            Err(invalid(format!(
+            Err(self.invalid(format!("coordinate '{}' has no configuration; a spring needs one", self.coord.name)))
+        }
+    }
+
+    fn len3(&self, what: &str) -> Result<()> {
+        if self.coord.len == 3 {
+            Ok(())
+        } else {
+            Err(self.invalid(format!(
                 "{what} needs a 3-D coordinate, '{}' has length {}",
-                ci.name, ci.len
+                self.coord.name, self.coord.len
             )))
         }
-    };
-    let positive = |what: &str, v: f64| -> Result<()> {
+    }
+
+    fn positive(&self, what: &str, v: f64) -> Result<()> {
         if v.is_finite() && v > 0.0 {
             Ok(())
         } else {
-            Err(invalid(format!("{what} must be finite and > 0, got {v}")))
+            Err(self.invalid(format!("{what} must be finite and > 0, got {v}")))
         }
-    };
-    let non_negative = |what: &str, v: f64| -> Result<()> {
+    }
+
+    fn non_negative(&self, what: &str, v: f64) -> Result<()> {
         if v.is_finite() && v >= 0.0 {
             Ok(())
         } else {
-            Err(invalid(format!("{what} must be finite and ≥ 0, got {v}")))
+            Err(self.invalid(format!("{what} must be finite and ≥ 0, got {v}")))
         }
-    };
-    let gain = |what: &str, g: &Gain| -> Result<()> {
-        g.check_psd().map_err(|m| invalid(format!("{what} {m}")))?;
+    }
+
+    /// A gain must be positive semi-definite; a diagonal or matrix one needs a 3-D coordinate.
+    fn gain(&self, what: &str, g: &Gain) -> Result<()> {
+        g.check_psd().map_err(|m| self.invalid(format!("{what} {m}")))?;
         if !matches!(g, Gain::Scalar(_)) {
-            need_len3(&format!("a diagonal or matrix {what}"))?;
+            self.len3(&format!("a diagonal or matrix {what}"))?;
         }
         Ok(())
-    };
-    if side == Side::System && c.is_inertance() {
-        return Err(invalid(
-            "inertances belong to the virtual mechanism; system-level components must be springs or dampers".into(),
-        ));
     }
-    let param = params.len();
-    let push_gain = |params: &mut Vec<f64>, g: &Gain| {
-        let start = params.len();
-        params.resize(start + g.slots(), 0.0);
-        g.write(&mut params[start..]);
-    };
-    let kind = match c {
+}
+
+/// Appends a gain's parameter slots.
+fn push_gain(params: &mut Vec<f64>, g: &Gain) {
+    let start = params.len();
+    params.resize(start + g.slots(), 0.0);
+    g.write(&mut params[start..]);
+}
+
+/// Validates one component's parameters, appends them to `params` and returns its compiled
+/// kind.
+fn component_kind(c: &Component, checks: &Checks, offset: Option<usize>, params: &mut Vec<f64>) -> Result<ComponentKind> {
+    Ok(match c {
         Component::LinearSpring { stiffness, .. } => {
-            need_configuration()?;
-            gain("stiffness", stiffness)?;
+            checks.configuration()?;
+            checks.gain("stiffness", stiffness)?;
             push_gain(params, stiffness);
             ComponentKind::LinearSpring {
                 gain: stiffness.layout(),
@@ -227,42 +260,42 @@ fn compile_component(
             }
         }
         Component::TanhSpring { stiffness, width, .. } => {
-            need_configuration()?;
-            non_negative("stiffness", *stiffness)?;
-            positive("width", *width)?;
+            checks.configuration()?;
+            checks.non_negative("stiffness", *stiffness)?;
+            checks.positive("width", *width)?;
             params.extend([*stiffness, *width]);
             ComponentKind::TanhSpring
         }
         Component::GaussianSpring { stiffness, width, .. } => {
-            need_configuration()?;
+            checks.configuration()?;
             if !stiffness.is_finite() {
-                return Err(invalid(format!("stiffness must be finite, got {stiffness}")));
+                return Err(checks.invalid(format!("stiffness must be finite, got {stiffness}")));
             }
-            positive("width", *width)?;
+            checks.positive("width", *width)?;
             params.extend([*stiffness, *width]);
             ComponentKind::GaussianSpring
         }
         Component::ReluSpring { stiffness, flipped, .. } => {
-            need_configuration()?;
-            non_negative("stiffness", *stiffness)?;
+            checks.configuration()?;
+            checks.non_negative("stiffness", *stiffness)?;
             params.push(*stiffness);
             ComponentKind::ReluSpring { flipped: *flipped, offset }
         }
         Component::GravityCompensator { mass, .. } => {
-            need_configuration()?;
-            need_len3("a gravity compensator")?;
-            non_negative("mass", *mass)?;
+            checks.configuration()?;
+            checks.len3("a gravity compensator")?;
+            checks.non_negative("mass", *mass)?;
             params.push(*mass);
             ComponentKind::GravityCompensator
         }
         Component::LinearDamper { damping, .. } => {
-            gain("damping", damping)?;
+            checks.gain("damping", damping)?;
             push_gain(params, damping);
             ComponentKind::LinearDamper { gain: damping.layout() }
         }
         Component::TanhDamper { max_force, width, .. } => {
-            non_negative("max_force", *max_force)?;
-            positive("width", *width)?;
+            checks.non_negative("max_force", *max_force)?;
+            checks.positive("width", *width)?;
             params.extend([*max_force, *width]);
             ComponentKind::TanhDamper
         }
@@ -274,10 +307,10 @@ fn compile_component(
             diodic,
             ..
         } => {
-            need_configuration()?;
-            non_negative("damping", *damping)?;
+            checks.configuration()?;
+            checks.non_negative("damping", *damping)?;
             if !(lower.is_finite() && upper.is_finite() && upper > lower) {
-                return Err(invalid(format!("bounds must be finite with upper > lower, got ({lower}, {upper})")));
+                return Err(checks.invalid(format!("bounds must be finite with upper > lower, got ({lower}, {upper})")));
             }
             params.extend([*damping, *lower, *upper]);
             ComponentKind::RectifiedDamper {
@@ -286,42 +319,34 @@ fn compile_component(
             }
         }
         Component::ExponentialDamper { damping, decay, .. } => {
-            need_configuration()?;
-            gain("damping", damping)?;
-            non_negative("decay", *decay)?;
+            checks.configuration()?;
+            checks.gain("damping", damping)?;
+            checks.non_negative("decay", *decay)?;
             push_gain(params, damping);
             params.push(*decay);
             ComponentKind::ExponentialDamper { gain: damping.layout() }
         }
         Component::PointMass { mass, .. } => {
-            need_configuration()?;
-            need_len3("a point mass")?;
-            positive("mass", *mass)?;
+            checks.configuration()?;
+            checks.len3("a point mass")?;
+            checks.positive("mass", *mass)?;
             params.push(*mass);
             ComponentKind::PointMass
         }
         Component::Inertia { inertia, .. } => {
-            let CoordOp::FrameAngularVelocity { frame } = ci.op else {
-                return Err(invalid(format!("coordinate '{}' must be a frame angular velocity", ci.name)));
+            let CoordOp::FrameAngularVelocity { frame } = checks.coord.op else {
+                return Err(checks.invalid(format!("coordinate '{}' must be a frame angular velocity", checks.coord.name)));
             };
-            Gain::Matrix(*inertia).check_psd().map_err(|m| invalid(format!("inertia {m}")))?;
+            Gain::Matrix(*inertia)
+                .check_psd()
+                .map_err(|m| checks.invalid(format!("inertia {m}")))?;
             push_gain(params, &Gain::Matrix(*inertia));
             ComponentKind::Inertia { frame }
         }
         Component::LinearInerter { inertance, .. } => {
-            positive("inertance", *inertance)?;
+            checks.positive("inertance", *inertance)?;
             params.push(*inertance);
             ComponentKind::LinearInerter
         }
-    };
-    Ok(ComponentInfo {
-        name: name.to_owned(),
-        side,
-        coord,
-        param,
-        kind,
-        mass_scatter: (0, 0),
-        rigid_body: false,
-        weightless: false,
     })
 }
