@@ -316,10 +316,7 @@ pub(crate) fn evaluate_coordinates(model: &Model, data: &mut Data, range: std::o
                 write3(z, zd, za, o, &x, &v, &a);
                 if with_jacobian {
                     for (k, &d) in cols.iter().enumerate() {
-                        let col = dof_ang[d].cross(&x) + dof_lin[d];
-                        jac[jo + k] = col.x;
-                        jac[jo + n + k] = col.y;
-                        jac[jo + 2 * n + k] = col.z;
+                        set_column3(jac, jo, n, k, &(dof_ang[d].cross(&x) + dof_lin[d]));
                     }
                 }
             }
@@ -328,10 +325,7 @@ pub(crate) fn evaluate_coordinates(model: &Model, data: &mut Data, range: std::o
                 write3(z, zd, za, o, &x, &v, &a);
                 if with_jacobian {
                     for (k, &d) in cols.iter().enumerate() {
-                        let col = dof_ang[d];
-                        jac[jo + k] = col.x;
-                        jac[jo + n + k] = col.y;
-                        jac[jo + 2 * n + k] = col.z;
+                        set_column3(jac, jo, n, k, &dof_ang[d]);
                     }
                 }
             }
@@ -350,16 +344,7 @@ pub(crate) fn evaluate_coordinates(model: &Model, data: &mut Data, range: std::o
                 let (ca, cb) = (&model.coords[a], &model.coords[b]);
                 sum_or_difference_rows(z, zd, za, o, ca.z, cb.z, sign, c.len);
                 if with_jacobian {
-                    jac[jo..jo + c.len * n].fill(0.0);
-                    let (na, nb) = (ca.ncols(), cb.ncols());
-                    for r in 0..c.len {
-                        for k in 0..na {
-                            jac[jo + r * n + col_map[map_a + k]] += jac[ca.jac + r * na + k];
-                        }
-                        for k in 0..nb {
-                            jac[jo + r * n + col_map[map_b + k]] += sign * jac[cb.jac + r * nb + k];
-                        }
-                    }
+                    sum_or_difference_jacobian(jac, col_map, c, (ca, map_a), (cb, map_b), sign);
                 }
             }
             CoordOp::Stack { a, b, map_a, map_b } => {
@@ -394,18 +379,8 @@ pub(crate) fn evaluate_coordinates(model: &Model, data: &mut Data, range: std::o
             }
             CoordOp::Norm { source } => {
                 let s = &model.coords[source];
-                let (mut zz, mut z_zd, mut zd_zd, mut z_za) = (0.0, 0.0, 0.0, 0.0);
-                for r in 0..s.len {
-                    zz += z[s.z + r] * z[s.z + r];
-                    z_zd += z[s.z + r] * zd[s.z + r];
-                    zd_zd += zd[s.z + r] * zd[s.z + r];
-                    z_za += z[s.z + r] * za[s.z + r];
-                }
-                let norm = (zz + NORM_EPSILON * NORM_EPSILON).sqrt();
-                let velocity = z_zd / norm;
-                z[o] = norm;
-                zd[o] = velocity;
-                za[o] = (z_za + zd_zd - velocity * velocity) / norm;
+                let (norm, velocity, acceleration) = norm_motion(z, zd, za, s.z, s.len);
+                write1(z, zd, za, o, norm, velocity, acceleration);
                 for k in 0..if with_jacobian { n } else { 0 } {
                     let mut sum = 0.0;
                     for r in 0..s.len {
@@ -422,13 +397,10 @@ pub(crate) fn evaluate_coordinates(model: &Model, data: &mut Data, range: std::o
             } => {
                 let s = &model.coords[source];
                 let rt: Mat3 = rot[frame].transpose();
-                let w = omega[frame];
                 let zw = Vec3::new(z[s.z], z[s.z + 1], z[s.z + 2]);
                 let zdw = Vec3::new(zd[s.z], zd[s.z + 1], zd[s.z + 2]);
                 let zaw = Vec3::new(za[s.z], za[s.z + 1], za[s.z + 2]);
-                let x = rt * zw;
-                let v = rt * (zdw - w.cross(&zw));
-                let a = rt * (zaw - 2.0 * w.cross(&zdw) + w.cross(&w.cross(&zw)) - omega_dot[frame].cross(&zw));
+                let (x, v, a) = rotated_motion(&rt, &omega[frame], &omega_dot[frame], &zw, &zdw, &zaw);
                 write3(z, zd, za, o, &x, &v, &a);
                 if !with_jacobian {
                     continue;
@@ -437,18 +409,11 @@ pub(crate) fn evaluate_coordinates(model: &Model, data: &mut Data, range: std::o
                 let ns = s.ncols();
                 for k in 0..ns {
                     let col = rt * Vec3::new(jac[s.jac + k], jac[s.jac + ns + k], jac[s.jac + 2 * ns + k]);
-                    let m = col_map[map_source + k];
-                    jac[jo + m] += col.x;
-                    jac[jo + n + m] += col.y;
-                    jac[jo + 2 * n + m] += col.z;
+                    add_column3(jac, jo, n, col_map[map_source + k], &col);
                 }
                 let (fa, fb) = model.frames[frame].support;
                 for (k, &d) in model.support[fa..fb].iter().enumerate() {
-                    let col = rt * zw.cross(&dof_ang[d]);
-                    let m = col_map[map_frame + k];
-                    jac[jo + m] += col.x;
-                    jac[jo + n + m] += col.y;
-                    jac[jo + 2 * n + m] += col.z;
+                    add_column3(jac, jo, n, col_map[map_frame + k], &(rt * zw.cross(&dof_ang[d])));
                 }
             }
             CoordOp::ShapeDistance { point, shape } => {
@@ -462,4 +427,70 @@ pub(crate) fn evaluate_coordinates(model: &Model, data: &mut Data, range: std::o
             }
         }
     }
+}
+
+/// The norm √(|s|² + ε²) of the `len` rows from `s` and its ż, α (velocity-product part):
+/// ż = sᵀṡ / ‖s‖, α = (sᵀα_s + |ṡ|² − ż²) / ‖s‖. The ε keeps it smooth at zero.
+#[inline(always)]
+fn norm_motion(z: &[f64], zd: &[f64], za: &[f64], s: usize, len: usize) -> (f64, f64, f64) {
+    let (mut zz, mut z_zd, mut zd_zd, mut z_za) = (0.0, 0.0, 0.0, 0.0);
+    for r in 0..len {
+        zz += z[s + r] * z[s + r];
+        z_zd += z[s + r] * zd[s + r];
+        zd_zd += zd[s + r] * zd[s + r];
+        z_za += z[s + r] * za[s + r];
+    }
+    let norm = (zz + NORM_EPSILON * NORM_EPSILON).sqrt();
+    let velocity = z_zd / norm;
+    (norm, velocity, (z_za + zd_zd - velocity * velocity) / norm)
+}
+
+/// A world vector (z, ż, α: `zw`, `zdw`, `zaw`) seen in a frame of rotation `rtᵀ`, angular
+/// velocity `w` and acceleration `w_dot`: the frame's rotation removed from its derivatives.
+#[inline(always)]
+fn rotated_motion(rt: &Mat3, w: &Vec3, w_dot: &Vec3, zw: &Vec3, zdw: &Vec3, zaw: &Vec3) -> (Vec3, Vec3, Vec3) {
+    let x = rt * zw;
+    let v = rt * (zdw - w.cross(zw));
+    let a = rt * (zaw - 2.0 * w.cross(zdw) + w.cross(&w.cross(zw)) - w_dot.cross(zw));
+    (x, v, a)
+}
+
+/// J of `c` = J(a) + `sign` · J(b), each input's columns placed by its column map (`map_a`,
+/// `map_b` into `col_map`).
+#[inline(always)]
+fn sum_or_difference_jacobian(
+    jac: &mut [f64],
+    col_map: &[usize],
+    c: &CoordInfo,
+    (ca, map_a): (&CoordInfo, usize),
+    (cb, map_b): (&CoordInfo, usize),
+    sign: f64,
+) {
+    let (jo, n) = (c.jac, c.ncols());
+    jac[jo..jo + c.len * n].fill(0.0);
+    let (na, nb) = (ca.ncols(), cb.ncols());
+    for r in 0..c.len {
+        for k in 0..na {
+            jac[jo + r * n + col_map[map_a + k]] += jac[ca.jac + r * na + k];
+        }
+        for k in 0..nb {
+            jac[jo + r * n + col_map[map_b + k]] += sign * jac[cb.jac + r * nb + k];
+        }
+    }
+}
+
+/// Sets column `k` of the 3-row Jacobian block at `jac[jo..]` (rows of `n` columns) to `col`.
+#[inline(always)]
+fn set_column3(jac: &mut [f64], jo: usize, n: usize, k: usize, col: &Vec3) {
+    jac[jo + k] = col.x;
+    jac[jo + n + k] = col.y;
+    jac[jo + 2 * n + k] = col.z;
+}
+
+/// Adds `col` to column `k` of the 3-row Jacobian block at `jac[jo..]` (rows of `n` columns).
+#[inline(always)]
+fn add_column3(jac: &mut [f64], jo: usize, n: usize, k: usize, col: &Vec3) {
+    jac[jo + k] += col.x;
+    jac[jo + n + k] += col.y;
+    jac[jo + 2 * n + k] += col.z;
 }
