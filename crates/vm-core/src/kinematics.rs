@@ -1,4 +1,9 @@
 //! Forward kinematics of the frame trees and evaluation of the coordinate DAG.
+//!
+//! Coordinates are evaluated two ways: the control step's kernels (one loop per run of one kind,
+//! no Jacobians, [`update_active_coordinates`]) and the generic evaluation (any kind, with
+//! Jacobians). Each kind's formula is one inline function (`*_motion`, `sum_or_difference_rows`,
+//! `write_constant`) that both call, so the two agree bit for bit.
 
 use crate::coordinate::{CoordInfo, CoordKernel, CoordOp, NORM_EPSILON};
 use crate::data::Data;
@@ -445,8 +450,9 @@ fn norm_motion(z: &[f64], zd: &[f64], za: &[f64], s: usize, len: usize) -> (f64,
     (norm, velocity, (z_za + zd_zd - velocity * velocity) / norm)
 }
 
-/// A world vector (z, ż, α: `zw`, `zdw`, `zaw`) seen in a frame of rotation `rtᵀ`, angular
-/// velocity `w` and acceleration `w_dot`: the frame's rotation removed from its derivatives.
+/// A world vector (z, ż, α: `zw`, `zdw`, `zaw`) in the axes of a frame with rotation R
+/// (`rt` = Rᵀ), angular velocity `w` and angular acceleration `w_dot`: the frame's rotation
+/// removed from the derivatives.
 #[inline(always)]
 fn rotated_motion(rt: &Mat3, w: &Vec3, w_dot: &Vec3, zw: &Vec3, zdw: &Vec3, zaw: &Vec3) -> (Vec3, Vec3, Vec3) {
     let x = rt * zw;

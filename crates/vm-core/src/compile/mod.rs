@@ -48,7 +48,10 @@ fn compile(system: &System, settings: Settings) -> Result<Model> {
     let declared = components::declare(system, &graph)?;
     let order = graph.evaluation_order(&declared);
     let mut coordinates = CoordinatePlan::compile(&tree, &graph, order)?;
+    // Component parameters follow the coordinates' constants in the one parameter array.
     let mut components = ComponentPlan::compile(&declared, &mut coordinates)?;
+    // The mass pass marks the rigid bodies' inertances and the coordinates that need
+    // Jacobians, which decide the control step's kernels: it comes before the control pass.
     let mass = MassPlan::compile(&tree, &mut coordinates, &mut components)?;
     let control = ControlPlan::compile(&tree, &coordinates, &components);
     Ok(assemble(system, settings, tree, coordinates, components, mass, control))
