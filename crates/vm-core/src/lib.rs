@@ -39,6 +39,7 @@
 //! ```
 #![warn(missing_docs)]
 
+mod compile;
 pub mod component;
 pub mod coordinate;
 pub mod data;
@@ -52,6 +53,7 @@ pub mod kinematics;
 pub mod math;
 pub mod mechanism;
 pub mod model;
+pub mod settings;
 pub mod shape;
 pub mod sparse;
 pub mod spline;
@@ -65,12 +67,13 @@ pub use data::{Data, Energy};
 pub use dynamics::{dense_mass_matrix, forward_dynamics, generalized_forces, mass_matrix, solve_accelerations};
 pub use error::{Error, Result};
 pub use handle::{BoundsHandle, ConstantHandle, GainHandle, JointOriginHandle, ShapeHandle};
-pub use integrator::{control_step, control_step_with, set_robot_state, step, Integrator, MassSolver, Settings};
+pub use integrator::{control_step, control_step_with, set_robot_state, step};
 pub use joint::{Joint, JointKind, JointLimits};
 pub use kinematics::{forward_kinematics, update_active_coordinates, update_all};
 pub use math::{Mat3, Pose, Vec3};
 pub use mechanism::Mechanism;
 pub use model::Model;
+pub use settings::{Integrator, MassSolver, Settings};
 pub use shape::{Shape, ShapeSize};
 pub use spline::CubicSpline;
 pub use system::{robot, virtual_mechanism, System, ROBOT_PREFIX, VIRTUAL_PREFIX};
