@@ -14,7 +14,7 @@
 //!    [`control_step`]. A [`Data`] holds every buffer; after [`Data::new`] nothing allocates.
 //!
 //! Semantics mirror VMRobotControl.jl (the framework the thesis used), with its known bugs fixed;
-//! see `shared/design/vm-framework.md`. Units are SI throughout.
+//! see `docs/design/vm-framework.md` (repository root). Units are SI throughout.
 //!
 //! ```
 //! use vm_core::*;

@@ -300,6 +300,23 @@ def test_bench_trials_are_reproducible_from_the_seed(tmp_path):
     assert a[0]["size_factor"] != "1.0"  # randomised
 
 
+def test_bench_draws_each_trial_from_its_own_stream_so_a_subset_run_repeats_the_full_run():
+    import types
+
+    from vmgrasp.testbed import bench
+
+    args = types.SimpleNamespace(**bench.RANDOMISE_DEFAULTS)
+    objects = load_objects()
+    full = {(o.name, s.trial): s for o, s in bench.trial_setups(objects, 3, 1, args)}
+    assert len(full) == 3 * len(objects)
+    subset = [o for o in objects if o.name in ("ping_pong_ball", "sapiens")]
+    for o, s in bench.trial_setups(subset, 2, 1, args):
+        assert s == full[(o.name, s.trial)], o.name
+    # a different seed, a different draw
+    other = {(o.name, s.trial): s for o, s in bench.trial_setups(subset, 1, 2, args)}
+    assert all(other[k] != full[k] for k in other)
+
+
 # ---------------------------------------------------------------- the compiled controllers
 
 #: One object of the thesis' set per grasp (thesis OC shaking score 5 for all three). The

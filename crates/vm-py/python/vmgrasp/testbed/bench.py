@@ -26,8 +26,9 @@ import csv
 import dataclasses
 import sys
 import time
+import zlib
 from pathlib import Path
-from typing import Dict, List, Optional, Sequence
+from typing import Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
@@ -65,6 +66,19 @@ class TrialSetup:
     size_factor: float
     mass: float
     friction: float
+
+
+def trial_rng(seed: int, obj: TestObject, trial: int) -> np.random.Generator:
+    """The generator of one trial's randomisation: one stream per (seed, object name, trial),
+    so a run over a subset of the objects or fewer trials draws the same setups as the full
+    run (the study tool seeds its trials the same way, ``study.trial.trial_seed``). Until
+    2026-12-24 one generator drew every trial in object order."""
+    return np.random.default_rng(np.random.SeedSequence([seed, zlib.crc32(obj.name.encode()), trial]))
+
+
+def trial_setups(objects: Sequence[TestObject], trials: int, seed: int, args) -> List[Tuple[TestObject, TrialSetup]]:
+    """Every (object, setup) of a run, in run order (:func:`trial_rng`, :func:`draw_setup`)."""
+    return [(obj, draw_setup(trial_rng(seed, obj, k), obj, k, args)) for obj in objects for k in range(trials)]
 
 
 def draw_setup(rng: np.random.Generator, obj: TestObject, trial: int, args) -> TrialSetup:
@@ -212,54 +226,52 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     if args.orientation:
         cfg.orientation = args.orientation
     cfg.tell_start_shift = args.tell_start_shift
-    rng = np.random.default_rng(args.seed)
     results: Dict[str, List[TrialResult]] = {}
     csv_rows = []
     t0 = time.perf_counter()
-    for obj in objects:
-        for k in range(args.trials):
-            setup = draw_setup(rng, obj, k, args)
-            real = obj.with_physical(size_factor=setup.size_factor, mass=setup.mass, friction=setup.friction)
-            trial_cfg = dataclasses.replace(cfg, position_offset=setup.position_offset)
-            snaps = None
-            if args.snapshots:
-                from .snapshot import Snapshots
+    for obj, setup in trial_setups(objects, args.trials, args.seed, args):
+        k = setup.trial
+        real = obj.with_physical(size_factor=setup.size_factor, mass=setup.mass, friction=setup.friction)
+        trial_cfg = dataclasses.replace(cfg, position_offset=setup.position_offset)
+        snaps = None
+        if args.snapshots:
+            from .snapshot import Snapshots
 
-                snaps = Snapshots(out / "snapshots", f"{obj.name}_t{k}", cameras=("side", "front"))
-            options = ModelOptions(servo=args.servo, actuator_kp_scale=args.kp_scale, pad_patch_radius=args.pad_patch_radius, back_emf=args.back_emf, solimp=args.solimp)
-            if args.daemon is not None:
-                from .daemon import run_daemon_trial
+            snaps = Snapshots(out / "snapshots", f"{obj.name}_t{k}", cameras=("side", "front"))
+        options = ModelOptions(servo=args.servo, actuator_kp_scale=args.kp_scale, pad_patch_radius=args.pad_patch_radius, back_emf=args.back_emf, solimp=args.solimp)
+        if args.daemon is not None:
+            from .daemon import run_daemon_trial
 
-                profile = profile_path(args.strategy, obj.grasp, args.profiles)
-                r, _, summary = run_daemon_trial(
-                    args.daemon, profile, real, trial_cfg, options, object_spec=obj.object_spec(),
-                    domain_id=args.domain_id, style=args.command_style, on_phase=snaps,
-                )
-                if not args.quiet:
-                    print(f"  daemon: {summary['ticks']} ticks, {summary['states_received']} states, phase {summary['phase']}", flush=True)
-            else:
-                try:
-                    controller = make_controller(args.strategy, obj, args.profiles)
-                except ImportError as e:
-                    print(f"bench: strategy {args.strategy} needs the compiled bindings (vmgrasp._core): {e}", file=sys.stderr)
-                    return 2
-                r = run_trial(controller, real, trial_cfg, options, on_phase=snaps)
-            if snaps:
-                snaps.close()
-            results.setdefault(obj.name, []).append(r)
-            row = {"strategy": args.strategy, "trial": k, "seed": args.seed}
-            row.update(r.row())
-            row.update(
-                {
-                    "position_offset_mm": "/".join(f"{1000 * v:.1f}" for v in setup.position_offset),
-                    "size_factor": round(setup.size_factor, 4),
-                    "mass_kg": round(setup.mass, 4),
-                    "friction": round(setup.friction, 3),
-                }
+            profile = profile_path(args.strategy, obj.grasp, args.profiles)
+            r, _, summary = run_daemon_trial(
+                args.daemon, profile, real, trial_cfg, options, object_spec=obj.object_spec(),
+                domain_id=args.domain_id, style=args.command_style, on_phase=snaps,
             )
-            csv_rows.append(row)
             if not args.quiet:
-                print(f"  {obj.name:24s} trial {k}: score {r.score} ({r.meaning}), slip {row['max_slip_mm']} mm, {r.wall_time_s:.1f} s", flush=True)
+                print(f"  daemon: {summary['ticks']} ticks, {summary['states_received']} states, phase {summary['phase']}", flush=True)
+        else:
+            try:
+                controller = make_controller(args.strategy, obj, args.profiles)
+            except ImportError as e:
+                print(f"bench: strategy {args.strategy} needs the compiled bindings (vmgrasp._core): {e}", file=sys.stderr)
+                return 2
+            r = run_trial(controller, real, trial_cfg, options, on_phase=snaps)
+        if snaps:
+            snaps.close()
+        results.setdefault(obj.name, []).append(r)
+        row = {"strategy": args.strategy, "trial": k, "seed": args.seed}
+        row.update(r.row())
+        row.update(
+            {
+                "position_offset_mm": "/".join(f"{1000 * v:.1f}" for v in setup.position_offset),
+                "size_factor": round(setup.size_factor, 4),
+                "mass_kg": round(setup.mass, 4),
+                "friction": round(setup.friction, 3),
+            }
+        )
+        csv_rows.append(row)
+        if not args.quiet:
+            print(f"  {obj.name:24s} trial {k}: score {r.score} ({r.meaning}), slip {row['max_slip_mm']} mm, {r.wall_time_s:.1f} s", flush=True)
     rows = summary_rows(args.strategy, objects, results)
     table = markdown_table(rows)
     header = (
