@@ -20,6 +20,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::object::ObjectSpec;
+use crate::rules::{Checked, Rules, M, S};
 
 /// `[parameters.grip]` of an object-centric profile.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -38,6 +39,30 @@ impl Default for Grip {
     /// to converge within 10 s) and ramps in over 2 s, 3 s before the 15 s closing ends.
     fn default() -> Self {
         Grip::squeezing(0.0)
+    }
+}
+
+/// The deepest squeeze a profile may ask for (m): 2 cm, more than any finger's servo turns into
+/// force before its limit (a finger J3 saturates at 0.1 rad, 1 cm at a 10 cm lever).
+const MAX_SQUEEZE_DEPTH: f64 = 0.02;
+
+impl Grip {
+    /// Checks every field against its range; an error names the dotted key under `r`.
+    pub(crate) fn validate(&self, r: &Rules) -> Checked {
+        let Grip {
+            squeeze_depth,
+            start_s,
+            ramp_s,
+        } = self;
+        r.ge0("squeeze_depth", *squeeze_depth, M)?;
+        if *squeeze_depth > MAX_SQUEEZE_DEPTH {
+            return Err((
+                r.key("squeeze_depth"),
+                format!("must be ≤ {MAX_SQUEEZE_DEPTH} m (a squeeze, not a different object), got {squeeze_depth}"),
+            ));
+        }
+        r.ge0("start_s", *start_s, S)?;
+        r.ge0("ramp_s", *ramp_s, S)
     }
 }
 

@@ -21,6 +21,8 @@ pub mod grip;
 pub mod hand;
 pub mod object;
 pub mod profile;
+pub mod quantity;
+mod rules;
 pub mod schedule;
 pub mod sim;
 

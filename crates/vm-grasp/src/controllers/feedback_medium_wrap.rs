@@ -11,6 +11,8 @@ use super::HandParams;
 use crate::controller::ScheduleSpec;
 use crate::error::Result;
 use crate::hand::ShadowHand;
+use crate::quantity::ANGLE;
+use crate::rules::{Checked, Rules, NM_RAD};
 
 /// Parameters: the hand-centric medium wrap's, with the feedback's own defaults.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -40,6 +42,31 @@ impl Default for Params {
             feedback_band: 0.05,
             feedback_excluded: vec!["rh_RFJ0".into()],
         }
+    }
+}
+
+impl Params {
+    /// Checks every field against its range; an error names the dotted key under `r`.
+    pub(crate) fn validate(&self, r: &Rules) -> Checked {
+        let Params {
+            wrap,
+            feedback_stiffness,
+            feedback_band,
+            feedback_excluded,
+        } = self;
+        wrap.validate(&r.sub("wrap"))?;
+        r.ge0("feedback_stiffness", *feedback_stiffness, NM_RAD)?;
+        r.ge0("feedback_band", *feedback_band, ANGLE)?;
+        const COUPLED: [&str; 4] = ["rh_FFJ0", "rh_MFJ0", "rh_RFJ0", "rh_LFJ0"];
+        for (i, name) in feedback_excluded.iter().enumerate() {
+            if !COUPLED.iter().any(|c| c == name || c.strip_prefix("rh_") == Some(name)) {
+                return Err((
+                    format!("{}[{i}]", r.key("feedback_excluded")),
+                    format!("'{name}' is not a coupled actuator (expected one of {})", COUPLED.join(", ")),
+                ));
+            }
+        }
+        Ok(())
     }
 }
 

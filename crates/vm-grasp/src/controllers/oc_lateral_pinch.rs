@@ -18,6 +18,8 @@ use crate::error::{GraspError, Result};
 use crate::grip::Grip;
 use crate::hand::ShadowHand;
 use crate::object::ObjectSpec;
+use crate::quantity::{COORDINATE, DECAY, MASS, RATIO};
+use crate::rules::{Checked, Rules, M, NM_RAD, NS_M, N_M};
 
 /// Parameters; defaults are the thesis' Appendix C (Table C.3) and, where it is silent, the
 /// code (spec D8).
@@ -114,6 +116,64 @@ impl Default for Params {
             palm_clearance: 0.002,
             grip: Grip::squeezing(0.002),
         }
+    }
+}
+
+impl Params {
+    /// Checks every field against its range; an error names the dotted key under `r`.
+    pub(crate) fn validate(&self, r: &Rules) -> Checked {
+        let Params {
+            object_stiffness,
+            object_damping,
+            damper_gate_factor,
+            contact_mass,
+            index_normal_stiffness,
+            thumb_normal_stiffness,
+            tangential_stiffness,
+            corner_stiffness,
+            corner_damping,
+            base_damping,
+            max_exponential_damping,
+            exponential_decay,
+            thumb_damping,
+            slider_damping,
+            slider_limit_stiffness,
+            slider_margin,
+            thumb_centring_stiffness,
+            thumb_centring_damping,
+            joint_limit_stiffness,
+            index_face_x, // m, a world x coordinate
+            placement_y,  // m, a world y coordinate
+            bottom_z,     // m, a world z coordinate
+            palm_barrier_stiffness,
+            palm_clearance,
+            grip,
+        } = self;
+        r.signed("index_face_x", *index_face_x, COORDINATE)?;
+        r.signed("placement_y", *placement_y, COORDINATE)?;
+        r.signed("bottom_z", *bottom_z, COORDINATE)?;
+        r.ge0("object_stiffness", *object_stiffness, N_M)?;
+        r.ge0("object_damping", *object_damping, NS_M)?;
+        r.gt0("damper_gate_factor", *damper_gate_factor, RATIO)?;
+        r.gt0("contact_mass", *contact_mass, MASS)?;
+        r.ge0("index_normal_stiffness", *index_normal_stiffness, N_M)?;
+        r.ge0("thumb_normal_stiffness", *thumb_normal_stiffness, N_M)?;
+        r.ge0("tangential_stiffness", *tangential_stiffness, N_M)?;
+        r.ge0("corner_stiffness", *corner_stiffness, N_M)?;
+        r.ge0("corner_damping", *corner_damping, NS_M)?;
+        r.ge0("base_damping", *base_damping, NS_M)?;
+        r.ge0("max_exponential_damping", *max_exponential_damping, NS_M)?;
+        r.ge0("exponential_decay", *exponential_decay, DECAY)?;
+        r.ge0("thumb_damping", *thumb_damping, NS_M)?;
+        r.ge0("slider_damping", *slider_damping, NS_M)?;
+        r.ge0("slider_limit_stiffness", *slider_limit_stiffness, N_M)?;
+        r.ge0("slider_margin", *slider_margin, M)?;
+        r.ge0("thumb_centring_stiffness", *thumb_centring_stiffness, N_M)?;
+        r.ge0("thumb_centring_damping", *thumb_centring_damping, NS_M)?;
+        r.ge0("joint_limit_stiffness", *joint_limit_stiffness, NM_RAD)?;
+        r.ge0("palm_barrier_stiffness", *palm_barrier_stiffness, N_M)?;
+        r.ge0("palm_clearance", *palm_clearance, M)?;
+        grip.validate(&r.sub("grip"))
     }
 }
 

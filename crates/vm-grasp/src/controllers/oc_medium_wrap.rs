@@ -12,6 +12,8 @@ use crate::error::{GraspError, Result};
 use crate::grip::Grip;
 use crate::hand::ShadowHand;
 use crate::object::{circle_center_tangent_to_lines, ObjectSpec};
+use crate::quantity::{COORDINATE, DECAY, MASS, RATIO};
+use crate::rules::{Checked, Rules, M, NM_RAD, NS_M, N_M};
 
 /// Parameters; defaults are the thesis' Appendix C (Table C.1) and, where it is silent, the
 /// thesis code (spec D9).
@@ -126,6 +128,64 @@ impl Default for Params {
             distal_coupling_stiffness: 0.0,
             grip: Grip::squeezing(0.004),
         }
+    }
+}
+
+impl Params {
+    /// Checks every field against its range; an error names the dotted key under `r`.
+    pub(crate) fn validate(&self, r: &Rules) -> Checked {
+        let Params {
+            object_stiffness,
+            object_damping,
+            damper_gate_factor,
+            contact_mass,
+            base_stiffness,
+            phalanx_ratio,
+            finger_ratio,
+            base_damping,
+            max_exponential_damping,
+            exponential_decay,
+            thumb_damping,
+            slider_damping,
+            comeback_stiffness,
+            wrist_stiffness,
+            knuckle_stiffness,
+            joint_limit_stiffness,
+            placement_margin,
+            small_radius,
+            small_offset,
+            small_placement_y, // m, a world y coordinate
+            contact_damping,
+            wrap_only_thumb: _, // an enum: serde rejects anything but "attracted" | "free"
+            contact_start: _,   // an enum: "top" | "nearest"
+            thumb_posture_stiffness,
+            distal_coupling_stiffness,
+            grip,
+        } = self;
+        r.signed("small_placement_y", *small_placement_y, COORDINATE)?;
+        r.ge0("object_stiffness", *object_stiffness, N_M)?;
+        r.ge0("object_damping", *object_damping, NS_M)?;
+        r.gt0("damper_gate_factor", *damper_gate_factor, RATIO)?;
+        r.gt0("contact_mass", *contact_mass, MASS)?;
+        r.ge0("base_stiffness", *base_stiffness, N_M)?;
+        r.gt0("phalanx_ratio", *phalanx_ratio, RATIO)?;
+        r.gt0("finger_ratio", *finger_ratio, RATIO)?;
+        r.ge0("base_damping", *base_damping, NS_M)?;
+        r.ge0("max_exponential_damping", *max_exponential_damping, NS_M)?;
+        r.ge0("exponential_decay", *exponential_decay, DECAY)?;
+        r.ge0("thumb_damping", *thumb_damping, NS_M)?;
+        r.ge0("slider_damping", *slider_damping, NS_M)?;
+        r.ge0("comeback_stiffness", *comeback_stiffness, N_M)?;
+        r.ge0("wrist_stiffness", *wrist_stiffness, NM_RAD)?;
+        r.ge0("knuckle_stiffness", *knuckle_stiffness, NM_RAD)?;
+        r.ge0("joint_limit_stiffness", *joint_limit_stiffness, NM_RAD)?;
+        r.ge0("placement_margin", *placement_margin, M)?;
+        r.ge0("small_radius", *small_radius, M)?;
+        r.ge0("small_offset", *small_offset, M)?;
+        r.ge0("contact_damping", *contact_damping, NS_M)?;
+        r.ge0("thumb_posture_stiffness", *thumb_posture_stiffness, NM_RAD)?;
+        r.ge0("distal_coupling_stiffness", *distal_coupling_stiffness, NM_RAD)?;
+        grip.validate(&r.sub("grip"))
     }
 }
 

@@ -12,6 +12,8 @@ use crate::error::{GraspError, Result};
 use crate::grip::Grip;
 use crate::hand::ShadowHand;
 use crate::object::ObjectSpec;
+use crate::quantity::{ANGLE, COORDINATE, DECAY, MASS, RATIO};
+use crate::rules::{Checked, Rules, M, NMS_RAD, NM_RAD, NS_M, N_M};
 
 /// Parameters; defaults are the thesis' Appendix C (Table C.2). The ROS code differs in three
 /// (spec D1–D3): `finger_ratio` 1.5, `base_damping` 0.15, `thumb_damping` 5.0.
@@ -150,6 +152,75 @@ impl Default for Params {
             distal_coupling_stiffness: 0.0,
             grip: Grip::squeezing(0.002),
         }
+    }
+}
+
+impl Params {
+    /// Checks every field against its range; an error names the dotted key under `r`.
+    pub(crate) fn validate(&self, r: &Rules) -> Checked {
+        let Params {
+            object_stiffness,
+            object_damping,
+            damper_gate_factor,
+            contact_mass,
+            contact_inertia_factor,
+            base_stiffness,
+            phalanx_ratio,
+            finger_ratio,
+            base_damping,
+            max_exponential_damping,
+            exponential_decay,
+            thumb_damping,
+            thumb_fade_radius,
+            thumb_fade_wrist_stiffness,
+            spacing_stiffness,
+            spacing_damping,
+            spacing_angle,    // rad
+            thumb_opposition, // rad
+            thumb_opposition_stiffness,
+            wrist_stiffness,
+            joint_limit_stiffness,
+            small_radius,
+            placement_height,       // m, a world z coordinate
+            large_placement_height, // m, a world z coordinate
+            placement_gap,
+            small_placement_y, // m, a world y coordinate
+            contact_damping,
+            contact_start: _, // an enum: "top" | "nearest"
+            thumb_posture_stiffness,
+            distal_coupling_stiffness,
+            grip,
+        } = self;
+        r.signed("spacing_angle", *spacing_angle, ANGLE)?;
+        r.signed("thumb_opposition", *thumb_opposition, ANGLE)?;
+        r.signed("placement_height", *placement_height, COORDINATE)?;
+        r.signed("large_placement_height", *large_placement_height, COORDINATE)?;
+        r.signed("small_placement_y", *small_placement_y, COORDINATE)?;
+        r.ge0("object_stiffness", *object_stiffness, N_M)?;
+        r.ge0("object_damping", *object_damping, NS_M)?;
+        r.gt0("damper_gate_factor", *damper_gate_factor, RATIO)?;
+        r.gt0("contact_mass", *contact_mass, MASS)?;
+        r.gt0("contact_inertia_factor", *contact_inertia_factor, RATIO)?;
+        r.ge0("base_stiffness", *base_stiffness, N_M)?;
+        r.gt0("phalanx_ratio", *phalanx_ratio, RATIO)?;
+        r.gt0("finger_ratio", *finger_ratio, RATIO)?;
+        r.ge0("base_damping", *base_damping, NS_M)?;
+        r.ge0("max_exponential_damping", *max_exponential_damping, NS_M)?;
+        r.ge0("exponential_decay", *exponential_decay, DECAY)?;
+        r.ge0("thumb_damping", *thumb_damping, NS_M)?;
+        r.ge0("thumb_fade_radius", *thumb_fade_radius, M)?;
+        r.ge0("thumb_fade_wrist_stiffness", *thumb_fade_wrist_stiffness, NM_RAD)?;
+        r.ge0("spacing_stiffness", *spacing_stiffness, NM_RAD)?;
+        r.ge0("spacing_damping", *spacing_damping, NMS_RAD)?;
+        r.ge0("thumb_opposition_stiffness", *thumb_opposition_stiffness, NM_RAD)?;
+        r.ge0("wrist_stiffness", *wrist_stiffness, NM_RAD)?;
+        r.ge0("joint_limit_stiffness", *joint_limit_stiffness, NM_RAD)?;
+        r.ge0("small_radius", *small_radius, M)?;
+        r.ge0("placement_gap", *placement_gap, M)?;
+        r.ge0("contact_damping", *contact_damping, NS_M)?;
+        r.ge0("thumb_posture_stiffness", *thumb_posture_stiffness, NM_RAD)?;
+        r.ge0("distal_coupling_stiffness", *distal_coupling_stiffness, NM_RAD)?;
+        grip.validate(&r.sub("grip"))
     }
 }
 

@@ -8,6 +8,8 @@ use super::{finish, hand_pair, joint_spring, joint_target, posture, Built, HandP
 use crate::controller::ScheduleSpec;
 use crate::error::Result;
 use crate::hand::ShadowHand;
+use crate::quantity::{ANGLE, COORDINATE};
+use crate::rules::{Checked, Rules, NM_RAD, NS_M, N_M, S};
 use crate::schedule::{grasp_coordinate, ramp};
 
 /// How the thumb target moves from the side of the index middle phalanx to its joint axis
@@ -82,6 +84,48 @@ impl Default for Params {
             j4_stiffness: 0.001,
             joint_limit_stiffness: 0.01,
         }
+    }
+}
+
+impl Params {
+    /// Checks every field against its range; an error names the dotted key under `r`.
+    pub(crate) fn validate(&self, r: &Rules) -> Checked {
+        let Params {
+            t_start,
+            t_end,
+            thumb_target_offset, // m, any point of the index middle frame
+            thumb_stiffness,
+            phase1_end,
+            thumb_damping,
+            inward_start,
+            target_motion: _, // enum
+            thj1_target,      // rad
+            thj1_stiffness,
+            ffj2_target, // rad
+            ffj2_stiffness,
+            ffj2_start,
+            lfj5_stiffness,
+            ffj4_stiffness,
+            j4_stiffness,
+            joint_limit_stiffness,
+        } = self;
+        r.point("thumb_target_offset", thumb_target_offset, COORDINATE)?;
+        r.signed("thj1_target", *thj1_target, ANGLE)?;
+        r.signed("ffj2_target", *ffj2_target, ANGLE)?;
+        r.ge0("t_start", *t_start, S)?;
+        r.ge0("t_end", *t_end, S)?;
+        r.after("t_end", *t_end, "t_start", *t_start, " s")?;
+        r.ge0("thumb_stiffness", *thumb_stiffness, N_M)?;
+        r.ramp_end("phase1_end", *phase1_end)?;
+        r.ge0("thumb_damping", *thumb_damping, NS_M)?;
+        r.ramp_start("inward_start", *inward_start)?;
+        r.ge0("thj1_stiffness", *thj1_stiffness, NM_RAD)?;
+        r.ge0("ffj2_stiffness", *ffj2_stiffness, NM_RAD)?;
+        r.ramp_start("ffj2_start", *ffj2_start)?;
+        r.ge0("lfj5_stiffness", *lfj5_stiffness, NM_RAD)?;
+        r.ge0("ffj4_stiffness", *ffj4_stiffness, NM_RAD)?;
+        r.ge0("j4_stiffness", *j4_stiffness, NM_RAD)?;
+        r.ge0("joint_limit_stiffness", *joint_limit_stiffness, NM_RAD)
     }
 }
 

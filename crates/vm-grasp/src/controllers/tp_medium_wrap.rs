@@ -10,6 +10,8 @@ use super::{finish, hand_pair, joint_spring, Built, HandParams, PostureKinematic
 use crate::controller::ScheduleSpec;
 use crate::error::Result;
 use crate::hand::ShadowHand;
+use crate::quantity::{ANGLE, COORDINATE, FORCE, MASS};
+use crate::rules::{Checked, Rules, M, NMS_RAD, NM_RAD, NS_M, N_M, S};
 use crate::schedule::{grasp_coordinate, ramp};
 
 /// Parameters; defaults are the thesis code's (`trajectory_planner_medium_wrap.jl`).
@@ -111,6 +113,85 @@ impl Default for Params {
             thumb_repulsion_width: 0.01,
             schedule: ScheduleParams::default(),
         }
+    }
+}
+
+/// Most knots of a rail spline (`rail_knots`): the thesis's rails have 3.
+pub const MAX_RAIL_KNOTS: usize = 64;
+
+impl Params {
+    /// Checks every field against its range; an error names the dotted key under `r`.
+    pub(crate) fn validate(&self, r: &Rules) -> Checked {
+        let Params {
+            rail_knots,
+            cart_inertance,
+            cart_stiffness,
+            cart_damping,
+            fingertip_stiffness,
+            fingertip_damping,
+            thumb_stiffness,
+            thumb_damping,
+            thumb_abduction_damping,
+            joint_stiffness,
+            thumb_repulsion_force, // N, any sign: negative repels, 0 = off
+            thumb_repulsion_width,
+            schedule,
+        } = self;
+        r.signed("thumb_repulsion_force", *thumb_repulsion_force, FORCE)?;
+        if !(2..=MAX_RAIL_KNOTS).contains(&rail_knots.len()) {
+            return Err((
+                r.key("rail_knots"),
+                format!("needs 2 to {MAX_RAIL_KNOTS} knots, got {}", rail_knots.len()),
+            ));
+        }
+        for (i, k) in rail_knots.iter().enumerate() {
+            r.point(&format!("rail_knots[{i}]"), k, COORDINATE)?;
+        }
+        for i in 1..rail_knots.len() {
+            if rail_knots[i] == rail_knots[i - 1] {
+                return Err((format!("{}[{i}]", r.key("rail_knots")), "repeats the previous knot".into()));
+            }
+        }
+        r.gt0("cart_inertance", *cart_inertance, MASS)?;
+        r.ge0("cart_stiffness", *cart_stiffness, N_M)?;
+        r.ge0("cart_damping", *cart_damping, NS_M)?;
+        r.ge0("fingertip_stiffness", *fingertip_stiffness, N_M)?;
+        r.ge0("fingertip_damping", *fingertip_damping, NS_M)?;
+        r.ge0("thumb_stiffness", *thumb_stiffness, N_M)?;
+        r.ge0("thumb_damping", *thumb_damping, NS_M)?;
+        r.ge0("thumb_abduction_damping", *thumb_abduction_damping, NMS_RAD)?;
+        r.ge0("joint_stiffness", *joint_stiffness, NM_RAD)?;
+        r.gt0("thumb_repulsion_width", *thumb_repulsion_width, M)?;
+        schedule.validate(&r.sub("schedule"))
+    }
+}
+
+impl ScheduleParams {
+    /// Checks every field against its range; an error names the dotted key under `r`.
+    pub(crate) fn validate(&self, r: &Rules) -> Checked {
+        let ScheduleParams {
+            t_start,
+            t_end,
+            rail_travel,
+            thumb_rest_length,
+            thumb_rest_end,
+            thj4_open,   // rad, any angle
+            thj4_closed, // rad, any angle
+            thj4_end,
+            thj4_stiffness,
+            thj4_release_end,
+        } = self;
+        r.signed("thj4_open", *thj4_open, ANGLE)?;
+        r.signed("thj4_closed", *thj4_closed, ANGLE)?;
+        r.ge0("t_start", *t_start, S)?;
+        r.ge0("t_end", *t_end, S)?;
+        r.after("t_end", *t_end, "t_start", *t_start, " s")?;
+        r.ge0("rail_travel", *rail_travel, M)?;
+        r.ge0("thumb_rest_length", *thumb_rest_length, M)?;
+        r.ramp_end("thumb_rest_end", *thumb_rest_end)?;
+        r.ramp_end("thj4_end", *thj4_end)?;
+        r.ge0("thj4_stiffness", *thj4_stiffness, NM_RAD)?;
+        r.ramp_end("thj4_release_end", *thj4_release_end)
     }
 }
 

@@ -8,6 +8,8 @@ use super::{add_finger_spacing, finish, hand_pair, joint_spring, joint_target, B
 use crate::controller::ScheduleSpec;
 use crate::error::Result;
 use crate::hand::ShadowHand;
+use crate::quantity::ANGLE;
+use crate::rules::{Checked, Rules, NMS_RAD, NM_RAD, S};
 use crate::schedule::{grasp_coordinate, ramp};
 
 /// How the thumb's J5 ramp is computed (spec B3/D16).
@@ -97,6 +99,60 @@ impl Default for Params {
             thj1_angle: 1.57,
             thj5_ramp: ThumbRamp::Intended,
         }
+    }
+}
+
+impl Params {
+    /// Checks every field against its range; an error names the dotted key under `r`.
+    pub(crate) fn validate(&self, r: &Rules) -> Checked {
+        let Params {
+            stiffness,
+            damping,
+            lfj5_stiffness,
+            wrist_stiffness,
+            wrist_damping,
+            t_start,
+            t_end,
+            spacing_angle, // rad, any angle
+            spread_end,
+            thumb_opposition, // rad
+            mcp_angle,        // rad
+            mcp_start,
+            mcp_end,
+            pip_angle, // rad
+            pip_start,
+            pip_end,
+            dip_angle, // rad
+            dip_start,
+            thj5_angle,   // rad
+            thj2_angle,   // rad
+            thj1_angle,   // rad
+            thj5_ramp: _, // enum, checked by serde
+        } = self;
+        r.signed("spacing_angle", *spacing_angle, ANGLE)?;
+        r.signed("thumb_opposition", *thumb_opposition, ANGLE)?;
+        r.signed("mcp_angle", *mcp_angle, ANGLE)?;
+        r.signed("pip_angle", *pip_angle, ANGLE)?;
+        r.signed("dip_angle", *dip_angle, ANGLE)?;
+        r.signed("thj5_angle", *thj5_angle, ANGLE)?;
+        r.signed("thj2_angle", *thj2_angle, ANGLE)?;
+        r.signed("thj1_angle", *thj1_angle, ANGLE)?;
+        r.ge0("stiffness", *stiffness, NM_RAD)?;
+        r.ge0("damping", *damping, NMS_RAD)?;
+        r.ge0("lfj5_stiffness", *lfj5_stiffness, NM_RAD)?;
+        r.ge0("wrist_stiffness", *wrist_stiffness, NM_RAD)?;
+        r.ge0("wrist_damping", *wrist_damping, NMS_RAD)?;
+        r.ge0("t_start", *t_start, S)?;
+        r.ge0("t_end", *t_end, S)?;
+        r.after("t_end", *t_end, "t_start", *t_start, " s")?;
+        r.ramp_end("spread_end", *spread_end)?;
+        r.ramp_start("mcp_start", *mcp_start)?;
+        r.after("mcp_end", *mcp_end, "mcp_start", *mcp_start, "")?;
+        r.ramp_end("mcp_end", *mcp_end)?;
+        r.ramp_start("pip_start", *pip_start)?;
+        r.after("pip_end", *pip_end, "pip_start", *pip_start, "")?;
+        r.ramp_end("pip_end", *pip_end)?;
+        r.ramp_start("dip_start", *dip_start)
     }
 }
 
