@@ -4,7 +4,7 @@ use vm_core::{
     control_step_with, BoundsHandle, ConstantHandle, Data, Energy, JointOriginHandle, Model, Settings, ShapeHandle, ShapeSize, Vec3,
 };
 
-use crate::controllers::{self, Built, ContactPlan, HandParams, ObjectModel};
+use crate::controllers::{self, Built, ContactPlan, Definition, HandParams, ObjectModel};
 use crate::error::{GraspError, Result};
 use crate::grip::{self, Grip};
 use crate::hand::{Commands, DisabledActuators, ShadowHand, JOINT_NAMES, N_JOINTS};
@@ -90,30 +90,28 @@ pub enum ControllerParams {
 }
 
 impl ControllerParams {
+    /// What the controller module defines about these parameters' controller: every question
+    /// about one of the seven goes through this one dispatch.
+    pub(crate) fn definition(&self) -> &dyn Definition {
+        match self {
+            ControllerParams::TpMediumWrap(p) => p,
+            ControllerParams::TpPowerSphere(p) => p,
+            ControllerParams::TpLateralPinch(p) => p,
+            ControllerParams::OcMediumWrap(p) => p,
+            ControllerParams::OcPowerSphere(p) => p,
+            ControllerParams::OcLateralPinch(p) => p,
+            ControllerParams::FeedbackMediumWrap(p) => p,
+        }
+    }
+
     /// Which controller these parameters belong to.
     pub fn kind(&self) -> ControllerKind {
-        use Grasp::*;
-        use Strategy::*;
-        let (strategy, grasp) = match self {
-            ControllerParams::TpMediumWrap(_) => (HandCentric, MediumWrap),
-            ControllerParams::TpPowerSphere(_) => (HandCentric, PowerSphere),
-            ControllerParams::TpLateralPinch(_) => (HandCentric, LateralPinch),
-            ControllerParams::OcMediumWrap(_) => (ObjectCentric, MediumWrap),
-            ControllerParams::OcPowerSphere(_) => (ObjectCentric, PowerSphere),
-            ControllerParams::OcLateralPinch(_) => (ObjectCentric, LateralPinch),
-            ControllerParams::FeedbackMediumWrap(_) => (Feedback, MediumWrap),
-        };
-        ControllerKind { strategy, grasp }
+        self.definition().kind()
     }
 
     /// The grip of an object-centric controller (`None` for the others).
     pub fn grip(&self) -> Option<&Grip> {
-        match self {
-            ControllerParams::OcMediumWrap(p) => Some(&p.grip),
-            ControllerParams::OcPowerSphere(p) => Some(&p.grip),
-            ControllerParams::OcLateralPinch(p) => Some(&p.grip),
-            _ => None,
-        }
+        self.definition().grip()
     }
 
     /// The thesis' defaults for a controller kind.
@@ -297,21 +295,10 @@ impl Controller {
             }
             (_, None) => None,
         };
-        let built: Built = match &config.params {
-            ControllerParams::TpMediumWrap(p) => controllers::tp_medium_wrap::build(hand, &config.hand, p)?,
-            ControllerParams::TpPowerSphere(p) => controllers::tp_power_sphere::build(hand, &config.hand, p)?,
-            ControllerParams::TpLateralPinch(p) => controllers::tp_lateral_pinch::build(hand, &config.hand, p)?,
-            ControllerParams::OcMediumWrap(p) => {
-                controllers::oc_medium_wrap::build(hand, &config.hand, p, &object.expect("checked"), config.object_pose)?
-            }
-            ControllerParams::OcPowerSphere(p) => {
-                controllers::oc_power_sphere::build(hand, &config.hand, p, &object.expect("checked"), config.object_pose)?
-            }
-            ControllerParams::OcLateralPinch(p) => {
-                controllers::oc_lateral_pinch::build(hand, &config.hand, p, &object.expect("checked"), config.object_pose)?
-            }
-            ControllerParams::FeedbackMediumWrap(p) => controllers::feedback_medium_wrap::build(hand, &config.hand, p)?,
-        };
+        let built: Built = config
+            .params
+            .definition()
+            .build(hand, &config.hand, object.as_ref(), config.object_pose)?;
         let model = built.system.compile_with(config.settings)?;
         let mut data = Data::new(&model);
         let mut virtual_dofs = [0; N_JOINTS];
@@ -540,15 +527,11 @@ impl Controller {
     /// Where this controller's placement policy puts `spec` (allocates: call it off the control
     /// thread, then [`Controller::set_object`]).
     pub fn object_placement(&self, spec: &ObjectSpec) -> Result<vm_core::Pose> {
-        use crate::controllers::{oc_lateral_pinch, oc_medium_wrap, oc_power_sphere};
-        match (&self.params, spec) {
-            (ControllerParams::OcMediumWrap(p), ObjectSpec::Cylinder { radius, .. }) => oc_medium_wrap::placement(&self.hand, p, *radius),
-            (ControllerParams::OcPowerSphere(p), ObjectSpec::Sphere { radius }) => Ok(oc_power_sphere::placement(p, *radius)),
-            (ControllerParams::OcLateralPinch(p), ObjectSpec::Box { half_extents }) => Ok(oc_lateral_pinch::placement(p, *half_extents)),
-            _ => Err(GraspError::Object {
+        self.params.definition().placement(&self.hand, spec).unwrap_or_else(|| {
+            Err(GraspError::Object {
                 message: format!("the {} controller has no placement for a {}", self.kind, spec.kind()),
-            }),
-        }
+            })
+        })
     }
 
     /// The smallest signed distance of any repulsed point to the object (m; negative =

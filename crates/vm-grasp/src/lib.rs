@@ -16,6 +16,7 @@
 
 pub mod controller;
 pub mod controllers;
+mod decode;
 pub mod error;
 pub mod grip;
 pub mod hand;

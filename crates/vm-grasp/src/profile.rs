@@ -33,16 +33,16 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::str::FromStr;
 
-use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 use vm_core::{Integrator, Pose, Settings, Vec3};
 
 use crate::controller::{Controller, ControllerConfig, ControllerKind, ControllerParams, Grasp, Strategy};
 use crate::controllers::HandParams;
+use crate::decode::{check_finite, decode_section, syntax_error};
 use crate::error::{GraspError, Result};
 use crate::hand::{ShadowHand, ACTUATOR_JOINTS};
 use crate::object::ObjectSpec;
-use crate::rules::{join_key, Bad, Rules};
+use crate::rules::{Bad, Rules};
 
 // The ranges' public home was this module; they stay reachable here.
 pub use crate::controllers::tp_medium_wrap::MAX_RAIL_KNOTS;
@@ -251,13 +251,7 @@ impl Profile {
     /// The controller's natural run length (s): hand-centric and feedback, the end of the
     /// schedule + 5 s; object-centric, 15 s (the thesis requires convergence within 10 s).
     pub fn natural_duration(&self) -> f64 {
-        match &self.config.params {
-            ControllerParams::TpMediumWrap(p) => p.schedule.t_end + 5.0,
-            ControllerParams::TpPowerSphere(p) => p.t_end + 5.0,
-            ControllerParams::TpLateralPinch(p) => p.t_end + 5.0,
-            ControllerParams::FeedbackMediumWrap(p) => p.wrap.schedule.t_end + 5.0,
-            ControllerParams::OcMediumWrap(_) | ControllerParams::OcPowerSphere(_) | ControllerParams::OcLateralPinch(_) => 15.0,
-        }
+        self.config.params.definition().natural_duration()
     }
 
     /// The profile with its object replaced (pose included: a placement without a position
@@ -476,7 +470,7 @@ fn parse_profile(text: &str, path: &Path) -> std::result::Result<Profile, Bad> {
     check_finite(&doc, "")?;
 
     // [controller]
-    let controller: ControllerSection = decode("controller", doc.get("controller"), ControllerSection::default())?;
+    let controller: ControllerSection = decode_section("controller", doc.get("controller"), ControllerSection::default())?;
     if doc.get("controller").is_none() {
         return Err(("controller".into(), "missing section [controller] (strategy and grasp)".into()));
     }
@@ -513,14 +507,14 @@ fn parse_profile(text: &str, path: &Path) -> std::result::Result<Profile, Bad> {
     // [object]
     let placement = match doc.get("object") {
         Some(value) => {
-            let section: ObjectSection = decode("object", Some(value), ObjectSection::default())?;
+            let section: ObjectSection = decode_section("object", Some(value), ObjectSection::default())?;
             Some(object_from_section(&section).map_err(|(field, m)| (format!("object.{field}"), m))?)
         }
         None => None,
     };
 
     // [hand]
-    let hand: HandSection = decode("hand", doc.get("hand"), HandSection::default())?;
+    let hand: HandSection = decode_section("hand", doc.get("hand"), HandSection::default())?;
     Rules::new("hand").ge0("joint_damping", hand.joint_damping, ANGULAR_DAMPING)?;
     for (name, value) in &hand.disabled_actuators {
         // Within the actuator's range is checked against the hand ([`Profile::controller`]).
@@ -541,7 +535,7 @@ fn parse_profile(text: &str, path: &Path) -> std::result::Result<Profile, Bad> {
     };
 
     // [timing]
-    let timing: TimingSection = decode("timing", doc.get("timing"), TimingSection::default())?;
+    let timing: TimingSection = decode_section("timing", doc.get("timing"), TimingSection::default())?;
     if !(TICK_S_RANGE.0..=TICK_S_RANGE.1).contains(&timing.tick_s) {
         return Err((
             "timing.tick_s".into(),
@@ -728,169 +722,23 @@ fn check_object(kind: ControllerKind, params: &ControllerParams, placement: Opti
             format!("the {kind} controller grasps a {wanted}, not a {}", p.spec.kind()),
         ));
     }
-    if let (ControllerParams::OcLateralPinch(lp), ObjectSpec::Box { half_extents: [_, w, h] }) = (params, p.spec) {
-        if w <= lp.slider_margin || h <= lp.slider_margin {
-            return Err((
-                "object.half_extents".into(),
-                format!(
-                    "the half width ({w} m) and half height ({h} m) must exceed parameters.slider_margin ({} m)",
-                    lp.slider_margin
-                ),
-            ));
-        }
-    }
-    Ok(())
-}
-
-// ---------------------------------------------------------------------------------------------
-// Generic decoding with the key of any failure.
-
-/// The error of a TOML syntax error, keyed by the line's `table.key` where it can be told.
-fn syntax_error(text: &str, e: &toml::de::Error) -> Bad {
-    let message = e.message().trim().to_string();
-    let Some(span) = e.span() else {
-        return ("(toml)".into(), message);
-    };
-    let line_no = text[..span.start.min(text.len())].matches('\n').count();
-    let lines: Vec<&str> = text.lines().collect();
-    let mut table = String::new();
-    for l in lines.iter().take(line_no + 1).rev() {
-        let t = l.trim();
-        if t.starts_with('[') {
-            table = t.trim_matches(|c| c == '[' || c == ']').trim().to_string();
-            break;
-        }
-    }
-    let line = lines.get(line_no).copied().unwrap_or("").trim();
-    let key = if line.starts_with('[') {
-        line.trim_matches(|c| c == '[' || c == ']').trim().to_string()
-    } else {
-        match line.split_once('=') {
-            Some((k, _)) if !k.trim().is_empty() => {
-                let k = k.trim().trim_matches('"');
-                if table.is_empty() {
-                    k.to_string()
-                } else {
-                    format!("{table}.{k}")
-                }
-            }
-            _ if !table.is_empty() => table,
-            _ => "(toml)".into(),
-        }
-    };
-    (key, format!("{message} (line {})", line_no + 1))
-}
-
-/// Every float of the document must be finite (TOML has `inf` and `nan`).
-fn check_finite(table: &toml::Table, prefix: &str) -> std::result::Result<(), Bad> {
-    fn value(v: &toml::Value, key: &str) -> std::result::Result<(), Bad> {
-        match v {
-            toml::Value::Float(f) if !f.is_finite() => Err((key.to_string(), format!("must be finite, got {f}"))),
-            toml::Value::Array(a) => a.iter().enumerate().try_for_each(|(i, x)| value(x, &format!("{key}[{i}]"))),
-            toml::Value::Table(t) => check_finite(t, key),
-            _ => Ok(()),
-        }
-    }
-    table.iter().try_for_each(|(k, v)| value(v, &join_key(prefix, k)))
-}
-
-/// Paths of the user's leaves: values that are not tables, or tables where the defaults have
-/// none (unknown sub-tables, tables in place of scalars).
-fn leaves(user: &toml::Table, defaults: Option<&toml::Table>, path: &mut Vec<String>, out: &mut Vec<Vec<String>>) {
-    for (k, v) in user {
-        path.push(k.clone());
-        let default_table = defaults.and_then(|d| d.get(k)).and_then(|d| d.as_table());
-        match (v.as_table(), default_table) {
-            (Some(t), Some(d)) => leaves(t, Some(d), path, out),
-            _ => out.push(path.clone()),
-        }
-        path.pop();
-    }
-}
-
-fn set_path(table: &mut toml::Table, path: &[String], value: toml::Value) {
-    if path.len() == 1 {
-        table.insert(path[0].clone(), value);
-        return;
-    }
-    let entry = table
-        .entry(path[0].clone())
-        .or_insert_with(|| toml::Value::Table(toml::Table::new()));
-    if !entry.is_table() {
-        *entry = toml::Value::Table(toml::Table::new());
-    }
-    set_path(entry.as_table_mut().expect("table"), &path[1..], value);
-}
-
-fn get_path<'a>(table: &'a toml::Table, path: &[String]) -> &'a toml::Value {
-    let v = &table[&path[0]];
-    if path.len() == 1 {
-        v
-    } else {
-        get_path(v.as_table().expect("leaves walk tables"), &path[1..])
-    }
-}
-
-/// Decodes a section into `T` (deny_unknown_fields, default). Any failure is pinned to the one
-/// key that causes it: each of the user's leaves is tried alone on top of the defaults.
-fn decode<T: DeserializeOwned + Serialize>(section: &str, user: Option<&toml::Value>, defaults: T) -> std::result::Result<T, Bad> {
-    let Some(user) = user else { return Ok(defaults) };
-    let Some(user_table) = user.as_table() else {
-        return Err((section.to_string(), format!("must be a table, got a {}", user.type_str())));
-    };
-    let default_table = toml::Table::try_from(&defaults).expect("defaults serialise to TOML");
-    let mut paths = Vec::new();
-    leaves(user_table, Some(&default_table), &mut Vec::new(), &mut paths);
-    for path in &paths {
-        let mut candidate = default_table.clone();
-        set_path(&mut candidate, path, get_path(user_table, path).clone());
-        if let Err(e) = toml::Value::Table(candidate).try_into::<T>() {
-            let key = format!("{section}.{}", path.join("."));
-            let mut message = e.message().trim().to_string();
-            // serde: "unknown field `x`, expected one of `a`, `b`".
-            if let Some(rest) = message.strip_prefix("unknown field") {
-                let expected = rest.split_once(", ").map(|(_, e)| e).unwrap_or("");
-                message = format!("unknown key; {expected}").trim_end_matches("; ").to_string();
-            }
-            return Err((key, message));
-        }
-    }
-    user.clone()
-        .try_into::<T>()
-        .map_err(|e| (section.to_string(), e.message().trim().to_string()))
+    params.definition().check_object(&p.spec)
 }
 
 fn decode_params(kind: ControllerKind, user: Option<&toml::Value>) -> std::result::Result<ControllerParams, Bad> {
-    use Grasp::*;
-    use Strategy::*;
-    let s = "parameters";
-    Ok(match (kind.strategy, kind.grasp) {
-        (HandCentric, MediumWrap) => ControllerParams::TpMediumWrap(decode(s, user, Default::default())?),
-        (HandCentric, PowerSphere) => ControllerParams::TpPowerSphere(decode(s, user, Default::default())?),
-        (HandCentric, LateralPinch) => ControllerParams::TpLateralPinch(decode(s, user, Default::default())?),
-        (ObjectCentric, MediumWrap) => ControllerParams::OcMediumWrap(decode(s, user, Default::default())?),
-        (ObjectCentric, PowerSphere) => ControllerParams::OcPowerSphere(decode(s, user, Default::default())?),
-        (ObjectCentric, LateralPinch) => ControllerParams::OcLateralPinch(decode(s, user, Default::default())?),
-        (Feedback, _) => ControllerParams::FeedbackMediumWrap(decode(s, user, Default::default())?),
-    })
+    // `parse_profile` has refused the kinds without a controller
+    let defaults = ControllerParams::defaults(kind).map_err(|e| ("controller.grasp".to_string(), e.to_string()))?;
+    defaults.definition().decode("parameters", user)
 }
 
 fn check_params(params: &ControllerParams) -> std::result::Result<(), Bad> {
-    let r = Rules::new("parameters");
-    match params {
-        ControllerParams::TpMediumWrap(p) => p.validate(&r),
-        ControllerParams::TpPowerSphere(p) => p.validate(&r),
-        ControllerParams::TpLateralPinch(p) => p.validate(&r),
-        ControllerParams::OcMediumWrap(p) => p.validate(&r),
-        ControllerParams::OcPowerSphere(p) => p.validate(&r),
-        ControllerParams::OcLateralPinch(p) => p.validate(&r),
-        ControllerParams::FeedbackMediumWrap(p) => p.validate(&r),
-    }
+    params.definition().validate(&Rules::new("parameters"))
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::rules::join_key;
 
     #[test]
     fn object_specs_parse() {

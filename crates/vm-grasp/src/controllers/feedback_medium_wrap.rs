@@ -5,14 +5,18 @@
 use serde::{Deserialize, Serialize};
 use vm_core::{robot, virtual_mechanism as vm, Coordinate};
 
+use super::definition::{Definition, SETTLE_AFTER_SCHEDULE_S};
 use super::tp_medium_wrap;
 use super::Built;
 use super::HandParams;
-use crate::controller::ScheduleSpec;
+use crate::controller::{ControllerKind, ControllerParams, Grasp, ScheduleSpec, Strategy};
+use crate::decode::decode_section;
 use crate::error::Result;
 use crate::hand::ShadowHand;
+use crate::object::ObjectSpec;
 use crate::quantity::ANGLE;
-use crate::rules::{Checked, Rules, NM_RAD};
+use crate::rules::{Bad, Checked, Rules, NM_RAD};
+use vm_core::Pose;
 
 /// Parameters: the hand-centric medium wrap's, with the feedback's own defaults.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -45,9 +49,27 @@ impl Default for Params {
     }
 }
 
-impl Params {
-    /// Checks every field against its range; an error names the dotted key under `r`.
-    pub(crate) fn validate(&self, r: &Rules) -> Checked {
+impl Definition for Params {
+    fn kind(&self) -> ControllerKind {
+        ControllerKind {
+            strategy: Strategy::Feedback,
+            grasp: Grasp::MediumWrap,
+        }
+    }
+
+    fn decode(&self, section: &str, user: Option<&toml::Value>) -> std::result::Result<ControllerParams, Bad> {
+        decode_section(section, user, self.clone()).map(ControllerParams::FeedbackMediumWrap)
+    }
+
+    fn build(&self, hand: &ShadowHand, hand_params: &HandParams, _object: Option<&ObjectSpec>, _pose: Option<Pose>) -> Result<Built> {
+        build(hand, hand_params, self)
+    }
+
+    fn natural_duration(&self) -> f64 {
+        self.wrap.schedule.t_end + SETTLE_AFTER_SCHEDULE_S
+    }
+
+    fn validate(&self, r: &Rules) -> Checked {
         let Params {
             wrap,
             feedback_stiffness,

@@ -1,6 +1,7 @@
 //! The seven controllers, each built from vm-core parts exactly as the specification
 //! (`docs/spec/grasp-controllers.md` §4–§6) describes, plus the pieces they share.
 
+pub(crate) mod definition;
 pub mod feedback_medium_wrap;
 pub mod oc_lateral_pinch;
 pub mod oc_medium_wrap;
@@ -11,6 +12,8 @@ pub mod tp_power_sphere;
 
 use serde::{Deserialize, Serialize};
 use vm_core::{virtual_mechanism as vm, Component, Coordinate, Data, Gain, Mechanism, Pose, Shape, System, Vec3};
+
+pub(crate) use definition::Definition;
 
 use crate::error::Result;
 use crate::hand::{ShadowHand, JOINT_NAMES};

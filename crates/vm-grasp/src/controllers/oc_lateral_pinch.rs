@@ -12,14 +12,16 @@
 use serde::{Deserialize, Serialize};
 use vm_core::{virtual_mechanism as vm, Component, Coordinate, Gain, Joint, JointKind, Pose, Vec3};
 
+use super::definition::{Definition, OBJECT_CENTRIC_RUN_S, OBJECT_CHECKED};
 use super::{add_contact_springs, add_object_barriers, finish, hand_pair, posture, Barrier, Built, HandParams};
-use crate::controller::ScheduleSpec;
+use crate::controller::{ControllerKind, ControllerParams, Grasp, ScheduleSpec, Strategy};
+use crate::decode::decode_section;
 use crate::error::{GraspError, Result};
 use crate::grip::Grip;
 use crate::hand::ShadowHand;
 use crate::object::ObjectSpec;
 use crate::quantity::{COORDINATE, DECAY, MASS, RATIO};
-use crate::rules::{Checked, Rules, M, NM_RAD, NS_M, N_M};
+use crate::rules::{Bad, Checked, Rules, M, NM_RAD, NS_M, N_M};
 
 /// Parameters; defaults are the thesis' Appendix C (Table C.3) and, where it is silent, the
 /// code (spec D8).
@@ -119,9 +121,53 @@ impl Default for Params {
     }
 }
 
-impl Params {
-    /// Checks every field against its range; an error names the dotted key under `r`.
-    pub(crate) fn validate(&self, r: &Rules) -> Checked {
+impl Definition for Params {
+    fn kind(&self) -> ControllerKind {
+        ControllerKind {
+            strategy: Strategy::ObjectCentric,
+            grasp: Grasp::LateralPinch,
+        }
+    }
+
+    fn decode(&self, section: &str, user: Option<&toml::Value>) -> std::result::Result<ControllerParams, Bad> {
+        decode_section(section, user, self.clone()).map(ControllerParams::OcLateralPinch)
+    }
+
+    fn build(&self, hand: &ShadowHand, hand_params: &HandParams, object: Option<&ObjectSpec>, pose: Option<Pose>) -> Result<Built> {
+        build(hand, hand_params, self, object.expect(OBJECT_CHECKED), pose)
+    }
+
+    fn natural_duration(&self) -> f64 {
+        OBJECT_CENTRIC_RUN_S
+    }
+
+    fn grip(&self) -> Option<&Grip> {
+        Some(&self.grip)
+    }
+
+    fn placement(&self, _hand: &ShadowHand, spec: &ObjectSpec) -> Option<Result<Pose>> {
+        match *spec {
+            ObjectSpec::Box { half_extents } => Some(Ok(placement(self, half_extents))),
+            _ => None,
+        }
+    }
+
+    fn check_object(&self, spec: &ObjectSpec) -> Checked {
+        if let ObjectSpec::Box { half_extents: [_, w, h] } = *spec {
+            if w <= self.slider_margin || h <= self.slider_margin {
+                return Err((
+                    "object.half_extents".into(),
+                    format!(
+                        "the half width ({w} m) and half height ({h} m) must exceed parameters.slider_margin ({} m)",
+                        self.slider_margin
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    fn validate(&self, r: &Rules) -> Checked {
         let Params {
             object_stiffness,
             object_damping,

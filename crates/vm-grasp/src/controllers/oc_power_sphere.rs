@@ -3,17 +3,19 @@
 use serde::{Deserialize, Serialize};
 use vm_core::{virtual_mechanism as vm, Component, Coordinate, Joint, JointKind, Mat3, Pose, Vec3};
 
+use super::definition::{Definition, OBJECT_CENTRIC_RUN_S, OBJECT_CHECKED};
 use super::{
     add_contact_springs, add_finger_spacing, add_object_barriers, finish, grid_contacts, hand_pair, joint_spring, posture, wrap_points,
     Barrier, Built, ContactStart, HandParams, PostureKinematics, ATTRACTED_14,
 };
-use crate::controller::ScheduleSpec;
+use crate::controller::{ControllerKind, ControllerParams, Grasp, ScheduleSpec, Strategy};
+use crate::decode::decode_section;
 use crate::error::{GraspError, Result};
 use crate::grip::Grip;
 use crate::hand::ShadowHand;
 use crate::object::ObjectSpec;
 use crate::quantity::{ANGLE, COORDINATE, DECAY, MASS, RATIO};
-use crate::rules::{Checked, Rules, M, NMS_RAD, NM_RAD, NS_M, N_M};
+use crate::rules::{Bad, Checked, Rules, M, NMS_RAD, NM_RAD, NS_M, N_M};
 
 /// Parameters; defaults are the thesis' Appendix C (Table C.2). The ROS code differs in three
 /// (spec D1–D3): `finger_ratio` 1.5, `base_damping` 0.15, `thumb_damping` 5.0.
@@ -155,9 +157,38 @@ impl Default for Params {
     }
 }
 
-impl Params {
-    /// Checks every field against its range; an error names the dotted key under `r`.
-    pub(crate) fn validate(&self, r: &Rules) -> Checked {
+impl Definition for Params {
+    fn kind(&self) -> ControllerKind {
+        ControllerKind {
+            strategy: Strategy::ObjectCentric,
+            grasp: Grasp::PowerSphere,
+        }
+    }
+
+    fn decode(&self, section: &str, user: Option<&toml::Value>) -> std::result::Result<ControllerParams, Bad> {
+        decode_section(section, user, self.clone()).map(ControllerParams::OcPowerSphere)
+    }
+
+    fn build(&self, hand: &ShadowHand, hand_params: &HandParams, object: Option<&ObjectSpec>, pose: Option<Pose>) -> Result<Built> {
+        build(hand, hand_params, self, object.expect(OBJECT_CHECKED), pose)
+    }
+
+    fn natural_duration(&self) -> f64 {
+        OBJECT_CENTRIC_RUN_S
+    }
+
+    fn grip(&self) -> Option<&Grip> {
+        Some(&self.grip)
+    }
+
+    fn placement(&self, _hand: &ShadowHand, spec: &ObjectSpec) -> Option<Result<Pose>> {
+        match *spec {
+            ObjectSpec::Sphere { radius } => Some(Ok(placement(self, radius))),
+            _ => None,
+        }
+    }
+
+    fn validate(&self, r: &Rules) -> Checked {
         let Params {
             object_stiffness,
             object_damping,

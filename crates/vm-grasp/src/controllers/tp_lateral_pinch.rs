@@ -4,13 +4,17 @@
 use serde::{Deserialize, Serialize};
 use vm_core::{virtual_mechanism as vm, Component, Coordinate, Data, GainHandle, Model, Vec3};
 
+use super::definition::{Definition, SETTLE_AFTER_SCHEDULE_S};
 use super::{finish, hand_pair, joint_spring, joint_target, posture, Built, HandParams};
-use crate::controller::ScheduleSpec;
+use crate::controller::{ControllerKind, ControllerParams, Grasp, ScheduleSpec, Strategy};
+use crate::decode::decode_section;
 use crate::error::Result;
 use crate::hand::ShadowHand;
+use crate::object::ObjectSpec;
 use crate::quantity::{ANGLE, COORDINATE};
-use crate::rules::{Checked, Rules, NM_RAD, NS_M, N_M, S};
+use crate::rules::{Bad, Checked, Rules, NM_RAD, NS_M, N_M, S};
 use crate::schedule::{grasp_coordinate, ramp};
+use vm_core::Pose;
 
 /// How the thumb target moves from the side of the index middle phalanx to its joint axis
 /// (spec D14).
@@ -87,9 +91,27 @@ impl Default for Params {
     }
 }
 
-impl Params {
-    /// Checks every field against its range; an error names the dotted key under `r`.
-    pub(crate) fn validate(&self, r: &Rules) -> Checked {
+impl Definition for Params {
+    fn kind(&self) -> ControllerKind {
+        ControllerKind {
+            strategy: Strategy::HandCentric,
+            grasp: Grasp::LateralPinch,
+        }
+    }
+
+    fn decode(&self, section: &str, user: Option<&toml::Value>) -> std::result::Result<ControllerParams, Bad> {
+        decode_section(section, user, self.clone()).map(ControllerParams::TpLateralPinch)
+    }
+
+    fn build(&self, hand: &ShadowHand, hand_params: &HandParams, _object: Option<&ObjectSpec>, _pose: Option<Pose>) -> Result<Built> {
+        build(hand, hand_params, self)
+    }
+
+    fn natural_duration(&self) -> f64 {
+        self.t_end + SETTLE_AFTER_SCHEDULE_S
+    }
+
+    fn validate(&self, r: &Rules) -> Checked {
         let Params {
             t_start,
             t_end,

@@ -6,13 +6,17 @@ use vm_core::{
     virtual_mechanism as vm, Component, ConstantHandle, Coordinate, CubicSpline, Data, GainHandle, Joint, JointKind, Model, Vec3,
 };
 
+use super::definition::{Definition, SETTLE_AFTER_SCHEDULE_S};
 use super::{finish, hand_pair, joint_spring, Built, HandParams, PostureKinematics};
-use crate::controller::ScheduleSpec;
+use crate::controller::{ControllerKind, ControllerParams, Grasp, ScheduleSpec, Strategy};
+use crate::decode::decode_section;
 use crate::error::Result;
 use crate::hand::ShadowHand;
+use crate::object::ObjectSpec;
 use crate::quantity::{ANGLE, COORDINATE, FORCE, MASS};
-use crate::rules::{Checked, Rules, M, NMS_RAD, NM_RAD, NS_M, N_M, S};
+use crate::rules::{Bad, Checked, Rules, M, NMS_RAD, NM_RAD, NS_M, N_M, S};
 use crate::schedule::{grasp_coordinate, ramp};
+use vm_core::Pose;
 
 /// Parameters; defaults are the thesis code's (`trajectory_planner_medium_wrap.jl`).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -119,9 +123,27 @@ impl Default for Params {
 /// Most knots of a rail spline (`rail_knots`): the thesis's rails have 3.
 pub const MAX_RAIL_KNOTS: usize = 64;
 
-impl Params {
-    /// Checks every field against its range; an error names the dotted key under `r`.
-    pub(crate) fn validate(&self, r: &Rules) -> Checked {
+impl Definition for Params {
+    fn kind(&self) -> ControllerKind {
+        ControllerKind {
+            strategy: Strategy::HandCentric,
+            grasp: Grasp::MediumWrap,
+        }
+    }
+
+    fn decode(&self, section: &str, user: Option<&toml::Value>) -> std::result::Result<ControllerParams, Bad> {
+        decode_section(section, user, self.clone()).map(ControllerParams::TpMediumWrap)
+    }
+
+    fn build(&self, hand: &ShadowHand, hand_params: &HandParams, _object: Option<&ObjectSpec>, _pose: Option<Pose>) -> Result<Built> {
+        build(hand, hand_params, self)
+    }
+
+    fn natural_duration(&self) -> f64 {
+        self.schedule.t_end + SETTLE_AFTER_SCHEDULE_S
+    }
+
+    fn validate(&self, r: &Rules) -> Checked {
         let Params {
             rail_knots,
             cart_inertance,

@@ -4,13 +4,17 @@
 use serde::{Deserialize, Serialize};
 use vm_core::{virtual_mechanism as vm, Component, ConstantHandle, Coordinate, Data, Model};
 
+use super::definition::{Definition, SETTLE_AFTER_SCHEDULE_S};
 use super::{add_finger_spacing, finish, hand_pair, joint_spring, joint_target, Built, HandParams};
-use crate::controller::ScheduleSpec;
+use crate::controller::{ControllerKind, ControllerParams, Grasp, ScheduleSpec, Strategy};
+use crate::decode::decode_section;
 use crate::error::Result;
 use crate::hand::ShadowHand;
+use crate::object::ObjectSpec;
 use crate::quantity::ANGLE;
-use crate::rules::{Checked, Rules, NMS_RAD, NM_RAD, S};
+use crate::rules::{Bad, Checked, Rules, NMS_RAD, NM_RAD, S};
 use crate::schedule::{grasp_coordinate, ramp};
+use vm_core::Pose;
 
 /// How the thumb's J5 ramp is computed (spec B3/D16).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -102,9 +106,27 @@ impl Default for Params {
     }
 }
 
-impl Params {
-    /// Checks every field against its range; an error names the dotted key under `r`.
-    pub(crate) fn validate(&self, r: &Rules) -> Checked {
+impl Definition for Params {
+    fn kind(&self) -> ControllerKind {
+        ControllerKind {
+            strategy: Strategy::HandCentric,
+            grasp: Grasp::PowerSphere,
+        }
+    }
+
+    fn decode(&self, section: &str, user: Option<&toml::Value>) -> std::result::Result<ControllerParams, Bad> {
+        decode_section(section, user, self.clone()).map(ControllerParams::TpPowerSphere)
+    }
+
+    fn build(&self, hand: &ShadowHand, hand_params: &HandParams, _object: Option<&ObjectSpec>, _pose: Option<Pose>) -> Result<Built> {
+        build(hand, hand_params, self)
+    }
+
+    fn natural_duration(&self) -> f64 {
+        self.t_end + SETTLE_AFTER_SCHEDULE_S
+    }
+
+    fn validate(&self, r: &Rules) -> Checked {
         let Params {
             stiffness,
             damping,
