@@ -229,30 +229,32 @@ impl ContactHandles {
                     .map(|(root, tip)| Ok((model.joint_origin_handle(root)?, model.joint_origin_handle(tip)?)))
                     .collect::<Result<_>>()?,
             ),
-            ContactPlan::Box { contacts, margin } => {
-                let slider = |k: usize, name: &str| -> Result<(ConstantHandle, ConstantHandle)> {
-                    let coord = format!("prism_joint_{k}_{name}");
-                    Ok((
-                        model.constant_handle(&format!("lb_{coord}"))?,
-                        model.constant_handle(&format!("ub_{coord}"))?,
-                    ))
+            ContactPlan::Box {
+                contacts,
+                margin,
+                ext_corner,
+                int_corner,
+                box_position,
+            } => {
+                let bounds = |(lower, upper): &(String, String)| -> Result<(ConstantHandle, ConstantHandle)> {
+                    Ok((model.constant_handle(lower)?, model.constant_handle(upper)?))
                 };
                 ContactHandles::Box {
                     contacts: contacts
                         .iter()
-                        .map(|(name, side)| {
+                        .map(|c| {
                             Ok(BoxContact {
-                                base: model.joint_origin_handle(&format!("base_joint_{name}"))?,
-                                face: model.joint_origin_handle(&format!("rigid_joint_{name}"))?,
-                                side: *side,
-                                sliders: [slider(1, name)?, slider(2, name)?],
+                                base: model.joint_origin_handle(&c.base)?,
+                                face: model.joint_origin_handle(&c.face)?,
+                                side: c.side,
+                                sliders: [bounds(&c.sliders[0])?, bounds(&c.sliders[1])?],
                             })
                         })
                         .collect::<Result<_>>()?,
                     margin: *margin,
-                    ext_corner: model.constant_handle("ext corner")?,
-                    int_corner: model.constant_handle("int corner")?,
-                    box_position: model.constant_handle("box position")?,
+                    ext_corner: model.constant_handle(ext_corner)?,
+                    int_corner: model.constant_handle(int_corner)?,
+                    box_position: model.constant_handle(box_position)?,
                 }
             }
         })
@@ -324,23 +326,24 @@ impl Controller {
         }
         let object = match built.object {
             Some(m) => {
-                let ids =
-                    |list: &[(String, String)]| -> Result<Vec<usize>> { list.iter().map(|(_, c)| Ok(model.coordinate_id(c)?)).collect() };
+                let coordinates = |names: &mut dyn Iterator<Item = &String>| -> Result<Vec<usize>> {
+                    names.map(|c| Ok(model.coordinate_id(c)?)).collect()
+                };
                 let shapes = m
                     .barriers
                     .iter()
-                    .chain(&m.clearances)
-                    .map(|(_, c)| Ok(model.shape_handle(c)?))
+                    .map(|b| &b.distance)
+                    .chain(m.clearances.iter().map(|(_, c)| c))
+                    .map(|c| Ok(model.shape_handle(c)?))
                     .collect::<Result<_>>()?;
-                let kind = m.spec.kind();
                 let dampers = m
                     .barriers
                     .iter()
-                    .map(|(n, _)| Ok(model.bounds_handle(&format!("{n} {kind} damper"))?))
+                    .map(|b| Ok(model.bounds_handle(&b.damper)?))
                     .collect::<Result<_>>()?;
                 Some(ObjectRuntime {
-                    barrier_ids: ids(&m.barriers)?,
-                    clearance_ids: ids(&m.clearances)?,
+                    barrier_ids: coordinates(&mut m.barriers.iter().map(|b| &b.distance))?,
+                    clearance_ids: coordinates(&mut m.clearances.iter().map(|(_, c)| c))?,
                     shapes,
                     dampers,
                     contacts: ContactHandles::resolve(&model, &m.contacts)?,

@@ -36,8 +36,8 @@ pub(crate) struct Built {
 pub(crate) struct ObjectModel {
     pub spec: ObjectSpec,
     pub pose: Pose,
-    /// (point name, shape-distance coordinate) of every repulsed hand point.
-    pub barriers: Vec<(String, String)>,
+    /// The barrier of every repulsed hand point.
+    pub barriers: Vec<BarrierNames>,
     /// (point name, shape-distance coordinate) of every attracted hand point (not used by any
     /// component: evaluated for reporting only).
     pub clearances: Vec<(String, String)>,
@@ -45,6 +45,16 @@ pub(crate) struct ObjectModel {
     pub gate_factor: f64,
     /// How the contact sub-mechanisms follow the object when it changes at run time.
     pub contacts: ContactPlan,
+}
+
+/// One repulsed hand point's barrier, by the names its builder gave the parts the running
+/// controller moves.
+#[derive(Clone, Debug)]
+pub(crate) struct BarrierNames {
+    /// The shape-distance coordinate (m, signed: negative inside the object).
+    pub distance: String,
+    /// The position-gated damper, whose gate scales with the object's size.
+    pub damper: String,
 }
 
 /// The joints that place the sliding contact points on the object (set when the object moves
@@ -58,8 +68,29 @@ pub(crate) enum ContactPlan {
     Wrap(Vec<(String, String, Vec3)>),
     /// Sphere: (first revolute joint at the centre, fixed radius joint).
     Sphere(Vec<(String, String)>),
-    /// Box: (contact name, side ±1: index face −1, thumb face +1) and the slider margin.
-    Box { contacts: Vec<(String, f64)>, margin: f64 },
+    /// Box: the contacts on the two large faces, the slider margin (m) and the names of the
+    /// constants that follow the box (the corners the index contacts are pulled to, the centre
+    /// the thumb is centred on).
+    Box {
+        contacts: Vec<BoxContactNames>,
+        margin: f64,
+        ext_corner: String,
+        int_corner: String,
+        box_position: String,
+    },
+}
+
+/// One sliding contact on a face of the box, by the names of what moves with the box.
+#[derive(Clone, Debug)]
+pub(crate) struct BoxContactNames {
+    /// The rigid joint at the box centre.
+    pub base: String,
+    /// The rigid joint from the sliders to the face (x = side · half thickness).
+    pub face: String,
+    /// Which face: −1 index, +1 thumb.
+    pub side: f64,
+    /// The (lower, upper) deadzone-bound constants of the two sliders: along y, then z.
+    pub sliders: [(String, String); 2],
 }
 
 /// Where the sliding contact points of the wrap and the sphere start.
@@ -247,8 +278,9 @@ pub(crate) fn add_object_barriers(
             format!("{name} {} repulsive spring", object.kind()),
             Component::relu_spring(d.clone(), barrier.stiffness, true),
         );
+        let damper = format!("{name} {} damper", object.kind());
         system.add_component(
-            format!("{name} {} damper", object.kind()),
+            damper.clone(),
             Component::rectified_damper(
                 d.clone(),
                 barrier.damping,
@@ -257,7 +289,7 @@ pub(crate) fn add_object_barriers(
                 false,
             ),
         );
-        barriers.push((name.to_string(), d));
+        barriers.push(BarrierNames { distance: d, damper });
     }
     let mut clearances = Vec::new();
     for (name, coord) in attracted {

@@ -13,7 +13,10 @@ use serde::{Deserialize, Serialize};
 use vm_core::{virtual_mechanism as vm, Component, Coordinate, Gain, Joint, JointKind, Pose, Vec3};
 
 use super::definition::{Definition, OBJECT_CENTRIC_RUN_S, OBJECT_CHECKED};
-use super::{add_contact_springs, add_object_barriers, finish, hand_pair, posture, Barrier, Built, HandParams};
+use super::{
+    add_contact_springs, add_object_barriers, finish, hand_pair, posture, Barrier, BarrierNames, BoxContactNames, Built, ContactPlan,
+    HandParams,
+};
 use crate::controller::{ControllerKind, ControllerParams, Grasp, ScheduleSpec, Strategy};
 use crate::decode::decode_section;
 use crate::error::{GraspError, Result};
@@ -306,14 +309,14 @@ fn add_palm_points(system: &mut vm_core::System, hand: &ShadowHand) -> Result<Ve
 /// squeeze, and counts in [`crate::Controller::min_barrier_distance`]), and on the gap
 /// `d − clearance` a reverse-ReLU spring and the object's gated damper. The clearance keeps
 /// the spring's rest penetration (push / stiffness) outside the told box. Returns
-/// (point name, distance coordinate).
+/// their names.
 fn add_palm_barrier(
     system: &mut vm_core::System,
     object: &super::ObjectModel,
     barrier: Barrier,
     clearance: f64,
     points: &[String],
-) -> Vec<(String, String)> {
+) -> Vec<BarrierNames> {
     let (shape, _) = object.spec.shape();
     let shape_pose = object.spec.shape_pose(&object.pose);
     let kind = object.spec.kind();
@@ -331,8 +334,9 @@ fn add_palm_barrier(
             format!("{name} {kind} repulsive spring"),
             Component::relu_spring(gap.clone(), barrier.stiffness, true),
         );
+        let damper = format!("{name} {kind} damper");
         system.add_component(
-            format!("{name} {kind} damper"),
+            damper.clone(),
             Component::rectified_damper(
                 gap,
                 barrier.damping,
@@ -341,10 +345,38 @@ fn add_palm_barrier(
                 false,
             ),
         );
-        barriers.push((name.clone(), distance));
+        barriers.push(BarrierNames { distance, damper });
     }
     barriers
 }
+
+/// The rigid joint placing contact `name`'s sub-mechanism at the box centre.
+fn base_joint(name: &str) -> String {
+    format!("base_joint_{name}")
+}
+
+/// Contact `name`'s slider `k` (1: along y, 2: along z, in the box frame).
+fn slider_joint(k: usize, name: &str) -> String {
+    format!("prism_joint_{k}_{name}")
+}
+
+/// The rigid joint from contact `name`'s sliders to its face.
+fn face_joint(name: &str) -> String {
+    format!("rigid_joint_{name}")
+}
+
+/// The (lower, upper) bound constants of the deadzone springs on `coord`, as
+/// [`vm_core::Mechanism::add_deadzone_springs`] names them.
+fn deadzone_bounds(coord: &str) -> (String, String) {
+    (format!("lb_{coord}"), format!("ub_{coord}"))
+}
+
+/// The corner (a world point) the proximal index contact is pulled to.
+const EXT_CORNER: &str = "ext corner";
+/// The corner the fingertip index contact is pulled to.
+const INT_CORNER: &str = "int corner";
+/// The box centre (a world point) the thumb is centred on.
+const BOX_POSITION: &str = "box position";
 
 /// Attracted points: (name, hand frame, side of the box: −1 index face, +1 thumb face).
 const ATTRACTED: [(&str, &str, f64); 6] = [
@@ -417,26 +449,20 @@ pub(crate) fn build(
             virtual_hand.add_frame(f.clone());
         }
         virtual_hand.add_joint(
-            format!("base_joint_{name}"),
+            base_joint(name),
             Joint::new("world", base.clone(), JointKind::Rigid).with_origin(pose),
         );
+        virtual_hand.add_joint(slider_joint(1, name), Joint::new(base, p1.clone(), JointKind::prismatic(Vec3::y())));
+        virtual_hand.add_joint(slider_joint(2, name), Joint::new(p1, p2.clone(), JointKind::prismatic(Vec3::z())));
         virtual_hand.add_joint(
-            format!("prism_joint_1_{name}"),
-            Joint::new(base, p1.clone(), JointKind::prismatic(Vec3::y())),
-        );
-        virtual_hand.add_joint(
-            format!("prism_joint_2_{name}"),
-            Joint::new(p1, p2.clone(), JointKind::prismatic(Vec3::z())),
-        );
-        virtual_hand.add_joint(
-            format!("rigid_joint_{name}"),
+            face_joint(name),
             Joint::new(p2, ee.clone(), JointKind::Rigid).with_translation(Vec3::new(side * t, 0.0, 0.0)),
         );
         let ee_position = format!("{name} ee position");
         virtual_hand.add_coordinate(ee_position.clone(), Coordinate::frame_origin(ee));
         virtual_hand.add_component(format!("{name} ee mass"), Component::point_mass(ee_position, params.contact_mass));
         for (k, half) in [(1, w), (2, h)] {
-            let slider = format!("prism_joint_{k}_{name}");
+            let slider = slider_joint(k, name);
             virtual_hand.add_coordinate(slider.clone(), Coordinate::joint_subspace(slider.clone()));
             virtual_hand.add_component(
                 format!("{slider} damper"),
@@ -481,8 +507,8 @@ pub(crate) fn build(
     // Corner pulling: the proximal contact toward the palm-side bottom corner, the tip contact
     // toward the fingertip-side bottom corner, both on the index face.
     for (corner, contact, local) in [
-        ("ext corner", "ffprox", Vec3::new(-t, w, -h)),
-        ("int corner", "fftip", Vec3::new(-t, -w, -h)),
+        (EXT_CORNER, "ffprox", Vec3::new(-t, w, -h)),
+        (INT_CORNER, "fftip", Vec3::new(-t, -w, -h)),
     ] {
         system.add_coordinate(corner, Coordinate::constant_vec3(pose.transform_point(&local)));
         let diff = format!("{corner} diff");
@@ -494,8 +520,8 @@ pub(crate) fn build(
         system.add_component(format!("{corner} damper"), Component::linear_damper(diff, params.corner_damping));
     }
     // Thumb centring: the THJ1 point pulled to the face centre along y.
-    system.add_coordinate("box position", Coordinate::constant_vec3(pose.translation));
-    system.add_coordinate("th distal box diff", Coordinate::difference("box position", vm("rh_thdistal")));
+    system.add_coordinate(BOX_POSITION, Coordinate::constant_vec3(pose.translation));
+    system.add_coordinate("th distal box diff", Coordinate::difference(BOX_POSITION, vm("rh_thdistal")));
     system.add_coordinate("th distal y diff", Coordinate::slice("th distal box diff", &[1]));
     system.add_component(
         "th distal y spring",
@@ -524,9 +550,20 @@ pub(crate) fn build(
             .barriers
             .extend(add_palm_barrier(&mut system, &object, palm, params.palm_clearance, &points));
     }
-    object.contacts = super::ContactPlan::Box {
-        contacts: ATTRACTED.iter().map(|(n, _, side)| (n.to_string(), *side)).collect(),
+    object.contacts = ContactPlan::Box {
+        contacts: ATTRACTED
+            .iter()
+            .map(|(name, _, side)| BoxContactNames {
+                base: base_joint(name),
+                face: face_joint(name),
+                side: *side,
+                sliders: [1, 2].map(|k| deadzone_bounds(&slider_joint(k, name))),
+            })
+            .collect(),
         margin: params.slider_margin,
+        ext_corner: EXT_CORNER.into(),
+        int_corner: INT_CORNER.into(),
+        box_position: BOX_POSITION.into(),
     };
     Ok(Built {
         system,
