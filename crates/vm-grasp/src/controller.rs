@@ -74,19 +74,19 @@ impl std::fmt::Display for ControllerKind {
 #[derive(Clone, Debug, PartialEq)]
 pub enum ControllerParams {
     /// Hand-centric medium wrap.
-    TpMediumWrap(controllers::tp_medium_wrap::Params),
+    TpMediumWrap(controllers::hand_centric::medium_wrap::Params),
     /// Hand-centric power sphere.
-    TpPowerSphere(controllers::tp_power_sphere::Params),
+    TpPowerSphere(controllers::hand_centric::power_sphere::Params),
     /// Hand-centric lateral pinch.
-    TpLateralPinch(controllers::tp_lateral_pinch::Params),
+    TpLateralPinch(controllers::hand_centric::lateral_pinch::Params),
     /// Object-centric medium wrap.
-    OcMediumWrap(controllers::oc_medium_wrap::Params),
+    OcMediumWrap(controllers::object_centric::medium_wrap::Params),
     /// Object-centric power sphere.
-    OcPowerSphere(controllers::oc_power_sphere::Params),
+    OcPowerSphere(controllers::object_centric::power_sphere::Params),
     /// Object-centric lateral pinch.
-    OcLateralPinch(controllers::oc_lateral_pinch::Params),
+    OcLateralPinch(controllers::object_centric::lateral_pinch::Params),
     /// Medium wrap with position feedback.
-    FeedbackMediumWrap(controllers::feedback_medium_wrap::Params),
+    FeedbackMediumWrap(controllers::feedback::medium_wrap::Params),
 }
 
 impl ControllerParams {
@@ -155,17 +155,17 @@ pub struct ControllerConfig {
 /// The schedule of a controller, resolved to run-time handles.
 pub(crate) enum Schedule {
     None,
-    TpMediumWrap(controllers::tp_medium_wrap::Schedule),
-    TpPowerSphere(controllers::tp_power_sphere::Schedule),
-    TpLateralPinch(controllers::tp_lateral_pinch::Schedule),
+    TpMediumWrap(controllers::hand_centric::medium_wrap::Schedule),
+    TpPowerSphere(controllers::hand_centric::power_sphere::Schedule),
+    TpLateralPinch(controllers::hand_centric::lateral_pinch::Schedule),
 }
 
 /// A schedule before compilation (parameters only).
 pub(crate) enum ScheduleSpec {
     None,
-    TpMediumWrap(controllers::tp_medium_wrap::ScheduleParams),
-    TpPowerSphere(controllers::tp_power_sphere::Params),
-    TpLateralPinch(controllers::tp_lateral_pinch::Params),
+    TpMediumWrap(controllers::hand_centric::medium_wrap::ScheduleParams),
+    TpPowerSphere(controllers::hand_centric::power_sphere::Params),
+    TpLateralPinch(controllers::hand_centric::lateral_pinch::Params),
 }
 
 impl Schedule {
@@ -316,9 +316,13 @@ impl Controller {
         vm_core::update_all(&model, &mut data);
         let schedule = match &built.schedule {
             ScheduleSpec::None => Schedule::None,
-            ScheduleSpec::TpMediumWrap(p) => Schedule::TpMediumWrap(controllers::tp_medium_wrap::Schedule::resolve(&model, p)?),
-            ScheduleSpec::TpPowerSphere(p) => Schedule::TpPowerSphere(controllers::tp_power_sphere::Schedule::resolve(&model, p)?),
-            ScheduleSpec::TpLateralPinch(p) => Schedule::TpLateralPinch(controllers::tp_lateral_pinch::Schedule::resolve(&model, p)?),
+            ScheduleSpec::TpMediumWrap(p) => Schedule::TpMediumWrap(controllers::hand_centric::medium_wrap::Schedule::resolve(&model, p)?),
+            ScheduleSpec::TpPowerSphere(p) => {
+                Schedule::TpPowerSphere(controllers::hand_centric::power_sphere::Schedule::resolve(&model, p)?)
+            }
+            ScheduleSpec::TpLateralPinch(p) => {
+                Schedule::TpLateralPinch(controllers::hand_centric::lateral_pinch::Schedule::resolve(&model, p)?)
+            }
         };
         let mut disabled = DisabledActuators::default();
         for (name, value) in &config.disabled {

@@ -45,7 +45,7 @@ use crate::object::ObjectSpec;
 use crate::rules::{Bad, Rules};
 
 // The ranges' public home was this module; they stay reachable here.
-pub use crate::controllers::tp_medium_wrap::MAX_RAIL_KNOTS;
+pub use crate::controllers::hand_centric::medium_wrap::MAX_RAIL_KNOTS;
 pub use crate::quantity::{
     Quantity, ANGLE, ANGULAR_DAMPING, ANGULAR_STIFFNESS, COORDINATE, DECAY, FORCE, LENGTH, LINEAR_DAMPING, LINEAR_STIFFNESS, MASS, RATIO,
     SCHEDULE_TIME,

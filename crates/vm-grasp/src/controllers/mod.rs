@@ -2,13 +2,15 @@
 //! (`docs/spec/grasp-controllers.md` §4–§6) describes, plus the pieces they share.
 
 pub(crate) mod definition;
-pub mod feedback_medium_wrap;
-pub mod oc_lateral_pinch;
-pub mod oc_medium_wrap;
-pub mod oc_power_sphere;
-pub mod tp_lateral_pinch;
-pub mod tp_medium_wrap;
-pub mod tp_power_sphere;
+pub mod feedback;
+pub mod hand_centric;
+pub mod object_centric;
+
+// The flat paths from before the controllers were grouped by strategy: other crates, the tests
+// and the profiles' comments (`vm_grasp::controllers::oc_power_sphere::Params`) name them.
+pub use feedback::medium_wrap as feedback_medium_wrap;
+pub use hand_centric::{lateral_pinch as tp_lateral_pinch, medium_wrap as tp_medium_wrap, power_sphere as tp_power_sphere};
+pub use object_centric::{lateral_pinch as oc_lateral_pinch, medium_wrap as oc_medium_wrap, power_sphere as oc_power_sphere};
 
 use serde::{Deserialize, Serialize};
 use vm_core::{virtual_mechanism as vm, Component, Coordinate, Data, Gain, Mechanism, Pose, Shape, System, Vec3};

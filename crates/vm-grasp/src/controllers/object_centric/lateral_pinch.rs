@@ -12,12 +12,12 @@
 use serde::{Deserialize, Serialize};
 use vm_core::{virtual_mechanism as vm, Component, Coordinate, Gain, Joint, JointKind, Pose, Vec3};
 
-use super::definition::{Definition, OBJECT_CENTRIC_RUN_S, OBJECT_CHECKED};
-use super::{
+use crate::controller::{ControllerKind, ControllerParams, Grasp, ScheduleSpec, Strategy};
+use crate::controllers::definition::{Definition, OBJECT_CENTRIC_RUN_S, OBJECT_CHECKED};
+use crate::controllers::{
     add_contact_springs, add_object_barriers, finish, hand_pair, posture, Barrier, BarrierNames, BoxContactNames, Built, ContactPlan,
     HandParams,
 };
-use crate::controller::{ControllerKind, ControllerParams, Grasp, ScheduleSpec, Strategy};
 use crate::decode::decode_section;
 use crate::error::{GraspError, Result};
 use crate::grip::Grip;
@@ -312,7 +312,7 @@ fn add_palm_points(system: &mut vm_core::System, hand: &ShadowHand) -> Result<Ve
 /// their names.
 fn add_palm_barrier(
     system: &mut vm_core::System,
-    object: &super::ObjectModel,
+    object: &crate::controllers::ObjectModel,
     barrier: Barrier,
     clearance: f64,
     points: &[String],

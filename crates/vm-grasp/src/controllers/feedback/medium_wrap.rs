@@ -3,27 +3,24 @@
 //! The measured state is mapped by joint name (the thesis fed it in wire order, spec B1).
 
 use serde::{Deserialize, Serialize};
-use vm_core::{robot, virtual_mechanism as vm, Coordinate};
+use vm_core::{robot, virtual_mechanism as vm, Coordinate, Pose};
 
-use super::definition::{Definition, SETTLE_AFTER_SCHEDULE_S};
-use super::tp_medium_wrap;
-use super::Built;
-use super::HandParams;
 use crate::controller::{ControllerKind, ControllerParams, Grasp, ScheduleSpec, Strategy};
+use crate::controllers::definition::{Definition, SETTLE_AFTER_SCHEDULE_S};
+use crate::controllers::{hand_centric, Built, HandParams};
 use crate::decode::decode_section;
 use crate::error::Result;
 use crate::hand::ShadowHand;
 use crate::object::ObjectSpec;
 use crate::quantity::ANGLE;
 use crate::rules::{Bad, Checked, Rules, NM_RAD};
-use vm_core::Pose;
 
 /// Parameters: the hand-centric medium wrap's, with the feedback's own defaults.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Params {
     /// The medium wrap (defaults: cart spring 1.0, window 2–10 s, as the feedback code).
-    pub wrap: tp_medium_wrap::Params,
+    pub wrap: hand_centric::medium_wrap::Params,
     /// k_f: feedback stiffness outside the band (N·m/rad). Code 0.0005; 0.001 was also tried.
     pub feedback_stiffness: f64,
     /// Half width of the band inside which the measured hand exerts no force (rad).
@@ -34,7 +31,7 @@ pub struct Params {
 
 impl Default for Params {
     fn default() -> Self {
-        let mut wrap = tp_medium_wrap::Params {
+        let mut wrap = hand_centric::medium_wrap::Params {
             cart_stiffness: 1.0,
             ..Default::default()
         };
@@ -99,7 +96,7 @@ const UNCOUPLED: [&str; 16] = [
 ];
 
 pub(crate) fn build(hand: &ShadowHand, hand_params: &HandParams, p: &Params) -> Result<Built> {
-    let mut system = tp_medium_wrap::build_system(hand, hand_params, &p.wrap, "medium wrap with feedback")?;
+    let mut system = hand_centric::medium_wrap::build_system(hand, hand_params, &p.wrap, "medium wrap with feedback")?;
     // J0 = J1 + J2 on both sides, as the actuators see them.
     for f in ["FF", "MF", "RF", "LF"] {
         let sum = format!("rh_{f}J0_coord");

@@ -2,11 +2,11 @@
 //! (spec §5.2, thesis §4.2.2, Fig. 4.8).
 
 use serde::{Deserialize, Serialize};
-use vm_core::{virtual_mechanism as vm, Component, ConstantHandle, Coordinate, Data, Model};
+use vm_core::{virtual_mechanism as vm, Component, ConstantHandle, Coordinate, Data, Model, Pose};
 
-use super::definition::{Definition, SETTLE_AFTER_SCHEDULE_S};
-use super::{add_finger_spacing, finish, hand_pair, joint_spring, joint_target, Built, HandParams};
 use crate::controller::{ControllerKind, ControllerParams, Grasp, ScheduleSpec, Strategy};
+use crate::controllers::definition::{Definition, SETTLE_AFTER_SCHEDULE_S};
+use crate::controllers::{add_finger_spacing, finish, hand_pair, joint_spring, joint_target, Built, HandParams};
 use crate::decode::decode_section;
 use crate::error::Result;
 use crate::hand::ShadowHand;
@@ -14,7 +14,6 @@ use crate::object::ObjectSpec;
 use crate::quantity::ANGLE;
 use crate::rules::{Bad, Checked, Rules, NMS_RAD, NM_RAD, S};
 use crate::schedule::{grasp_coordinate, ramp};
-use vm_core::Pose;
 
 /// How the thumb's J5 ramp is computed (spec B3/D16).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]

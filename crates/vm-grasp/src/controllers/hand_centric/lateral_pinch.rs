@@ -2,11 +2,11 @@
 //! phalanx, then inward (spec §5.3, thesis §4.2.3).
 
 use serde::{Deserialize, Serialize};
-use vm_core::{virtual_mechanism as vm, Component, Coordinate, Data, GainHandle, Model, Vec3};
+use vm_core::{virtual_mechanism as vm, Component, Coordinate, Data, GainHandle, Model, Pose, Vec3};
 
-use super::definition::{Definition, SETTLE_AFTER_SCHEDULE_S};
-use super::{finish, hand_pair, joint_spring, joint_target, posture, Built, HandParams};
 use crate::controller::{ControllerKind, ControllerParams, Grasp, ScheduleSpec, Strategy};
+use crate::controllers::definition::{Definition, SETTLE_AFTER_SCHEDULE_S};
+use crate::controllers::{finish, hand_pair, joint_spring, joint_target, posture, Built, HandParams};
 use crate::decode::decode_section;
 use crate::error::Result;
 use crate::hand::ShadowHand;
@@ -14,7 +14,6 @@ use crate::object::ObjectSpec;
 use crate::quantity::{ANGLE, COORDINATE};
 use crate::rules::{Bad, Checked, Rules, NM_RAD, NS_M, N_M, S};
 use crate::schedule::{grasp_coordinate, ramp};
-use vm_core::Pose;
 
 /// How the thumb target moves from the side of the index middle phalanx to its joint axis
 /// (spec D14).

@@ -3,12 +3,12 @@
 
 use serde::{Deserialize, Serialize};
 use vm_core::{
-    virtual_mechanism as vm, Component, ConstantHandle, Coordinate, CubicSpline, Data, GainHandle, Joint, JointKind, Model, Vec3,
+    virtual_mechanism as vm, Component, ConstantHandle, Coordinate, CubicSpline, Data, GainHandle, Joint, JointKind, Model, Pose, Vec3,
 };
 
-use super::definition::{Definition, SETTLE_AFTER_SCHEDULE_S};
-use super::{finish, hand_pair, joint_spring, Built, HandParams, PostureKinematics};
 use crate::controller::{ControllerKind, ControllerParams, Grasp, ScheduleSpec, Strategy};
+use crate::controllers::definition::{Definition, SETTLE_AFTER_SCHEDULE_S};
+use crate::controllers::{finish, hand_pair, joint_spring, Built, HandParams, PostureKinematics};
 use crate::decode::decode_section;
 use crate::error::Result;
 use crate::hand::ShadowHand;
@@ -16,7 +16,6 @@ use crate::object::ObjectSpec;
 use crate::quantity::{ANGLE, COORDINATE, FORCE, MASS};
 use crate::rules::{Bad, Checked, Rules, M, NMS_RAD, NM_RAD, NS_M, N_M, S};
 use crate::schedule::{grasp_coordinate, ramp};
-use vm_core::Pose;
 
 /// Parameters; defaults are the thesis code's (`trajectory_planner_medium_wrap.jl`).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

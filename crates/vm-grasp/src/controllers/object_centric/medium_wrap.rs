@@ -3,12 +3,12 @@
 use serde::{Deserialize, Serialize};
 use vm_core::{Component, Coordinate, Joint, JointKind, Pose, Vec3};
 
-use super::definition::{Definition, OBJECT_CENTRIC_RUN_S, OBJECT_CHECKED};
-use super::{
+use crate::controller::{ControllerKind, ControllerParams, Grasp, ScheduleSpec, Strategy};
+use crate::controllers::definition::{Definition, OBJECT_CENTRIC_RUN_S, OBJECT_CHECKED};
+use crate::controllers::{
     add_contact_springs, add_object_barriers, finish, grid_contacts, hand_pair, joint_spring, posture, wrap_points, Barrier, Built,
     ContactStart, HandParams, PostureKinematics, ATTRACTED_14,
 };
-use crate::controller::{ControllerKind, ControllerParams, Grasp, ScheduleSpec, Strategy};
 use crate::decode::decode_section;
 use crate::error::{GraspError, Result};
 use crate::grip::Grip;
@@ -361,9 +361,9 @@ pub(crate) fn build(
         );
     }
     if !thumb_free {
-        super::add_thumb_posture(&mut system, &pre_shape, params.thumb_posture_stiffness);
+        crate::controllers::add_thumb_posture(&mut system, &pre_shape, params.thumb_posture_stiffness);
     }
-    super::add_distal_coupling(&mut system, params.distal_coupling_stiffness);
+    crate::controllers::add_distal_coupling(&mut system, params.distal_coupling_stiffness);
     joint_spring(&mut system, "wr j1 angular spring", "rh_WRJ1", params.wrist_stiffness);
     joint_spring(&mut system, "wr j2 angular spring", "rh_WRJ2", params.wrist_stiffness);
     if params.knuckle_stiffness > 0.0 {
@@ -385,7 +385,7 @@ pub(crate) fn build(
         size: radius,
     };
     let mut object = add_object_barriers(&mut system, object, &pose, barrier, &repulsed, &attracted);
-    object.contacts = super::ContactPlan::Wrap(plan);
+    object.contacts = crate::controllers::ContactPlan::Wrap(plan);
     Ok(Built {
         system,
         pre_shape,

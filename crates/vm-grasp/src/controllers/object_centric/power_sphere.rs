@@ -3,12 +3,12 @@
 use serde::{Deserialize, Serialize};
 use vm_core::{virtual_mechanism as vm, Component, Coordinate, Joint, JointKind, Mat3, Pose, Vec3};
 
-use super::definition::{Definition, OBJECT_CENTRIC_RUN_S, OBJECT_CHECKED};
-use super::{
+use crate::controller::{ControllerKind, ControllerParams, Grasp, ScheduleSpec, Strategy};
+use crate::controllers::definition::{Definition, OBJECT_CENTRIC_RUN_S, OBJECT_CHECKED};
+use crate::controllers::{
     add_contact_springs, add_finger_spacing, add_object_barriers, finish, grid_contacts, hand_pair, joint_spring, posture, wrap_points,
     Barrier, Built, ContactStart, HandParams, PostureKinematics, ATTRACTED_14,
 };
-use crate::controller::{ControllerKind, ControllerParams, Grasp, ScheduleSpec, Strategy};
 use crate::decode::decode_section;
 use crate::error::{GraspError, Result};
 use crate::grip::Grip;
@@ -399,8 +399,8 @@ pub(crate) fn build(
         "th j4 angular spring",
         Component::linear_spring("th j4 error", params.thumb_opposition_stiffness),
     );
-    super::add_thumb_posture(&mut system, &pre_shape(), params.thumb_posture_stiffness);
-    super::add_distal_coupling(&mut system, params.distal_coupling_stiffness);
+    crate::controllers::add_thumb_posture(&mut system, &pre_shape(), params.thumb_posture_stiffness);
+    crate::controllers::add_distal_coupling(&mut system, params.distal_coupling_stiffness);
     let (repulsed, attracted) = wrap_points(&mut system);
     let barrier = Barrier {
         stiffness: params.object_stiffness,
@@ -409,7 +409,7 @@ pub(crate) fn build(
         size: radius,
     };
     let mut object = add_object_barriers(&mut system, object, &pose, barrier, &repulsed, &attracted);
-    object.contacts = super::ContactPlan::Sphere(
+    object.contacts = crate::controllers::ContactPlan::Sphere(
         ATTRACTED_14
             .iter()
             .map(|(n, _, _, _)| (format!("revo_joint_1_{n}"), format!("fixed_joint_{n}")))
