@@ -168,7 +168,24 @@ pub(crate) enum ScheduleSpec {
     TpLateralPinch(controllers::hand_centric::lateral_pinch::Params),
 }
 
+impl ScheduleSpec {
+    /// The schedule with its run-time handles in `model`.
+    fn resolve(&self, model: &Model) -> Result<Schedule> {
+        Ok(match self {
+            ScheduleSpec::None => Schedule::None,
+            ScheduleSpec::TpMediumWrap(p) => Schedule::TpMediumWrap(controllers::hand_centric::medium_wrap::Schedule::resolve(model, p)?),
+            ScheduleSpec::TpPowerSphere(p) => {
+                Schedule::TpPowerSphere(controllers::hand_centric::power_sphere::Schedule::resolve(model, p)?)
+            }
+            ScheduleSpec::TpLateralPinch(p) => {
+                Schedule::TpLateralPinch(controllers::hand_centric::lateral_pinch::Schedule::resolve(model, p)?)
+            }
+        })
+    }
+}
+
 impl Schedule {
+    /// Sets the schedule's targets at time `t` (s); called at every sub-step. Allocation-free.
     fn apply(&self, data: &mut Data, t: f64) {
         match self {
             Schedule::None => {}
@@ -190,6 +207,35 @@ struct ObjectRuntime {
     contacts: ContactHandles,
     /// The squeeze depth the geometry has now (m; [`crate::grip`]).
     squeeze: f64,
+}
+
+impl ObjectRuntime {
+    /// The run-time handles of the object model `m` names, in `model`.
+    fn resolve(model: &Model, m: ObjectModel) -> Result<Self> {
+        let coordinates =
+            |names: &mut dyn Iterator<Item = &String>| -> Result<Vec<usize>> { names.map(|c| Ok(model.coordinate_id(c)?)).collect() };
+        let shapes = m
+            .barriers
+            .iter()
+            .map(|b| &b.distance)
+            .chain(m.clearances.iter().map(|(_, c)| c))
+            .map(|c| Ok(model.shape_handle(c)?))
+            .collect::<Result<_>>()?;
+        let dampers = m
+            .barriers
+            .iter()
+            .map(|b| Ok(model.bounds_handle(&b.damper)?))
+            .collect::<Result<_>>()?;
+        Ok(ObjectRuntime {
+            barrier_ids: coordinates(&mut m.barriers.iter().map(|b| &b.distance))?,
+            clearance_ids: coordinates(&mut m.clearances.iter().map(|(_, c)| c))?,
+            shapes,
+            dampers,
+            contacts: ContactHandles::resolve(model, &m.contacts)?,
+            model: m,
+            squeeze: 0.0,
+        })
+    }
 }
 
 /// Run-time handles that move the contact sub-mechanisms with the object.
@@ -314,49 +360,12 @@ impl Controller {
             data.q_mut()[model.dof_id(&vm_core::virtual_mechanism(joint))?] = *value;
         }
         vm_core::update_all(&model, &mut data);
-        let schedule = match &built.schedule {
-            ScheduleSpec::None => Schedule::None,
-            ScheduleSpec::TpMediumWrap(p) => Schedule::TpMediumWrap(controllers::hand_centric::medium_wrap::Schedule::resolve(&model, p)?),
-            ScheduleSpec::TpPowerSphere(p) => {
-                Schedule::TpPowerSphere(controllers::hand_centric::power_sphere::Schedule::resolve(&model, p)?)
-            }
-            ScheduleSpec::TpLateralPinch(p) => {
-                Schedule::TpLateralPinch(controllers::hand_centric::lateral_pinch::Schedule::resolve(&model, p)?)
-            }
-        };
+        let schedule = built.schedule.resolve(&model)?;
         let mut disabled = DisabledActuators::default();
         for (name, value) in &config.disabled {
             disabled.hold(hand, name, *value)?;
         }
-        let object = match built.object {
-            Some(m) => {
-                let coordinates = |names: &mut dyn Iterator<Item = &String>| -> Result<Vec<usize>> {
-                    names.map(|c| Ok(model.coordinate_id(c)?)).collect()
-                };
-                let shapes = m
-                    .barriers
-                    .iter()
-                    .map(|b| &b.distance)
-                    .chain(m.clearances.iter().map(|(_, c)| c))
-                    .map(|c| Ok(model.shape_handle(c)?))
-                    .collect::<Result<_>>()?;
-                let dampers = m
-                    .barriers
-                    .iter()
-                    .map(|b| Ok(model.bounds_handle(&b.damper)?))
-                    .collect::<Result<_>>()?;
-                Some(ObjectRuntime {
-                    barrier_ids: coordinates(&mut m.barriers.iter().map(|b| &b.distance))?,
-                    clearance_ids: coordinates(&mut m.clearances.iter().map(|(_, c)| c))?,
-                    shapes,
-                    dampers,
-                    contacts: ContactHandles::resolve(&model, &m.contacts)?,
-                    model: m,
-                    squeeze: 0.0,
-                })
-            }
-            None => None,
-        };
+        let object = built.object.map(|m| ObjectRuntime::resolve(&model, m)).transpose()?;
         let nr = model.n_robot_dof();
         let mut controller = Controller {
             kind,

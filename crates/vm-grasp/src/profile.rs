@@ -469,93 +469,10 @@ fn parse_profile(text: &str, path: &Path) -> std::result::Result<Profile, Bad> {
     }
     check_finite(&doc, "")?;
 
-    // [controller]
-    let controller: ControllerSection = decode_section("controller", doc.get("controller"), ControllerSection::default())?;
-    if doc.get("controller").is_none() {
-        return Err(("controller".into(), "missing section [controller] (strategy and grasp)".into()));
-    }
-    let strategy = match controller.strategy {
-        Some(StrategyName::HandCentric) => Strategy::HandCentric,
-        Some(StrategyName::ObjectCentric) => Strategy::ObjectCentric,
-        Some(StrategyName::Feedback) => Strategy::Feedback,
-        None => {
-            return Err((
-                "controller.strategy".into(),
-                "missing (\"hand-centric\", \"object-centric\" or \"feedback\")".into(),
-            ))
-        }
-    };
-    let grasp = match controller.grasp {
-        Some(GraspName::MediumWrap) => Grasp::MediumWrap,
-        Some(GraspName::PowerSphere) => Grasp::PowerSphere,
-        Some(GraspName::LateralPinch) => Grasp::LateralPinch,
-        None => {
-            return Err((
-                "controller.grasp".into(),
-                "missing (\"medium-wrap\", \"power-sphere\" or \"lateral-pinch\")".into(),
-            ))
-        }
-    };
-    if strategy == Strategy::Feedback && grasp != Grasp::MediumWrap {
-        return Err((
-            "controller.grasp".into(),
-            format!("the feedback strategy has only a medium-wrap controller, not {}", grasp.as_str()),
-        ));
-    }
-    let kind = ControllerKind { strategy, grasp };
-
-    // [object]
-    let placement = match doc.get("object") {
-        Some(value) => {
-            let section: ObjectSection = decode_section("object", Some(value), ObjectSection::default())?;
-            Some(object_from_section(&section).map_err(|(field, m)| (format!("object.{field}"), m))?)
-        }
-        None => None,
-    };
-
-    // [hand]
-    let hand: HandSection = decode_section("hand", doc.get("hand"), HandSection::default())?;
-    Rules::new("hand").ge0("joint_damping", hand.joint_damping, ANGULAR_DAMPING)?;
-    for (name, value) in &hand.disabled_actuators {
-        // Within the actuator's range is checked against the hand ([`Profile::controller`]).
-        Rules::new("hand.disabled_actuators").signed(name, *value, ANGLE)?;
-        if !ACTUATOR_JOINTS
-            .iter()
-            .any(|(n, _)| n == name || n.strip_prefix("rh_") == Some(name))
-        {
-            return Err((
-                format!("hand.disabled_actuators.{name}"),
-                format!("unknown actuator (expected one of {})", actuator_names()),
-            ));
-        }
-    }
-    let urdf = match &hand.urdf {
-        Some(u) => Some(resolve_urdf(u).ok_or_else(|| ("hand.urdf".to_string(), format!("no such file '{}'", u.display())))?),
-        None => None,
-    };
-
-    // [timing]
-    let timing: TimingSection = decode_section("timing", doc.get("timing"), TimingSection::default())?;
-    if !(TICK_S_RANGE.0..=TICK_S_RANGE.1).contains(&timing.tick_s) {
-        return Err((
-            "timing.tick_s".into(),
-            format!(
-                "must be in [{}, {}] s (a loop of 10 Hz to 20 kHz), got {}",
-                TICK_S_RANGE.0, TICK_S_RANGE.1, timing.tick_s
-            ),
-        ));
-    }
-    if !(1..=MAX_SUBSTEPS).contains(&timing.substeps) {
-        return Err((
-            "timing.substeps".into(),
-            format!("must be in [1, {MAX_SUBSTEPS}], got {}", timing.substeps),
-        ));
-    }
-    let integrator = match timing.integrator {
-        IntegratorName::ExplicitEuler => Integrator::ExplicitEuler,
-        IntegratorName::SemiImplicitEuler => Integrator::SemiImplicitEuler,
-        IntegratorName::Rk4 => Integrator::Rk4,
-    };
+    let kind = controller_kind(&doc)?;
+    let placement = object_section(&doc)?;
+    let (hand, urdf) = hand_section(&doc)?;
+    let (timing, integrator) = timing_section(&doc)?;
 
     // [parameters]
     let params = decode_params(kind, doc.get("parameters"))?;
@@ -588,6 +505,105 @@ fn parse_profile(text: &str, path: &Path) -> std::result::Result<Profile, Bad> {
         object_rpy: placement.and_then(|p| p.rpy),
         urdf,
     })
+}
+
+/// `[controller]`: which of the seven.
+fn controller_kind(doc: &toml::Table) -> std::result::Result<ControllerKind, Bad> {
+    let controller: ControllerSection = decode_section("controller", doc.get("controller"), ControllerSection::default())?;
+    if doc.get("controller").is_none() {
+        return Err(("controller".into(), "missing section [controller] (strategy and grasp)".into()));
+    }
+    let strategy = match controller.strategy {
+        Some(StrategyName::HandCentric) => Strategy::HandCentric,
+        Some(StrategyName::ObjectCentric) => Strategy::ObjectCentric,
+        Some(StrategyName::Feedback) => Strategy::Feedback,
+        None => {
+            return Err((
+                "controller.strategy".into(),
+                "missing (\"hand-centric\", \"object-centric\" or \"feedback\")".into(),
+            ))
+        }
+    };
+    let grasp = match controller.grasp {
+        Some(GraspName::MediumWrap) => Grasp::MediumWrap,
+        Some(GraspName::PowerSphere) => Grasp::PowerSphere,
+        Some(GraspName::LateralPinch) => Grasp::LateralPinch,
+        None => {
+            return Err((
+                "controller.grasp".into(),
+                "missing (\"medium-wrap\", \"power-sphere\" or \"lateral-pinch\")".into(),
+            ))
+        }
+    };
+    if strategy == Strategy::Feedback && grasp != Grasp::MediumWrap {
+        return Err((
+            "controller.grasp".into(),
+            format!("the feedback strategy has only a medium-wrap controller, not {}", grasp.as_str()),
+        ));
+    }
+    Ok(ControllerKind { strategy, grasp })
+}
+
+/// `[object]`, if any: the primitive, its size and its pose override.
+fn object_section(doc: &toml::Table) -> std::result::Result<Option<ObjectPlacement>, Bad> {
+    Ok(match doc.get("object") {
+        Some(value) => {
+            let section: ObjectSection = decode_section("object", Some(value), ObjectSection::default())?;
+            Some(object_from_section(&section).map_err(|(field, m)| (format!("object.{field}"), m))?)
+        }
+        None => None,
+    })
+}
+
+/// `[hand]`, checked (the disabled actuators' names, their commands' magnitude), and the URDF
+/// it names, resolved.
+fn hand_section(doc: &toml::Table) -> std::result::Result<(HandSection, Option<PathBuf>), Bad> {
+    let hand: HandSection = decode_section("hand", doc.get("hand"), HandSection::default())?;
+    Rules::new("hand").ge0("joint_damping", hand.joint_damping, ANGULAR_DAMPING)?;
+    for (name, value) in &hand.disabled_actuators {
+        // Within the actuator's range is checked against the hand ([`Profile::controller`]).
+        Rules::new("hand.disabled_actuators").signed(name, *value, ANGLE)?;
+        if !ACTUATOR_JOINTS
+            .iter()
+            .any(|(n, _)| n == name || n.strip_prefix("rh_") == Some(name))
+        {
+            return Err((
+                format!("hand.disabled_actuators.{name}"),
+                format!("unknown actuator (expected one of {})", actuator_names()),
+            ));
+        }
+    }
+    let urdf = match &hand.urdf {
+        Some(u) => Some(resolve_urdf(u).ok_or_else(|| ("hand.urdf".to_string(), format!("no such file '{}'", u.display())))?),
+        None => None,
+    };
+    Ok((hand, urdf))
+}
+
+/// `[timing]`, checked, and its integrator.
+fn timing_section(doc: &toml::Table) -> std::result::Result<(TimingSection, Integrator), Bad> {
+    let timing: TimingSection = decode_section("timing", doc.get("timing"), TimingSection::default())?;
+    if !(TICK_S_RANGE.0..=TICK_S_RANGE.1).contains(&timing.tick_s) {
+        return Err((
+            "timing.tick_s".into(),
+            format!(
+                "must be in [{}, {}] s (a loop of 10 Hz to 20 kHz), got {}",
+                TICK_S_RANGE.0, TICK_S_RANGE.1, timing.tick_s
+            ),
+        ));
+    }
+    if !(1..=MAX_SUBSTEPS).contains(&timing.substeps) {
+        return Err((
+            "timing.substeps".into(),
+            format!("must be in [1, {MAX_SUBSTEPS}], got {}", timing.substeps),
+        ));
+    }
+    let integrator = match timing.integrator {
+        IntegratorName::ExplicitEuler => Integrator::ExplicitEuler,
+        IntegratorName::SemiImplicitEuler => Integrator::SemiImplicitEuler,
+        IntegratorName::Rk4 => Integrator::Rk4,
+    };
+    Ok((timing, integrator))
 }
 
 fn actuator_names() -> String {
