@@ -10,7 +10,7 @@
 //! barrier for a lattice of points on the palm's collision box.
 
 use serde::{Deserialize, Serialize};
-use vm_core::{virtual_mechanism as vm, Component, Coordinate, Gain, Joint, JointKind, Pose, Vec3};
+use vm_core::{virtual_mechanism as vm, Component, Coordinate, Gain, Joint, JointKind, Mechanism, Pose, System, Vec3};
 
 use crate::controller::{ControllerKind, ControllerParams, Grasp, ScheduleSpec, Strategy};
 use crate::controllers::definition::{Definition, OBJECT_CENTRIC_RUN_S, OBJECT_CHECKED};
@@ -403,6 +403,81 @@ const REPULSED: [(&str, &str); 11] = [
     ("thmiddle", "rh_thmiddle"),
 ];
 
+/// Contact point `name`'s sub-mechanism on the face `side` (−1 index, +1 thumb) of the box
+/// at `pose` with half extents `[t, w, h]` (m): a rigid base at the centre, sliders along y and
+/// z (each damped, held inside the face by deadzone springs `slider_margin` from its edges),
+/// and a rigid joint out to the face, where the contact point carries a small mass.
+fn add_face_contact(virtual_hand: &mut Mechanism, name: &str, side: f64, pose: Pose, [t, w, h]: [f64; 3], params: &Params) {
+    let (base, p1, p2, ee) = (
+        format!("base_frame_{name}"),
+        format!("prism_frame_1_{name}"),
+        format!("prism_frame_2_{name}"),
+        format!("ee_frame_{name}"),
+    );
+    for f in [&base, &p1, &p2, &ee] {
+        virtual_hand.add_frame(f.clone());
+    }
+    virtual_hand.add_joint(
+        base_joint(name),
+        Joint::new("world", base.clone(), JointKind::Rigid).with_origin(pose),
+    );
+    virtual_hand.add_joint(slider_joint(1, name), Joint::new(base, p1.clone(), JointKind::prismatic(Vec3::y())));
+    virtual_hand.add_joint(slider_joint(2, name), Joint::new(p1, p2.clone(), JointKind::prismatic(Vec3::z())));
+    virtual_hand.add_joint(
+        face_joint(name),
+        Joint::new(p2, ee.clone(), JointKind::Rigid).with_translation(Vec3::new(side * t, 0.0, 0.0)),
+    );
+    let ee_position = format!("{name} ee position");
+    virtual_hand.add_coordinate(ee_position.clone(), Coordinate::frame_origin(ee));
+    virtual_hand.add_component(format!("{name} ee mass"), Component::point_mass(ee_position, params.contact_mass));
+    for (k, half) in [(1, w), (2, h)] {
+        let slider = slider_joint(k, name);
+        virtual_hand.add_coordinate(slider.clone(), Coordinate::joint_subspace(slider.clone()));
+        virtual_hand.add_component(
+            format!("{slider} damper"),
+            Component::linear_damper(slider.clone(), params.slider_damping),
+        );
+        virtual_hand.add_deadzone_springs(
+            params.slider_limit_stiffness,
+            (-half + params.slider_margin, half - params.slider_margin),
+            &slider,
+        );
+    }
+}
+
+/// Corner pulling: the proximal contact toward the palm-side bottom corner, the tip contact
+/// toward the fingertip-side bottom corner, both on the index face.
+fn add_corner_pulls(system: &mut System, params: &Params, pose: &Pose, [t, w, h]: [f64; 3]) {
+    for (corner, contact, local) in [
+        (EXT_CORNER, "ffprox", Vec3::new(-t, w, -h)),
+        (INT_CORNER, "fftip", Vec3::new(-t, -w, -h)),
+    ] {
+        system.add_coordinate(corner, Coordinate::constant_vec3(pose.transform_point(&local)));
+        let diff = format!("{corner} diff");
+        system.add_coordinate(diff.clone(), Coordinate::difference(vm(&format!("{contact} ee position")), corner));
+        system.add_component(
+            format!("{corner} spring"),
+            Component::linear_spring(diff.clone(), params.corner_stiffness),
+        );
+        system.add_component(format!("{corner} damper"), Component::linear_damper(diff, params.corner_damping));
+    }
+}
+
+/// Thumb centring: the THJ1 point pulled to the face centre along y.
+fn add_thumb_centring(system: &mut System, params: &Params, pose: &Pose) {
+    system.add_coordinate(BOX_POSITION, Coordinate::constant_vec3(pose.translation));
+    system.add_coordinate("th distal box diff", Coordinate::difference(BOX_POSITION, vm("rh_thdistal")));
+    system.add_coordinate("th distal y diff", Coordinate::slice("th distal box diff", &[1]));
+    system.add_component(
+        "th distal y spring",
+        Component::linear_spring("th distal y diff", params.thumb_centring_stiffness),
+    );
+    system.add_component(
+        "th distal y damper",
+        Component::linear_damper("th distal y diff", params.thumb_centring_damping),
+    );
+}
+
 pub(crate) fn build(
     hand: &ShadowHand,
     hand_params: &HandParams,
@@ -439,41 +514,7 @@ pub(crate) fn build(
     }
     // Contact points sliding on the two large faces: base at the centre → y → z → to the face.
     for (name, _, side) in ATTRACTED {
-        let (base, p1, p2, ee) = (
-            format!("base_frame_{name}"),
-            format!("prism_frame_1_{name}"),
-            format!("prism_frame_2_{name}"),
-            format!("ee_frame_{name}"),
-        );
-        for f in [&base, &p1, &p2, &ee] {
-            virtual_hand.add_frame(f.clone());
-        }
-        virtual_hand.add_joint(
-            base_joint(name),
-            Joint::new("world", base.clone(), JointKind::Rigid).with_origin(pose),
-        );
-        virtual_hand.add_joint(slider_joint(1, name), Joint::new(base, p1.clone(), JointKind::prismatic(Vec3::y())));
-        virtual_hand.add_joint(slider_joint(2, name), Joint::new(p1, p2.clone(), JointKind::prismatic(Vec3::z())));
-        virtual_hand.add_joint(
-            face_joint(name),
-            Joint::new(p2, ee.clone(), JointKind::Rigid).with_translation(Vec3::new(side * t, 0.0, 0.0)),
-        );
-        let ee_position = format!("{name} ee position");
-        virtual_hand.add_coordinate(ee_position.clone(), Coordinate::frame_origin(ee));
-        virtual_hand.add_component(format!("{name} ee mass"), Component::point_mass(ee_position, params.contact_mass));
-        for (k, half) in [(1, w), (2, h)] {
-            let slider = slider_joint(k, name);
-            virtual_hand.add_coordinate(slider.clone(), Coordinate::joint_subspace(slider.clone()));
-            virtual_hand.add_component(
-                format!("{slider} damper"),
-                Component::linear_damper(slider.clone(), params.slider_damping),
-            );
-            virtual_hand.add_deadzone_springs(
-                params.slider_limit_stiffness,
-                (-half + params.slider_margin, half - params.slider_margin),
-                &slider,
-            );
-        }
+        add_face_contact(&mut virtual_hand, name, side, pose, half_extents, params);
     }
     let mut system = finish("object-centric lateral pinch", robot, virtual_hand);
     let contacts: Vec<(&str, String, Gain)> = ATTRACTED
@@ -504,33 +545,8 @@ pub(crate) fn build(
             Component::linear_damper("ee thdistal diff", params.thumb_damping),
         );
     }
-    // Corner pulling: the proximal contact toward the palm-side bottom corner, the tip contact
-    // toward the fingertip-side bottom corner, both on the index face.
-    for (corner, contact, local) in [
-        (EXT_CORNER, "ffprox", Vec3::new(-t, w, -h)),
-        (INT_CORNER, "fftip", Vec3::new(-t, -w, -h)),
-    ] {
-        system.add_coordinate(corner, Coordinate::constant_vec3(pose.transform_point(&local)));
-        let diff = format!("{corner} diff");
-        system.add_coordinate(diff.clone(), Coordinate::difference(vm(&format!("{contact} ee position")), corner));
-        system.add_component(
-            format!("{corner} spring"),
-            Component::linear_spring(diff.clone(), params.corner_stiffness),
-        );
-        system.add_component(format!("{corner} damper"), Component::linear_damper(diff, params.corner_damping));
-    }
-    // Thumb centring: the THJ1 point pulled to the face centre along y.
-    system.add_coordinate(BOX_POSITION, Coordinate::constant_vec3(pose.translation));
-    system.add_coordinate("th distal box diff", Coordinate::difference(BOX_POSITION, vm("rh_thdistal")));
-    system.add_coordinate("th distal y diff", Coordinate::slice("th distal box diff", &[1]));
-    system.add_component(
-        "th distal y spring",
-        Component::linear_spring("th distal y diff", params.thumb_centring_stiffness),
-    );
-    system.add_component(
-        "th distal y damper",
-        Component::linear_damper("th distal y diff", params.thumb_centring_damping),
-    );
+    add_corner_pulls(&mut system, params, &pose, half_extents);
+    add_thumb_centring(&mut system, params, &pose);
     let repulsed: Vec<(&str, String)> = REPULSED.iter().map(|(n, c)| (*n, vm(c))).collect();
     let attracted: Vec<(&str, String)> = ATTRACTED.iter().map(|(n, f, _)| (*n, vm(f))).collect();
     let barrier = Barrier {

@@ -1,7 +1,7 @@
 //! Object-centric medium wrap around a cylinder (spec §6.1, thesis §5.2, Table C.1).
 
 use serde::{Deserialize, Serialize};
-use vm_core::{Component, Coordinate, Joint, JointKind, Pose, Vec3};
+use vm_core::{Component, Coordinate, Joint, JointKind, Mechanism, Pose, Vec3};
 
 use crate::controller::{ControllerKind, ControllerParams, Grasp, ScheduleSpec, Strategy};
 use crate::controllers::definition::{Definition, OBJECT_CENTRIC_RUN_S, OBJECT_CHECKED};
@@ -246,6 +246,60 @@ pub fn placement(hand: &ShadowHand, params: &Params, radius: f64) -> Result<Pose
     Ok(Pose::from_translation(centre))
 }
 
+/// Contact point `name`'s sub-mechanism: from `root` (on the axis, in the object's orientation)
+/// a prismatic joint along the axis, a revolute about it and the radius (m) out to the contact
+/// point, which carries a small mass, the slider a damper and a spring back to the root.
+fn add_sliding_contact(virtual_hand: &mut Mechanism, name: &str, root: Pose, radius: f64, params: &Params) {
+    let (center, prism, revo, ee) = (
+        format!("center_frame_{name}"),
+        format!("prism_frame_{name}"),
+        format!("revo_frame_{name}"),
+        format!("ee_frame_{name}"),
+    );
+    for f in [&center, &prism, &revo, &ee] {
+        virtual_hand.add_frame(f.clone());
+    }
+    virtual_hand.add_joint(
+        format!("root_joint_{name}"),
+        Joint::new("world", center.clone(), JointKind::Rigid).with_origin(root),
+    );
+    virtual_hand.add_joint(
+        format!("prism_joint_{name}"),
+        Joint::new(center.clone(), prism.clone(), JointKind::prismatic(Vec3::x())),
+    );
+    virtual_hand.add_joint(
+        format!("revo_joint_{name}"),
+        Joint::new(prism.clone(), revo.clone(), JointKind::revolute(Vec3::x())),
+    );
+    virtual_hand.add_joint(
+        format!("fixed_joint_{name}"),
+        Joint::new(revo, ee.clone(), JointKind::Rigid).with_translation(Vec3::new(0.0, 0.0, radius)),
+    );
+    let ee_position = format!("{name} ee position");
+    virtual_hand.add_coordinate(ee_position.clone(), Coordinate::frame_origin(ee));
+    virtual_hand.add_component(
+        format!("{name} ee mass"),
+        Component::point_mass(ee_position.clone(), params.contact_mass),
+    );
+    if params.contact_damping > 0.0 {
+        virtual_hand.add_component(
+            format!("{name} ee damper"),
+            Component::linear_damper(ee_position, params.contact_damping),
+        );
+    }
+    let slider = format!("prism_joint_{name}");
+    virtual_hand.add_coordinate(slider.clone(), Coordinate::joint_subspace(slider.clone()));
+    virtual_hand.add_component(format!("{slider} damper"), Component::linear_damper(slider, params.slider_damping));
+    virtual_hand.add_coordinate(center.clone(), Coordinate::frame_origin(center.clone()));
+    virtual_hand.add_coordinate(prism.clone(), Coordinate::frame_origin(prism.clone()));
+    let comeback = format!("{name}_prismatic_error");
+    virtual_hand.add_coordinate(comeback.clone(), Coordinate::difference(center, prism));
+    virtual_hand.add_component(
+        format!("{name} comeback spring"),
+        Component::linear_spring(comeback, params.comeback_stiffness),
+    );
+}
+
 pub(crate) fn build(
     hand: &ShadowHand,
     hand_params: &HandParams,
@@ -291,58 +345,11 @@ pub(crate) fn build(
             let v = pose.rotation.transpose() * (hand_point - pose.translation);
             contact_start.push((format!("revo_joint_{name}"), (-v.y).atan2(v.z)));
         }
-        let (center, prism, revo, ee) = (
-            format!("center_frame_{name}"),
-            format!("prism_frame_{name}"),
-            format!("revo_frame_{name}"),
-            format!("ee_frame_{name}"),
-        );
-        for f in [&center, &prism, &revo, &ee] {
-            virtual_hand.add_frame(f.clone());
-        }
         let root = Pose {
             rotation: pose.rotation,
             translation: pose.translation + axial * axis,
         };
-        virtual_hand.add_joint(
-            format!("root_joint_{name}"),
-            Joint::new("world", center.clone(), JointKind::Rigid).with_origin(root),
-        );
-        virtual_hand.add_joint(
-            format!("prism_joint_{name}"),
-            Joint::new(center.clone(), prism.clone(), JointKind::prismatic(Vec3::x())),
-        );
-        virtual_hand.add_joint(
-            format!("revo_joint_{name}"),
-            Joint::new(prism.clone(), revo.clone(), JointKind::revolute(Vec3::x())),
-        );
-        virtual_hand.add_joint(
-            format!("fixed_joint_{name}"),
-            Joint::new(revo, ee.clone(), JointKind::Rigid).with_translation(Vec3::new(0.0, 0.0, radius)),
-        );
-        let ee_position = format!("{name} ee position");
-        virtual_hand.add_coordinate(ee_position.clone(), Coordinate::frame_origin(ee));
-        virtual_hand.add_component(
-            format!("{name} ee mass"),
-            Component::point_mass(ee_position.clone(), params.contact_mass),
-        );
-        if params.contact_damping > 0.0 {
-            virtual_hand.add_component(
-                format!("{name} ee damper"),
-                Component::linear_damper(ee_position, params.contact_damping),
-            );
-        }
-        let slider = format!("prism_joint_{name}");
-        virtual_hand.add_coordinate(slider.clone(), Coordinate::joint_subspace(slider.clone()));
-        virtual_hand.add_component(format!("{slider} damper"), Component::linear_damper(slider, params.slider_damping));
-        virtual_hand.add_coordinate(center.clone(), Coordinate::frame_origin(center.clone()));
-        virtual_hand.add_coordinate(prism.clone(), Coordinate::frame_origin(prism.clone()));
-        let comeback = format!("{name}_prismatic_error");
-        virtual_hand.add_coordinate(comeback.clone(), Coordinate::difference(center, prism));
-        virtual_hand.add_component(
-            format!("{name} comeback spring"),
-            Component::linear_spring(comeback, params.comeback_stiffness),
-        );
+        add_sliding_contact(&mut virtual_hand, name, root, radius, params);
     }
     let mut system = finish("object-centric medium wrap", robot, virtual_hand);
     let mut contacts = grid_contacts(params.base_stiffness, params.phalanx_ratio, params.finger_ratio);

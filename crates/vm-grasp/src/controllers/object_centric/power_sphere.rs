@@ -1,7 +1,7 @@
 //! Object-centric power sphere around a ball (spec §6.2, thesis §5.3, Table C.2).
 
 use serde::{Deserialize, Serialize};
-use vm_core::{virtual_mechanism as vm, Component, Coordinate, Joint, JointKind, Mat3, Pose, Vec3};
+use vm_core::{virtual_mechanism as vm, Component, Coordinate, Joint, JointKind, Mat3, Mechanism, Pose, Vec3};
 
 use crate::controller::{ControllerKind, ControllerParams, Grasp, ScheduleSpec, Strategy};
 use crate::controllers::definition::{Definition, OBJECT_CENTRIC_RUN_S, OBJECT_CHECKED};
@@ -303,6 +303,50 @@ fn wrist_stiffness(params: &Params, radius: f64) -> f64 {
     }
 }
 
+/// Contact point `name`'s sub-mechanism: two revolutes (z, then x) at the centre `pose`, then
+/// the radius (m) out to the contact point, which carries a small mass and the rotational
+/// inertia that regularises its orientation.
+fn add_sphere_contact(virtual_hand: &mut Mechanism, name: &str, pose: Pose, radius: f64, params: &Params) {
+    let (r1, r2, ee) = (
+        format!("revo_frame_1_{name}"),
+        format!("revo_frame_2_{name}"),
+        format!("ee_frame_{name}"),
+    );
+    for f in [&r1, &r2, &ee] {
+        virtual_hand.add_frame(f.clone());
+    }
+    virtual_hand.add_joint(
+        format!("revo_joint_1_{name}"),
+        Joint::new("world", r1.clone(), JointKind::revolute(Vec3::z())).with_origin(pose),
+    );
+    virtual_hand.add_joint(
+        format!("revo_joint_2_{name}"),
+        Joint::new(r1, r2.clone(), JointKind::revolute(Vec3::x())),
+    );
+    virtual_hand.add_joint(
+        format!("fixed_joint_{name}"),
+        Joint::new(r2, ee.clone(), JointKind::Rigid).with_translation(Vec3::new(0.0, 0.0, radius)),
+    );
+    let ee_position = format!("{name} ee position");
+    virtual_hand.add_coordinate(ee_position.clone(), Coordinate::frame_origin(ee.clone()));
+    virtual_hand.add_component(
+        format!("{name} ee mass"),
+        Component::point_mass(ee_position.clone(), params.contact_mass),
+    );
+    if params.contact_damping > 0.0 {
+        virtual_hand.add_component(
+            format!("{name} ee damper"),
+            Component::linear_damper(ee_position, params.contact_damping),
+        );
+    }
+    let w = format!("__FrameAngularVelocity_{ee}");
+    virtual_hand.add_coordinate(w.clone(), Coordinate::frame_angular_velocity(ee));
+    virtual_hand.add_component(
+        format!("{name} ee inertia"),
+        Component::inertia(w, Mat3::identity() * (params.contact_inertia_factor * radius * radius / 5.0)),
+    );
+}
+
 pub(crate) fn build(
     hand: &ShadowHand,
     hand_params: &HandParams,
@@ -338,44 +382,7 @@ pub(crate) fn build(
             contact_start.push((format!("revo_joint_1_{name}"), u.x.atan2(-u.y)));
             contact_start.push((format!("revo_joint_2_{name}"), u.z.clamp(-1.0, 1.0).acos()));
         }
-        let (r1, r2, ee) = (
-            format!("revo_frame_1_{name}"),
-            format!("revo_frame_2_{name}"),
-            format!("ee_frame_{name}"),
-        );
-        for f in [&r1, &r2, &ee] {
-            virtual_hand.add_frame(f.clone());
-        }
-        virtual_hand.add_joint(
-            format!("revo_joint_1_{name}"),
-            Joint::new("world", r1.clone(), JointKind::revolute(Vec3::z())).with_origin(pose),
-        );
-        virtual_hand.add_joint(
-            format!("revo_joint_2_{name}"),
-            Joint::new(r1, r2.clone(), JointKind::revolute(Vec3::x())),
-        );
-        virtual_hand.add_joint(
-            format!("fixed_joint_{name}"),
-            Joint::new(r2, ee.clone(), JointKind::Rigid).with_translation(Vec3::new(0.0, 0.0, radius)),
-        );
-        let ee_position = format!("{name} ee position");
-        virtual_hand.add_coordinate(ee_position.clone(), Coordinate::frame_origin(ee.clone()));
-        virtual_hand.add_component(
-            format!("{name} ee mass"),
-            Component::point_mass(ee_position.clone(), params.contact_mass),
-        );
-        if params.contact_damping > 0.0 {
-            virtual_hand.add_component(
-                format!("{name} ee damper"),
-                Component::linear_damper(ee_position, params.contact_damping),
-            );
-        }
-        let w = format!("__FrameAngularVelocity_{ee}");
-        virtual_hand.add_coordinate(w.clone(), Coordinate::frame_angular_velocity(ee));
-        virtual_hand.add_component(
-            format!("{name} ee inertia"),
-            Component::inertia(w, Mat3::identity() * (params.contact_inertia_factor * radius * radius / 5.0)),
-        );
+        add_sphere_contact(&mut virtual_hand, name, pose, radius, params);
     }
     let mut system = finish("object-centric power sphere", robot, virtual_hand);
     let contacts = grid_contacts(params.base_stiffness, params.phalanx_ratio, params.finger_ratio);
