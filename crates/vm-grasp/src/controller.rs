@@ -114,7 +114,9 @@ impl ControllerParams {
         self.definition().grip()
     }
 
-    /// The thesis' defaults for a controller kind.
+    /// The thesis' defaults for a controller kind. The one place a kind becomes its
+    /// parameters' type: a match over (strategy, grasp), so that the compiler sees every pair
+    /// answered (`ControllerParams::definition` is the way back, each module's `kind`).
     pub fn defaults(kind: ControllerKind) -> Result<Self> {
         use Grasp::*;
         use Strategy::*;
@@ -662,6 +664,23 @@ fn apply_geometry(o: &ObjectRuntime, data: &mut Data, spec: &ObjectSpec, pose: &
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Each controller module's `kind` is the kind its defaults are made for, and the seven are
+    /// distinct.
+    #[test]
+    fn every_kind_round_trips_through_its_definition() {
+        let mut kinds = Vec::new();
+        for strategy in [Strategy::HandCentric, Strategy::ObjectCentric, Strategy::Feedback] {
+            for grasp in [Grasp::MediumWrap, Grasp::PowerSphere, Grasp::LateralPinch] {
+                let kind = ControllerKind { strategy, grasp };
+                if let Ok(params) = ControllerParams::defaults(kind) {
+                    assert_eq!(params.kind(), kind);
+                    kinds.push(kind);
+                }
+            }
+        }
+        assert_eq!(kinds.len(), 7, "{kinds:?}");
+    }
 
     #[test]
     fn reset_to_sets_the_virtual_hand_at_rest() {
