@@ -4,7 +4,7 @@ use vm_core::{
     control_step_with, BoundsHandle, ConstantHandle, Data, Energy, JointOriginHandle, Model, Settings, ShapeHandle, ShapeSize, Vec3,
 };
 
-use crate::controllers::{self, Built, ContactPlan, HandParams, ObjectModel};
+use crate::controllers::{self, Built, ContactPlan, Definition, HandParams, ObjectModel};
 use crate::error::{GraspError, Result};
 use crate::grip::{self, Grip};
 use crate::hand::{Commands, DisabledActuators, ShadowHand, JOINT_NAMES, N_JOINTS};
@@ -74,49 +74,49 @@ impl std::fmt::Display for ControllerKind {
 #[derive(Clone, Debug, PartialEq)]
 pub enum ControllerParams {
     /// Hand-centric medium wrap.
-    TpMediumWrap(controllers::tp_medium_wrap::Params),
+    TpMediumWrap(controllers::hand_centric::medium_wrap::Params),
     /// Hand-centric power sphere.
-    TpPowerSphere(controllers::tp_power_sphere::Params),
+    TpPowerSphere(controllers::hand_centric::power_sphere::Params),
     /// Hand-centric lateral pinch.
-    TpLateralPinch(controllers::tp_lateral_pinch::Params),
+    TpLateralPinch(controllers::hand_centric::lateral_pinch::Params),
     /// Object-centric medium wrap.
-    OcMediumWrap(controllers::oc_medium_wrap::Params),
+    OcMediumWrap(controllers::object_centric::medium_wrap::Params),
     /// Object-centric power sphere.
-    OcPowerSphere(controllers::oc_power_sphere::Params),
+    OcPowerSphere(controllers::object_centric::power_sphere::Params),
     /// Object-centric lateral pinch.
-    OcLateralPinch(controllers::oc_lateral_pinch::Params),
+    OcLateralPinch(controllers::object_centric::lateral_pinch::Params),
     /// Medium wrap with position feedback.
-    FeedbackMediumWrap(controllers::feedback_medium_wrap::Params),
+    FeedbackMediumWrap(controllers::feedback::medium_wrap::Params),
 }
 
 impl ControllerParams {
+    /// What the controller module defines about these parameters' controller: every question
+    /// about one of the seven goes through this one dispatch.
+    pub(crate) fn definition(&self) -> &dyn Definition {
+        match self {
+            ControllerParams::TpMediumWrap(p) => p,
+            ControllerParams::TpPowerSphere(p) => p,
+            ControllerParams::TpLateralPinch(p) => p,
+            ControllerParams::OcMediumWrap(p) => p,
+            ControllerParams::OcPowerSphere(p) => p,
+            ControllerParams::OcLateralPinch(p) => p,
+            ControllerParams::FeedbackMediumWrap(p) => p,
+        }
+    }
+
     /// Which controller these parameters belong to.
     pub fn kind(&self) -> ControllerKind {
-        use Grasp::*;
-        use Strategy::*;
-        let (strategy, grasp) = match self {
-            ControllerParams::TpMediumWrap(_) => (HandCentric, MediumWrap),
-            ControllerParams::TpPowerSphere(_) => (HandCentric, PowerSphere),
-            ControllerParams::TpLateralPinch(_) => (HandCentric, LateralPinch),
-            ControllerParams::OcMediumWrap(_) => (ObjectCentric, MediumWrap),
-            ControllerParams::OcPowerSphere(_) => (ObjectCentric, PowerSphere),
-            ControllerParams::OcLateralPinch(_) => (ObjectCentric, LateralPinch),
-            ControllerParams::FeedbackMediumWrap(_) => (Feedback, MediumWrap),
-        };
-        ControllerKind { strategy, grasp }
+        self.definition().kind()
     }
 
     /// The grip of an object-centric controller (`None` for the others).
     pub fn grip(&self) -> Option<&Grip> {
-        match self {
-            ControllerParams::OcMediumWrap(p) => Some(&p.grip),
-            ControllerParams::OcPowerSphere(p) => Some(&p.grip),
-            ControllerParams::OcLateralPinch(p) => Some(&p.grip),
-            _ => None,
-        }
+        self.definition().grip()
     }
 
-    /// The thesis' defaults for a controller kind.
+    /// The thesis' defaults for a controller kind. The one place a kind becomes its
+    /// parameters' type: a match over (strategy, grasp), so that the compiler sees every pair
+    /// answered (`ControllerParams::definition` is the way back, each module's `kind`).
     pub fn defaults(kind: ControllerKind) -> Result<Self> {
         use Grasp::*;
         use Strategy::*;
@@ -157,20 +157,37 @@ pub struct ControllerConfig {
 /// The schedule of a controller, resolved to run-time handles.
 pub(crate) enum Schedule {
     None,
-    TpMediumWrap(controllers::tp_medium_wrap::Schedule),
-    TpPowerSphere(controllers::tp_power_sphere::Schedule),
-    TpLateralPinch(controllers::tp_lateral_pinch::Schedule),
+    TpMediumWrap(controllers::hand_centric::medium_wrap::Schedule),
+    TpPowerSphere(controllers::hand_centric::power_sphere::Schedule),
+    TpLateralPinch(controllers::hand_centric::lateral_pinch::Schedule),
 }
 
 /// A schedule before compilation (parameters only).
 pub(crate) enum ScheduleSpec {
     None,
-    TpMediumWrap(controllers::tp_medium_wrap::ScheduleParams),
-    TpPowerSphere(controllers::tp_power_sphere::Params),
-    TpLateralPinch(controllers::tp_lateral_pinch::Params),
+    TpMediumWrap(controllers::hand_centric::medium_wrap::ScheduleParams),
+    TpPowerSphere(controllers::hand_centric::power_sphere::Params),
+    TpLateralPinch(controllers::hand_centric::lateral_pinch::Params),
+}
+
+impl ScheduleSpec {
+    /// The schedule with its run-time handles in `model`.
+    fn resolve(&self, model: &Model) -> Result<Schedule> {
+        Ok(match self {
+            ScheduleSpec::None => Schedule::None,
+            ScheduleSpec::TpMediumWrap(p) => Schedule::TpMediumWrap(controllers::hand_centric::medium_wrap::Schedule::resolve(model, p)?),
+            ScheduleSpec::TpPowerSphere(p) => {
+                Schedule::TpPowerSphere(controllers::hand_centric::power_sphere::Schedule::resolve(model, p)?)
+            }
+            ScheduleSpec::TpLateralPinch(p) => {
+                Schedule::TpLateralPinch(controllers::hand_centric::lateral_pinch::Schedule::resolve(model, p)?)
+            }
+        })
+    }
 }
 
 impl Schedule {
+    /// Sets the schedule's targets at time `t` (s); called at every sub-step. Allocation-free.
     fn apply(&self, data: &mut Data, t: f64) {
         match self {
             Schedule::None => {}
@@ -192,6 +209,35 @@ struct ObjectRuntime {
     contacts: ContactHandles,
     /// The squeeze depth the geometry has now (m; [`crate::grip`]).
     squeeze: f64,
+}
+
+impl ObjectRuntime {
+    /// The run-time handles of the object model `m` names, in `model`.
+    fn resolve(model: &Model, m: ObjectModel) -> Result<Self> {
+        let coordinates =
+            |names: &mut dyn Iterator<Item = &String>| -> Result<Vec<usize>> { names.map(|c| Ok(model.coordinate_id(c)?)).collect() };
+        let shapes = m
+            .barriers
+            .iter()
+            .map(|b| &b.distance)
+            .chain(m.clearances.iter().map(|(_, c)| c))
+            .map(|c| Ok(model.shape_handle(c)?))
+            .collect::<Result<_>>()?;
+        let dampers = m
+            .barriers
+            .iter()
+            .map(|b| Ok(model.bounds_handle(&b.damper)?))
+            .collect::<Result<_>>()?;
+        Ok(ObjectRuntime {
+            barrier_ids: coordinates(&mut m.barriers.iter().map(|b| &b.distance))?,
+            clearance_ids: coordinates(&mut m.clearances.iter().map(|(_, c)| c))?,
+            shapes,
+            dampers,
+            contacts: ContactHandles::resolve(model, &m.contacts)?,
+            model: m,
+            squeeze: 0.0,
+        })
+    }
 }
 
 /// Run-time handles that move the contact sub-mechanisms with the object.
@@ -231,30 +277,32 @@ impl ContactHandles {
                     .map(|(root, tip)| Ok((model.joint_origin_handle(root)?, model.joint_origin_handle(tip)?)))
                     .collect::<Result<_>>()?,
             ),
-            ContactPlan::Box { contacts, margin } => {
-                let slider = |k: usize, name: &str| -> Result<(ConstantHandle, ConstantHandle)> {
-                    let coord = format!("prism_joint_{k}_{name}");
-                    Ok((
-                        model.constant_handle(&format!("lb_{coord}"))?,
-                        model.constant_handle(&format!("ub_{coord}"))?,
-                    ))
+            ContactPlan::Box {
+                contacts,
+                margin,
+                ext_corner,
+                int_corner,
+                box_position,
+            } => {
+                let bounds = |(lower, upper): &(String, String)| -> Result<(ConstantHandle, ConstantHandle)> {
+                    Ok((model.constant_handle(lower)?, model.constant_handle(upper)?))
                 };
                 ContactHandles::Box {
                     contacts: contacts
                         .iter()
-                        .map(|(name, side)| {
+                        .map(|c| {
                             Ok(BoxContact {
-                                base: model.joint_origin_handle(&format!("base_joint_{name}"))?,
-                                face: model.joint_origin_handle(&format!("rigid_joint_{name}"))?,
-                                side: *side,
-                                sliders: [slider(1, name)?, slider(2, name)?],
+                                base: model.joint_origin_handle(&c.base)?,
+                                face: model.joint_origin_handle(&c.face)?,
+                                side: c.side,
+                                sliders: [bounds(&c.sliders[0])?, bounds(&c.sliders[1])?],
                             })
                         })
                         .collect::<Result<_>>()?,
                     margin: *margin,
-                    ext_corner: model.constant_handle("ext corner")?,
-                    int_corner: model.constant_handle("int corner")?,
-                    box_position: model.constant_handle("box position")?,
+                    ext_corner: model.constant_handle(ext_corner)?,
+                    int_corner: model.constant_handle(int_corner)?,
+                    box_position: model.constant_handle(box_position)?,
                 }
             }
         })
@@ -297,21 +345,10 @@ impl Controller {
             }
             (_, None) => None,
         };
-        let built: Built = match &config.params {
-            ControllerParams::TpMediumWrap(p) => controllers::tp_medium_wrap::build(hand, &config.hand, p)?,
-            ControllerParams::TpPowerSphere(p) => controllers::tp_power_sphere::build(hand, &config.hand, p)?,
-            ControllerParams::TpLateralPinch(p) => controllers::tp_lateral_pinch::build(hand, &config.hand, p)?,
-            ControllerParams::OcMediumWrap(p) => {
-                controllers::oc_medium_wrap::build(hand, &config.hand, p, &object.expect("checked"), config.object_pose)?
-            }
-            ControllerParams::OcPowerSphere(p) => {
-                controllers::oc_power_sphere::build(hand, &config.hand, p, &object.expect("checked"), config.object_pose)?
-            }
-            ControllerParams::OcLateralPinch(p) => {
-                controllers::oc_lateral_pinch::build(hand, &config.hand, p, &object.expect("checked"), config.object_pose)?
-            }
-            ControllerParams::FeedbackMediumWrap(p) => controllers::feedback_medium_wrap::build(hand, &config.hand, p)?,
-        };
+        let built: Built = config
+            .params
+            .definition()
+            .build(hand, &config.hand, object.as_ref(), config.object_pose)?;
         let model = built.system.compile_with(config.settings)?;
         let mut data = Data::new(&model);
         let mut virtual_dofs = [0; N_JOINTS];
@@ -325,44 +362,12 @@ impl Controller {
             data.q_mut()[model.dof_id(&vm_core::virtual_mechanism(joint))?] = *value;
         }
         vm_core::update_all(&model, &mut data);
-        let schedule = match &built.schedule {
-            ScheduleSpec::None => Schedule::None,
-            ScheduleSpec::TpMediumWrap(p) => Schedule::TpMediumWrap(controllers::tp_medium_wrap::Schedule::resolve(&model, p)?),
-            ScheduleSpec::TpPowerSphere(p) => Schedule::TpPowerSphere(controllers::tp_power_sphere::Schedule::resolve(&model, p)?),
-            ScheduleSpec::TpLateralPinch(p) => Schedule::TpLateralPinch(controllers::tp_lateral_pinch::Schedule::resolve(&model, p)?),
-        };
+        let schedule = built.schedule.resolve(&model)?;
         let mut disabled = DisabledActuators::default();
         for (name, value) in &config.disabled {
             disabled.hold(hand, name, *value)?;
         }
-        let object = match built.object {
-            Some(m) => {
-                let ids =
-                    |list: &[(String, String)]| -> Result<Vec<usize>> { list.iter().map(|(_, c)| Ok(model.coordinate_id(c)?)).collect() };
-                let shapes = m
-                    .barriers
-                    .iter()
-                    .chain(&m.clearances)
-                    .map(|(_, c)| Ok(model.shape_handle(c)?))
-                    .collect::<Result<_>>()?;
-                let kind = m.spec.kind();
-                let dampers = m
-                    .barriers
-                    .iter()
-                    .map(|(n, _)| Ok(model.bounds_handle(&format!("{n} {kind} damper"))?))
-                    .collect::<Result<_>>()?;
-                Some(ObjectRuntime {
-                    barrier_ids: ids(&m.barriers)?,
-                    clearance_ids: ids(&m.clearances)?,
-                    shapes,
-                    dampers,
-                    contacts: ContactHandles::resolve(&model, &m.contacts)?,
-                    model: m,
-                    squeeze: 0.0,
-                })
-            }
-            None => None,
-        };
+        let object = built.object.map(|m| ObjectRuntime::resolve(&model, m)).transpose()?;
         let nr = model.n_robot_dof();
         let mut controller = Controller {
             kind,
@@ -540,15 +545,11 @@ impl Controller {
     /// Where this controller's placement policy puts `spec` (allocates: call it off the control
     /// thread, then [`Controller::set_object`]).
     pub fn object_placement(&self, spec: &ObjectSpec) -> Result<vm_core::Pose> {
-        use crate::controllers::{oc_lateral_pinch, oc_medium_wrap, oc_power_sphere};
-        match (&self.params, spec) {
-            (ControllerParams::OcMediumWrap(p), ObjectSpec::Cylinder { radius, .. }) => oc_medium_wrap::placement(&self.hand, p, *radius),
-            (ControllerParams::OcPowerSphere(p), ObjectSpec::Sphere { radius }) => Ok(oc_power_sphere::placement(p, *radius)),
-            (ControllerParams::OcLateralPinch(p), ObjectSpec::Box { half_extents }) => Ok(oc_lateral_pinch::placement(p, *half_extents)),
-            _ => Err(GraspError::Object {
+        self.params.definition().placement(&self.hand, spec).unwrap_or_else(|| {
+            Err(GraspError::Object {
                 message: format!("the {} controller has no placement for a {}", self.kind, spec.kind()),
-            }),
-        }
+            })
+        })
     }
 
     /// The smallest signed distance of any repulsed point to the object (m; negative =
@@ -663,6 +664,23 @@ fn apply_geometry(o: &ObjectRuntime, data: &mut Data, spec: &ObjectSpec, pose: &
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Each controller module's `kind` is the kind its defaults are made for, and the seven are
+    /// distinct.
+    #[test]
+    fn every_kind_round_trips_through_its_definition() {
+        let mut kinds = Vec::new();
+        for strategy in [Strategy::HandCentric, Strategy::ObjectCentric, Strategy::Feedback] {
+            for grasp in [Grasp::MediumWrap, Grasp::PowerSphere, Grasp::LateralPinch] {
+                let kind = ControllerKind { strategy, grasp };
+                if let Ok(params) = ControllerParams::defaults(kind) {
+                    assert_eq!(params.kind(), kind);
+                    kinds.push(kind);
+                }
+            }
+        }
+        assert_eq!(kinds.len(), 7, "{kinds:?}");
+    }
 
     #[test]
     fn reset_to_sets_the_virtual_hand_at_rest() {

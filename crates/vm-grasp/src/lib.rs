@@ -16,11 +16,14 @@
 
 pub mod controller;
 pub mod controllers;
+mod decode;
 pub mod error;
 pub mod grip;
 pub mod hand;
 pub mod object;
 pub mod profile;
+pub mod quantity;
+mod rules;
 pub mod schedule;
 pub mod sim;
 

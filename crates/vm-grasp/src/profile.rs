@@ -33,18 +33,23 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::str::FromStr;
 
-use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 use vm_core::{Integrator, Pose, Settings, Vec3};
 
 use crate::controller::{Controller, ControllerConfig, ControllerKind, ControllerParams, Grasp, Strategy};
-use crate::controllers::{
-    feedback_medium_wrap, oc_lateral_pinch, oc_medium_wrap, oc_power_sphere, tp_lateral_pinch, tp_medium_wrap, tp_power_sphere, HandParams,
-};
+use crate::controllers::HandParams;
+use crate::decode::{check_finite, decode_section, syntax_error};
 use crate::error::{GraspError, Result};
-use crate::grip::Grip;
 use crate::hand::{ShadowHand, ACTUATOR_JOINTS};
 use crate::object::ObjectSpec;
+use crate::rules::{Bad, Rules};
+
+// The ranges' public home was this module; they stay reachable here.
+pub use crate::controllers::hand_centric::medium_wrap::MAX_RAIL_KNOTS;
+pub use crate::quantity::{
+    Quantity, ANGLE, ANGULAR_DAMPING, ANGULAR_STIFFNESS, COORDINATE, DECAY, FORCE, LENGTH, LINEAR_DAMPING, LINEAR_STIFFNESS, MASS, RATIO,
+    SCHEDULE_TIME,
+};
 
 /// `[timing] tick_s` range (s): a control loop of 10 Hz to 20 kHz. The upper end bounds how
 /// long a stop signal waits for the next tick; the lower end bounds the memory sized by ticks
@@ -246,13 +251,7 @@ impl Profile {
     /// The controller's natural run length (s): hand-centric and feedback, the end of the
     /// schedule + 5 s; object-centric, 15 s (the thesis requires convergence within 10 s).
     pub fn natural_duration(&self) -> f64 {
-        match &self.config.params {
-            ControllerParams::TpMediumWrap(p) => p.schedule.t_end + 5.0,
-            ControllerParams::TpPowerSphere(p) => p.t_end + 5.0,
-            ControllerParams::TpLateralPinch(p) => p.t_end + 5.0,
-            ControllerParams::FeedbackMediumWrap(p) => p.wrap.schedule.t_end + 5.0,
-            ControllerParams::OcMediumWrap(_) | ControllerParams::OcPowerSphere(_) | ControllerParams::OcLateralPinch(_) => 15.0,
-        }
+        self.config.params.definition().natural_duration()
     }
 
     /// The profile with its object replaced (pose included: a placement without a position
@@ -362,9 +361,6 @@ fn pose_of(position: Option<[f64; 3]>, rpy: Option<[f64; 3]>) -> Option<Pose> {
 // ---------------------------------------------------------------------------------------------
 // Sections.
 
-/// (dotted key, message).
-type Bad = (String, String);
-
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 enum StrategyName {
@@ -473,93 +469,10 @@ fn parse_profile(text: &str, path: &Path) -> std::result::Result<Profile, Bad> {
     }
     check_finite(&doc, "")?;
 
-    // [controller]
-    let controller: ControllerSection = decode("controller", doc.get("controller"), ControllerSection::default())?;
-    if doc.get("controller").is_none() {
-        return Err(("controller".into(), "missing section [controller] (strategy and grasp)".into()));
-    }
-    let strategy = match controller.strategy {
-        Some(StrategyName::HandCentric) => Strategy::HandCentric,
-        Some(StrategyName::ObjectCentric) => Strategy::ObjectCentric,
-        Some(StrategyName::Feedback) => Strategy::Feedback,
-        None => {
-            return Err((
-                "controller.strategy".into(),
-                "missing (\"hand-centric\", \"object-centric\" or \"feedback\")".into(),
-            ))
-        }
-    };
-    let grasp = match controller.grasp {
-        Some(GraspName::MediumWrap) => Grasp::MediumWrap,
-        Some(GraspName::PowerSphere) => Grasp::PowerSphere,
-        Some(GraspName::LateralPinch) => Grasp::LateralPinch,
-        None => {
-            return Err((
-                "controller.grasp".into(),
-                "missing (\"medium-wrap\", \"power-sphere\" or \"lateral-pinch\")".into(),
-            ))
-        }
-    };
-    if strategy == Strategy::Feedback && grasp != Grasp::MediumWrap {
-        return Err((
-            "controller.grasp".into(),
-            format!("the feedback strategy has only a medium-wrap controller, not {}", grasp.as_str()),
-        ));
-    }
-    let kind = ControllerKind { strategy, grasp };
-
-    // [object]
-    let placement = match doc.get("object") {
-        Some(value) => {
-            let section: ObjectSection = decode("object", Some(value), ObjectSection::default())?;
-            Some(object_from_section(&section).map_err(|(field, m)| (format!("object.{field}"), m))?)
-        }
-        None => None,
-    };
-
-    // [hand]
-    let hand: HandSection = decode("hand", doc.get("hand"), HandSection::default())?;
-    Rules::new("hand").ge0("joint_damping", hand.joint_damping, ANGULAR_DAMPING)?;
-    for (name, value) in &hand.disabled_actuators {
-        // Within the actuator's range is checked against the hand ([`Profile::controller`]).
-        Rules::new("hand.disabled_actuators").signed(name, *value, ANGLE)?;
-        if !ACTUATOR_JOINTS
-            .iter()
-            .any(|(n, _)| n == name || n.strip_prefix("rh_") == Some(name))
-        {
-            return Err((
-                format!("hand.disabled_actuators.{name}"),
-                format!("unknown actuator (expected one of {})", actuator_names()),
-            ));
-        }
-    }
-    let urdf = match &hand.urdf {
-        Some(u) => Some(resolve_urdf(u).ok_or_else(|| ("hand.urdf".to_string(), format!("no such file '{}'", u.display())))?),
-        None => None,
-    };
-
-    // [timing]
-    let timing: TimingSection = decode("timing", doc.get("timing"), TimingSection::default())?;
-    if !(TICK_S_RANGE.0..=TICK_S_RANGE.1).contains(&timing.tick_s) {
-        return Err((
-            "timing.tick_s".into(),
-            format!(
-                "must be in [{}, {}] s (a loop of 10 Hz to 20 kHz), got {}",
-                TICK_S_RANGE.0, TICK_S_RANGE.1, timing.tick_s
-            ),
-        ));
-    }
-    if !(1..=MAX_SUBSTEPS).contains(&timing.substeps) {
-        return Err((
-            "timing.substeps".into(),
-            format!("must be in [1, {MAX_SUBSTEPS}], got {}", timing.substeps),
-        ));
-    }
-    let integrator = match timing.integrator {
-        IntegratorName::ExplicitEuler => Integrator::ExplicitEuler,
-        IntegratorName::SemiImplicitEuler => Integrator::SemiImplicitEuler,
-        IntegratorName::Rk4 => Integrator::Rk4,
-    };
+    let kind = controller_kind(&doc)?;
+    let placement = object_section(&doc)?;
+    let (hand, urdf) = hand_section(&doc)?;
+    let (timing, integrator) = timing_section(&doc)?;
 
     // [parameters]
     let params = decode_params(kind, doc.get("parameters"))?;
@@ -592,6 +505,105 @@ fn parse_profile(text: &str, path: &Path) -> std::result::Result<Profile, Bad> {
         object_rpy: placement.and_then(|p| p.rpy),
         urdf,
     })
+}
+
+/// `[controller]`: which of the seven.
+fn controller_kind(doc: &toml::Table) -> std::result::Result<ControllerKind, Bad> {
+    let controller: ControllerSection = decode_section("controller", doc.get("controller"), ControllerSection::default())?;
+    if doc.get("controller").is_none() {
+        return Err(("controller".into(), "missing section [controller] (strategy and grasp)".into()));
+    }
+    let strategy = match controller.strategy {
+        Some(StrategyName::HandCentric) => Strategy::HandCentric,
+        Some(StrategyName::ObjectCentric) => Strategy::ObjectCentric,
+        Some(StrategyName::Feedback) => Strategy::Feedback,
+        None => {
+            return Err((
+                "controller.strategy".into(),
+                "missing (\"hand-centric\", \"object-centric\" or \"feedback\")".into(),
+            ))
+        }
+    };
+    let grasp = match controller.grasp {
+        Some(GraspName::MediumWrap) => Grasp::MediumWrap,
+        Some(GraspName::PowerSphere) => Grasp::PowerSphere,
+        Some(GraspName::LateralPinch) => Grasp::LateralPinch,
+        None => {
+            return Err((
+                "controller.grasp".into(),
+                "missing (\"medium-wrap\", \"power-sphere\" or \"lateral-pinch\")".into(),
+            ))
+        }
+    };
+    if strategy == Strategy::Feedback && grasp != Grasp::MediumWrap {
+        return Err((
+            "controller.grasp".into(),
+            format!("the feedback strategy has only a medium-wrap controller, not {}", grasp.as_str()),
+        ));
+    }
+    Ok(ControllerKind { strategy, grasp })
+}
+
+/// `[object]`, if any: the primitive, its size and its pose override.
+fn object_section(doc: &toml::Table) -> std::result::Result<Option<ObjectPlacement>, Bad> {
+    Ok(match doc.get("object") {
+        Some(value) => {
+            let section: ObjectSection = decode_section("object", Some(value), ObjectSection::default())?;
+            Some(object_from_section(&section).map_err(|(field, m)| (format!("object.{field}"), m))?)
+        }
+        None => None,
+    })
+}
+
+/// `[hand]`, checked (the disabled actuators' names, their commands' magnitude), and the URDF
+/// it names, resolved.
+fn hand_section(doc: &toml::Table) -> std::result::Result<(HandSection, Option<PathBuf>), Bad> {
+    let hand: HandSection = decode_section("hand", doc.get("hand"), HandSection::default())?;
+    Rules::new("hand").ge0("joint_damping", hand.joint_damping, ANGULAR_DAMPING)?;
+    for (name, value) in &hand.disabled_actuators {
+        // Within the actuator's range is checked against the hand ([`Profile::controller`]).
+        Rules::new("hand.disabled_actuators").signed(name, *value, ANGLE)?;
+        if !ACTUATOR_JOINTS
+            .iter()
+            .any(|(n, _)| n == name || n.strip_prefix("rh_") == Some(name))
+        {
+            return Err((
+                format!("hand.disabled_actuators.{name}"),
+                format!("unknown actuator (expected one of {})", actuator_names()),
+            ));
+        }
+    }
+    let urdf = match &hand.urdf {
+        Some(u) => Some(resolve_urdf(u).ok_or_else(|| ("hand.urdf".to_string(), format!("no such file '{}'", u.display())))?),
+        None => None,
+    };
+    Ok((hand, urdf))
+}
+
+/// `[timing]`, checked, and its integrator.
+fn timing_section(doc: &toml::Table) -> std::result::Result<(TimingSection, Integrator), Bad> {
+    let timing: TimingSection = decode_section("timing", doc.get("timing"), TimingSection::default())?;
+    if !(TICK_S_RANGE.0..=TICK_S_RANGE.1).contains(&timing.tick_s) {
+        return Err((
+            "timing.tick_s".into(),
+            format!(
+                "must be in [{}, {}] s (a loop of 10 Hz to 20 kHz), got {}",
+                TICK_S_RANGE.0, TICK_S_RANGE.1, timing.tick_s
+            ),
+        ));
+    }
+    if !(1..=MAX_SUBSTEPS).contains(&timing.substeps) {
+        return Err((
+            "timing.substeps".into(),
+            format!("must be in [1, {MAX_SUBSTEPS}], got {}", timing.substeps),
+        ));
+    }
+    let integrator = match timing.integrator {
+        IntegratorName::ExplicitEuler => Integrator::ExplicitEuler,
+        IntegratorName::SemiImplicitEuler => Integrator::SemiImplicitEuler,
+        IntegratorName::Rk4 => Integrator::Rk4,
+    };
+    Ok((timing, integrator))
 }
 
 fn actuator_names() -> String {
@@ -726,683 +738,23 @@ fn check_object(kind: ControllerKind, params: &ControllerParams, placement: Opti
             format!("the {kind} controller grasps a {wanted}, not a {}", p.spec.kind()),
         ));
     }
-    if let (ControllerParams::OcLateralPinch(lp), ObjectSpec::Box { half_extents: [_, w, h] }) = (params, p.spec) {
-        if w <= lp.slider_margin || h <= lp.slider_margin {
-            return Err((
-                "object.half_extents".into(),
-                format!(
-                    "the half width ({w} m) and half height ({h} m) must exceed parameters.slider_margin ({} m)",
-                    lp.slider_margin
-                ),
-            ));
-        }
-    }
-    Ok(())
-}
-
-// ---------------------------------------------------------------------------------------------
-// Generic decoding with the key of any failure.
-
-/// The error of a TOML syntax error, keyed by the line's `table.key` where it can be told.
-fn syntax_error(text: &str, e: &toml::de::Error) -> Bad {
-    let message = e.message().trim().to_string();
-    let Some(span) = e.span() else {
-        return ("(toml)".into(), message);
-    };
-    let line_no = text[..span.start.min(text.len())].matches('\n').count();
-    let lines: Vec<&str> = text.lines().collect();
-    let mut table = String::new();
-    for l in lines.iter().take(line_no + 1).rev() {
-        let t = l.trim();
-        if t.starts_with('[') {
-            table = t.trim_matches(|c| c == '[' || c == ']').trim().to_string();
-            break;
-        }
-    }
-    let line = lines.get(line_no).copied().unwrap_or("").trim();
-    let key = if line.starts_with('[') {
-        line.trim_matches(|c| c == '[' || c == ']').trim().to_string()
-    } else {
-        match line.split_once('=') {
-            Some((k, _)) if !k.trim().is_empty() => {
-                let k = k.trim().trim_matches('"');
-                if table.is_empty() {
-                    k.to_string()
-                } else {
-                    format!("{table}.{k}")
-                }
-            }
-            _ if !table.is_empty() => table,
-            _ => "(toml)".into(),
-        }
-    };
-    (key, format!("{message} (line {})", line_no + 1))
-}
-
-fn join_key(prefix: &str, key: &str) -> String {
-    if prefix.is_empty() {
-        key.to_string()
-    } else {
-        format!("{prefix}.{key}")
-    }
-}
-
-/// Every float of the document must be finite (TOML has `inf` and `nan`).
-fn check_finite(table: &toml::Table, prefix: &str) -> std::result::Result<(), Bad> {
-    fn value(v: &toml::Value, key: &str) -> std::result::Result<(), Bad> {
-        match v {
-            toml::Value::Float(f) if !f.is_finite() => Err((key.to_string(), format!("must be finite, got {f}"))),
-            toml::Value::Array(a) => a.iter().enumerate().try_for_each(|(i, x)| value(x, &format!("{key}[{i}]"))),
-            toml::Value::Table(t) => check_finite(t, key),
-            _ => Ok(()),
-        }
-    }
-    table.iter().try_for_each(|(k, v)| value(v, &join_key(prefix, k)))
-}
-
-/// Paths of the user's leaves: values that are not tables, or tables where the defaults have
-/// none (unknown sub-tables, tables in place of scalars).
-fn leaves(user: &toml::Table, defaults: Option<&toml::Table>, path: &mut Vec<String>, out: &mut Vec<Vec<String>>) {
-    for (k, v) in user {
-        path.push(k.clone());
-        let default_table = defaults.and_then(|d| d.get(k)).and_then(|d| d.as_table());
-        match (v.as_table(), default_table) {
-            (Some(t), Some(d)) => leaves(t, Some(d), path, out),
-            _ => out.push(path.clone()),
-        }
-        path.pop();
-    }
-}
-
-fn set_path(table: &mut toml::Table, path: &[String], value: toml::Value) {
-    if path.len() == 1 {
-        table.insert(path[0].clone(), value);
-        return;
-    }
-    let entry = table
-        .entry(path[0].clone())
-        .or_insert_with(|| toml::Value::Table(toml::Table::new()));
-    if !entry.is_table() {
-        *entry = toml::Value::Table(toml::Table::new());
-    }
-    set_path(entry.as_table_mut().expect("table"), &path[1..], value);
-}
-
-fn get_path<'a>(table: &'a toml::Table, path: &[String]) -> &'a toml::Value {
-    let v = &table[&path[0]];
-    if path.len() == 1 {
-        v
-    } else {
-        get_path(v.as_table().expect("leaves walk tables"), &path[1..])
-    }
-}
-
-/// Decodes a section into `T` (deny_unknown_fields, default). Any failure is pinned to the one
-/// key that causes it: each of the user's leaves is tried alone on top of the defaults.
-fn decode<T: DeserializeOwned + Serialize>(section: &str, user: Option<&toml::Value>, defaults: T) -> std::result::Result<T, Bad> {
-    let Some(user) = user else { return Ok(defaults) };
-    let Some(user_table) = user.as_table() else {
-        return Err((section.to_string(), format!("must be a table, got a {}", user.type_str())));
-    };
-    let default_table = toml::Table::try_from(&defaults).expect("defaults serialise to TOML");
-    let mut paths = Vec::new();
-    leaves(user_table, Some(&default_table), &mut Vec::new(), &mut paths);
-    for path in &paths {
-        let mut candidate = default_table.clone();
-        set_path(&mut candidate, path, get_path(user_table, path).clone());
-        if let Err(e) = toml::Value::Table(candidate).try_into::<T>() {
-            let key = format!("{section}.{}", path.join("."));
-            let mut message = e.message().trim().to_string();
-            // serde: "unknown field `x`, expected one of `a`, `b`".
-            if let Some(rest) = message.strip_prefix("unknown field") {
-                let expected = rest.split_once(", ").map(|(_, e)| e).unwrap_or("");
-                message = format!("unknown key; {expected}").trim_end_matches("; ").to_string();
-            }
-            return Err((key, message));
-        }
-    }
-    user.clone()
-        .try_into::<T>()
-        .map_err(|e| (section.to_string(), e.message().trim().to_string()))
+    params.definition().check_object(&p.spec)
 }
 
 fn decode_params(kind: ControllerKind, user: Option<&toml::Value>) -> std::result::Result<ControllerParams, Bad> {
-    use Grasp::*;
-    use Strategy::*;
-    let s = "parameters";
-    Ok(match (kind.strategy, kind.grasp) {
-        (HandCentric, MediumWrap) => ControllerParams::TpMediumWrap(decode(s, user, Default::default())?),
-        (HandCentric, PowerSphere) => ControllerParams::TpPowerSphere(decode(s, user, Default::default())?),
-        (HandCentric, LateralPinch) => ControllerParams::TpLateralPinch(decode(s, user, Default::default())?),
-        (ObjectCentric, MediumWrap) => ControllerParams::OcMediumWrap(decode(s, user, Default::default())?),
-        (ObjectCentric, PowerSphere) => ControllerParams::OcPowerSphere(decode(s, user, Default::default())?),
-        (ObjectCentric, LateralPinch) => ControllerParams::OcLateralPinch(decode(s, user, Default::default())?),
-        (Feedback, _) => ControllerParams::FeedbackMediumWrap(decode(s, user, Default::default())?),
-    })
-}
-
-// ---------------------------------------------------------------------------------------------
-// Per-field rules. Every parameter is destructured without `..`, so a new field cannot be
-// added without a rule (or an explicit "any finite value").
-
-struct Rules {
-    prefix: String,
-}
-
-impl Rules {
-    fn new(prefix: &str) -> Self {
-        Rules { prefix: prefix.into() }
-    }
-    fn sub(&self, name: &str) -> Self {
-        Rules::new(&format!("{}.{name}", self.prefix))
-    }
-    fn key(&self, name: &str) -> String {
-        join_key(&self.prefix, name)
-    }
-    /// Gains, stiffnesses, dampings, rates, lengths: in [0, the quantity's largest].
-    fn ge0(&self, name: &str, v: f64, q: Quantity) -> std::result::Result<(), Bad> {
-        if (0.0..=q.max).contains(&v) {
-            Ok(())
-        } else {
-            Err((self.key(name), format!("must be in [0, {}] {}, got {v}", q.max, q.unit)))
-        }
-    }
-    /// Masses, widths, ratios: in (0, the quantity's largest].
-    fn gt0(&self, name: &str, v: f64, q: Quantity) -> std::result::Result<(), Bad> {
-        if v > 0.0 && v <= q.max {
-            Ok(())
-        } else {
-            Err((self.key(name), format!("must be in (0, {}] {}, got {v}", q.max, q.unit)))
-        }
-    }
-    /// Angles, world coordinates, signed forces: in [−largest, largest].
-    fn signed(&self, name: &str, v: f64, q: Quantity) -> std::result::Result<(), Bad> {
-        if v.abs() <= q.max {
-            Ok(())
-        } else {
-            Err((self.key(name), format!("must be in [-{}, {}] {}, got {v}", q.max, q.max, q.unit)))
-        }
-    }
-    /// A point (m, each coordinate signed).
-    fn point(&self, name: &str, v: &[f64; 3], q: Quantity) -> std::result::Result<(), Bad> {
-        for (i, x) in v.iter().enumerate() {
-            self.signed(&format!("{name}[{i}]"), *x, q)?;
-        }
-        Ok(())
-    }
-    /// The end of a ramp of the grasp coordinate that starts at c = 0: 0 < c ≤ 1.
-    fn ramp_end(&self, name: &str, v: f64) -> std::result::Result<(), Bad> {
-        if v > 0.0 && v <= 1.0 {
-            Ok(())
-        } else {
-            Err((self.key(name), format!("must be in (0, 1] (a grasp-coordinate fraction), got {v}")))
-        }
-    }
-    /// The start of a ramp that ends at c = 1: 0 ≤ c < 1.
-    fn ramp_start(&self, name: &str, v: f64) -> std::result::Result<(), Bad> {
-        if (0.0..1.0).contains(&v) {
-            Ok(())
-        } else {
-            Err((self.key(name), format!("must be in [0, 1) (a grasp-coordinate fraction), got {v}")))
-        }
-    }
-    /// `name` must come after `earlier`.
-    fn after(&self, name: &str, v: f64, earlier: &str, e: f64, unit: &str) -> std::result::Result<(), Bad> {
-        if v > e {
-            Ok(())
-        } else {
-            Err((self.key(name), format!("must be greater than {earlier} ({e}{unit}), got {v}{unit}")))
-        }
-    }
+    // `parse_profile` has refused the kinds without a controller
+    let defaults = ControllerParams::defaults(kind).map_err(|e| ("controller.grasp".to_string(), e.to_string()))?;
+    defaults.definition().decode("parameters", user)
 }
 
 fn check_params(params: &ControllerParams) -> std::result::Result<(), Bad> {
-    let r = Rules::new("parameters");
-    match params {
-        ControllerParams::TpMediumWrap(p) => check_tp_medium_wrap(&r, p),
-        ControllerParams::TpPowerSphere(p) => check_tp_power_sphere(&r, p),
-        ControllerParams::TpLateralPinch(p) => check_tp_lateral_pinch(&r, p),
-        ControllerParams::OcMediumWrap(p) => check_oc_medium_wrap(&r, p),
-        ControllerParams::OcPowerSphere(p) => check_oc_power_sphere(&r, p),
-        ControllerParams::OcLateralPinch(p) => check_oc_lateral_pinch(&r, p),
-        ControllerParams::FeedbackMediumWrap(p) => check_feedback(&r, p),
-    }
-}
-
-/// What a `[parameters]` number measures: its unit and the largest magnitude accepted.
-#[derive(Clone, Copy, Debug)]
-pub struct Quantity {
-    /// SI unit (empty for a ratio).
-    pub unit: &'static str,
-    /// Largest magnitude accepted: far above any value the thesis's controllers use (their
-    /// defaults and the project's profiles are 1–4 orders of magnitude below), low enough that
-    /// a typo of a few orders of magnitude, `1e300` or `inf` is an error, not a silently
-    /// unstable or inert controller.
-    pub max: f64,
-}
-
-/// Translational stiffness (N/m).
-pub const LINEAR_STIFFNESS: Quantity = Quantity { unit: "N/m", max: 1e5 };
-/// Translational damping (N·s/m).
-pub const LINEAR_DAMPING: Quantity = Quantity { unit: "N·s/m", max: 1e4 };
-/// Rotational stiffness (N·m/rad).
-pub const ANGULAR_STIFFNESS: Quantity = Quantity {
-    unit: "N·m/rad", max: 1e3
-};
-/// Rotational damping (N·m·s/rad).
-pub const ANGULAR_DAMPING: Quantity = Quantity {
-    unit: "N·m·s/rad",
-    max: 1e2,
-};
-/// A time of the grasp schedule (s).
-pub const SCHEDULE_TIME: Quantity = Quantity { unit: "s", max: 3600.0 };
-/// A length, offset or margin in the hand (m).
-pub const LENGTH: Quantity = Quantity { unit: "m", max: 1.0 };
-/// A world coordinate of a placement or a point in a finger frame (m, signed).
-pub const COORDINATE: Quantity = Quantity { unit: "m", max: 2.0 };
-/// A virtual mass or inertance (kg).
-pub const MASS: Quantity = Quantity { unit: "kg", max: 100.0 };
-/// A dimensionless ratio or factor.
-pub const RATIO: Quantity = Quantity { unit: "", max: 100.0 };
-/// An exponential decay rate with distance (1/m).
-pub const DECAY: Quantity = Quantity { unit: "1/m", max: 1e5 };
-/// A joint angle or angular band (rad, signed): two turns.
-pub const ANGLE: Quantity = Quantity {
-    unit: "rad",
-    max: 2.0 * std::f64::consts::TAU,
-};
-/// A virtual force (N, signed).
-pub const FORCE: Quantity = Quantity { unit: "N", max: 1e3 };
-
-/// Most knots of a rail spline (`rail_knots`): the thesis's rails have 3.
-pub const MAX_RAIL_KNOTS: usize = 64;
-
-const N_M: Quantity = LINEAR_STIFFNESS;
-const NS_M: Quantity = LINEAR_DAMPING;
-const NM_RAD: Quantity = ANGULAR_STIFFNESS;
-const NMS_RAD: Quantity = ANGULAR_DAMPING;
-const S: Quantity = SCHEDULE_TIME;
-const M: Quantity = LENGTH;
-
-fn check_tp_medium_wrap(r: &Rules, p: &tp_medium_wrap::Params) -> std::result::Result<(), Bad> {
-    let tp_medium_wrap::Params {
-        rail_knots,
-        cart_inertance,
-        cart_stiffness,
-        cart_damping,
-        fingertip_stiffness,
-        fingertip_damping,
-        thumb_stiffness,
-        thumb_damping,
-        thumb_abduction_damping,
-        joint_stiffness,
-        thumb_repulsion_force, // N, any sign: negative repels, 0 = off
-        thumb_repulsion_width,
-        schedule,
-    } = p;
-    r.signed("thumb_repulsion_force", *thumb_repulsion_force, FORCE)?;
-    if !(2..=MAX_RAIL_KNOTS).contains(&rail_knots.len()) {
-        return Err((
-            r.key("rail_knots"),
-            format!("needs 2 to {MAX_RAIL_KNOTS} knots, got {}", rail_knots.len()),
-        ));
-    }
-    for (i, k) in rail_knots.iter().enumerate() {
-        r.point(&format!("rail_knots[{i}]"), k, COORDINATE)?;
-    }
-    for i in 1..rail_knots.len() {
-        if rail_knots[i] == rail_knots[i - 1] {
-            return Err((format!("{}[{i}]", r.key("rail_knots")), "repeats the previous knot".into()));
-        }
-    }
-    r.gt0("cart_inertance", *cart_inertance, MASS)?;
-    r.ge0("cart_stiffness", *cart_stiffness, N_M)?;
-    r.ge0("cart_damping", *cart_damping, NS_M)?;
-    r.ge0("fingertip_stiffness", *fingertip_stiffness, N_M)?;
-    r.ge0("fingertip_damping", *fingertip_damping, NS_M)?;
-    r.ge0("thumb_stiffness", *thumb_stiffness, N_M)?;
-    r.ge0("thumb_damping", *thumb_damping, NS_M)?;
-    r.ge0("thumb_abduction_damping", *thumb_abduction_damping, NMS_RAD)?;
-    r.ge0("joint_stiffness", *joint_stiffness, NM_RAD)?;
-    r.gt0("thumb_repulsion_width", *thumb_repulsion_width, M)?;
-    let s = r.sub("schedule");
-    let tp_medium_wrap::ScheduleParams {
-        t_start,
-        t_end,
-        rail_travel,
-        thumb_rest_length,
-        thumb_rest_end,
-        thj4_open,   // rad, any angle
-        thj4_closed, // rad, any angle
-        thj4_end,
-        thj4_stiffness,
-        thj4_release_end,
-    } = schedule;
-    s.signed("thj4_open", *thj4_open, ANGLE)?;
-    s.signed("thj4_closed", *thj4_closed, ANGLE)?;
-    s.ge0("t_start", *t_start, S)?;
-    s.ge0("t_end", *t_end, S)?;
-    s.after("t_end", *t_end, "t_start", *t_start, " s")?;
-    s.ge0("rail_travel", *rail_travel, M)?;
-    s.ge0("thumb_rest_length", *thumb_rest_length, M)?;
-    s.ramp_end("thumb_rest_end", *thumb_rest_end)?;
-    s.ramp_end("thj4_end", *thj4_end)?;
-    s.ge0("thj4_stiffness", *thj4_stiffness, NM_RAD)?;
-    s.ramp_end("thj4_release_end", *thj4_release_end)
-}
-
-fn check_tp_power_sphere(r: &Rules, p: &tp_power_sphere::Params) -> std::result::Result<(), Bad> {
-    let tp_power_sphere::Params {
-        stiffness,
-        damping,
-        lfj5_stiffness,
-        wrist_stiffness,
-        wrist_damping,
-        t_start,
-        t_end,
-        spacing_angle, // rad, any angle
-        spread_end,
-        thumb_opposition, // rad
-        mcp_angle,        // rad
-        mcp_start,
-        mcp_end,
-        pip_angle, // rad
-        pip_start,
-        pip_end,
-        dip_angle, // rad
-        dip_start,
-        thj5_angle,   // rad
-        thj2_angle,   // rad
-        thj1_angle,   // rad
-        thj5_ramp: _, // enum, checked by serde
-    } = p;
-    r.signed("spacing_angle", *spacing_angle, ANGLE)?;
-    r.signed("thumb_opposition", *thumb_opposition, ANGLE)?;
-    r.signed("mcp_angle", *mcp_angle, ANGLE)?;
-    r.signed("pip_angle", *pip_angle, ANGLE)?;
-    r.signed("dip_angle", *dip_angle, ANGLE)?;
-    r.signed("thj5_angle", *thj5_angle, ANGLE)?;
-    r.signed("thj2_angle", *thj2_angle, ANGLE)?;
-    r.signed("thj1_angle", *thj1_angle, ANGLE)?;
-    r.ge0("stiffness", *stiffness, NM_RAD)?;
-    r.ge0("damping", *damping, NMS_RAD)?;
-    r.ge0("lfj5_stiffness", *lfj5_stiffness, NM_RAD)?;
-    r.ge0("wrist_stiffness", *wrist_stiffness, NM_RAD)?;
-    r.ge0("wrist_damping", *wrist_damping, NMS_RAD)?;
-    r.ge0("t_start", *t_start, S)?;
-    r.ge0("t_end", *t_end, S)?;
-    r.after("t_end", *t_end, "t_start", *t_start, " s")?;
-    r.ramp_end("spread_end", *spread_end)?;
-    r.ramp_start("mcp_start", *mcp_start)?;
-    r.after("mcp_end", *mcp_end, "mcp_start", *mcp_start, "")?;
-    r.ramp_end("mcp_end", *mcp_end)?;
-    r.ramp_start("pip_start", *pip_start)?;
-    r.after("pip_end", *pip_end, "pip_start", *pip_start, "")?;
-    r.ramp_end("pip_end", *pip_end)?;
-    r.ramp_start("dip_start", *dip_start)
-}
-
-fn check_tp_lateral_pinch(r: &Rules, p: &tp_lateral_pinch::Params) -> std::result::Result<(), Bad> {
-    let tp_lateral_pinch::Params {
-        t_start,
-        t_end,
-        thumb_target_offset, // m, any point of the index middle frame
-        thumb_stiffness,
-        phase1_end,
-        thumb_damping,
-        inward_start,
-        target_motion: _, // enum
-        thj1_target,      // rad
-        thj1_stiffness,
-        ffj2_target, // rad
-        ffj2_stiffness,
-        ffj2_start,
-        lfj5_stiffness,
-        ffj4_stiffness,
-        j4_stiffness,
-        joint_limit_stiffness,
-    } = p;
-    r.point("thumb_target_offset", thumb_target_offset, COORDINATE)?;
-    r.signed("thj1_target", *thj1_target, ANGLE)?;
-    r.signed("ffj2_target", *ffj2_target, ANGLE)?;
-    r.ge0("t_start", *t_start, S)?;
-    r.ge0("t_end", *t_end, S)?;
-    r.after("t_end", *t_end, "t_start", *t_start, " s")?;
-    r.ge0("thumb_stiffness", *thumb_stiffness, N_M)?;
-    r.ramp_end("phase1_end", *phase1_end)?;
-    r.ge0("thumb_damping", *thumb_damping, NS_M)?;
-    r.ramp_start("inward_start", *inward_start)?;
-    r.ge0("thj1_stiffness", *thj1_stiffness, NM_RAD)?;
-    r.ge0("ffj2_stiffness", *ffj2_stiffness, NM_RAD)?;
-    r.ramp_start("ffj2_start", *ffj2_start)?;
-    r.ge0("lfj5_stiffness", *lfj5_stiffness, NM_RAD)?;
-    r.ge0("ffj4_stiffness", *ffj4_stiffness, NM_RAD)?;
-    r.ge0("j4_stiffness", *j4_stiffness, NM_RAD)?;
-    r.ge0("joint_limit_stiffness", *joint_limit_stiffness, NM_RAD)
-}
-
-fn check_oc_medium_wrap(r: &Rules, p: &oc_medium_wrap::Params) -> std::result::Result<(), Bad> {
-    let oc_medium_wrap::Params {
-        object_stiffness,
-        object_damping,
-        damper_gate_factor,
-        contact_mass,
-        base_stiffness,
-        phalanx_ratio,
-        finger_ratio,
-        base_damping,
-        max_exponential_damping,
-        exponential_decay,
-        thumb_damping,
-        slider_damping,
-        comeback_stiffness,
-        wrist_stiffness,
-        knuckle_stiffness,
-        joint_limit_stiffness,
-        placement_margin,
-        small_radius,
-        small_offset,
-        small_placement_y, // m, a world y coordinate
-        contact_damping,
-        wrap_only_thumb: _, // an enum: serde rejects anything but "attracted" | "free"
-        contact_start: _,   // an enum: "top" | "nearest"
-        thumb_posture_stiffness,
-        distal_coupling_stiffness,
-        grip,
-    } = p;
-    r.signed("small_placement_y", *small_placement_y, COORDINATE)?;
-    r.ge0("object_stiffness", *object_stiffness, N_M)?;
-    r.ge0("object_damping", *object_damping, NS_M)?;
-    r.gt0("damper_gate_factor", *damper_gate_factor, RATIO)?;
-    r.gt0("contact_mass", *contact_mass, MASS)?;
-    r.ge0("base_stiffness", *base_stiffness, N_M)?;
-    r.gt0("phalanx_ratio", *phalanx_ratio, RATIO)?;
-    r.gt0("finger_ratio", *finger_ratio, RATIO)?;
-    r.ge0("base_damping", *base_damping, NS_M)?;
-    r.ge0("max_exponential_damping", *max_exponential_damping, NS_M)?;
-    r.ge0("exponential_decay", *exponential_decay, DECAY)?;
-    r.ge0("thumb_damping", *thumb_damping, NS_M)?;
-    r.ge0("slider_damping", *slider_damping, NS_M)?;
-    r.ge0("comeback_stiffness", *comeback_stiffness, N_M)?;
-    r.ge0("wrist_stiffness", *wrist_stiffness, NM_RAD)?;
-    r.ge0("knuckle_stiffness", *knuckle_stiffness, NM_RAD)?;
-    r.ge0("joint_limit_stiffness", *joint_limit_stiffness, NM_RAD)?;
-    r.ge0("placement_margin", *placement_margin, M)?;
-    r.ge0("small_radius", *small_radius, M)?;
-    r.ge0("small_offset", *small_offset, M)?;
-    r.ge0("contact_damping", *contact_damping, NS_M)?;
-    r.ge0("thumb_posture_stiffness", *thumb_posture_stiffness, NM_RAD)?;
-    r.ge0("distal_coupling_stiffness", *distal_coupling_stiffness, NM_RAD)?;
-    check_grip(&r.sub("grip"), grip)
-}
-
-fn check_oc_power_sphere(r: &Rules, p: &oc_power_sphere::Params) -> std::result::Result<(), Bad> {
-    let oc_power_sphere::Params {
-        object_stiffness,
-        object_damping,
-        damper_gate_factor,
-        contact_mass,
-        contact_inertia_factor,
-        base_stiffness,
-        phalanx_ratio,
-        finger_ratio,
-        base_damping,
-        max_exponential_damping,
-        exponential_decay,
-        thumb_damping,
-        thumb_fade_radius,
-        thumb_fade_wrist_stiffness,
-        spacing_stiffness,
-        spacing_damping,
-        spacing_angle,    // rad
-        thumb_opposition, // rad
-        thumb_opposition_stiffness,
-        wrist_stiffness,
-        joint_limit_stiffness,
-        small_radius,
-        placement_height,       // m, a world z coordinate
-        large_placement_height, // m, a world z coordinate
-        placement_gap,
-        small_placement_y, // m, a world y coordinate
-        contact_damping,
-        contact_start: _, // an enum: "top" | "nearest"
-        thumb_posture_stiffness,
-        distal_coupling_stiffness,
-        grip,
-    } = p;
-    r.signed("spacing_angle", *spacing_angle, ANGLE)?;
-    r.signed("thumb_opposition", *thumb_opposition, ANGLE)?;
-    r.signed("placement_height", *placement_height, COORDINATE)?;
-    r.signed("large_placement_height", *large_placement_height, COORDINATE)?;
-    r.signed("small_placement_y", *small_placement_y, COORDINATE)?;
-    r.ge0("object_stiffness", *object_stiffness, N_M)?;
-    r.ge0("object_damping", *object_damping, NS_M)?;
-    r.gt0("damper_gate_factor", *damper_gate_factor, RATIO)?;
-    r.gt0("contact_mass", *contact_mass, MASS)?;
-    r.gt0("contact_inertia_factor", *contact_inertia_factor, RATIO)?;
-    r.ge0("base_stiffness", *base_stiffness, N_M)?;
-    r.gt0("phalanx_ratio", *phalanx_ratio, RATIO)?;
-    r.gt0("finger_ratio", *finger_ratio, RATIO)?;
-    r.ge0("base_damping", *base_damping, NS_M)?;
-    r.ge0("max_exponential_damping", *max_exponential_damping, NS_M)?;
-    r.ge0("exponential_decay", *exponential_decay, DECAY)?;
-    r.ge0("thumb_damping", *thumb_damping, NS_M)?;
-    r.ge0("thumb_fade_radius", *thumb_fade_radius, M)?;
-    r.ge0("thumb_fade_wrist_stiffness", *thumb_fade_wrist_stiffness, NM_RAD)?;
-    r.ge0("spacing_stiffness", *spacing_stiffness, NM_RAD)?;
-    r.ge0("spacing_damping", *spacing_damping, NMS_RAD)?;
-    r.ge0("thumb_opposition_stiffness", *thumb_opposition_stiffness, NM_RAD)?;
-    r.ge0("wrist_stiffness", *wrist_stiffness, NM_RAD)?;
-    r.ge0("joint_limit_stiffness", *joint_limit_stiffness, NM_RAD)?;
-    r.ge0("small_radius", *small_radius, M)?;
-    r.ge0("placement_gap", *placement_gap, M)?;
-    r.ge0("contact_damping", *contact_damping, NS_M)?;
-    r.ge0("thumb_posture_stiffness", *thumb_posture_stiffness, NM_RAD)?;
-    r.ge0("distal_coupling_stiffness", *distal_coupling_stiffness, NM_RAD)?;
-    check_grip(&r.sub("grip"), grip)
-}
-
-fn check_oc_lateral_pinch(r: &Rules, p: &oc_lateral_pinch::Params) -> std::result::Result<(), Bad> {
-    let oc_lateral_pinch::Params {
-        object_stiffness,
-        object_damping,
-        damper_gate_factor,
-        contact_mass,
-        index_normal_stiffness,
-        thumb_normal_stiffness,
-        tangential_stiffness,
-        corner_stiffness,
-        corner_damping,
-        base_damping,
-        max_exponential_damping,
-        exponential_decay,
-        thumb_damping,
-        slider_damping,
-        slider_limit_stiffness,
-        slider_margin,
-        thumb_centring_stiffness,
-        thumb_centring_damping,
-        joint_limit_stiffness,
-        index_face_x, // m, a world x coordinate
-        placement_y,  // m, a world y coordinate
-        bottom_z,     // m, a world z coordinate
-        palm_barrier_stiffness,
-        palm_clearance,
-        grip,
-    } = p;
-    r.signed("index_face_x", *index_face_x, COORDINATE)?;
-    r.signed("placement_y", *placement_y, COORDINATE)?;
-    r.signed("bottom_z", *bottom_z, COORDINATE)?;
-    r.ge0("object_stiffness", *object_stiffness, N_M)?;
-    r.ge0("object_damping", *object_damping, NS_M)?;
-    r.gt0("damper_gate_factor", *damper_gate_factor, RATIO)?;
-    r.gt0("contact_mass", *contact_mass, MASS)?;
-    r.ge0("index_normal_stiffness", *index_normal_stiffness, N_M)?;
-    r.ge0("thumb_normal_stiffness", *thumb_normal_stiffness, N_M)?;
-    r.ge0("tangential_stiffness", *tangential_stiffness, N_M)?;
-    r.ge0("corner_stiffness", *corner_stiffness, N_M)?;
-    r.ge0("corner_damping", *corner_damping, NS_M)?;
-    r.ge0("base_damping", *base_damping, NS_M)?;
-    r.ge0("max_exponential_damping", *max_exponential_damping, NS_M)?;
-    r.ge0("exponential_decay", *exponential_decay, DECAY)?;
-    r.ge0("thumb_damping", *thumb_damping, NS_M)?;
-    r.ge0("slider_damping", *slider_damping, NS_M)?;
-    r.ge0("slider_limit_stiffness", *slider_limit_stiffness, N_M)?;
-    r.ge0("slider_margin", *slider_margin, M)?;
-    r.ge0("thumb_centring_stiffness", *thumb_centring_stiffness, N_M)?;
-    r.ge0("thumb_centring_damping", *thumb_centring_damping, NS_M)?;
-    r.ge0("joint_limit_stiffness", *joint_limit_stiffness, NM_RAD)?;
-    r.ge0("palm_barrier_stiffness", *palm_barrier_stiffness, N_M)?;
-    r.ge0("palm_clearance", *palm_clearance, M)?;
-    check_grip(&r.sub("grip"), grip)
-}
-
-fn check_grip(r: &Rules, g: &Grip) -> std::result::Result<(), Bad> {
-    let Grip {
-        squeeze_depth,
-        start_s,
-        ramp_s,
-    } = g;
-    r.ge0("squeeze_depth", *squeeze_depth, M)?;
-    if *squeeze_depth > MAX_SQUEEZE_DEPTH {
-        return Err((
-            r.key("squeeze_depth"),
-            format!("must be ≤ {MAX_SQUEEZE_DEPTH} m (a squeeze, not a different object), got {squeeze_depth}"),
-        ));
-    }
-    r.ge0("start_s", *start_s, S)?;
-    r.ge0("ramp_s", *ramp_s, S)
-}
-
-/// The deepest squeeze a profile may ask for (m): 2 cm, more than any finger's servo turns into
-/// force before its limit (a finger J3 saturates at 0.1 rad, 1 cm at a 10 cm lever).
-const MAX_SQUEEZE_DEPTH: f64 = 0.02;
-
-fn check_feedback(r: &Rules, p: &feedback_medium_wrap::Params) -> std::result::Result<(), Bad> {
-    let feedback_medium_wrap::Params {
-        wrap,
-        feedback_stiffness,
-        feedback_band,
-        feedback_excluded,
-    } = p;
-    check_tp_medium_wrap(&r.sub("wrap"), wrap)?;
-    r.ge0("feedback_stiffness", *feedback_stiffness, NM_RAD)?;
-    r.ge0("feedback_band", *feedback_band, ANGLE)?;
-    const COUPLED: [&str; 4] = ["rh_FFJ0", "rh_MFJ0", "rh_RFJ0", "rh_LFJ0"];
-    for (i, name) in feedback_excluded.iter().enumerate() {
-        if !COUPLED.iter().any(|c| c == name || c.strip_prefix("rh_") == Some(name)) {
-            return Err((
-                format!("{}[{i}]", r.key("feedback_excluded")),
-                format!("'{name}' is not a coupled actuator (expected one of {})", COUPLED.join(", ")),
-            ));
-        }
-    }
-    Ok(())
+    params.definition().validate(&Rules::new("parameters"))
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::rules::join_key;
 
     #[test]
     fn object_specs_parse() {

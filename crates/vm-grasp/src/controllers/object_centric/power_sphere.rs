@@ -1,17 +1,21 @@
 //! Object-centric power sphere around a ball (spec §6.2, thesis §5.3, Table C.2).
 
 use serde::{Deserialize, Serialize};
-use vm_core::{virtual_mechanism as vm, Component, Coordinate, Joint, JointKind, Mat3, Pose, Vec3};
+use vm_core::{virtual_mechanism as vm, Component, Coordinate, Joint, JointKind, Mat3, Mechanism, Pose, Vec3};
 
-use super::{
+use crate::controller::{ControllerKind, ControllerParams, Grasp, ScheduleSpec, Strategy};
+use crate::controllers::definition::{Definition, OBJECT_CENTRIC_RUN_S, OBJECT_CHECKED};
+use crate::controllers::{
     add_contact_springs, add_finger_spacing, add_object_barriers, finish, grid_contacts, hand_pair, joint_spring, posture, wrap_points,
     Barrier, Built, ContactStart, HandParams, PostureKinematics, ATTRACTED_14,
 };
-use crate::controller::ScheduleSpec;
+use crate::decode::decode_section;
 use crate::error::{GraspError, Result};
 use crate::grip::Grip;
 use crate::hand::ShadowHand;
 use crate::object::ObjectSpec;
+use crate::quantity::{ANGLE, COORDINATE, DECAY, MASS, RATIO};
+use crate::rules::{Bad, Checked, Rules, M, NMS_RAD, NM_RAD, NS_M, N_M};
 
 /// Parameters; defaults are the thesis' Appendix C (Table C.2). The ROS code differs in three
 /// (spec D1–D3): `finger_ratio` 1.5, `base_damping` 0.15, `thumb_damping` 5.0.
@@ -153,6 +157,104 @@ impl Default for Params {
     }
 }
 
+impl Definition for Params {
+    fn kind(&self) -> ControllerKind {
+        ControllerKind {
+            strategy: Strategy::ObjectCentric,
+            grasp: Grasp::PowerSphere,
+        }
+    }
+
+    fn decode(&self, section: &str, user: Option<&toml::Value>) -> std::result::Result<ControllerParams, Bad> {
+        decode_section(section, user, self.clone()).map(ControllerParams::OcPowerSphere)
+    }
+
+    fn build(&self, hand: &ShadowHand, hand_params: &HandParams, object: Option<&ObjectSpec>, pose: Option<Pose>) -> Result<Built> {
+        build(hand, hand_params, self, object.expect(OBJECT_CHECKED), pose)
+    }
+
+    fn natural_duration(&self) -> f64 {
+        OBJECT_CENTRIC_RUN_S
+    }
+
+    fn grip(&self) -> Option<&Grip> {
+        Some(&self.grip)
+    }
+
+    fn placement(&self, _hand: &ShadowHand, spec: &ObjectSpec) -> Option<Result<Pose>> {
+        match *spec {
+            ObjectSpec::Sphere { radius } => Some(Ok(placement(self, radius))),
+            _ => None,
+        }
+    }
+
+    fn validate(&self, r: &Rules) -> Checked {
+        let Params {
+            object_stiffness,
+            object_damping,
+            damper_gate_factor,
+            contact_mass,
+            contact_inertia_factor,
+            base_stiffness,
+            phalanx_ratio,
+            finger_ratio,
+            base_damping,
+            max_exponential_damping,
+            exponential_decay,
+            thumb_damping,
+            thumb_fade_radius,
+            thumb_fade_wrist_stiffness,
+            spacing_stiffness,
+            spacing_damping,
+            spacing_angle,    // rad
+            thumb_opposition, // rad
+            thumb_opposition_stiffness,
+            wrist_stiffness,
+            joint_limit_stiffness,
+            small_radius,
+            placement_height,       // m, a world z coordinate
+            large_placement_height, // m, a world z coordinate
+            placement_gap,
+            small_placement_y, // m, a world y coordinate
+            contact_damping,
+            contact_start: _, // an enum: "top" | "nearest"
+            thumb_posture_stiffness,
+            distal_coupling_stiffness,
+            grip,
+        } = self;
+        r.signed("spacing_angle", *spacing_angle, ANGLE)?;
+        r.signed("thumb_opposition", *thumb_opposition, ANGLE)?;
+        r.signed("placement_height", *placement_height, COORDINATE)?;
+        r.signed("large_placement_height", *large_placement_height, COORDINATE)?;
+        r.signed("small_placement_y", *small_placement_y, COORDINATE)?;
+        r.ge0("object_stiffness", *object_stiffness, N_M)?;
+        r.ge0("object_damping", *object_damping, NS_M)?;
+        r.gt0("damper_gate_factor", *damper_gate_factor, RATIO)?;
+        r.gt0("contact_mass", *contact_mass, MASS)?;
+        r.gt0("contact_inertia_factor", *contact_inertia_factor, RATIO)?;
+        r.ge0("base_stiffness", *base_stiffness, N_M)?;
+        r.gt0("phalanx_ratio", *phalanx_ratio, RATIO)?;
+        r.gt0("finger_ratio", *finger_ratio, RATIO)?;
+        r.ge0("base_damping", *base_damping, NS_M)?;
+        r.ge0("max_exponential_damping", *max_exponential_damping, NS_M)?;
+        r.ge0("exponential_decay", *exponential_decay, DECAY)?;
+        r.ge0("thumb_damping", *thumb_damping, NS_M)?;
+        r.ge0("thumb_fade_radius", *thumb_fade_radius, M)?;
+        r.ge0("thumb_fade_wrist_stiffness", *thumb_fade_wrist_stiffness, NM_RAD)?;
+        r.ge0("spacing_stiffness", *spacing_stiffness, NM_RAD)?;
+        r.ge0("spacing_damping", *spacing_damping, NMS_RAD)?;
+        r.ge0("thumb_opposition_stiffness", *thumb_opposition_stiffness, NM_RAD)?;
+        r.ge0("wrist_stiffness", *wrist_stiffness, NM_RAD)?;
+        r.ge0("joint_limit_stiffness", *joint_limit_stiffness, NM_RAD)?;
+        r.ge0("small_radius", *small_radius, M)?;
+        r.ge0("placement_gap", *placement_gap, M)?;
+        r.ge0("contact_damping", *contact_damping, NS_M)?;
+        r.ge0("thumb_posture_stiffness", *thumb_posture_stiffness, NM_RAD)?;
+        r.ge0("distal_coupling_stiffness", *distal_coupling_stiffness, NM_RAD)?;
+        grip.validate(&r.sub("grip"))
+    }
+}
+
 /// The power-sphere pre-shape: fingers spread, thumb opposed.
 pub fn pre_shape() -> [f64; 24] {
     posture(&[
@@ -201,6 +303,50 @@ fn wrist_stiffness(params: &Params, radius: f64) -> f64 {
     }
 }
 
+/// Contact point `name`'s sub-mechanism: two revolutes (z, then x) at the centre `pose`, then
+/// the radius (m) out to the contact point, which carries a small mass and the rotational
+/// inertia that regularises its orientation.
+fn add_sphere_contact(virtual_hand: &mut Mechanism, name: &str, pose: Pose, radius: f64, params: &Params) {
+    let (r1, r2, ee) = (
+        format!("revo_frame_1_{name}"),
+        format!("revo_frame_2_{name}"),
+        format!("ee_frame_{name}"),
+    );
+    for f in [&r1, &r2, &ee] {
+        virtual_hand.add_frame(f.clone());
+    }
+    virtual_hand.add_joint(
+        format!("revo_joint_1_{name}"),
+        Joint::new("world", r1.clone(), JointKind::revolute(Vec3::z())).with_origin(pose),
+    );
+    virtual_hand.add_joint(
+        format!("revo_joint_2_{name}"),
+        Joint::new(r1, r2.clone(), JointKind::revolute(Vec3::x())),
+    );
+    virtual_hand.add_joint(
+        format!("fixed_joint_{name}"),
+        Joint::new(r2, ee.clone(), JointKind::Rigid).with_translation(Vec3::new(0.0, 0.0, radius)),
+    );
+    let ee_position = format!("{name} ee position");
+    virtual_hand.add_coordinate(ee_position.clone(), Coordinate::frame_origin(ee.clone()));
+    virtual_hand.add_component(
+        format!("{name} ee mass"),
+        Component::point_mass(ee_position.clone(), params.contact_mass),
+    );
+    if params.contact_damping > 0.0 {
+        virtual_hand.add_component(
+            format!("{name} ee damper"),
+            Component::linear_damper(ee_position, params.contact_damping),
+        );
+    }
+    let w = format!("__FrameAngularVelocity_{ee}");
+    virtual_hand.add_coordinate(w.clone(), Coordinate::frame_angular_velocity(ee));
+    virtual_hand.add_component(
+        format!("{name} ee inertia"),
+        Component::inertia(w, Mat3::identity() * (params.contact_inertia_factor * radius * radius / 5.0)),
+    );
+}
+
 pub(crate) fn build(
     hand: &ShadowHand,
     hand_params: &HandParams,
@@ -236,44 +382,7 @@ pub(crate) fn build(
             contact_start.push((format!("revo_joint_1_{name}"), u.x.atan2(-u.y)));
             contact_start.push((format!("revo_joint_2_{name}"), u.z.clamp(-1.0, 1.0).acos()));
         }
-        let (r1, r2, ee) = (
-            format!("revo_frame_1_{name}"),
-            format!("revo_frame_2_{name}"),
-            format!("ee_frame_{name}"),
-        );
-        for f in [&r1, &r2, &ee] {
-            virtual_hand.add_frame(f.clone());
-        }
-        virtual_hand.add_joint(
-            format!("revo_joint_1_{name}"),
-            Joint::new("world", r1.clone(), JointKind::revolute(Vec3::z())).with_origin(pose),
-        );
-        virtual_hand.add_joint(
-            format!("revo_joint_2_{name}"),
-            Joint::new(r1, r2.clone(), JointKind::revolute(Vec3::x())),
-        );
-        virtual_hand.add_joint(
-            format!("fixed_joint_{name}"),
-            Joint::new(r2, ee.clone(), JointKind::Rigid).with_translation(Vec3::new(0.0, 0.0, radius)),
-        );
-        let ee_position = format!("{name} ee position");
-        virtual_hand.add_coordinate(ee_position.clone(), Coordinate::frame_origin(ee.clone()));
-        virtual_hand.add_component(
-            format!("{name} ee mass"),
-            Component::point_mass(ee_position.clone(), params.contact_mass),
-        );
-        if params.contact_damping > 0.0 {
-            virtual_hand.add_component(
-                format!("{name} ee damper"),
-                Component::linear_damper(ee_position, params.contact_damping),
-            );
-        }
-        let w = format!("__FrameAngularVelocity_{ee}");
-        virtual_hand.add_coordinate(w.clone(), Coordinate::frame_angular_velocity(ee));
-        virtual_hand.add_component(
-            format!("{name} ee inertia"),
-            Component::inertia(w, Mat3::identity() * (params.contact_inertia_factor * radius * radius / 5.0)),
-        );
+        add_sphere_contact(&mut virtual_hand, name, pose, radius, params);
     }
     let mut system = finish("object-centric power sphere", robot, virtual_hand);
     let contacts = grid_contacts(params.base_stiffness, params.phalanx_ratio, params.finger_ratio);
@@ -297,8 +406,8 @@ pub(crate) fn build(
         "th j4 angular spring",
         Component::linear_spring("th j4 error", params.thumb_opposition_stiffness),
     );
-    super::add_thumb_posture(&mut system, &pre_shape(), params.thumb_posture_stiffness);
-    super::add_distal_coupling(&mut system, params.distal_coupling_stiffness);
+    crate::controllers::add_thumb_posture(&mut system, &pre_shape(), params.thumb_posture_stiffness);
+    crate::controllers::add_distal_coupling(&mut system, params.distal_coupling_stiffness);
     let (repulsed, attracted) = wrap_points(&mut system);
     let barrier = Barrier {
         stiffness: params.object_stiffness,
@@ -307,7 +416,7 @@ pub(crate) fn build(
         size: radius,
     };
     let mut object = add_object_barriers(&mut system, object, &pose, barrier, &repulsed, &attracted);
-    object.contacts = super::ContactPlan::Sphere(
+    object.contacts = crate::controllers::ContactPlan::Sphere(
         ATTRACTED_14
             .iter()
             .map(|(n, _, _, _)| (format!("revo_joint_1_{n}"), format!("fixed_joint_{n}")))

@@ -1,17 +1,21 @@
 //! Object-centric medium wrap around a cylinder (spec §6.1, thesis §5.2, Table C.1).
 
 use serde::{Deserialize, Serialize};
-use vm_core::{Component, Coordinate, Joint, JointKind, Pose, Vec3};
+use vm_core::{Component, Coordinate, Joint, JointKind, Mechanism, Pose, Vec3};
 
-use super::{
+use crate::controller::{ControllerKind, ControllerParams, Grasp, ScheduleSpec, Strategy};
+use crate::controllers::definition::{Definition, OBJECT_CENTRIC_RUN_S, OBJECT_CHECKED};
+use crate::controllers::{
     add_contact_springs, add_object_barriers, finish, grid_contacts, hand_pair, joint_spring, posture, wrap_points, Barrier, Built,
     ContactStart, HandParams, PostureKinematics, ATTRACTED_14,
 };
-use crate::controller::ScheduleSpec;
+use crate::decode::decode_section;
 use crate::error::{GraspError, Result};
 use crate::grip::Grip;
 use crate::hand::ShadowHand;
 use crate::object::{circle_center_tangent_to_lines, ObjectSpec};
+use crate::quantity::{COORDINATE, DECAY, MASS, RATIO};
+use crate::rules::{Bad, Checked, Rules, M, NM_RAD, NS_M, N_M};
 
 /// Parameters; defaults are the thesis' Appendix C (Table C.1) and, where it is silent, the
 /// thesis code (spec D9).
@@ -129,6 +133,93 @@ impl Default for Params {
     }
 }
 
+impl Definition for Params {
+    fn kind(&self) -> ControllerKind {
+        ControllerKind {
+            strategy: Strategy::ObjectCentric,
+            grasp: Grasp::MediumWrap,
+        }
+    }
+
+    fn decode(&self, section: &str, user: Option<&toml::Value>) -> std::result::Result<ControllerParams, Bad> {
+        decode_section(section, user, self.clone()).map(ControllerParams::OcMediumWrap)
+    }
+
+    fn build(&self, hand: &ShadowHand, hand_params: &HandParams, object: Option<&ObjectSpec>, pose: Option<Pose>) -> Result<Built> {
+        build(hand, hand_params, self, object.expect(OBJECT_CHECKED), pose)
+    }
+
+    fn natural_duration(&self) -> f64 {
+        OBJECT_CENTRIC_RUN_S
+    }
+
+    fn grip(&self) -> Option<&Grip> {
+        Some(&self.grip)
+    }
+
+    fn placement(&self, hand: &ShadowHand, spec: &ObjectSpec) -> Option<Result<Pose>> {
+        match *spec {
+            ObjectSpec::Cylinder { radius, .. } => Some(placement(hand, self, radius)),
+            _ => None,
+        }
+    }
+
+    fn validate(&self, r: &Rules) -> Checked {
+        let Params {
+            object_stiffness,
+            object_damping,
+            damper_gate_factor,
+            contact_mass,
+            base_stiffness,
+            phalanx_ratio,
+            finger_ratio,
+            base_damping,
+            max_exponential_damping,
+            exponential_decay,
+            thumb_damping,
+            slider_damping,
+            comeback_stiffness,
+            wrist_stiffness,
+            knuckle_stiffness,
+            joint_limit_stiffness,
+            placement_margin,
+            small_radius,
+            small_offset,
+            small_placement_y, // m, a world y coordinate
+            contact_damping,
+            wrap_only_thumb: _, // an enum: serde rejects anything but "attracted" | "free"
+            contact_start: _,   // an enum: "top" | "nearest"
+            thumb_posture_stiffness,
+            distal_coupling_stiffness,
+            grip,
+        } = self;
+        r.signed("small_placement_y", *small_placement_y, COORDINATE)?;
+        r.ge0("object_stiffness", *object_stiffness, N_M)?;
+        r.ge0("object_damping", *object_damping, NS_M)?;
+        r.gt0("damper_gate_factor", *damper_gate_factor, RATIO)?;
+        r.gt0("contact_mass", *contact_mass, MASS)?;
+        r.ge0("base_stiffness", *base_stiffness, N_M)?;
+        r.gt0("phalanx_ratio", *phalanx_ratio, RATIO)?;
+        r.gt0("finger_ratio", *finger_ratio, RATIO)?;
+        r.ge0("base_damping", *base_damping, NS_M)?;
+        r.ge0("max_exponential_damping", *max_exponential_damping, NS_M)?;
+        r.ge0("exponential_decay", *exponential_decay, DECAY)?;
+        r.ge0("thumb_damping", *thumb_damping, NS_M)?;
+        r.ge0("slider_damping", *slider_damping, NS_M)?;
+        r.ge0("comeback_stiffness", *comeback_stiffness, N_M)?;
+        r.ge0("wrist_stiffness", *wrist_stiffness, NM_RAD)?;
+        r.ge0("knuckle_stiffness", *knuckle_stiffness, NM_RAD)?;
+        r.ge0("joint_limit_stiffness", *joint_limit_stiffness, NM_RAD)?;
+        r.ge0("placement_margin", *placement_margin, M)?;
+        r.ge0("small_radius", *small_radius, M)?;
+        r.ge0("small_offset", *small_offset, M)?;
+        r.ge0("contact_damping", *contact_damping, NS_M)?;
+        r.ge0("thumb_posture_stiffness", *thumb_posture_stiffness, NM_RAD)?;
+        r.ge0("distal_coupling_stiffness", *distal_coupling_stiffness, NM_RAD)?;
+        grip.validate(&r.sub("grip"))
+    }
+}
+
 /// The medium-wrap pre-shape: the thumb extended (THJ4 = 1.2), all else 0.
 pub fn pre_shape() -> [f64; 24] {
     posture(&[("rh_THJ4", 1.2)])
@@ -153,6 +244,60 @@ pub fn placement(hand: &ShadowHand, params: &Params, radius: f64) -> Result<Pose
         Vec3::new(0.0, c[0], c[1])
     };
     Ok(Pose::from_translation(centre))
+}
+
+/// Contact point `name`'s sub-mechanism: from `root` (on the axis, in the object's orientation)
+/// a prismatic joint along the axis, a revolute about it and the radius (m) out to the contact
+/// point, which carries a small mass, the slider a damper and a spring back to the root.
+fn add_sliding_contact(virtual_hand: &mut Mechanism, name: &str, root: Pose, radius: f64, params: &Params) {
+    let (center, prism, revo, ee) = (
+        format!("center_frame_{name}"),
+        format!("prism_frame_{name}"),
+        format!("revo_frame_{name}"),
+        format!("ee_frame_{name}"),
+    );
+    for f in [&center, &prism, &revo, &ee] {
+        virtual_hand.add_frame(f.clone());
+    }
+    virtual_hand.add_joint(
+        format!("root_joint_{name}"),
+        Joint::new("world", center.clone(), JointKind::Rigid).with_origin(root),
+    );
+    virtual_hand.add_joint(
+        format!("prism_joint_{name}"),
+        Joint::new(center.clone(), prism.clone(), JointKind::prismatic(Vec3::x())),
+    );
+    virtual_hand.add_joint(
+        format!("revo_joint_{name}"),
+        Joint::new(prism.clone(), revo.clone(), JointKind::revolute(Vec3::x())),
+    );
+    virtual_hand.add_joint(
+        format!("fixed_joint_{name}"),
+        Joint::new(revo, ee.clone(), JointKind::Rigid).with_translation(Vec3::new(0.0, 0.0, radius)),
+    );
+    let ee_position = format!("{name} ee position");
+    virtual_hand.add_coordinate(ee_position.clone(), Coordinate::frame_origin(ee));
+    virtual_hand.add_component(
+        format!("{name} ee mass"),
+        Component::point_mass(ee_position.clone(), params.contact_mass),
+    );
+    if params.contact_damping > 0.0 {
+        virtual_hand.add_component(
+            format!("{name} ee damper"),
+            Component::linear_damper(ee_position, params.contact_damping),
+        );
+    }
+    let slider = format!("prism_joint_{name}");
+    virtual_hand.add_coordinate(slider.clone(), Coordinate::joint_subspace(slider.clone()));
+    virtual_hand.add_component(format!("{slider} damper"), Component::linear_damper(slider, params.slider_damping));
+    virtual_hand.add_coordinate(center.clone(), Coordinate::frame_origin(center.clone()));
+    virtual_hand.add_coordinate(prism.clone(), Coordinate::frame_origin(prism.clone()));
+    let comeback = format!("{name}_prismatic_error");
+    virtual_hand.add_coordinate(comeback.clone(), Coordinate::difference(center, prism));
+    virtual_hand.add_component(
+        format!("{name} comeback spring"),
+        Component::linear_spring(comeback, params.comeback_stiffness),
+    );
 }
 
 pub(crate) fn build(
@@ -200,58 +345,11 @@ pub(crate) fn build(
             let v = pose.rotation.transpose() * (hand_point - pose.translation);
             contact_start.push((format!("revo_joint_{name}"), (-v.y).atan2(v.z)));
         }
-        let (center, prism, revo, ee) = (
-            format!("center_frame_{name}"),
-            format!("prism_frame_{name}"),
-            format!("revo_frame_{name}"),
-            format!("ee_frame_{name}"),
-        );
-        for f in [&center, &prism, &revo, &ee] {
-            virtual_hand.add_frame(f.clone());
-        }
         let root = Pose {
             rotation: pose.rotation,
             translation: pose.translation + axial * axis,
         };
-        virtual_hand.add_joint(
-            format!("root_joint_{name}"),
-            Joint::new("world", center.clone(), JointKind::Rigid).with_origin(root),
-        );
-        virtual_hand.add_joint(
-            format!("prism_joint_{name}"),
-            Joint::new(center.clone(), prism.clone(), JointKind::prismatic(Vec3::x())),
-        );
-        virtual_hand.add_joint(
-            format!("revo_joint_{name}"),
-            Joint::new(prism.clone(), revo.clone(), JointKind::revolute(Vec3::x())),
-        );
-        virtual_hand.add_joint(
-            format!("fixed_joint_{name}"),
-            Joint::new(revo, ee.clone(), JointKind::Rigid).with_translation(Vec3::new(0.0, 0.0, radius)),
-        );
-        let ee_position = format!("{name} ee position");
-        virtual_hand.add_coordinate(ee_position.clone(), Coordinate::frame_origin(ee));
-        virtual_hand.add_component(
-            format!("{name} ee mass"),
-            Component::point_mass(ee_position.clone(), params.contact_mass),
-        );
-        if params.contact_damping > 0.0 {
-            virtual_hand.add_component(
-                format!("{name} ee damper"),
-                Component::linear_damper(ee_position, params.contact_damping),
-            );
-        }
-        let slider = format!("prism_joint_{name}");
-        virtual_hand.add_coordinate(slider.clone(), Coordinate::joint_subspace(slider.clone()));
-        virtual_hand.add_component(format!("{slider} damper"), Component::linear_damper(slider, params.slider_damping));
-        virtual_hand.add_coordinate(center.clone(), Coordinate::frame_origin(center.clone()));
-        virtual_hand.add_coordinate(prism.clone(), Coordinate::frame_origin(prism.clone()));
-        let comeback = format!("{name}_prismatic_error");
-        virtual_hand.add_coordinate(comeback.clone(), Coordinate::difference(center, prism));
-        virtual_hand.add_component(
-            format!("{name} comeback spring"),
-            Component::linear_spring(comeback, params.comeback_stiffness),
-        );
+        add_sliding_contact(&mut virtual_hand, name, root, radius, params);
     }
     let mut system = finish("object-centric medium wrap", robot, virtual_hand);
     let mut contacts = grid_contacts(params.base_stiffness, params.phalanx_ratio, params.finger_ratio);
@@ -270,9 +368,9 @@ pub(crate) fn build(
         );
     }
     if !thumb_free {
-        super::add_thumb_posture(&mut system, &pre_shape, params.thumb_posture_stiffness);
+        crate::controllers::add_thumb_posture(&mut system, &pre_shape, params.thumb_posture_stiffness);
     }
-    super::add_distal_coupling(&mut system, params.distal_coupling_stiffness);
+    crate::controllers::add_distal_coupling(&mut system, params.distal_coupling_stiffness);
     joint_spring(&mut system, "wr j1 angular spring", "rh_WRJ1", params.wrist_stiffness);
     joint_spring(&mut system, "wr j2 angular spring", "rh_WRJ2", params.wrist_stiffness);
     if params.knuckle_stiffness > 0.0 {
@@ -294,7 +392,7 @@ pub(crate) fn build(
         size: radius,
     };
     let mut object = add_object_barriers(&mut system, object, &pose, barrier, &repulsed, &attracted);
-    object.contacts = super::ContactPlan::Wrap(plan);
+    object.contacts = crate::controllers::ContactPlan::Wrap(plan);
     Ok(Built {
         system,
         pre_shape,

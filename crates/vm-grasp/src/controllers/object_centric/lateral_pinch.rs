@@ -10,14 +10,21 @@
 //! barrier for a lattice of points on the palm's collision box.
 
 use serde::{Deserialize, Serialize};
-use vm_core::{virtual_mechanism as vm, Component, Coordinate, Gain, Joint, JointKind, Pose, Vec3};
+use vm_core::{virtual_mechanism as vm, Component, Coordinate, Gain, Joint, JointKind, Mechanism, Pose, System, Vec3};
 
-use super::{add_contact_springs, add_object_barriers, finish, hand_pair, posture, Barrier, Built, HandParams};
-use crate::controller::ScheduleSpec;
+use crate::controller::{ControllerKind, ControllerParams, Grasp, ScheduleSpec, Strategy};
+use crate::controllers::definition::{Definition, OBJECT_CENTRIC_RUN_S, OBJECT_CHECKED};
+use crate::controllers::{
+    add_contact_springs, add_object_barriers, finish, hand_pair, posture, Barrier, BarrierNames, BoxContactNames, Built, ContactPlan,
+    HandParams,
+};
+use crate::decode::decode_section;
 use crate::error::{GraspError, Result};
 use crate::grip::Grip;
 use crate::hand::ShadowHand;
 use crate::object::ObjectSpec;
+use crate::quantity::{COORDINATE, DECAY, MASS, RATIO};
+use crate::rules::{Bad, Checked, Rules, M, NM_RAD, NS_M, N_M};
 
 /// Parameters; defaults are the thesis' Appendix C (Table C.3) and, where it is silent, the
 /// code (spec D8).
@@ -117,6 +124,108 @@ impl Default for Params {
     }
 }
 
+impl Definition for Params {
+    fn kind(&self) -> ControllerKind {
+        ControllerKind {
+            strategy: Strategy::ObjectCentric,
+            grasp: Grasp::LateralPinch,
+        }
+    }
+
+    fn decode(&self, section: &str, user: Option<&toml::Value>) -> std::result::Result<ControllerParams, Bad> {
+        decode_section(section, user, self.clone()).map(ControllerParams::OcLateralPinch)
+    }
+
+    fn build(&self, hand: &ShadowHand, hand_params: &HandParams, object: Option<&ObjectSpec>, pose: Option<Pose>) -> Result<Built> {
+        build(hand, hand_params, self, object.expect(OBJECT_CHECKED), pose)
+    }
+
+    fn natural_duration(&self) -> f64 {
+        OBJECT_CENTRIC_RUN_S
+    }
+
+    fn grip(&self) -> Option<&Grip> {
+        Some(&self.grip)
+    }
+
+    fn placement(&self, _hand: &ShadowHand, spec: &ObjectSpec) -> Option<Result<Pose>> {
+        match *spec {
+            ObjectSpec::Box { half_extents } => Some(Ok(placement(self, half_extents))),
+            _ => None,
+        }
+    }
+
+    fn check_object(&self, spec: &ObjectSpec) -> Checked {
+        if let ObjectSpec::Box { half_extents: [_, w, h] } = *spec {
+            if w <= self.slider_margin || h <= self.slider_margin {
+                return Err((
+                    "object.half_extents".into(),
+                    format!(
+                        "the half width ({w} m) and half height ({h} m) must exceed parameters.slider_margin ({} m)",
+                        self.slider_margin
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    fn validate(&self, r: &Rules) -> Checked {
+        let Params {
+            object_stiffness,
+            object_damping,
+            damper_gate_factor,
+            contact_mass,
+            index_normal_stiffness,
+            thumb_normal_stiffness,
+            tangential_stiffness,
+            corner_stiffness,
+            corner_damping,
+            base_damping,
+            max_exponential_damping,
+            exponential_decay,
+            thumb_damping,
+            slider_damping,
+            slider_limit_stiffness,
+            slider_margin,
+            thumb_centring_stiffness,
+            thumb_centring_damping,
+            joint_limit_stiffness,
+            index_face_x, // m, a world x coordinate
+            placement_y,  // m, a world y coordinate
+            bottom_z,     // m, a world z coordinate
+            palm_barrier_stiffness,
+            palm_clearance,
+            grip,
+        } = self;
+        r.signed("index_face_x", *index_face_x, COORDINATE)?;
+        r.signed("placement_y", *placement_y, COORDINATE)?;
+        r.signed("bottom_z", *bottom_z, COORDINATE)?;
+        r.ge0("object_stiffness", *object_stiffness, N_M)?;
+        r.ge0("object_damping", *object_damping, NS_M)?;
+        r.gt0("damper_gate_factor", *damper_gate_factor, RATIO)?;
+        r.gt0("contact_mass", *contact_mass, MASS)?;
+        r.ge0("index_normal_stiffness", *index_normal_stiffness, N_M)?;
+        r.ge0("thumb_normal_stiffness", *thumb_normal_stiffness, N_M)?;
+        r.ge0("tangential_stiffness", *tangential_stiffness, N_M)?;
+        r.ge0("corner_stiffness", *corner_stiffness, N_M)?;
+        r.ge0("corner_damping", *corner_damping, NS_M)?;
+        r.ge0("base_damping", *base_damping, NS_M)?;
+        r.ge0("max_exponential_damping", *max_exponential_damping, NS_M)?;
+        r.ge0("exponential_decay", *exponential_decay, DECAY)?;
+        r.ge0("thumb_damping", *thumb_damping, NS_M)?;
+        r.ge0("slider_damping", *slider_damping, NS_M)?;
+        r.ge0("slider_limit_stiffness", *slider_limit_stiffness, N_M)?;
+        r.ge0("slider_margin", *slider_margin, M)?;
+        r.ge0("thumb_centring_stiffness", *thumb_centring_stiffness, N_M)?;
+        r.ge0("thumb_centring_damping", *thumb_centring_damping, NS_M)?;
+        r.ge0("joint_limit_stiffness", *joint_limit_stiffness, NM_RAD)?;
+        r.ge0("palm_barrier_stiffness", *palm_barrier_stiffness, N_M)?;
+        r.ge0("palm_clearance", *palm_clearance, M)?;
+        grip.validate(&r.sub("grip"))
+    }
+}
+
 /// The lateral-pinch pre-shape of the virtual hand (spec §6.3): MF/RF/LF closed, index half
 /// flexed, thumb at maximum extension.
 pub fn pre_shape() -> [f64; 24] {
@@ -200,14 +309,14 @@ fn add_palm_points(system: &mut vm_core::System, hand: &ShadowHand) -> Result<Ve
 /// squeeze, and counts in [`crate::Controller::min_barrier_distance`]), and on the gap
 /// `d − clearance` a reverse-ReLU spring and the object's gated damper. The clearance keeps
 /// the spring's rest penetration (push / stiffness) outside the told box. Returns
-/// (point name, distance coordinate).
+/// their names.
 fn add_palm_barrier(
     system: &mut vm_core::System,
-    object: &super::ObjectModel,
+    object: &crate::controllers::ObjectModel,
     barrier: Barrier,
     clearance: f64,
     points: &[String],
-) -> Vec<(String, String)> {
+) -> Vec<BarrierNames> {
     let (shape, _) = object.spec.shape();
     let shape_pose = object.spec.shape_pose(&object.pose);
     let kind = object.spec.kind();
@@ -225,8 +334,9 @@ fn add_palm_barrier(
             format!("{name} {kind} repulsive spring"),
             Component::relu_spring(gap.clone(), barrier.stiffness, true),
         );
+        let damper = format!("{name} {kind} damper");
         system.add_component(
-            format!("{name} {kind} damper"),
+            damper.clone(),
             Component::rectified_damper(
                 gap,
                 barrier.damping,
@@ -235,10 +345,38 @@ fn add_palm_barrier(
                 false,
             ),
         );
-        barriers.push((name.clone(), distance));
+        barriers.push(BarrierNames { distance, damper });
     }
     barriers
 }
+
+/// The rigid joint placing contact `name`'s sub-mechanism at the box centre.
+fn base_joint(name: &str) -> String {
+    format!("base_joint_{name}")
+}
+
+/// Contact `name`'s slider `k` (1: along y, 2: along z, in the box frame).
+fn slider_joint(k: usize, name: &str) -> String {
+    format!("prism_joint_{k}_{name}")
+}
+
+/// The rigid joint from contact `name`'s sliders to its face.
+fn face_joint(name: &str) -> String {
+    format!("rigid_joint_{name}")
+}
+
+/// The (lower, upper) bound constants of the deadzone springs on `coord`, as
+/// [`vm_core::Mechanism::add_deadzone_springs`] names them.
+fn deadzone_bounds(coord: &str) -> (String, String) {
+    (format!("lb_{coord}"), format!("ub_{coord}"))
+}
+
+/// The corner (a world point) the proximal index contact is pulled to.
+const EXT_CORNER: &str = "ext corner";
+/// The corner the fingertip index contact is pulled to.
+const INT_CORNER: &str = "int corner";
+/// The box centre (a world point) the thumb is centred on.
+const BOX_POSITION: &str = "box position";
 
 /// Attracted points: (name, hand frame, side of the box: −1 index face, +1 thumb face).
 const ATTRACTED: [(&str, &str, f64); 6] = [
@@ -264,6 +402,81 @@ const REPULSED: [(&str, &str); 11] = [
     ("thproximal_mass", "rh_thproximal_mass_coord"),
     ("thmiddle", "rh_thmiddle"),
 ];
+
+/// Contact point `name`'s sub-mechanism on the face `side` (−1 index, +1 thumb) of the box
+/// at `pose` with half extents `[t, w, h]` (m): a rigid base at the centre, sliders along y and
+/// z (each damped, held inside the face by deadzone springs `slider_margin` from its edges),
+/// and a rigid joint out to the face, where the contact point carries a small mass.
+fn add_face_contact(virtual_hand: &mut Mechanism, name: &str, side: f64, pose: Pose, [t, w, h]: [f64; 3], params: &Params) {
+    let (base, p1, p2, ee) = (
+        format!("base_frame_{name}"),
+        format!("prism_frame_1_{name}"),
+        format!("prism_frame_2_{name}"),
+        format!("ee_frame_{name}"),
+    );
+    for f in [&base, &p1, &p2, &ee] {
+        virtual_hand.add_frame(f.clone());
+    }
+    virtual_hand.add_joint(
+        base_joint(name),
+        Joint::new("world", base.clone(), JointKind::Rigid).with_origin(pose),
+    );
+    virtual_hand.add_joint(slider_joint(1, name), Joint::new(base, p1.clone(), JointKind::prismatic(Vec3::y())));
+    virtual_hand.add_joint(slider_joint(2, name), Joint::new(p1, p2.clone(), JointKind::prismatic(Vec3::z())));
+    virtual_hand.add_joint(
+        face_joint(name),
+        Joint::new(p2, ee.clone(), JointKind::Rigid).with_translation(Vec3::new(side * t, 0.0, 0.0)),
+    );
+    let ee_position = format!("{name} ee position");
+    virtual_hand.add_coordinate(ee_position.clone(), Coordinate::frame_origin(ee));
+    virtual_hand.add_component(format!("{name} ee mass"), Component::point_mass(ee_position, params.contact_mass));
+    for (k, half) in [(1, w), (2, h)] {
+        let slider = slider_joint(k, name);
+        virtual_hand.add_coordinate(slider.clone(), Coordinate::joint_subspace(slider.clone()));
+        virtual_hand.add_component(
+            format!("{slider} damper"),
+            Component::linear_damper(slider.clone(), params.slider_damping),
+        );
+        virtual_hand.add_deadzone_springs(
+            params.slider_limit_stiffness,
+            (-half + params.slider_margin, half - params.slider_margin),
+            &slider,
+        );
+    }
+}
+
+/// Corner pulling: the proximal contact toward the palm-side bottom corner, the tip contact
+/// toward the fingertip-side bottom corner, both on the index face.
+fn add_corner_pulls(system: &mut System, params: &Params, pose: &Pose, [t, w, h]: [f64; 3]) {
+    for (corner, contact, local) in [
+        (EXT_CORNER, "ffprox", Vec3::new(-t, w, -h)),
+        (INT_CORNER, "fftip", Vec3::new(-t, -w, -h)),
+    ] {
+        system.add_coordinate(corner, Coordinate::constant_vec3(pose.transform_point(&local)));
+        let diff = format!("{corner} diff");
+        system.add_coordinate(diff.clone(), Coordinate::difference(vm(&format!("{contact} ee position")), corner));
+        system.add_component(
+            format!("{corner} spring"),
+            Component::linear_spring(diff.clone(), params.corner_stiffness),
+        );
+        system.add_component(format!("{corner} damper"), Component::linear_damper(diff, params.corner_damping));
+    }
+}
+
+/// Thumb centring: the THJ1 point pulled to the face centre along y.
+fn add_thumb_centring(system: &mut System, params: &Params, pose: &Pose) {
+    system.add_coordinate(BOX_POSITION, Coordinate::constant_vec3(pose.translation));
+    system.add_coordinate("th distal box diff", Coordinate::difference(BOX_POSITION, vm("rh_thdistal")));
+    system.add_coordinate("th distal y diff", Coordinate::slice("th distal box diff", &[1]));
+    system.add_component(
+        "th distal y spring",
+        Component::linear_spring("th distal y diff", params.thumb_centring_stiffness),
+    );
+    system.add_component(
+        "th distal y damper",
+        Component::linear_damper("th distal y diff", params.thumb_centring_damping),
+    );
+}
 
 pub(crate) fn build(
     hand: &ShadowHand,
@@ -301,47 +514,7 @@ pub(crate) fn build(
     }
     // Contact points sliding on the two large faces: base at the centre → y → z → to the face.
     for (name, _, side) in ATTRACTED {
-        let (base, p1, p2, ee) = (
-            format!("base_frame_{name}"),
-            format!("prism_frame_1_{name}"),
-            format!("prism_frame_2_{name}"),
-            format!("ee_frame_{name}"),
-        );
-        for f in [&base, &p1, &p2, &ee] {
-            virtual_hand.add_frame(f.clone());
-        }
-        virtual_hand.add_joint(
-            format!("base_joint_{name}"),
-            Joint::new("world", base.clone(), JointKind::Rigid).with_origin(pose),
-        );
-        virtual_hand.add_joint(
-            format!("prism_joint_1_{name}"),
-            Joint::new(base, p1.clone(), JointKind::prismatic(Vec3::y())),
-        );
-        virtual_hand.add_joint(
-            format!("prism_joint_2_{name}"),
-            Joint::new(p1, p2.clone(), JointKind::prismatic(Vec3::z())),
-        );
-        virtual_hand.add_joint(
-            format!("rigid_joint_{name}"),
-            Joint::new(p2, ee.clone(), JointKind::Rigid).with_translation(Vec3::new(side * t, 0.0, 0.0)),
-        );
-        let ee_position = format!("{name} ee position");
-        virtual_hand.add_coordinate(ee_position.clone(), Coordinate::frame_origin(ee));
-        virtual_hand.add_component(format!("{name} ee mass"), Component::point_mass(ee_position, params.contact_mass));
-        for (k, half) in [(1, w), (2, h)] {
-            let slider = format!("prism_joint_{k}_{name}");
-            virtual_hand.add_coordinate(slider.clone(), Coordinate::joint_subspace(slider.clone()));
-            virtual_hand.add_component(
-                format!("{slider} damper"),
-                Component::linear_damper(slider.clone(), params.slider_damping),
-            );
-            virtual_hand.add_deadzone_springs(
-                params.slider_limit_stiffness,
-                (-half + params.slider_margin, half - params.slider_margin),
-                &slider,
-            );
-        }
+        add_face_contact(&mut virtual_hand, name, side, pose, half_extents, params);
     }
     let mut system = finish("object-centric lateral pinch", robot, virtual_hand);
     let contacts: Vec<(&str, String, Gain)> = ATTRACTED
@@ -372,33 +545,8 @@ pub(crate) fn build(
             Component::linear_damper("ee thdistal diff", params.thumb_damping),
         );
     }
-    // Corner pulling: the proximal contact toward the palm-side bottom corner, the tip contact
-    // toward the fingertip-side bottom corner, both on the index face.
-    for (corner, contact, local) in [
-        ("ext corner", "ffprox", Vec3::new(-t, w, -h)),
-        ("int corner", "fftip", Vec3::new(-t, -w, -h)),
-    ] {
-        system.add_coordinate(corner, Coordinate::constant_vec3(pose.transform_point(&local)));
-        let diff = format!("{corner} diff");
-        system.add_coordinate(diff.clone(), Coordinate::difference(vm(&format!("{contact} ee position")), corner));
-        system.add_component(
-            format!("{corner} spring"),
-            Component::linear_spring(diff.clone(), params.corner_stiffness),
-        );
-        system.add_component(format!("{corner} damper"), Component::linear_damper(diff, params.corner_damping));
-    }
-    // Thumb centring: the THJ1 point pulled to the face centre along y.
-    system.add_coordinate("box position", Coordinate::constant_vec3(pose.translation));
-    system.add_coordinate("th distal box diff", Coordinate::difference("box position", vm("rh_thdistal")));
-    system.add_coordinate("th distal y diff", Coordinate::slice("th distal box diff", &[1]));
-    system.add_component(
-        "th distal y spring",
-        Component::linear_spring("th distal y diff", params.thumb_centring_stiffness),
-    );
-    system.add_component(
-        "th distal y damper",
-        Component::linear_damper("th distal y diff", params.thumb_centring_damping),
-    );
+    add_corner_pulls(&mut system, params, &pose, half_extents);
+    add_thumb_centring(&mut system, params, &pose);
     let repulsed: Vec<(&str, String)> = REPULSED.iter().map(|(n, c)| (*n, vm(c))).collect();
     let attracted: Vec<(&str, String)> = ATTRACTED.iter().map(|(n, f, _)| (*n, vm(f))).collect();
     let barrier = Barrier {
@@ -418,9 +566,20 @@ pub(crate) fn build(
             .barriers
             .extend(add_palm_barrier(&mut system, &object, palm, params.palm_clearance, &points));
     }
-    object.contacts = super::ContactPlan::Box {
-        contacts: ATTRACTED.iter().map(|(n, _, side)| (n.to_string(), *side)).collect(),
+    object.contacts = ContactPlan::Box {
+        contacts: ATTRACTED
+            .iter()
+            .map(|(name, _, side)| BoxContactNames {
+                base: base_joint(name),
+                face: face_joint(name),
+                side: *side,
+                sliders: [1, 2].map(|k| deadzone_bounds(&slider_joint(k, name))),
+            })
+            .collect(),
         margin: params.slider_margin,
+        ext_corner: EXT_CORNER.into(),
+        int_corner: INT_CORNER.into(),
+        box_position: BOX_POSITION.into(),
     };
     Ok(Built {
         system,
