@@ -448,6 +448,55 @@ fn damage_anywhere_never_panics() {
     );
 }
 
+/// The chunks' CRCs cover their records, not their headers (time bounds), the message
+/// indexes, the metadata or the summary: the reader checks those too, so one byte changed
+/// anywhere makes the strict read fail. One byte in every top-level record kind, each field
+/// of a chunk header, and every 997th byte (as `test_a_changed_byte_anywhere_is_found` does
+/// for the Python reader).
+#[test]
+fn a_changed_byte_anywhere_is_found() {
+    let (path, _) = recorded();
+    let bytes = std::fs::read(path).unwrap();
+    // (opcode, start, end) of every top-level record, walking the lengths after the magic
+    let mut records = Vec::new();
+    let mut pos = 8;
+    while pos + 9 <= bytes.len() - 8 {
+        let len = u64::from_le_bytes(bytes[pos + 1..pos + 9].try_into().unwrap()) as usize;
+        records.push((bytes[pos], pos, pos + 9 + len));
+        pos += 9 + len;
+    }
+    let kinds: std::collections::BTreeSet<u8> = records.iter().map(|r| r.0).collect();
+    for op in [0x01, 0x02, 0x03, 0x04, 0x06, 0x07, 0x08, 0x09, 0x0C, 0x0F] {
+        assert!(kinds.contains(&op), "no record of opcode {op:#04x}: {kinds:?}");
+    }
+    let mut offsets: std::collections::BTreeSet<usize> = (0..bytes.len()).step_by(997).collect();
+    offsets.insert(bytes.len() - 1);
+    for &op in &kinds {
+        let &(_, start, end) = records.iter().find(|r| r.0 == op).unwrap();
+        offsets.extend([start, start + 1, (start + end) / 2, end - 1]);
+    }
+    let chunk = records.iter().find(|r| r.0 == 0x06).unwrap().1;
+    // message_start_time, message_end_time (low and high bytes), uncompressed_size, its CRC
+    offsets.extend([0, 7, 8, 14, 15, 16, 24, 27].map(|i| chunk + 9 + i));
+    let flipped = dir().join("flipped.mcap");
+    let mut missed = Vec::new();
+    for &at in &offsets {
+        let mut b = bytes.clone();
+        b[at] ^= 0xFF;
+        std::fs::write(&flipped, &b).unwrap();
+        if Recording::read(&flipped).is_ok() {
+            missed.push((at, records.iter().find(|r| r.1 <= at && at < r.2).map(|r| r.0)));
+        }
+    }
+    assert!(
+        missed.is_empty(),
+        "{} of {} changed bytes read as a good file (offset, opcode): {:?}",
+        missed.len(),
+        offsets.len(),
+        &missed[..missed.len().min(10)]
+    );
+}
+
 /// Run-time commands are not recorded: a recording in which some were applied is refused.
 #[test]
 fn a_recording_with_applied_runtime_commands_is_refused() {

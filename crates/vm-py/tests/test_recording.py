@@ -296,6 +296,49 @@ def test_corrupt_chunk(run, tmp_path):
     assert "chunk" in rec.truncated and 0 < len(rec.records) < len(full.records)
 
 
+def _top_level_records(data):
+    """(opcode, start, end) of every top-level MCAP record, walking the lengths after the magic."""
+    out, pos = [], 8
+    while pos + 9 <= len(data) - 8:
+        length = int.from_bytes(data[pos + 1 : pos + 9], "little")
+        out.append((data[pos], pos, pos + 9 + length))
+        pos += 9 + length
+    return out
+
+
+def test_a_changed_byte_anywhere_is_found(run, tmp_path):
+    """The chunks' CRCs do not cover their headers (time bounds), the message indexes, the
+    metadata or the summary: the reader checks those too (the data section's CRC, the
+    summary's, chunk time bounds against the messages, message indexes against their chunk),
+    so a byte changed anywhere in the file makes a strict read fail. One byte in every
+    top-level record kind, each field of a chunk header, and every 997th byte."""
+    _, _, path = run
+    data = path.read_bytes()
+    records = _top_level_records(data)
+    kinds = {op for op, _, _ in records}
+    assert {0x01, 0x02, 0x03, 0x04, 0x06, 0x07, 0x08, 0x09, 0x0C, 0x0F} <= kinds, kinds
+    offsets = set(range(0, len(data), 997)) | {len(data) - 1}
+    for op in kinds:
+        _, start, end = next(r for r in records if r[0] == op)
+        offsets |= {start, start + 1, (start + end) // 2, end - 1}
+    _, chunk, _ = next(r for r in records if r[0] == 0x06)
+    # message_start_time, message_end_time (high and low bytes), uncompressed_size, _crc
+    offsets |= {chunk + 9 + i for i in (0, 7, 8, 14, 15, 16, 24, 27)}
+    missed = []
+    for offset in sorted(offsets):
+        bad = bytearray(data)
+        bad[offset] ^= 0xFF
+        flipped = tmp_path / "flipped.mcap"
+        flipped.write_bytes(bytes(bad))
+        try:
+            vmgrasp.read_recording(flipped)
+        except vmgrasp.RecordingError:
+            continue
+        kind = next((op for op, start, end in records if start <= offset < end), None)
+        missed.append((offset, kind))
+    assert not missed, f"{len(missed)} of {len(offsets)} changed bytes read as a good file: {missed[:10]}"
+
+
 def rewrite(src, dst, drop_topic=None, schema_name=None, schema_text=None, metadata=True, profile_suffix=b""):
     """Copies a recording with the mcap writer, changing one thing: a channel dropped, the
     schema of the state records renamed or replaced, the metadata left out, the profile

@@ -135,7 +135,11 @@ impl Recording {
 
     /// Walks the top-level records (lengths bounded by the file size), decompresses each chunk
     /// itself (size bounded, CRC checked) and walks its records: corrupt lengths cannot make
-    /// it allocate without bound.
+    /// it allocate without bound. What the chunk CRCs do not cover is checked too, so that a
+    /// changed byte anywhere is found: each chunk's time bounds against its messages, each
+    /// message index against the chunk before it (both where they are: a recovering read
+    /// keeps what came before), the data section's CRC at its end record and the summary's at
+    /// the footer.
     fn decode(&mut self, bytes: &[u8]) -> Result<(), RecordingError> {
         use mcap::read::{LinearReader, Options};
         use mcap::records::Record;
@@ -149,8 +153,25 @@ impl Recording {
                     break;
                 }
             };
+            let checked = match &record {
+                Record::MessageIndex(index) => check_message_index(index, &st.chunk_messages),
+                Record::DataEnd(end) => {
+                    st.data_end = true;
+                    check_data_section(bytes, end.data_section_crc)
+                }
+                Record::Footer(_) if !st.data_end => Err("corrupt data end: no data end record before the footer".into()),
+                Record::Footer(footer) => check_summary(bytes, footer),
+                _ => Ok(()),
+            };
+            if let Err(why) = checked {
+                self.truncated = Some(why);
+                break;
+            }
             if let Record::Chunk { header, data } = record {
-                let inner = match unchunk(&header, &data) {
+                let inner = match unchunk(&header, &data).and_then(|inner| {
+                    chunk_messages(&header, &inner, &mut st.chunk_messages)?;
+                    Ok(inner)
+                }) {
                     Ok(inner) => inner,
                     Err(e) => {
                         self.truncated = Some(e);
@@ -175,6 +196,9 @@ impl Recording {
         }
         if !st.footer && self.truncated.is_none() {
             self.truncated = Some("no footer (the file ends before the end of the recording)".into());
+        }
+        if st.footer && self.truncated.is_none() && !bytes.ends_with(mcap::MAGIC) {
+            self.truncated = Some("corrupt end: the footer is not followed by the MCAP magic".into());
         }
         self.topics = st.channels.into_values().map(|(_, t)| t).collect();
         self.topics.sort();
@@ -375,6 +399,114 @@ struct DecodeState {
     channels: HashMap<u16, (Kind, String)>,
     footer: bool,
     header_seen: bool,
+    /// The last chunk's messages: (channel id, log time, offset in its records), file order.
+    chunk_messages: Vec<(u16, u64, u64)>,
+    data_end: bool,
+}
+
+/// Lists a decompressed chunk's messages into `messages` and checks the chunk's time bounds
+/// against them (the MCAP specification: the earliest and the latest message log time, zero
+/// without messages), which its CRC does not cover.
+fn chunk_messages(header: &mcap::records::ChunkHeader, inner: &[u8], messages: &mut Vec<(u16, u64, u64)>) -> Result<(), String> {
+    messages.clear();
+    let mut offset = 0usize;
+    // opcode (1), record length (8); a message starts with channel id (2), sequence (4),
+    // log time (8). Lengths are bounded by the chunk: the CRC-checked records then parse.
+    while offset + 9 <= inner.len() {
+        let len = u64::from_le_bytes(inner[offset + 1..offset + 9].try_into().expect("8 bytes")) as usize;
+        let end = offset
+            .checked_add(9 + len)
+            .filter(|&e| e <= inner.len())
+            .ok_or("corrupt chunk: a record runs past its end")?;
+        if inner[offset] == mcap::records::op::MESSAGE && len >= 14 {
+            let body = &inner[offset + 9..end];
+            let channel = u16::from_le_bytes([body[0], body[1]]);
+            let log_time = u64::from_le_bytes(body[6..14].try_into().expect("8 bytes"));
+            messages.push((channel, log_time, offset as u64));
+        }
+        offset = end;
+    }
+    let bounds = messages
+        .iter()
+        .fold(None, |b: Option<(u64, u64)>, &(_, t, _)| {
+            Some(b.map_or((t, t), |(lo, hi)| (lo.min(t), hi.max(t))))
+        })
+        .unwrap_or((0, 0));
+    if bounds != (header.message_start_time, header.message_end_time) {
+        return Err(format!(
+            "corrupt chunk: its time bounds [{}, {}] ns are not its messages' [{}, {}] ns",
+            header.message_start_time, header.message_end_time, bounds.0, bounds.1
+        ));
+    }
+    Ok(())
+}
+
+/// A message index must list, in order, the (log time, offset) of every message of its
+/// channel in the chunk before it.
+fn check_message_index(index: &mcap::records::MessageIndex, chunk: &[(u16, u64, u64)]) -> Result<(), String> {
+    let listed = chunk.iter().filter(|&&(c, _, _)| c == index.channel_id).map(|&(_, t, o)| (t, o));
+    if !listed.eq(index.records.iter().map(|e| (e.log_time, e.offset))) {
+        return Err(format!(
+            "corrupt message index of channel {} after a chunk: it does not list that chunk's messages",
+            index.channel_id
+        ));
+    }
+    Ok(())
+}
+
+/// The data end record's CRC: of every byte before it, from the magic on (zero: not computed).
+fn check_data_section(bytes: &[u8], saved: u32) -> Result<(), String> {
+    if saved == 0 {
+        return Ok(());
+    }
+    let at = top_level_offset(bytes, mcap::records::op::DATA_END).ok_or("no data end record where the records say")?;
+    let computed = super::crc32(&bytes[..at]);
+    if computed != saved {
+        return Err(format!(
+            "data section CRC mismatch (saved {saved:08x}, computed {computed:08x}): a record outside the chunks (a message index, metadata, a chunk header) is corrupt"
+        ));
+    }
+    Ok(())
+}
+
+/// The footer's CRC: of the summary section and the footer up to the CRC (zero: not computed).
+fn check_summary(bytes: &[u8], footer: &mcap::records::Footer) -> Result<(), String> {
+    if footer.summary_crc == 0 {
+        return Ok(());
+    }
+    let at = top_level_offset(bytes, mcap::records::op::FOOTER).ok_or("no footer record where the records say")?;
+    // opcode (1), length (8), summary_start (8), summary_offset_start (8)
+    let end = at + 25;
+    let start = if footer.summary_start == 0 {
+        at
+    } else {
+        footer.summary_start as usize
+    };
+    if start > at || end > bytes.len() {
+        return Err(format!("corrupt footer: summary start {} is past the footer", footer.summary_start));
+    }
+    let computed = super::crc32(&bytes[start..end]);
+    if computed != footer.summary_crc {
+        return Err(format!(
+            "summary section CRC mismatch (saved {:08x}, computed {computed:08x}): an index or statistics record is corrupt",
+            footer.summary_crc
+        ));
+    }
+    Ok(())
+}
+
+/// Where the first top-level record with `opcode` starts (walking the record lengths from
+/// after the magic; bounded by the file).
+fn top_level_offset(bytes: &[u8], opcode: u8) -> Option<usize> {
+    let mut offset = mcap::MAGIC.len();
+    while offset + 9 <= bytes.len() {
+        if bytes[offset] == opcode {
+            return Some(offset);
+        }
+        let len = u64::from_le_bytes(bytes[offset + 1..offset + 9].try_into().ok()?) as usize;
+        offset = offset.checked_add(9 + len)?;
+    }
+    None
 }
 
 /// Largest chunk this reader decompresses (the recorder writes ≈ 64 KiB chunks).

@@ -60,7 +60,7 @@ END_METADATA = "hand_daemon_end"
 _MAGIC = b"\x89MCAP0\r\n"
 # MCAP opcodes.
 _HEADER, _FOOTER, _SCHEMA, _CHANNEL, _MESSAGE, _CHUNK = 0x01, 0x02, 0x03, 0x04, 0x05, 0x06
-_ATTACHMENT, _METADATA = 0x09, 0x0C
+_MESSAGE_INDEX, _ATTACHMENT, _METADATA, _DATA_END = 0x07, 0x09, 0x0C, 0x0F
 # The largest chunk decompressed (the daemon writes ~64 KiB chunks).
 _MAX_CHUNK = 256 << 20
 
@@ -361,6 +361,9 @@ class _Reader:
         self.library = ""
         self.header = False
         self.footer = False
+        #: The last chunk's messages: (channel id, log time, offset in its records), file order.
+        self.chunk_messages: List[Tuple[int, int, int]] = []
+        self.data_end = False
         self.js: List[Tuple[int, int, Any]] = []
         self.vjs: List[Tuple[int, int, Any]] = []
         self.cmds: List[Tuple[int, int, Any]] = []
@@ -439,8 +442,24 @@ class _Reader:
                 elif opcode == _METADATA:
                     m = Metadata.read(stream)
                     self.metadata[m.name] = dict(m.metadata)
+                elif opcode == _MESSAGE_INDEX:
+                    self.message_index(body)
+                elif opcode == _DATA_END:
+                    self.data_end = True
+                    (saved,) = struct.unpack_from("<I", body)
+                    computed = zlib.crc32(data[: body_start - 9])
+                    if saved != 0 and computed != saved:
+                        raise _Truncated(
+                            f"data section CRC mismatch (saved {saved:08x}, computed {computed:08x}): a record "
+                            "outside the chunks (a message index, metadata, a chunk header) is corrupt"
+                        )
                 elif opcode == _FOOTER:
-                    Footer.read(stream)
+                    footer = Footer.read(stream)
+                    if not self.data_end:
+                        raise _Truncated("corrupt data end: no data end record before the footer")
+                    self.summary(data, footer, body_start - 9)
+                    if data[pos:] != _MAGIC:
+                        raise _Truncated("corrupt end: the footer is not followed by the MCAP magic")
                     self.footer = True
                     return
             except (RecordingError, _Truncated):
@@ -469,7 +488,55 @@ class _Reader:
             )
         if chunk.uncompressed_crc != 0 and zlib.crc32(inner) != chunk.uncompressed_crc:
             raise _Truncated(f"corrupt chunk at byte {data_offset - 9}: CRC mismatch")
+        self.list_chunk_messages(inner, chunk, data_offset)
         self.walk(inner, 0, len(inner), top=False)
+
+    # The chunks' CRCs cover their records only: what else a changed byte can hit is checked
+    # here (as the Rust reader does): the chunk's time bounds, the message indexes, the data
+    # section's CRC (data end record) and the summary's (footer).
+    def list_chunk_messages(self, inner: bytes, chunk: Any, data_offset: int) -> None:
+        """Lists the chunk's messages and checks its time bounds against them (the earliest
+        and the latest log time; zero without messages)."""
+        self.chunk_messages = []
+        pos = 0
+        while pos + 9 <= len(inner):
+            (length,) = struct.unpack_from("<Q", inner, pos + 1)
+            if inner[pos] == _MESSAGE and length >= 14 and pos + 9 + length <= len(inner):
+                channel, _, log_time = struct.unpack_from("<HIQ", inner, pos + 9)
+                self.chunk_messages.append((channel, log_time, pos))
+            pos += 9 + length
+        times = [t for _, t, _ in self.chunk_messages]
+        bounds = (min(times), max(times)) if times else (0, 0)
+        if bounds != (chunk.message_start_time, chunk.message_end_time):
+            raise _Truncated(
+                f"corrupt chunk at byte {data_offset - 9}: its time bounds [{chunk.message_start_time}, "
+                f"{chunk.message_end_time}] ns are not its messages' [{bounds[0]}, {bounds[1]}] ns"
+            )
+
+    def message_index(self, body: bytes) -> None:
+        """A message index lists, in order, the (log time, offset) of every message of its
+        channel in the chunk before it."""
+        (channel,) = struct.unpack_from("<H", body)
+        (n_bytes,) = struct.unpack_from("<I", body, 2)
+        if n_bytes % 16 or 6 + n_bytes != len(body):
+            raise _Truncated(f"corrupt message index of channel {channel}: {n_bytes} bytes of entries")
+        listed = [struct.unpack_from("<QQ", body, 6 + 16 * i) for i in range(n_bytes // 16)]
+        if listed != [(t, o) for c, t, o in self.chunk_messages if c == channel]:
+            raise _Truncated(f"corrupt message index of channel {channel} after a chunk: it does not list that chunk's messages")
+
+    def summary(self, data: bytes, footer: Any, at: int) -> None:
+        """The footer's CRC: of the summary section and the footer up to the CRC."""
+        if footer.summary_crc == 0:
+            return
+        start = footer.summary_start or at
+        if start > at:
+            raise _Truncated(f"corrupt footer: summary start {footer.summary_start} is past the footer")
+        computed = zlib.crc32(data[start : at + 25])
+        if computed != footer.summary_crc:
+            raise _Truncated(
+                f"summary section CRC mismatch (saved {footer.summary_crc:08x}, computed {computed:08x}): an "
+                "index or statistics record is corrupt"
+            )
 
     # -- records ---------------------------------------------------------------------------
     def start(self, key: str, default: str) -> str:
