@@ -232,6 +232,16 @@ impl ShmConfig {
     }
 }
 
+/// Sets the profile's tick and sub-steps from `[loop]` (absent keys keep the profile's): what
+/// `run`, `replay` and a run-time profile switch each apply to the profile they load.
+pub fn apply_timing(profile: &mut vm_grasp::Profile, config: &DaemonConfig) {
+    let tick_s = config.control.rate_hz.map_or(profile.tick_s, |r| 1.0 / r);
+    let substeps = config.control.substeps.unwrap_or(profile.config.settings.substeps);
+    profile.tick_s = tick_s;
+    profile.config.settings.substeps = substeps;
+    profile.config.settings.dt = tick_s / substeps as f64;
+}
+
 impl DaemonConfig {
     /// Reads and validates a configuration file; errors name the file and the key.
     pub fn load(path: &Path) -> Result<Self, String> {

@@ -297,17 +297,8 @@ pub fn load(request: &RunRequest) -> Result<(DaemonConfig, Profile), String> {
         .validate()
         .map_err(|e| format!("{e} (from the command line or the configuration)"))?;
     let mut profile = Profile::load(&request.profile).map_err(|e| e.to_string())?;
-    apply_timing(&mut profile, &config);
+    crate::config::apply_timing(&mut profile, &config);
     Ok((config, profile))
-}
-
-/// Sets the profile's tick and sub-steps from `[loop]` (absent keys keep the profile's).
-pub fn apply_timing(profile: &mut Profile, config: &DaemonConfig) {
-    let tick_s = config.control.rate_hz.map_or(profile.tick_s, |r| 1.0 / r);
-    let substeps = config.control.substeps.unwrap_or(profile.config.settings.substeps);
-    profile.tick_s = tick_s;
-    profile.config.settings.substeps = substeps;
-    profile.config.settings.dt = tick_s / substeps as f64;
 }
 
 /// Runs the daemon until the `--duration` ticks are done or `stop` is set; returns the summary.

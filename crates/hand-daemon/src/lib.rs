@@ -19,6 +19,8 @@
 //! * [`recording`] — `run --record`: the MCAP recorder thread and the recording reader.
 //! * [`replay`] — `hand-daemon replay`: a recording through the same controller code.
 //! * [`ros`] — the ROS 2 (DDS) hand port: messages, topics, the command styles, the hand side.
+//! * [`ring`] — the lock-free single-producer/single-consumer queue the threads hand items over
+//!   with.
 //! * [`runtime`] — run-time commands (profile, object, stop) from a command thread to the
 //!   control thread.
 //! * [`fake_hand`] — `hand-daemon fake-hand`: the simulated hand as a separate DDS process.
@@ -31,6 +33,7 @@ pub mod fake_hand;
 pub mod io;
 pub mod recording;
 pub mod replay;
+pub mod ring;
 pub mod ros;
 pub mod rt;
 pub mod runtime;

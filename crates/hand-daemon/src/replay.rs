@@ -187,7 +187,7 @@ pub fn control_loop(rec: &Recording, profile_override: Option<&std::path::Path>)
     let profile_path = rec.start_key("profile_path").map_err(|e| e.to_string())?;
     let mut profile =
         vm_grasp::Profile::parse(profile_text, format!("{file}#{PROFILE_ATTACHMENT} ({profile_path})")).map_err(|e| e.to_string())?;
-    crate::daemon::apply_timing(&mut profile, &config);
+    crate::config::apply_timing(&mut profile, &config);
     let rate = (1.0 / profile.tick_s).to_string();
     let recorded_rate = rec.start_key("rate_hz").map_err(|e| e.to_string())?;
     if rate != recorded_rate {

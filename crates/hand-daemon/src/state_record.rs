@@ -15,7 +15,7 @@ use serde::{Deserialize, Serialize};
 
 use vm_grasp::{N_ACTUATORS, N_JOINTS};
 
-use crate::runtime::Ring;
+use crate::ring::Ring;
 
 /// Layout version of [`StateRecord`]: bump it whenever a field changes (readers check it).
 pub const STATE_RECORD_VERSION: u32 = 1;

@@ -118,7 +118,7 @@ fn fast_loop(rate: f64, startup_s: f64, decimation: u32) -> (vm_grasp::Profile, 
         stale_periods: 20,
         ..SafetyConfig::default()
     };
-    hand_daemon::daemon::apply_timing(&mut profile, &config);
+    hand_daemon::config::apply_timing(&mut profile, &config);
     let shared = Arc::new(Shared::default());
     let control = ControlLoop::from_profile(&profile, &config, shared.clone()).unwrap();
     (profile, config, shared, control)

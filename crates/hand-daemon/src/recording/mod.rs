@@ -35,7 +35,7 @@ pub mod writer;
 use std::sync::atomic::{AtomicU64, Ordering};
 
 use crate::io::{MeasuredState, Output};
-use crate::runtime::Ring;
+use crate::ring::Ring;
 
 pub use reader::{Recording, RecordingError};
 pub use writer::{Recorder, RecordingSetup, RecordingSummary};
