@@ -33,7 +33,7 @@ from typing import Dict, List, Optional, Sequence, Tuple
 import numpy as np
 
 from .controllers import PostureServoController, vmgrasp_controller
-from .model import GRIP_GROUPS, SERVOS, ModelOptions, project_root
+from .model import ACTUATIONS, GRIP_GROUPS, SERVOS, ModelOptions, project_root
 from .servo import BACK_EMF_SCOPES
 from .objects import GRASPS, TestObject, load_objects, select
 from .protocol import ProtocolConfig, TrialResult, run_trial
@@ -53,10 +53,30 @@ def profile_path(strategy: str, grasp: str, profiles_dir=None) -> Path:
     return path
 
 
-def make_controller(strategy: str, obj: TestObject, profiles_dir=None):
+def profile_for(path: Path, actuation: str = "position"):
+    """The profile at ``path`` as a ``vmgrasp.Profile``, driving the hand by ``actuation``: in
+    effort mode a profile that says ``[actuation] mode = "position"`` (or nothing: the default)
+    gets ``mode = "effort"`` with its other ``[actuation]`` keys as they are (their defaults
+    where absent); a position-mode run takes the file as it is."""
+    import vmgrasp
+
+    from ..study.profile_edit import has_key, read_value, set_values
+
+    text = Path(path).read_text()
+    if actuation == "effort" and not (has_key(text, "actuation.mode") and read_value(text, "actuation.mode") == "effort"):
+        text = set_values(text, {"actuation.mode": "effort"})
+    return vmgrasp.Profile.parse(text, str(path))
+
+
+def make_controller(strategy: str, obj: TestObject, profiles_dir=None, actuation: str = "position"):
     if strategy == "posture-servo":
+        if actuation != "position":
+            raise ValueError("the posture servo commands positions; --actuation effort needs a compiled strategy")
         return PostureServoController.for_grasp(obj.grasp)
-    return vmgrasp_controller(str(profile_path(strategy, obj.grasp, profiles_dir)), obj.object_spec())
+    path = profile_path(strategy, obj.grasp, profiles_dir)
+    if actuation == "position":
+        return vmgrasp_controller(str(path), obj.object_spec())
+    return vmgrasp_controller(profile_for(path, actuation), obj.object_spec())
 
 
 @dataclasses.dataclass
@@ -131,12 +151,17 @@ def parse_args(argv: Optional[Sequence[str]] = None) -> argparse.Namespace:
     p.add_argument("--solimp", type=_solimp, default=ModelOptions.solimp, metavar="D0,DMAX,WIDTH", help="contact impedance, MuJoCo solimp d0, dmax, width (m) (ModelOptions.solimp; default 0.5,0.999,0.0001; testbed.md's 0.5,0.99,0.0001 before issue 13)")
     p.add_argument("--back-emf", choices=BACK_EMF_SCOPES, default="wrist", help="the motors' back-EMF as joint damping (full-PWM torque / velocity limit) on the wrist actuators (default), on all, or off (ModelOptions.back_emf; shadow servo only)")
     p.add_argument("--pad-patch-radius", type=float, default=0.0, metavar="M", help="soft fingertip pads: contact patch radius (m) of the distal phalanges, torsional friction (3π/16)·μ·a with condim 4 (ModelOptions.pad_patch_radius; default 0 = point contacts)")
+    p.add_argument("--actuation", choices=ACTUATIONS, default="position", help="position: the controllers' commands are position demands for the servo (default, the thesis); effort: joint torques from the robot–virtual coupling (profile [actuation], set to mode = effort) on motor actuators with Shadow's effort-controller limits (ModelOptions.actuation; issue 16)")
     p.add_argument("--tell-start-shift", action="store_true", help="tell the controller the start shift that clears the hand (ProtocolConfig.tell_start_shift)")
     p.add_argument("--daemon", nargs="?", const="", default=None, metavar="PATH", help="drive the hand with hand-daemon run --hand ros2 over DDS (PATH: the binary; default: find it)")
     p.add_argument("--domain-id", type=int, default=77, help="DDS domain of --daemon (0..232, default 77)")
     p.add_argument("--command-style", choices=("shadow", "forward", "trajectory"), default="shadow", help="the daemon's command style with --daemon")
     p.add_argument("--quiet", action="store_true")
     a = p.parse_args(argv)
+    if a.actuation == "effort" and a.strategy == "posture-servo":
+        p.error("--actuation effort needs a compiled strategy (hand-centric or object-centric)")
+    if a.actuation == "effort" and a.daemon is not None:
+        p.error("--actuation effort with --daemon: the daemon has no effort mode yet (issue 16, deliverable 2)")
     if a.daemon is not None:
         if a.strategy == "posture-servo":
             p.error("--daemon needs a compiled strategy (hand-centric or object-centric)")
@@ -238,7 +263,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
             from .snapshot import Snapshots
 
             snaps = Snapshots(out / "snapshots", f"{obj.name}_t{k}", cameras=("side", "front"))
-        options = ModelOptions(servo=args.servo, actuator_kp_scale=args.kp_scale, pad_patch_radius=args.pad_patch_radius, back_emf=args.back_emf, solimp=args.solimp)
+        options = ModelOptions(servo=args.servo, actuator_kp_scale=args.kp_scale, pad_patch_radius=args.pad_patch_radius, back_emf=args.back_emf, solimp=args.solimp, actuation=args.actuation)
         if args.daemon is not None:
             from .daemon import run_daemon_trial
 
@@ -251,7 +276,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
                 print(f"  daemon: {summary['ticks']} ticks, {summary['states_received']} states, phase {summary['phase']}", flush=True)
         else:
             try:
-                controller = make_controller(args.strategy, obj, args.profiles)
+                controller = make_controller(args.strategy, obj, args.profiles, args.actuation)
             except ImportError as e:
                 print(f"bench: strategy {args.strategy} needs the compiled bindings (vmgrasp._core): {e}", file=sys.stderr)
                 return 2
@@ -278,7 +303,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         f"# Shaking test, strategy {args.strategy}\n\n"
         f"{args.trials} trial(s) per object, seed {args.seed}; position noise ±{1000 * args.position_noise:.0f} mm, "
         f"size noise ±{100 * args.size_noise:.0f} %, mass ×{args.mass_range[0]}–{args.mass_range[1]}, "
-        f"friction ×{args.friction_range[0]}–{args.friction_range[1]}; hand servo {args.servo}, kp ×{args.kp_scale:g}, back-EMF {args.back_emf if args.servo == 'shadow' else 'n/a'}, pad patch radius {1000 * args.pad_patch_radius:g} mm, contact solimp {','.join(f'{v:g}' for v in args.solimp)}; {'quick' if args.quick else 'thesis'} timings. "
+        f"friction ×{args.friction_range[0]}–{args.friction_range[1]}; actuation {args.actuation}, hand servo {args.servo if args.actuation == 'position' else 'n/a (effort)'}, kp ×{args.kp_scale:g}, back-EMF {args.back_emf if args.servo == 'shadow' else 'n/a'}, pad patch radius {1000 * args.pad_patch_radius:g} mm, contact solimp {','.join(f'{v:g}' for v in args.solimp)}; {'quick' if args.quick else 'thesis'} timings. "
         f"Score (Table 4.1): 0 grasp failed, 1 fell while lifting, 2/3/4 fell in shaking stage 1/2/3, 5 held.\n\n"
     )
     (out / "summary.md").write_text(header + table)

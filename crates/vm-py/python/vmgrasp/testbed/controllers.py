@@ -148,7 +148,10 @@ class VmGraspController:
         self.strategy = str(getattr(self.profile, "strategy", ""))
         self.natural_duration = float(self.profile.natural_duration)
         self.tick_s = float(self.controller.tick_s)
+        #: "position" or "effort" (the profile's ``[actuation] mode``, issue 16).
+        self.actuation = str(getattr(self.controller, "actuation", "position"))
         self._out = np.zeros(20)
+        self._efforts = np.zeros(20)
 
     @property
     def pre_shape(self) -> np.ndarray:
@@ -176,6 +179,17 @@ class VmGraspController:
         q = np.ascontiguousarray(q_measured, dtype=np.float64)
         qd = None if qd_measured is None else np.ascontiguousarray(qd_measured, dtype=np.float64)
         return np.array(self.controller.step(float(t), q, qd, self._out))
+
+    def efforts(self) -> np.ndarray:
+        """Effort mode: the 20 actuator torques (N·m; J0 the tendon torque) of the last
+        :meth:`step`."""
+        return np.array(self.controller.efforts(self._efforts))
+
+    def set_gravity(self, gravity) -> None:
+        """Gravity (m/s², the controller's world frame) for an effort-mode profile's gravity
+        compensation; nothing in position mode (its commands do not depend on it)."""
+        if self.actuation == "effort" and hasattr(self.controller, "set_gravity"):
+            self.controller.set_gravity(np.ascontiguousarray(gravity, dtype=np.float64))
 
 
 def vmgrasp_controller(profile: str, object_spec: Optional[str] = None) -> VmGraspController:

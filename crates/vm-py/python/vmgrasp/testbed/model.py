@@ -44,7 +44,7 @@ except ImportError as e:  # pragma: no cover
     raise ImportError("vmgrasp.testbed needs MuJoCo: pip install mujoco (see scripts/setup.sh)") from e
 
 from .objects import Part, TestObject
-from .servo import ServoGains, ShadowServo, back_emf_actuators, back_emf_damping, si_gains
+from .servo import ServoGains, ShadowServo, back_emf_actuators, back_emf_damping, effort_limit, si_gains
 
 #: The 24 hand joints in URDF (model q) order (vm-grasp ``hand::JOINT_NAMES``).
 JOINT_NAMES: Tuple[str, ...] = (
@@ -230,6 +230,9 @@ DEFAULT_ORIENTATION = {"medium-wrap": "thumb-up", "power-sphere": "palm-down", "
 
 
 SERVOS = ("shadow", "legacy")
+#: How the controller drives the hand (``ModelOptions.actuation``): position commands through a
+#: servo, or joint torques (issue 16).
+ACTUATIONS = ("position", "effort")
 
 
 @dataclass
@@ -283,6 +286,13 @@ class ModelOptions:
     #: wrist's limit cycle at its deadband), on every actuator ("all") or none ("off", the
     #: model before). The legacy servo ignores it (the model before issue 13).
     back_emf: str = "wrist"
+    #: "position" (default): the controller's commands are position demands for the servo
+    #: (``servo``). "effort" (issue 16): they are joint torques (N·m; J0: the tendon torque on J1
+    #: and on J2), applied by motor actuators clamped to Shadow's effort-controller limits
+    #: (:func:`.servo.effort_limit`), as the hand's ``SrhEffortJointController`` with the motor
+    #: board's tendon-force loop taken as ideal; ``servo`` and ``actuator_kp_scale`` do not apply,
+    #: the back-EMF damping does (it is the motor's, whatever drives it).
+    actuation: str = "position"
 
 
 @dataclass
@@ -367,6 +377,8 @@ def build_spec(
     # --- options
     if opt.servo not in SERVOS:
         raise ValueError(f"ModelOptions.servo: unknown servo model {opt.servo!r}; one of {SERVOS}")
+    if opt.actuation not in ACTUATIONS:
+        raise ValueError(f"ModelOptions.actuation: unknown actuation {opt.actuation!r}; one of {ACTUATIONS}")
     # the scope is checked for either servo; the legacy one (the model before) gets no back-EMF
     emf_actuators = back_emf_actuators(opt.back_emf, [n for n, _ in ACTUATOR_JOINTS] if opt.servo == "shadow" else [])
     spec.option.timestep = model_timestep(opt)
@@ -443,7 +455,15 @@ def build_spec(
             spec.joint(joints[0]).damping = [spec.joint(joints[0]).damping[0] + emf, 0.0, 0.0]
             _, lo, hi = urdf_joints[joints[0]]
             act.ctrlrange = [lo, hi]
-        if opt.servo == "legacy":
+        if opt.actuation == "effort":
+            # ctrl = the commanded torque (N·m), gain 1, no bias, clamped to the effort limit
+            force = effort_limit(name, efforts)
+            act.gaintype = mujoco.mjtGain.mjGAIN_FIXED
+            act.gainprm = [1.0] + [0.0] * (len(act.gainprm) - 1)
+            act.biastype = mujoco.mjtBias.mjBIAS_NONE
+            act.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE
+            act.ctrlrange = [-force, force]
+        elif opt.servo == "legacy":
             kp, force = ACTUATOR_GAINS[name]
             act.set_to_position(kp=kp * opt.actuator_kp_scale)
             act.ctrllimited = mujoco.mjtLimited.mjLIMITED_TRUE
@@ -634,7 +654,15 @@ class Testbed:
         #: The latest position command per actuator (rad, ACTUATOR_NAMES order).
         self.command = np.zeros(len(ACTUATOR_NAMES))
         self.servo: Optional[ShadowServo] = None
-        if options.servo == "shadow":
+        #: Effort mode: the torque limit per actuator (N·m) and the latest torque command.
+        self.effort_mode = options.actuation == "effort"
+        self.effort_limit = np.zeros(len(ACTUATOR_NAMES))
+        self.effort = np.zeros(len(ACTUATOR_NAMES))
+        if self.effort_mode:
+            urdf = Path(options.urdf) if options.urdf else default_urdf()
+            efforts = urdf_effort_table(urdf)
+            self.effort_limit = np.array([effort_limit(n, efforts) for n in ACTUATOR_NAMES])
+        elif options.servo == "shadow":
             coupling = np.zeros((len(ACTUATOR_NAMES), len(JOINT_NAMES)))
             for a, js in enumerate(self.actuator_joint_idx):
                 coupling[a, list(js)] = 1.0
@@ -663,11 +691,25 @@ class Testbed:
         the legacy servo's ctrl; the shadow servo's demand until the next command."""
         c = np.clip(np.asarray(commands, dtype=float), self.ctrl_lo, self.ctrl_hi)
         self.command[:] = c
-        if self.servo is None:
+        if self.effort_mode:
+            pass  # kept for the record; the motors take torques (set_efforts)
+        elif self.servo is None:
             self.data.ctrl[self.actuator_ids] = c
         else:
             self.servo.set_command(c)
         return c
+
+    def set_efforts(self, efforts: Sequence[float]) -> np.ndarray:
+        """Effort mode: the 20 joint torques (N·m, ACTUATOR_NAMES order; J0 the tendon torque),
+        clamped to the effort limits, held until the next call. Returns them as applied."""
+        if not self.effort_mode:
+            raise ValueError("set_efforts needs ModelOptions(actuation='effort'); this testbed takes position commands")
+        tau = np.asarray(efforts, dtype=float)
+        if tau.shape != (len(ACTUATOR_NAMES),) or not np.all(np.isfinite(tau)):
+            raise ValueError(f"efforts must be {len(ACTUATOR_NAMES)} finite torques, not {tau!r}")
+        self.effort[:] = np.clip(tau, -self.effort_limit, self.effort_limit)
+        self.data.ctrl[self.actuator_ids] = self.effort
+        return self.effort.copy()
 
     def servo_update(self) -> None:
         """The shadow servo's 1 kHz step on the current state (P torque to ctrl, d term on or

@@ -291,11 +291,22 @@ def run_trial(
     ctick = getattr(controller, "tick_s", None)
     if ctick is not None and abs(float(ctick) - cfg.tick_s) > 1e-12:
         raise ValueError(f"controller tick {ctick} s differs from the protocol's {cfg.tick_s} s")
+    opt = options or ModelOptions()
+    actuation = str(getattr(controller, "actuation", "position"))
+    if actuation != opt.actuation:
+        raise ValueError(
+            f"the controller ({getattr(controller, 'kind', type(controller).__name__)}) commands by {actuation}, "
+            f"the testbed takes {opt.actuation} (ModelOptions.actuation; profile [actuation] mode)"
+        )
     wall0 = time.perf_counter()
     place = object_placement(controller, obj, cfg.position_offset)
     orientation = cfg.orientation or DEFAULT_ORIENTATION[obj.grasp]
     hand_pose = HandPose.preset(orientation, place)
-    tb = build_testbed(obj, ObjectPlacement(place, _controller_rotation(controller)), hand_pose, options)
+    tb = build_testbed(obj, ObjectPlacement(place, _controller_rotation(controller)), hand_pose, opt)
+    if hasattr(controller, "set_gravity"):
+        # gravity in the controller's world frame (the hand's root frame), for its gravity
+        # compensation; the base only translates, so it holds for the whole trial
+        controller.set_gravity(hand_pose.matrix.T @ np.asarray(tb.model.opt.gravity, dtype=float))
     if testbed_hook:
         testbed_hook(tb)
     m, d = tb.model, tb.data
@@ -372,6 +383,11 @@ def run_trial(
         if cmd.shape != (20,) or not np.all(np.isfinite(cmd)):
             raise ValueError(f"controller returned {cmd.shape} commands (need 20 finite values)")
         tb.set_commands(cmd)
+        if tb.effort_mode:
+            tau = np.asarray(controller.efforts(), dtype=float)
+            if tau.shape != (20,) or not np.all(np.isfinite(tau)):
+                raise ValueError(f"controller returned {tau.shape} efforts (need 20 finite torques)")
+            tb.set_efforts(tau)
         for _ in range(substeps):
             p, v, a = seg.f(min(t - seg_t0, seg.duration))
             tb.set_base_target(p, v, a)

@@ -113,6 +113,22 @@ SHADOW_POSITION_PID: Dict[str, ShadowPid] = {
 }
 
 
+#: Effort mode (issue 16): ``max_force`` of each actuator's ``SrhEffortJointController``
+#: (driver units, the PWM demand's clamp), ``shadow-robot/sr-config``,
+#: ``sr_ethercat_hand_config/controls/host/rh/sr_edc_effort_controllers_PWM.yaml`` at commit
+#: 009746168a197c13cb5ab3cf121e7ec70ca53c0c. The same as the position loop's except THJ4
+#: (600 vs 500) and the wrist (800 vs 500). Their ``friction_deadband`` (5 units) feeds the
+#: friction compensator, whose map is empty by default (not modelled, as in position mode).
+SHADOW_EFFORT_MAX_FORCE: Dict[str, float] = {
+    "rh_FFJ0": 600.0, "rh_FFJ3": 600.0, "rh_FFJ4": 400.0,
+    "rh_MFJ0": 600.0, "rh_MFJ3": 600.0, "rh_MFJ4": 400.0,
+    "rh_RFJ0": 600.0, "rh_RFJ3": 600.0, "rh_RFJ4": 400.0,
+    "rh_LFJ0": 600.0, "rh_LFJ3": 600.0, "rh_LFJ4": 400.0, "rh_LFJ5": 500.0,
+    "rh_THJ1": 500.0, "rh_THJ2": 500.0, "rh_THJ3": 400.0, "rh_THJ4": 600.0, "rh_THJ5": 600.0,
+    "rh_WRJ1": 800.0, "rh_WRJ2": 800.0,
+}  # fmt: skip
+
+
 def _actuator_limit(actuator: str, urdf_limit: Dict[str, float], what: str) -> float:
     """The description's ``<limit {what}>`` of the joint ``actuator`` drives (J0: of J1 and
     J2, which must agree)."""
@@ -152,6 +168,14 @@ def back_emf_damping(actuator: str, urdf_effort: Dict[str, float], urdf_velocity
     if not speed > 0.0:
         raise ValueError(f"{actuator}: velocity limit must be > 0 rad/s, got {speed}")
     return full_pwm_torque(actuator, urdf_effort) / speed
+
+
+def effort_limit(actuator: str, urdf_effort: Dict[str, float]) -> float:
+    """The largest torque (N·m) an effort command gets on ``actuator`` (J0: the tendon torque
+    on J1 and on J2): Shadow's effort controller clamps its demand to ``max_force``
+    (:data:`SHADOW_EFFORT_MAX_FORCE`), a PWM demand, which is ``max_force / 1023 · τ_full`` at
+    the joint (the same driver-units → N·m map as the position loop's)."""
+    return SHADOW_EFFORT_MAX_FORCE[actuator] / PWM_FULL_SCALE * full_pwm_torque(actuator, urdf_effort)
 
 
 @dataclass(frozen=True)
