@@ -31,7 +31,7 @@ randomise = true                              # the bench's --randomise defaults
 [protocol]                                    # ProtocolConfig: quick = true, then any field
 quick = true
 
-[testbed]                                     # ModelOptions fields (e.g. actuator_kp_scale)
+[testbed]                                     # ModelOptions fields (e.g. actuator_kp_scale); actuation follows the profile's [actuation] mode
 
 [objective]
 aggregate = "mean"                            # "mean" | "worst" (min over objects and trials)

@@ -105,7 +105,10 @@ def run_trial_spec(spec: TrialSpec) -> Dict[str, Any]:
         cfg = dataclasses.replace(protocol_config(dict(spec.protocol)), position_offset=setup.position_offset)
         profile = vmgrasp.Profile.parse(spec.profile_text, spec.profile_name)
         controller = VmGraspController(profile, obj.object_spec())
-        r = run_trial(controller, real, cfg, ModelOptions(**dict(spec.testbed)))
+        # the testbed takes what the profile commands (its [actuation] mode) unless the study
+        # sets testbed.actuation itself (then a disagreement is the trial's error)
+        options = ModelOptions(**{"actuation": controller.actuation, **dict(spec.testbed)})
+        r = run_trial(controller, real, cfg, options)
         testbed_row = r.row()
         row.update(
             {
