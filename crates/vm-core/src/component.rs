@@ -349,6 +349,36 @@ impl Component {
         }
     }
 
+    /// The component with its impedance scaled by `s`: every stiffness, damping, inertance,
+    /// mass and inertia (and a force-saturating spring's or Coulomb damper's force scale)
+    /// multiplied by `s`; widths, bounds, decays and flags kept. A mechanism whose every
+    /// component is scaled by the same `s > 0` has the same free motion (M q̈ + C q̇ + K q = 0
+    /// and its nonlinear kin: every force and every mass scale together, gravity's pull on a
+    /// point mass included) while the forces it exerts on anything coupled to it scale by `s`.
+    pub fn scaled(&self, s: f64) -> Component {
+        let gain = |g: &Gain| match *g {
+            Gain::Scalar(k) => Gain::Scalar(k * s),
+            Gain::Diagonal(d) => Gain::Diagonal(d * s),
+            Gain::Matrix(m) => Gain::Matrix(m * s),
+        };
+        let mut c = self.clone();
+        match &mut c {
+            Component::LinearSpring { stiffness, .. } => *stiffness = gain(stiffness),
+            Component::TanhSpring { stiffness, .. } => *stiffness *= s,
+            Component::GaussianSpring { stiffness, .. } => *stiffness *= s,
+            Component::ReluSpring { stiffness, .. } => *stiffness *= s,
+            Component::GravityCompensator { mass, .. } => *mass *= s,
+            Component::LinearDamper { damping, .. } => *damping = gain(damping),
+            Component::TanhDamper { max_force, .. } => *max_force *= s,
+            Component::RectifiedDamper { damping, .. } => *damping *= s,
+            Component::ExponentialDamper { damping, .. } => *damping = gain(damping),
+            Component::PointMass { mass, .. } => *mass *= s,
+            Component::Inertia { inertia, .. } => *inertia *= s,
+            Component::LinearInerter { inertance, .. } => *inertance *= s,
+        }
+        c
+    }
+
     /// Whether the component contributes to the mass matrix.
     pub fn is_inertance(&self) -> bool {
         matches!(

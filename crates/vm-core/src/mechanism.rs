@@ -108,6 +108,16 @@ impl Mechanism {
         self
     }
 
+    /// Scales the impedance of every component present now by `s` ([`Component::scaled`]):
+    /// the mechanism's free motion is unchanged, the forces it exerts on what it is coupled
+    /// to scale by `s`.
+    pub fn scale_impedance(&mut self, s: f64) -> &mut Self {
+        for (_, c) in &mut self.components {
+            *c = c.scaled(s);
+        }
+        self
+    }
+
     /// Adds a [`Component::GravityCompensator`] named `<mass>_gravity_compensation` for every
     /// [`Component::PointMass`] present now, so the mechanism feels no gravity.
     pub fn add_gravity_compensation(&mut self) -> &mut Self {

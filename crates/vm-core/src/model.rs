@@ -177,6 +177,15 @@ impl Model {
     pub fn gravity(&self) -> Vec3 {
         self.gravity
     }
+    /// Replaces the gravity (m/s², finite) that point masses and gravity compensators feel
+    /// from the next step on, e.g. when the robot's base turns. Allocation-free (but on error).
+    pub fn set_gravity(&mut self, gravity: Vec3) -> Result<()> {
+        if !gravity.iter().all(|g| g.is_finite()) {
+            return Err(Error::invalid("gravity", format!("must be finite, got {:?}", gravity.as_slice())));
+        }
+        self.gravity = gravity;
+        Ok(())
+    }
     /// Integration settings.
     pub fn settings(&self) -> &Settings {
         &self.settings

@@ -100,6 +100,18 @@ impl System {
         self
     }
 
+    /// Scales the controller's impedance by `s` ([`Component::scaled`]): every component of
+    /// the virtual mechanism and every system-level component present now. The robot's
+    /// components (the plant, never evaluated) are left alone. Couplings added afterwards are
+    /// not scaled: build the virtual mechanism, scale it, then couple it to the robot.
+    pub fn scale_impedance(&mut self, s: f64) -> &mut Self {
+        self.virtual_mechanism.scale_impedance(s);
+        for (_, c) in &mut self.components {
+            *c = c.scaled(s);
+        }
+        self
+    }
+
     /// System-level deadzone springs; see [`Mechanism::add_deadzone_springs`].
     pub fn add_deadzone_springs(&mut self, stiffness: f64, bounds: (f64, f64), coord: &str) -> &mut Self {
         add_deadzone_springs(&mut self.coordinates, &mut self.components, stiffness, bounds, coord);

@@ -657,3 +657,63 @@ fn deadzone_bounds_move_with_their_constants() {
     forward_dynamics(&model, &mut data).unwrap();
     assert_eq!(data.generalized_forces()[0], 0.0);
 }
+
+/// `System::scale_impedance(s)` (every virtual and system-level component through
+/// `Component::scaled`): the virtual mechanism's free motion is the same (every force and every
+/// inertance scale together, gravity included), while the forces it exerts on the robot scale
+/// by s. Would catch a component kind left unscaled (its force would no longer match the
+/// scaled inertances: the motion changes) or a width/bound scaled by mistake.
+#[test]
+fn scaled_impedance_keeps_free_motion_and_scales_forces() {
+    let build = |s: Option<f64>| {
+        let mut vm = conservative_mechanism_with_deadzone();
+        add_dampers(&mut vm);
+        vm.add_coordinate("j1 q", Coordinate::joint_subspace("j1"));
+        // a compensated mass (folded into a weightless one) next to the uncompensated ones
+        vm.add_coordinate("p1 again", Coordinate::frame_point("l1", Vec3::new(0.0, 0.02, -0.1)));
+        vm.add_component("m3", Component::point_mass("p1 again", 0.3));
+        vm.add_component("m3 comp", Component::gravity_compensator("p1 again", 0.3));
+        let mut robot_mech = Mechanism::new("robot", "world");
+        robot_mech.add_frame("link");
+        robot_mech.add_joint("j1", Joint::new("world", "link", JointKind::revolute(Vec3::x())));
+        robot_mech.add_coordinate("q", Coordinate::joint_subspace("j1"));
+        let mut system = System::new("scaled", robot_mech, vm);
+        system.add_coordinate("error", Coordinate::difference(robot("q"), virtual_mechanism("j1 q")));
+        system.add_component("coupling", Component::linear_spring("error", 2.0));
+        system.add_component("coupling damper", Component::linear_damper("error", 0.3));
+        if let Some(s) = s {
+            system.scale_impedance(s);
+        }
+        system.compile_with(settings(Integrator::Rk4, 1e-4)).unwrap()
+    };
+    let reference = build(None);
+    for s in [1000.0, 0.37] {
+        let scaled = build(Some(s));
+        let (mut a, mut b) = (Data::new(&reference), Data::new(&scaled));
+        random_state(&reference, &mut a, 7);
+        random_state(&scaled, &mut b, 7);
+        let mut checked = 0;
+        for k in 0..300 {
+            let ta = control_step(&reference, &mut a, k as f64 * 1e-4, &[0.3], &[-0.5]).unwrap().to_vec();
+            let tb = control_step(&scaled, &mut b, k as f64 * 1e-4, &[0.3], &[-0.5]).unwrap().to_vec();
+            // the robot's torque scales by s
+            assert!((tb[0] - s * ta[0]).abs() <= 1e-9 * s * ta[0].abs().max(1.0), "step {k}: {} vs {s}·{}", tb[0], ta[0]);
+            assert!((b.energy().total() - s * a.energy().total()).abs() <= 1e-9 * s * a.energy().total().abs().max(1.0));
+            // the virtual motion is the same
+            for (x, y) in a.q().iter().zip(b.q()).chain(a.qd().iter().zip(b.qd())) {
+                assert!((x - y).abs() <= 1e-9 * x.abs().max(1.0), "step {k}: {x} vs {y}");
+                checked += 1;
+            }
+        }
+        assert!(checked > 1000);
+        // and it moved: the check is not of a mechanism at rest
+        assert!((a.q()[1] - Data::new(&reference).q()[1]).abs() > 1e-3 || a.qd().iter().any(|v| v.abs() > 1e-3));
+    }
+    // Every kind is scaled: each component's parameters are s times the original's.
+    let c = Component::rectified_damper("x", 0.2, (-0.5, 0.5), true, false).scaled(3.0);
+    assert!(matches!(c, Component::RectifiedDamper { damping, lower, upper, .. } if (damping - 0.6).abs() < 1e-15 && lower == -0.5 && upper == 0.5));
+    let c = Component::tanh_spring("x", 20.0, 0.05).scaled(3.0);
+    assert!(matches!(c, Component::TanhSpring { stiffness, width, .. } if stiffness == 60.0 && width == 0.05));
+    let c = Component::exponential_damper("x", 0.4, 3.0).scaled(2.0);
+    assert!(matches!(c, Component::ExponentialDamper { damping: Gain::Scalar(d), decay, .. } if d == 0.8 && decay == 3.0));
+}
