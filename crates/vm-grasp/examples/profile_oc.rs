@@ -20,6 +20,7 @@ fn main() {
             integrator: vm_core::Integrator::ExplicitEuler,
             ..Default::default()
         },
+        actuation: Default::default(),
     };
     let mut c = Controller::new(&hand, &config).unwrap();
     let seconds: f64 = std::env::args().nth(1).and_then(|s| s.parse().ok()).unwrap_or(15.0);

@@ -4,6 +4,7 @@ use vm_core::{
     control_step_with, BoundsHandle, ConstantHandle, Data, Energy, JointOriginHandle, Model, Settings, ShapeHandle, ShapeSize, Vec3,
 };
 
+use crate::actuation::{self, Actuation, ActuationParams, EffortSource};
 use crate::controllers::{self, Built, ContactPlan, Definition, HandParams, ObjectModel};
 use crate::error::{GraspError, Result};
 use crate::grip::{self, Grip};
@@ -152,6 +153,9 @@ pub struct ControllerConfig {
     pub disabled: Vec<(String, f64)>,
     /// Integration settings (the thesis: explicit Euler, 10 × 0.8 ms per 8 ms tick).
     pub settings: Settings,
+    /// Position targets (the default) or effort commands, and the effort mode's coupling
+    /// (`[actuation]`, [`crate::actuation`]).
+    pub actuation: ActuationParams,
 }
 
 /// The schedule of a controller, resolved to run-time handles.
@@ -322,6 +326,9 @@ pub struct Controller {
     schedule: Schedule,
     pre_shape: [f64; N_JOINTS],
     disabled: DisabledActuators,
+    actuation: Actuation,
+    /// Where each actuator's effort comes from ([`Controller::efforts`]).
+    effort_sources: [EffortSource; crate::hand::N_ACTUATORS],
     q_robot: Vec<f64>,
     qd_robot: Vec<f64>,
     object: Option<ObjectRuntime>,
@@ -331,6 +338,11 @@ pub struct Controller {
 impl Controller {
     /// Builds and compiles a controller on `hand`. The virtual hand starts at the controller's
     /// pre-shape with zero velocity; the extra virtual joints start at 0.
+    ///
+    /// In effort mode (`config.actuation.mode`), after the controller's own build and before
+    /// compiling: its virtual mechanism scaled by `mechanism_scale`, the robot–virtual coupling
+    /// per enabled actuator and, with `gravity_compensation`, the robot's gravity
+    /// compensators ([`crate::actuation`]). In position mode nothing is added.
     pub fn new(hand: &ShadowHand, config: &ControllerConfig) -> Result<Self> {
         let kind = config.params.kind();
         let object = match (kind.strategy, config.object) {
@@ -345,10 +357,18 @@ impl Controller {
             }
             (_, None) => None,
         };
-        let built: Built = config
+        let mut built: Built = config
             .params
             .definition()
             .build(hand, &config.hand, object.as_ref(), config.object_pose)?;
+        let mut disabled = DisabledActuators::default();
+        for (name, value) in &config.disabled {
+            disabled.hold(hand, name, *value)?;
+        }
+        let mode = config.actuation.mode;
+        if mode == Actuation::Effort {
+            actuation::couple(&mut built.system, hand, &config.actuation, &disabled);
+        }
         let model = built.system.compile_with(config.settings)?;
         let mut data = Data::new(&model);
         let mut virtual_dofs = [0; N_JOINTS];
@@ -363,10 +383,7 @@ impl Controller {
         }
         vm_core::update_all(&model, &mut data);
         let schedule = built.schedule.resolve(&model)?;
-        let mut disabled = DisabledActuators::default();
-        for (name, value) in &config.disabled {
-            disabled.hold(hand, name, *value)?;
-        }
+        let effort_sources = actuation::sources(mode, hand, &robot_dofs, &disabled);
         let object = built.object.map(|m| ObjectRuntime::resolve(&model, m)).transpose()?;
         let nr = model.n_robot_dof();
         let mut controller = Controller {
@@ -380,6 +397,8 @@ impl Controller {
             schedule,
             pre_shape: built.pre_shape,
             disabled,
+            actuation: mode,
+            effort_sources,
             q_robot: vec![0.0; nr],
             qd_robot: vec![0.0; nr],
             object,
@@ -418,8 +437,52 @@ impl Controller {
     /// with position feedback read it; the others integrate the same virtual mechanism whatever
     /// the hand measures, so a daemon may compute their next step before the next joint state
     /// arrives.
+    ///
+    /// Effort mode always reads it: the coupling acts on the measured hand.
     pub fn reads_measured_state(&self) -> bool {
-        self.model.reads_robot_state()
+        self.actuation == Actuation::Effort || self.model.reads_robot_state()
+    }
+
+    /// Position targets ([`Controller::commands`]) or effort commands ([`Controller::efforts`]).
+    pub fn actuation(&self) -> Actuation {
+        self.actuation
+    }
+
+    /// The actuator torque commands (N·m, [`crate::ACTUATOR_JOINTS`] order, as
+    /// [`Controller::commands`]) from the last [`Controller::step`]: the robot-side
+    /// generalised forces of everything coupled to the measured hand (the effort coupling, the
+    /// gravity compensators, a feedback controller's deadzone springs), evaluated, as
+    /// [`Controller::energy`], at the start of the tick's last sub-step (the measured state
+    /// and the virtual state then). Allocation-free.
+    ///
+    /// * an actuator on one joint: that joint's generalised force;
+    /// * a J0 tendon (J1 + J2): the mean of J1's and J2's generalised forces, the tendon torque
+    ///   that is −∂E/∂q_J0 along an even split (J1 and J2 each moved by half); for what acts on
+    ///   the J0 sum (the coupling) J1's and J2's forces are equal and the mean is that common
+    ///   torque; where they differ (the gravity on the two phalanges) a tendon with the same
+    ///   torque on both joints cannot apply both, and the mean is its least-squares fit;
+    /// * a disabled actuator (`[hand] disabled_actuators`): 0 N·m (it has no coupling);
+    /// * position mode: 0 N·m for every actuator (nothing is coupled for torques).
+    ///
+    /// Positive = the joint's positive direction (the URDF axis), the sign of the commands.
+    pub fn efforts(&self, out: &mut Commands) {
+        let tau = self.data.generalized_forces();
+        for (o, source) in out.iter_mut().zip(&self.effort_sources) {
+            *o = match *source {
+                EffortSource::Off => 0.0,
+                EffortSource::Joint(d) => tau[d],
+                EffortSource::Tendon(a, b) => 0.5 * (tau[a] + tau[b]),
+            };
+        }
+    }
+
+    /// Sets the gravity (m/s², hand world frame, finite) the effort mode's gravity
+    /// compensation uses from the next [`Controller::step`] on, e.g. when the hand's base
+    /// turns. The virtual hand is gravity-compensated in every controller, so nothing else
+    /// feels it (a no-op in effect without `gravity_compensation`). Allocation-free.
+    pub fn set_gravity(&mut self, gravity: Vec3) -> Result<()> {
+        self.model.set_gravity(gravity)?;
+        Ok(())
     }
 
     /// Puts the virtual hand at `posture` (rad, [`JOINT_NAMES`] order), at rest, and re-evaluates

@@ -14,6 +14,7 @@
 
 #![warn(missing_docs)]
 
+pub mod actuation;
 pub mod controller;
 pub mod controllers;
 mod decode;
@@ -27,6 +28,7 @@ mod rules;
 pub mod schedule;
 pub mod sim;
 
+pub use actuation::{Actuation, ActuationParams};
 pub use controller::{Controller, ControllerKind, Grasp, Strategy};
 pub use error::{GraspError, Result};
 pub use hand::{Commands, DisabledActuators, ShadowHand, JOINT_NAMES, N_ACTUATORS, N_JOINTS};

@@ -23,7 +23,22 @@
 //! integrator = "explicit-euler"      # | "semi-implicit-euler" | "rk4"
 //!
 //! [parameters]                       # the controller's `Params`; omitted keys take defaults
+//!
+//! [actuation]                        # optional; crate::actuation
+//! mode = "position"                  # "position" (default: the thesis) | "effort"
+//! coupling_stiffness = 1.0           # N·m/rad, robot–virtual spring per actuator coordinate
+//! coupling_damping = 0.02            # N·m·s/rad, robot–virtual damper per actuator coordinate
+//! stiffness = { rh_WRJ1 = 20.0, rh_WRJ2 = 10.0 }  # N·m/rad per actuator (these are the defaults;
+//! damping = { rh_WRJ1 = 0.4, rh_WRJ2 = 0.3 }      #   N·m·s/rad; entries replace them one by one)
+//! mechanism_scale = 1000.0           # × every virtual inertance, stiffness, damping (effort mode)
+//! gravity_compensation = false       # add the real fingers' weight (URDF inertials) to the efforts
+//! gravity = [0.0, 0.0, -9.81]        # m/s², hand world (URDF root) frame
 //! ```
+//!
+//! `[actuation]` matters only with `mode = "effort"`: the controller then couples the measured
+//! hand to the virtual one by a spring–damper per actuator and outputs the coupling's torques
+//! ([`Controller::efforts`]; the defaults and why in [`crate::actuation`]). In position mode
+//! (the default, with or without the section) the controller is the thesis', bit for bit.
 //!
 //! Every section is decoded with serde, unknown keys rejected at every level, and every value
 //! is validated before anything is built. Every error is a [`GraspError::Profile`] naming the
@@ -36,6 +51,7 @@ use std::str::FromStr;
 use serde::{Deserialize, Serialize};
 use vm_core::{Integrator, Pose, Settings, Vec3};
 
+use crate::actuation::{Actuation, ActuationParams};
 use crate::controller::{Controller, ControllerConfig, ControllerKind, ControllerParams, Grasp, Strategy};
 use crate::controllers::HandParams;
 use crate::decode::{check_finite, decode_section, syntax_error};
@@ -64,7 +80,7 @@ pub const MAX_OBJECT_SIZE_M: f64 = 0.5;
 pub const MAX_PROFILE_BYTES: u64 = vm_core::text_file::MAX_CONFIG_BYTES;
 
 /// The sections a profile may have.
-const SECTIONS: [&str; 5] = ["controller", "object", "hand", "timing", "parameters"];
+const SECTIONS: [&str; 6] = ["controller", "object", "hand", "timing", "parameters", "actuation"];
 
 /// A loaded, validated grasp profile.
 #[derive(Clone, Debug)]
@@ -205,6 +221,11 @@ impl Profile {
     /// The integrator.
     pub fn integrator(&self) -> Integrator {
         self.config.settings.integrator
+    }
+
+    /// `[actuation] mode`: position targets (the default) or effort commands.
+    pub fn actuation(&self) -> Actuation {
+        self.config.actuation.mode
     }
 
     /// The object and its pose override, if the profile has an object.
@@ -473,6 +494,7 @@ fn parse_profile(text: &str, path: &Path) -> std::result::Result<Profile, Bad> {
     let placement = object_section(&doc)?;
     let (hand, urdf) = hand_section(&doc)?;
     let (timing, integrator) = timing_section(&doc)?;
+    let actuation = actuation_section(&doc)?;
 
     // [parameters]
     let params = decode_params(kind, doc.get("parameters"))?;
@@ -494,6 +516,7 @@ fn parse_profile(text: &str, path: &Path) -> std::result::Result<Profile, Bad> {
             substeps: timing.substeps,
             ..Settings::default()
         },
+        actuation,
     };
     Ok(Profile {
         path: path.to_owned(),
@@ -604,6 +627,14 @@ fn timing_section(doc: &toml::Table) -> std::result::Result<(TimingSection, Inte
         IntegratorName::Rk4 => Integrator::Rk4,
     };
     Ok((timing, integrator))
+}
+
+/// `[actuation]`, checked; its per-actuator tables merged onto the defaults'.
+fn actuation_section(doc: &toml::Table) -> std::result::Result<ActuationParams, Bad> {
+    let actuation: ActuationParams = decode_section("actuation", doc.get("actuation"), ActuationParams::default())?;
+    let actuation = actuation.merged_onto_defaults();
+    actuation.validate(&Rules::new("actuation"))?;
+    Ok(actuation)
 }
 
 fn actuator_names() -> String {
@@ -871,6 +902,7 @@ mod tests {
             let t = doc.as_table_mut().unwrap();
             t.insert("parameters".into(), params);
             t.insert("timing".into(), toml::Value::try_from(TimingSection::default()).unwrap());
+            t.insert("actuation".into(), toml::Value::try_from(ActuationParams::effort()).unwrap());
             Profile::parse(&toml::to_string(&doc).unwrap(), "full.toml").expect("the defaults are in range");
             let mut keys = Vec::new();
             numeric_leaves(&doc, String::new(), &mut keys);

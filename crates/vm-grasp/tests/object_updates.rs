@@ -21,6 +21,7 @@ fn config(grasp: Grasp, object: ObjectSpec, pose: Option<Pose>) -> ControllerCon
             integrator: Integrator::ExplicitEuler,
             ..Default::default()
         },
+        actuation: Default::default(),
     }
 }
 

@@ -141,6 +141,13 @@ impl PyProfile {
         integrator_name(self.inner.integrator())
     }
 
+    /// `[actuation] mode`: "position" (the default: joint position targets) or "effort"
+    /// (actuator torques, N·m, from `Controller.efforts`).
+    #[getter]
+    fn actuation(&self) -> &'static str {
+        self.inner.actuation().as_str()
+    }
+
     /// The default simulation length (s): schedule end + 5 s, or 15 s object-centric.
     #[getter]
     fn natural_duration(&self) -> f64 {
@@ -221,6 +228,27 @@ impl PyController {
             commands,
         })
     }
+}
+
+/// `values` written into `out` (checked: 20 float64) and returned, or a new array.
+fn write_out<'py>(py: Python<'py>, out: Option<Bound<'py, PyArray1<f64>>>, values: &[f64; N_ACTUATORS]) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    let Some(out) = out else {
+        return Ok(PyArray1::from_slice(py, values));
+    };
+    if out.len() != N_ACTUATORS {
+        return Err(PyValueError::new_err(format!("out: expected {N_ACTUATORS} values, got {}", out.len())));
+    }
+    let mut view = out.try_readwrite().map_err(|e| PyValueError::new_err(format!("out: {e}")))?;
+    match view.as_slice_mut() {
+        Ok(s) => s.copy_from_slice(values),
+        Err(_) => {
+            for (o, c) in view.as_array_mut().iter_mut().zip(values) {
+                *o = *c;
+            }
+        }
+    }
+    drop(view);
+    Ok(out)
 }
 
 fn joints_arg(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<[f64; N_JOINTS]> {
@@ -321,6 +349,33 @@ impl PyController {
         self.inner.commands(&mut self.commands);
         let seconds = start.elapsed().as_secs_f64();
         Ok((PyArray1::from_slice(py, &self.commands), seconds))
+    }
+
+    /// "position" or "effort": what the profile's `[actuation] mode` made this controller
+    /// output (`step`'s position commands always; in effort mode the torques are `efforts`).
+    #[getter]
+    fn actuation(&self) -> &'static str {
+        self.inner.actuation().as_str()
+    }
+
+    /// The 20 actuator torque commands (N·m, `actuator_names` order) from the last `step`: the
+    /// robot-side generalised forces of the robot–virtual coupling (and, with
+    /// `gravity_compensation`, the fingers' weight). A J0 (J1 + J2 tendon) gets the mean of its
+    /// two joints' forces (the common tendon torque of the coupling); a disabled actuator 0;
+    /// every actuator 0 in position mode. Returns a new float64 array, or writes into `out` (a
+    /// float64 array of 20) and returns it.
+    #[pyo3(signature = (out = None))]
+    fn efforts<'py>(&self, py: Python<'py>, out: Option<Bound<'py, PyArray1<f64>>>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let mut e = [0.0; N_ACTUATORS];
+        self.inner.efforts(&mut e);
+        write_out(py, out, &e)
+    }
+
+    /// Sets the gravity (3 values, m/s², in the hand's world frame) the effort mode's gravity
+    /// compensation uses from the next `step` on (e.g. while the hand is being shaken).
+    fn set_gravity(&mut self, gravity: &Bound<'_, PyAny>) -> PyResult<()> {
+        let g = with_f64s(gravity, "gravity", Some(3), true, |v| Ok([v[0], v[1], v[2]]))?;
+        self.inner.set_gravity(vm_grasp::vm_core::Vec3::from(g)).map_err(grasp_err)
     }
 
     /// The commands of the current virtual posture (rad, 20, `actuator_names` order).

@@ -48,6 +48,7 @@ pub fn config(params: ControllerParams, object: Option<ObjectSpec>, settings: Se
         object_pose: None,
         disabled: vec![],
         settings,
+        actuation: Default::default(),
     }
 }
 

@@ -88,6 +88,9 @@ class Profile:
     def integrator(self) -> str:
         """"explicit-euler", "semi-implicit-euler" or "rk4"."""
     @property
+    def actuation(self) -> str:
+        """``[actuation] mode``: "position" (default) or "effort"."""
+    @property
     def natural_duration(self) -> float:
         """Default simulation length (s)."""
     @property
@@ -126,6 +129,16 @@ class Controller:
         """``step`` plus the seconds spent in Rust (benchmark of the per-call overhead)."""
     def commands(self) -> npt.NDArray[np.float64]:
         """Commands of the current virtual posture (20, rad)."""
+    @property
+    def actuation(self) -> str:
+        """"position" or "effort" (the profile's ``[actuation] mode``)."""
+    def efforts(self, out: Optional[npt.NDArray[np.float64]] = None) -> npt.NDArray[np.float64]:
+        """Actuator torque commands (20, N·m, ``actuator_names`` order) from the last ``step``:
+        the robot-side forces of the robot–virtual coupling (+ gravity compensation); J0 = mean
+        of J1's and J2's; 0 for disabled actuators and for every actuator in position mode.
+        New, or written into ``out`` (float64, 20)."""
+    def set_gravity(self, gravity: ArrayLike) -> None:
+        """Gravity (3, m/s², hand world frame) for the effort mode's gravity compensation."""
     @property
     def virtual_q(self) -> npt.NDArray[np.float64]:
         """Virtual-hand joint positions (24, rad)."""
