@@ -39,10 +39,17 @@
 //! virtual joint of inertia s·I, with the coupling's k and c (c + s·c_vm with the joint's own
 //! damper), is stable iff k·dt < c_tot < 2·s·I/dt + k·dt/2 (Jury's test on the Euler step of
 //! s·I q̈ + c q̇ + k q = 0; semi-implicit Euler: 2·c_tot·dt + k·dt² < 4·s·I). The lightest
-//! coupled virtual coordinate is a distal J0 (I ≈ 3e-6 kg·m²): at dt = 0.8 ms and the
-//! defaults, k·dt = 8e-4 < c = 0.02 + 0.1 < 2·s·I/dt ≈ 7.5 N·m·s/rad. With s = 1 (the thesis'
-//! impedance) the same coupling damping is unstable (0.02 > 2·I/dt ≈ 0.0075): the test
-//! `effort::default_coupling_is_stable_and_unscaled_mechanism_is_not` shows both.
+//! coupled virtual coordinate is a J0 (the J1 + J2 sum, I ≈ 1.9e-6 kg·m² from the hand's mass
+//! matrix with the other joints free): at dt = 0.8 ms and the defaults, k·dt = 8e-4 <
+//! c_tot = 0.02 + 2 × 0.1 < 2·s·I/dt ≈ 4.7 N·m·s/rad. With s = 1 (the thesis' impedance) the
+//! same coupling is unstable (c_tot ≈ 0.0202 > 2·I/dt ≈ 0.0047): the test
+//! `effort::default_coupling_is_stable_and_unscaled_mechanism_is_not` checks the bound for
+//! every actuator and runs all seven controllers (both Euler schemes) and the s = 1 case.
+//!
+//! The real hand's side (the sampled loop: torques held for a tick T = 8 ms on a joint of
+//! inertia I) is not simulated here; the defaults' numbers below use the rules of thumb
+//! c·T/I < 2 and c > k·T/2 (the explicit-Euler bounds of the sampled spring–damper) with the
+//! MuJoCo testbed's 2e-4 kg·m² joint armature; the testbed is where they are to be confirmed.
 
 use std::collections::BTreeMap;
 
@@ -85,17 +92,21 @@ impl Actuation {
 /// stall torque (1.17 N·m, Shadow's max_force) is reached at about 1.2 rad.
 pub const DEFAULT_COUPLING_STIFFNESS: f64 = 1.0;
 /// Default coupling damping of every actuator but the wrist (N·m·s/rad): c·T/I = 0.8 on the
-/// 2e-4 kg·m² finger armature at T = 8 ms (stable: < 2), and c > k·T/2 = 0.004 (the sampled
-/// spring's energy gain per tick is damped out); damping ratio c/(2√(kI)) ≈ 0.7 on the armature.
+/// 2e-4 kg·m² finger armature at T = 8 ms (stable: < 2; a J0 tendon sees its two joints'
+/// armatures, 1e-4 kg·m² on the sum: 1.6), and c > k·T/2 = 0.004 (the sampled spring's energy
+/// gain per tick is damped out); damping ratio c/(2√(kI)) ≈ 0.7 on the armature.
 pub const DEFAULT_COUPLING_DAMPING: f64 = 0.02;
 /// Default wrist coupling stiffnesses (N·m/rad): the wrist carries the hand (about 0.44 N·m of
-/// weight on WRJ1, `vmgrasp.testbed.servo`), so at the fingers' 1 N·m/rad it would sag by
-/// 0.44 rad without gravity compensation; 20 (WRJ1) and 10 (WRJ2) N·m/rad sag 22 and ≲ 44 mrad
-/// and stay sampled-stable (k·T²/I ≈ 0.3 and 0.2 on the wrist's ≈ 4e-3 and 3e-3 kg·m²).
-/// Shadow's wrist loop is 226 (WRJ1) and 92 (WRJ2) N·m/rad at 1 kHz.
-pub const DEFAULT_WRIST_STIFFNESS: [(&str, f64); 2] = [("rh_WRJ1", 20.0), ("rh_WRJ2", 10.0)];
-/// Default wrist coupling dampings (N·m·s/rad): c·T/I ≈ 0.8 (stable: < 2), c > k·T/2.
-pub const DEFAULT_WRIST_DAMPING: [(&str, f64); 2] = [("rh_WRJ1", 0.4), ("rh_WRJ2", 0.3)];
+/// weight on WRJ1 in the testbed, `vmgrasp.testbed.servo`), so at the fingers' 1 N·m/rad it
+/// would sag by 0.44 rad without gravity compensation; 10 N·m/rad sags 44 mrad (turn
+/// `gravity_compensation` on to remove it) and stays sampled-stable: the wrist joints'
+/// inertia, the hand's ≈ 1.4e-3 (WRJ1) and 4.8e-3 (WRJ2) kg·m² with the fingers free plus the
+/// armature, gives k·T²/I ≈ 0.4 and 0.13. Shadow's own wrist loop is 226 (WRJ1) and 92 (WRJ2)
+/// N·m/rad, at 1 kHz.
+pub const DEFAULT_WRIST_STIFFNESS: [(&str, f64); 2] = [("rh_WRJ1", 10.0), ("rh_WRJ2", 10.0)];
+/// Default wrist coupling dampings (N·m·s/rad): c·T/I ≈ 1.0 (WRJ1) and 0.5 (WRJ2), below 2,
+/// and c > k·T/2 = 0.04.
+pub const DEFAULT_WRIST_DAMPING: [(&str, f64); 2] = [("rh_WRJ1", 0.2), ("rh_WRJ2", 0.3)];
 /// Default `mechanism_scale` (dimensionless). The thesis' virtual mechanism moves with the
 /// real finger masses and motion-sized springs (1e-4 N·m·s/rad joint damping, base stiffness
 /// 0.05 N/m): coupled two ways at 1 N·m/rad it would be dragged along by the real hand and
@@ -103,8 +114,9 @@ pub const DEFAULT_WRIST_DAMPING: [(&str, f64); 2] = [("rh_WRJ1", 0.4), ("rh_WRJ2
 /// thesis' own units — the feedback controller's tried feedback stiffness (ch. 6: 5e-4 in the
 /// code, 1e-3 also tried), so the virtual hand feels the real one about as the thesis' feedback
 /// made it; its joint damping becomes 0.1 N·m·s/rad, above the real hand's (testbed 0.05), so
-/// the virtual hand leads and the real one follows; and its lightest coupled joint (s·I ≈ 3e-3
-/// kg·m²) is far inside the explicit-Euler bound at 0.8 ms (module doc).
+/// the virtual hand leads and the real one follows; and its lightest coupled coordinate (a J0,
+/// s·I ≈ 1.9e-3 kg·m²) is far inside the explicit-Euler bound at 0.8 ms (module doc), where
+/// s = 1 is outside it.
 pub const DEFAULT_MECHANISM_SCALE: f64 = 1000.0;
 
 /// `[actuation]`: the mode and, for effort mode, the coupling.

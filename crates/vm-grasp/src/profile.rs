@@ -28,8 +28,8 @@
 //! mode = "position"                  # "position" (default: the thesis) | "effort"
 //! coupling_stiffness = 1.0           # N·m/rad, robot–virtual spring per actuator coordinate
 //! coupling_damping = 0.02            # N·m·s/rad, robot–virtual damper per actuator coordinate
-//! stiffness = { rh_WRJ1 = 20.0, rh_WRJ2 = 10.0 }  # N·m/rad per actuator (these are the defaults;
-//! damping = { rh_WRJ1 = 0.4, rh_WRJ2 = 0.3 }      #   N·m·s/rad; entries replace them one by one)
+//! stiffness = { rh_WRJ1 = 10.0, rh_WRJ2 = 10.0 }  # N·m/rad per actuator (these are the defaults;
+//! damping = { rh_WRJ1 = 0.2, rh_WRJ2 = 0.3 }      #   N·m·s/rad; entries replace them one by one)
 //! mechanism_scale = 1000.0           # × every virtual inertance, stiffness, damping (effort mode)
 //! gravity_compensation = false       # add the real fingers' weight (URDF inertials) to the efforts
 //! gravity = [0.0, 0.0, -9.81]        # m/s², hand world (URDF root) frame

@@ -403,7 +403,7 @@ fn bad_actuation_values_are_refused_by_key() {
     assert_eq!(p.actuation(), Actuation::Effort);
     let gains = p.config.actuation.per_actuator();
     let idx = |n: &str| hand().actuator_index(n).unwrap();
-    assert_eq!(gains[idx("WRJ1")].0, 20.0, "default wrist override kept");
+    assert_eq!(gains[idx("WRJ1")], (10.0, 0.2), "default wrist override kept");
     assert_eq!(gains[idx("WRJ2")].0, 5.0, "replaced by the profile's (without the prefix)");
     assert_eq!(gains[idx("FFJ3")], (3.0, 0.02));
     assert_eq!(gains[idx("FFJ0")], (1.0, 0.01));
