@@ -697,7 +697,12 @@ fn scaled_impedance_keeps_free_motion_and_scales_forces() {
             let ta = control_step(&reference, &mut a, k as f64 * 1e-4, &[0.3], &[-0.5]).unwrap().to_vec();
             let tb = control_step(&scaled, &mut b, k as f64 * 1e-4, &[0.3], &[-0.5]).unwrap().to_vec();
             // the robot's torque scales by s
-            assert!((tb[0] - s * ta[0]).abs() <= 1e-9 * s * ta[0].abs().max(1.0), "step {k}: {} vs {s}·{}", tb[0], ta[0]);
+            assert!(
+                (tb[0] - s * ta[0]).abs() <= 1e-9 * s * ta[0].abs().max(1.0),
+                "step {k}: {} vs {s}·{}",
+                tb[0],
+                ta[0]
+            );
             assert!((b.energy().total() - s * a.energy().total()).abs() <= 1e-9 * s * a.energy().total().abs().max(1.0));
             // the virtual motion is the same
             for (x, y) in a.q().iter().zip(b.q()).chain(a.qd().iter().zip(b.qd())) {
@@ -711,7 +716,9 @@ fn scaled_impedance_keeps_free_motion_and_scales_forces() {
     }
     // Every kind is scaled: each component's parameters are s times the original's.
     let c = Component::rectified_damper("x", 0.2, (-0.5, 0.5), true, false).scaled(3.0);
-    assert!(matches!(c, Component::RectifiedDamper { damping, lower, upper, .. } if (damping - 0.6).abs() < 1e-15 && lower == -0.5 && upper == 0.5));
+    assert!(
+        matches!(c, Component::RectifiedDamper { damping, lower, upper, .. } if (damping - 0.6).abs() < 1e-15 && lower == -0.5 && upper == 0.5)
+    );
     let c = Component::tanh_spring("x", 20.0, 0.05).scaled(3.0);
     assert!(matches!(c, Component::TanhSpring { stiffness, width, .. } if stiffness == 60.0 && width == 0.05));
     let c = Component::exponential_damper("x", 0.4, 3.0).scaled(2.0);

@@ -201,7 +201,11 @@ impl ActuationParams {
         let merge = |user: BTreeMap<String, f64>, defaults: BTreeMap<String, f64>| {
             let mut out: BTreeMap<String, f64> = defaults
                 .into_iter()
-                .filter(|(n, _)| !user.keys().any(|u| actuator_index(u).is_some() && actuator_index(u) == actuator_index(n)))
+                .filter(|(n, _)| {
+                    !user
+                        .keys()
+                        .any(|u| actuator_index(u).is_some() && actuator_index(u) == actuator_index(n))
+                })
                 .collect();
             out.extend(user);
             out
@@ -272,7 +276,9 @@ pub(crate) fn couple(system: &mut vm_core::System, hand: &crate::ShadowHand, p: 
     system.scale_impedance(p.mechanism_scale);
     let coord = |name: &str| format!("{name}_actuation_coord");
     for joint in hand.joints() {
-        system.robot_mut().add_coordinate(coord(joint.name), Coordinate::joint_subspace(joint.name));
+        system
+            .robot_mut()
+            .add_coordinate(coord(joint.name), Coordinate::joint_subspace(joint.name));
         system
             .virtual_mechanism_mut()
             .add_coordinate(coord(joint.name), Coordinate::joint_subspace(joint.name));
@@ -284,16 +290,27 @@ pub(crate) fn couple(system: &mut vm_core::System, hand: &crate::ShadowHand, p: 
             system
                 .robot_mut()
                 .add_coordinate(coord(actuator.name), Coordinate::sum(c1.clone(), c2.clone()));
-            system.virtual_mechanism_mut().add_coordinate(coord(actuator.name), Coordinate::sum(c1, c2));
+            system
+                .virtual_mechanism_mut()
+                .add_coordinate(coord(actuator.name), Coordinate::sum(c1, c2));
         }
         if disabled.is_disabled(k) {
             continue;
         }
         let error = format!("{} actuation error", actuator.name);
-        system.add_coordinate(error.clone(), Coordinate::difference(robot(&coord(actuator.name)), vm(&coord(actuator.name))));
+        system.add_coordinate(
+            error.clone(),
+            Coordinate::difference(robot(&coord(actuator.name)), vm(&coord(actuator.name))),
+        );
         let (stiffness, damping) = gains[k];
-        system.add_component(format!("{} actuation spring", actuator.name), Component::linear_spring(error.clone(), stiffness));
-        system.add_component(format!("{} actuation damper", actuator.name), Component::linear_damper(error, damping));
+        system.add_component(
+            format!("{} actuation spring", actuator.name),
+            Component::linear_spring(error.clone(), stiffness),
+        );
+        system.add_component(
+            format!("{} actuation damper", actuator.name),
+            Component::linear_damper(error, damping),
+        );
     }
     if p.gravity_compensation {
         let masses: Vec<(String, String, f64)> = system

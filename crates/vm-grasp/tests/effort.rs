@@ -88,7 +88,9 @@ fn evaluate(c: &mut Controller, q: &[f64; N_JOINTS], qd: &[f64; N_JOINTS], qv: &
 fn efforts_are_the_coupling_energy_gradient() {
     let actuation = varied_actuation();
     let gains = actuation.per_actuator();
-    let mut c = effort_profile("hand-centric_power-sphere", actuation, 1).controller(hand()).unwrap();
+    let mut c = effort_profile("hand-centric_power-sphere", actuation, 1)
+        .controller(hand())
+        .unwrap();
     assert_eq!(c.actuation(), Actuation::Effort);
     let mut rng = Lcg(11);
     // The coupling energy is quadratic in the robot state: central differences are exact
@@ -113,7 +115,11 @@ fn efforts_are_the_coupling_energy_gradient() {
             let (_, e_minus) = evaluate(&mut c, &shift(-1.0), &zero, &qv);
             let fd = -(e_plus - e_minus) / (2.0 * h);
             let name = ACTUATOR_JOINTS[k].0;
-            assert!((e[k] - fd).abs() < 1e-9 + 1e-7 * e[k].abs(), "{name}: effort {} vs −∂E/∂q {fd}", e[k]);
+            assert!(
+                (e[k] - fd).abs() < 1e-9 + 1e-7 * e[k].abs(),
+                "{name}: effort {} vs −∂E/∂q {fd}",
+                e[k]
+            );
             let spring = -gains[k].0 * (ar[k] - av[k]);
             assert!((e[k] - spring).abs() < 1e-12, "{name}: {} vs −k·Δ {spring}", e[k]);
         }
@@ -123,7 +129,12 @@ fn efforts_are_the_coupling_energy_gradient() {
         let ad = actuator_values(&qd);
         for k in 0..N_ACTUATORS {
             let expected = -gains[k].0 * (ar[k] - av[k]) - gains[k].1 * ad[k];
-            assert!((e_moving[k] - expected).abs() < 1e-12, "{}: {} vs {expected}", ACTUATOR_JOINTS[k].0, e_moving[k]);
+            assert!(
+                (e_moving[k] - expected).abs() < 1e-12,
+                "{}: {} vs {expected}",
+                ACTUATOR_JOINTS[k].0,
+                e_moving[k]
+            );
         }
     }
     // The reaction acts on the virtual hand: pulled toward the robot (two-way coupling).
@@ -190,13 +201,20 @@ fn blocked_finger_torque_follows_the_coupling_stiffness() {
         assert!((tau - (k * stretch + damping * speed)).abs() < 1e-5, "k {k}: τ {tau} vs k·Δ + c·q̇");
         // ... and at the steady state (the damper's part below half a percent) the spring's.
         assert!(damping * speed.abs() < 5e-3 * tau.abs(), "k {k}: not settled, q̇ {speed}");
-        assert!((tau - k * stretch).abs() < 5e-3 * tau.abs(), "k {k}: τ {tau} vs k·Δ {}", k * stretch);
+        assert!(
+            (tau - k * stretch).abs() < 5e-3 * tau.abs(),
+            "k {k}: τ {tau} vs k·Δ {}",
+            k * stretch
+        );
         assert!(tau > 1e-3, "k {k}: the blocked finger presses (flexion): τ {tau}");
     }
     for w in results.windows(2) {
         let ((k1, t1, s1, _), (k2, t2, s2, _)) = (w[0], w[1]);
         assert!(t2 > t1, "stiffer coupling, more torque: {t1} at {k1}, {t2} at {k2}");
-        assert!(t2 / t1 < k2 / k1, "less than in proportion (series with the mechanism): {t1} at {k1}, {t2} at {k2}");
+        assert!(
+            t2 / t1 < k2 / k1,
+            "less than in proportion (series with the mechanism): {t1} at {k1}, {t2} at {k2}"
+        );
         assert!(s2 < s1, "stiffer coupling, less stretch: {s1} at {k1}, {s2} at {k2}");
     }
     let (tau_scaled, stretch_scaled, _) = settle(1.0, 2000.0);
@@ -210,8 +228,14 @@ fn blocked_finger_torque_follows_the_coupling_stiffness() {
     // s = 1000) does, with twice the torque — up to the unscaled coupling damping, which acts
     // only while the virtual finger still moves.
     let (_, tau_half, stretch_half, _) = results[0];
-    assert!((stretch_scaled - stretch_half).abs() < 2e-3 * stretch_half, "{stretch_scaled} vs {stretch_half}");
-    assert!((tau_scaled - 2.0 * tau_half).abs() < 2e-3 * tau_scaled, "{tau_scaled} vs 2 × {tau_half}");
+    assert!(
+        (stretch_scaled - stretch_half).abs() < 2e-3 * stretch_half,
+        "{stretch_scaled} vs {stretch_half}"
+    );
+    assert!(
+        (tau_scaled - 2.0 * tau_half).abs() < 2e-3 * tau_scaled,
+        "{tau_scaled} vs 2 × {tau_half}"
+    );
 }
 
 /// Test 3. Position mode is the thesis' controller bit for bit: `[actuation] mode =
@@ -318,9 +342,15 @@ fn gravity_compensation_holds_the_hand_weight() {
                 }
                 p
             };
-            let dv = (weight_energy(&model, &mut data, &masses, &shift(1.0), g) - weight_energy(&model, &mut data, &masses, &shift(-1.0), g))
+            let dv = (weight_energy(&model, &mut data, &masses, &shift(1.0), g)
+                - weight_energy(&model, &mut data, &masses, &shift(-1.0), g))
                 / (2.0 * h);
-            assert!((e[k] - dv).abs() < 1e-6 * dv.abs().max(1e-3), "round {round} {}: {} vs ∂V/∂q {dv}", ACTUATOR_JOINTS[k].0, e[k]);
+            assert!(
+                (e[k] - dv).abs() < 1e-6 * dv.abs().max(1e-3),
+                "round {round} {}: {} vs ∂V/∂q {dv}",
+                ACTUATOR_JOINTS[k].0,
+                e[k]
+            );
             largest = largest.max(e[k].abs());
         }
         // the wrist holds the whole hand: tenths of a N·m
@@ -332,7 +362,13 @@ fn gravity_compensation_holds_the_hand_weight() {
     c.set_gravity(-g).unwrap();
     let (after, _) = evaluate(&mut c, &q, &[0.0; N_JOINTS], &q);
     for k in 0..N_ACTUATORS {
-        assert!((after[k] + before[k]).abs() < 1e-12, "{}: {} vs {}", ACTUATOR_JOINTS[k].0, after[k], before[k]);
+        assert!(
+            (after[k] + before[k]).abs() < 1e-12,
+            "{}: {} vs {}",
+            ACTUATOR_JOINTS[k].0,
+            after[k],
+            before[k]
+        );
     }
     assert!(c.set_gravity(Vec3::new(f64::NAN, 0.0, 0.0)).is_err());
     // Without gravity_compensation the same state gives no torque.
@@ -484,11 +520,18 @@ fn default_coupling_is_stable_and_unscaled_mechanism_is_not() {
         let s = d.mechanism_scale;
         let c_tot = damping + s * joint_damping * joints.len() as f64;
         let upper = 2.0 * s * inertias[k] / dt + stiffness * dt / 2.0;
-        println!("{name}: I {:.2e} kg·m², k {stiffness}, c {c_tot:.3} in ({:.2e}, {upper:.3e})", inertias[k], stiffness * dt);
+        println!(
+            "{name}: I {:.2e} kg·m², k {stiffness}, c {c_tot:.3} in ({:.2e}, {upper:.3e})",
+            inertias[k],
+            stiffness * dt
+        );
         assert!(stiffness * dt < c_tot && c_tot < upper, "{name}");
         // s = 1: the bound is broken for the fingers' distal J0s
         if name.ends_with("J0") {
-            assert!(damping + joint_damping * 2.0 > 2.0 * inertias[k] / dt + stiffness * dt / 2.0, "{name}");
+            assert!(
+                damping + joint_damping * 2.0 > 2.0 * inertias[k] / dt + stiffness * dt / 2.0,
+                "{name}"
+            );
         }
     }
     let names = [
@@ -521,7 +564,12 @@ fn default_coupling_is_stable_and_unscaled_mechanism_is_not() {
     }
     let mut unscaled = ActuationParams::effort();
     unscaled.mechanism_scale = 1.0;
-    let mut c = effort_profile("hand-centric_power-sphere", unscaled, 10).controller(hand()).unwrap();
+    let mut c = effort_profile("hand-centric_power-sphere", unscaled, 10)
+        .controller(hand())
+        .unwrap();
     let q = std::array::from_fn(|i| c.pre_shape()[i] + 0.05);
-    assert!(run_held(&mut c, &q, 3.0, 100.0).is_none(), "s = 1 with c = 0.02 should diverge under explicit Euler");
+    assert!(
+        run_held(&mut c, &q, 3.0, 100.0).is_none(),
+        "s = 1 with c = 0.02 should diverge under explicit Euler"
+    );
 }

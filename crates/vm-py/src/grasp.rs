@@ -231,12 +231,19 @@ impl PyController {
 }
 
 /// `values` written into `out` (checked: 20 float64) and returned, or a new array.
-fn write_out<'py>(py: Python<'py>, out: Option<Bound<'py, PyArray1<f64>>>, values: &[f64; N_ACTUATORS]) -> PyResult<Bound<'py, PyArray1<f64>>> {
+fn write_out<'py>(
+    py: Python<'py>,
+    out: Option<Bound<'py, PyArray1<f64>>>,
+    values: &[f64; N_ACTUATORS],
+) -> PyResult<Bound<'py, PyArray1<f64>>> {
     let Some(out) = out else {
         return Ok(PyArray1::from_slice(py, values));
     };
     if out.len() != N_ACTUATORS {
-        return Err(PyValueError::new_err(format!("out: expected {N_ACTUATORS} values, got {}", out.len())));
+        return Err(PyValueError::new_err(format!(
+            "out: expected {N_ACTUATORS} values, got {}",
+            out.len()
+        )));
     }
     let mut view = out.try_readwrite().map_err(|e| PyValueError::new_err(format!("out: {e}")))?;
     match view.as_slice_mut() {
