@@ -36,13 +36,15 @@
 //! `[actuation]`, bit for bit.
 //!
 //! **Stability** of the virtual side (explicit Euler, the thesis' integrator, at dt): a coupled
-//! virtual joint of inertia s·I, with the coupling's k and c (c + s·c_vm with the joint's own
-//! damper), is stable iff k·dt < c_tot < 2·s·I/dt + k·dt/2 (Jury's test on the Euler step of
-//! s·I q̈ + c q̇ + k q = 0; semi-implicit Euler: 2·c_tot·dt + k·dt² < 4·s·I). The lightest
-//! coupled virtual coordinate is a J0 (the J1 + J2 sum, I ≈ 1.9e-6 kg·m² from the hand's mass
-//! matrix with the other joints free): at dt = 0.8 ms and the defaults, k·dt = 8e-4 <
-//! c_tot = 0.02 + 2 × 0.1 < 2·s·I/dt ≈ 4.7 N·m·s/rad. With s = 1 (the thesis' impedance) the
-//! same coupling is unstable (c_tot ≈ 0.0202 > 2·I/dt ≈ 0.0047): the test
+//! virtual coordinate of inertia s·I, with the coupling's k and c (c_tot = c + s·c_vm with the
+//! joint's own damper; c_vm/2 on a J0 sum, the two joints' dampers moved half each), is stable
+//! iff k·dt < c_tot < 2·s·I/dt + k·dt/2 (Jury's test on the Euler step of
+//! s·I q̈ + c q̇ + k q = 0, one coordinate at a time; semi-implicit Euler:
+//! 2·c_tot·dt + k·dt² < 4·s·I). The lightest coupled virtual coordinate is a J0 (the J1 + J2
+//! sum, I = 1/(J M⁻¹ Jᵀ) ≈ 1.9e-6 kg·m² from the hand's mass matrix with the other joints free):
+//! at dt = 0.8 ms and the defaults, k·dt = 8e-4 < c_tot = 0.02 + 0.05 < 2·s·I/dt ≈ 4.7
+//! N·m·s/rad. With s = 1 (the thesis' impedance) the same coupling is unstable
+//! (c_tot ≈ 0.020 > 2·I/dt ≈ 0.0047): the test
 //! `effort::default_coupling_is_stable_and_unscaled_mechanism_is_not` checks the bound for
 //! every actuator and runs all seven controllers (both Euler schemes) and the s = 1 case.
 //!

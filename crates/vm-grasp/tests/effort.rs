@@ -518,7 +518,8 @@ fn default_coupling_is_stable_and_unscaled_mechanism_is_not() {
     for (k, (name, joints)) in ACTUATOR_JOINTS.iter().enumerate() {
         let (stiffness, damping) = gains[k];
         let s = d.mechanism_scale;
-        let c_tot = damping + s * joint_damping * joints.len() as f64;
+        // the joint dampers along the actuator coordinate: a J0 moves J1 and J2 by half each
+        let c_tot = damping + s * joint_damping / joints.len() as f64;
         let upper = 2.0 * s * inertias[k] / dt + stiffness * dt / 2.0;
         println!(
             "{name}: I {:.2e} kg·m², k {stiffness}, c {c_tot:.3} in ({:.2e}, {upper:.3e})",
@@ -529,7 +530,7 @@ fn default_coupling_is_stable_and_unscaled_mechanism_is_not() {
         // s = 1: the bound is broken for the fingers' distal J0s
         if name.ends_with("J0") {
             assert!(
-                damping + joint_damping * 2.0 > 2.0 * inertias[k] / dt + stiffness * dt / 2.0,
+                damping + joint_damping / 2.0 > 2.0 * inertias[k] / dt + stiffness * dt / 2.0,
                 "{name}"
             );
         }
