@@ -108,6 +108,8 @@ def run_trial_spec(spec: TrialSpec) -> Dict[str, Any]:
         # the testbed takes what the profile commands (its [actuation] mode) unless the study
         # sets testbed.actuation itself (then a disagreement is the trial's error)
         options = ModelOptions(**{"actuation": controller.actuation, **dict(spec.testbed)})
+        # the protocol ticks at the profile's [timing] tick_s
+        cfg = dataclasses.replace(cfg, tick_s=controller.tick_s)
         r = run_trial(controller, real, cfg, options)
         testbed_row = r.row()
         row.update(

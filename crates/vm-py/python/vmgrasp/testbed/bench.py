@@ -280,6 +280,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
             except ImportError as e:
                 print(f"bench: strategy {args.strategy} needs the compiled bindings (vmgrasp._core): {e}", file=sys.stderr)
                 return 2
+            # the protocol ticks at the profile's [timing] tick_s (8 ms but in a faster effort profile)
+            trial_cfg = dataclasses.replace(trial_cfg, tick_s=float(getattr(controller, "tick_s", trial_cfg.tick_s)))
             r = run_trial(controller, real, trial_cfg, options, on_phase=snaps)
         if snaps:
             snaps.close()
