@@ -9,13 +9,14 @@
 //! * [`config`] — the daemon configuration, `configs/daemon.toml`.
 //! * [`console`] — stderr and stdout lines that never block or panic the run.
 //! * [`safety`] — the safety supervisor and the start-up move.
-//! * [`control`] — the control loop and the I/O loop.
+//! * [`control`] — the control loop (the tick pipeline, the waiting policy) and the I/O loop.
 //! * [`stats`] — lock-free timing histograms.
 //! * [`state_record`] — the per-tick [`state_record::StateRecord`] and the taps that carry it
 //!   to the shared-memory publisher and the recorder.
 //! * [`shm`] (feature `shm`, on by default) — the state records on an iceoryx2 service: the
 //!   publisher thread and a subscriber for other processes (`hand-daemon watch`).
-//! * [`daemon`] — `hand-daemon run` (threads, progress, summary).
+//! * [`summary`] — the end-of-run summary ([`summary::RunSummary`]) and the exit statuses.
+//! * [`daemon`] — `hand-daemon run` (threads, progress).
 //! * [`recording`] — `run --record`: the MCAP recorder thread and the recording reader.
 //! * [`replay`] — `hand-daemon replay`: a recording through the same controller code.
 //! * [`ros`] — the ROS 2 (DDS) hand port: messages, topics, the command styles, the hand side.
@@ -43,6 +44,7 @@ pub mod shm;
 pub mod sim_hand;
 pub mod state_record;
 pub mod stats;
+pub mod summary;
 
 use std::fmt::Write;
 use std::path::Path;

@@ -40,7 +40,7 @@ enum Command {
         /// The hand: sim (the built-in simulated hand, no hardware needed) or ros2 (a hand on
         /// ROS 2 DDS: the Shadow driver, ros2_control, or hand-daemon fake-hand).
         #[arg(long, value_name = "HAND", default_value = "sim", value_parser = hand_kind)]
-        hand: hand_daemon::daemon::HandKind,
+        hand: hand_daemon::summary::HandKind,
         /// Daemon configuration ([loop], [safety], [sim], [shm], [ros2])
         /// [default: configs/daemon.toml if it exists, else built-in defaults].
         #[arg(long, value_name = "FILE")]
@@ -201,10 +201,10 @@ fn command_style(s: &str) -> Result<hand_daemon::ros::CommandStyle, String> {
     }
 }
 
-fn hand_kind(s: &str) -> Result<hand_daemon::daemon::HandKind, String> {
+fn hand_kind(s: &str) -> Result<hand_daemon::summary::HandKind, String> {
     match s {
-        "sim" => Ok(hand_daemon::daemon::HandKind::Sim),
-        "ros2" => Ok(hand_daemon::daemon::HandKind::Ros2),
+        "sim" => Ok(hand_daemon::summary::HandKind::Sim),
+        "ros2" => Ok(hand_daemon::summary::HandKind::Ros2),
         _ => Err(format!("expected sim or ros2, got '{s}'")),
     }
 }
@@ -383,18 +383,18 @@ fn main() -> ExitCode {
         Ok(text) => match hand_daemon::console::stdout(&text) {
             Ok(()) if link_lost => {
                 hand_daemon::console::warn(format_args!("the link to the hand was lost: no joint state at the end of the run"));
-                ExitCode::from(hand_daemon::daemon::EXIT_LINK_LOST)
+                ExitCode::from(hand_daemon::summary::EXIT_LINK_LOST)
             }
             Ok(()) => match &output_lost {
                 Some(what) => {
                     hand_daemon::console::warn(format_args!("outputs lost: {what}"));
-                    ExitCode::from(hand_daemon::daemon::EXIT_OUTPUT_LOST)
+                    ExitCode::from(hand_daemon::summary::EXIT_OUTPUT_LOST)
                 }
                 None => ExitCode::SUCCESS,
             },
             Err(e) => {
                 hand_daemon::console::warn(format_args!("cannot write the summary to stdout: {e}"));
-                ExitCode::from(hand_daemon::daemon::EXIT_OUTPUT_LOST)
+                ExitCode::from(hand_daemon::summary::EXIT_OUTPUT_LOST)
             }
         },
         Err(e) => {

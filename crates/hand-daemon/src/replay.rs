@@ -32,11 +32,11 @@ use vm_grasp::sim::NamedValues;
 use vm_grasp::N_ACTUATORS;
 
 use crate::config::DaemonConfig;
-use crate::control::{ControlLoop, Phase, Shared};
+use crate::control::{ControlLoop, Shared};
 use crate::io::MeasuredState;
 use crate::recording::reader::{CommandSample, JointStateSample};
 use crate::recording::{Recording, CONFIG_ATTACHMENT, END_METADATA, PROFILE_ATTACHMENT, STATE_RECORD_TOPIC};
-use crate::state_record::{phase, StateRecord};
+use crate::state_record::StateRecord;
 
 /// What `hand-daemon replay` was asked to do.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -127,20 +127,6 @@ impl fmt::Display for ReplaySummary {
             None => writeln!(f, "result            identical bit for bit"),
             Some(m) => writeln!(f, "result            {} mismatching ticks; first: {m}", self.mismatches),
         }
-    }
-}
-
-fn phase_name(p: Phase) -> &'static str {
-    phase::NAMES[phase_code(p) as usize]
-}
-
-fn phase_code(p: Phase) -> u32 {
-    match p {
-        Phase::Waiting => phase::WAITING,
-        Phase::StartUp { .. } => phase::START_UP,
-        Phase::Running { .. } => phase::RUNNING,
-        Phase::Releasing { .. } => phase::RELEASING,
-        Phase::Idle => phase::IDLE,
     }
 }
 
@@ -306,7 +292,7 @@ pub fn replay_recording(rec: &Recording, request: &ReplayRequest) -> Result<Repl
         let replayed = ctl.last_output().map_or([0.0; N_ACTUATORS], |o| o.commands);
         let m = arrays(r.tick, r.seq, "commands", &actuators, &replayed, &r.commands)
             .or_else(|| scalar(r.tick, r.seq, "published", out.is_some() as u32 as f64, r.published as f64))
-            .or_else(|| scalar(r.tick, r.seq, "phase", phase_code(ctl.phase()) as f64, r.phase as f64))
+            .or_else(|| scalar(r.tick, r.seq, "phase", ctl.phase().code() as f64, r.phase as f64))
             .or_else(|| scalar(r.tick, r.seq, "faults", ctl.record().faults as f64, r.faults as f64))
             .or_else(|| {
                 let names = vm_grasp::JOINT_NAMES;
@@ -356,7 +342,7 @@ pub fn replay_recording(rec: &Recording, request: &ReplayRequest) -> Result<Repl
         mismatches,
         identical: first.is_none(),
         first_mismatch: first,
-        phase: phase_name(ctl.phase()),
+        phase: ctl.phase().name(),
         final_commands: ctl
             .last_output()
             .map(|o| NamedValues(actuators.iter().zip(&o.commands).map(|(n, v)| (n.to_string(), *v)).collect())),
