@@ -19,7 +19,7 @@ use std::path::PathBuf;
 use std::time::Duration;
 
 use dds_support::{controller_tick, drive, repo_root, ChildGuard};
-use hand_daemon::fake_hand::LatencyStats;
+use hand_daemon::cmd::fake_hand::LatencyStats;
 use hand_daemon::ros::{CommandStyle, RosConfig, RosPort};
 
 fn arg<T: std::str::FromStr>(args: &[String], name: &str) -> Option<T> {

@@ -40,7 +40,7 @@ enum Command {
         /// The hand: sim (the built-in simulated hand, no hardware needed) or ros2 (a hand on
         /// ROS 2 DDS: the Shadow driver, ros2_control, or hand-daemon fake-hand).
         #[arg(long, value_name = "HAND", default_value = "sim", value_parser = hand_kind)]
-        hand: hand_daemon::summary::HandKind,
+        hand: hand_daemon::ports::HandKind,
         /// Daemon configuration ([loop], [safety], [sim], [shm], [ros2])
         /// [default: configs/daemon.toml if it exists, else built-in defaults].
         #[arg(long, value_name = "FILE")]
@@ -201,10 +201,10 @@ fn command_style(s: &str) -> Result<hand_daemon::ros::CommandStyle, String> {
     }
 }
 
-fn hand_kind(s: &str) -> Result<hand_daemon::summary::HandKind, String> {
+fn hand_kind(s: &str) -> Result<hand_daemon::ports::HandKind, String> {
     match s {
-        "sim" => Ok(hand_daemon::summary::HandKind::Sim),
-        "ros2" => Ok(hand_daemon::summary::HandKind::Ros2),
+        "sim" => Ok(hand_daemon::ports::HandKind::Sim),
+        "ros2" => Ok(hand_daemon::ports::HandKind::Ros2),
         _ => Err(format!("expected sim or ros2, got '{s}'")),
     }
 }
@@ -252,36 +252,13 @@ fn fake_hand_rate_hz(s: &str) -> Result<f64, String> {
     }
 }
 
-#[cfg(feature = "shm")]
-fn watch(service: Option<String>, once: bool, json: bool, timeout: Option<f64>) -> Result<String, String> {
-    let service = match service {
-        Some(s) => s,
-        None => hand_daemon::config::DaemonConfig::load_default()?.shm.service,
-    };
-    let request = hand_daemon::shm::WatchRequest {
-        service,
-        once,
-        json,
-        timeout_s: timeout,
-        ..Default::default()
-    };
-    hand_daemon::shm::watch(&request, &mut std::io::stdout().lock())
-        .map(|_| String::new())
-        .map_err(|e| e.to_string())
-}
-
-#[cfg(not(feature = "shm"))]
-fn watch(_: Option<String>, _: bool, _: bool, _: Option<f64>) -> Result<String, String> {
-    Err("built without the shm feature".into())
-}
-
 fn main() -> ExitCode {
     let cli = Cli::parse();
     // `run`: what its outputs lost (exit status 3).
     let mut output_lost: Option<String> = None;
     let mut link_lost = false;
     let result = match cli.command {
-        Command::Info { urdf } => hand_daemon::info(&urdf).map_err(|e| e.to_string()),
+        Command::Info { urdf } => hand_daemon::cmd::info::info(&urdf).map_err(|e| e.to_string()),
         Command::Run {
             profile,
             hand,
@@ -296,7 +273,7 @@ fn main() -> ExitCode {
             no_shm,
         } => {
             let stop = hand_daemon::rt::install_stop_signals();
-            let request = hand_daemon::daemon::RunRequest {
+            let request = hand_daemon::cmd::run::RunRequest {
                 profile,
                 hand,
                 config,
@@ -308,7 +285,7 @@ fn main() -> ExitCode {
                 shm_service,
                 no_shm,
             };
-            hand_daemon::daemon::run(&request, stop).map(|summary| {
+            hand_daemon::cmd::run::run(&request, stop).map(|summary| {
                 let text = if json {
                     serde_json::to_string_pretty(&summary).expect("the summary serialises") + "\n"
                 } else {
@@ -326,7 +303,7 @@ fn main() -> ExitCode {
             verify,
             profile,
             json,
-        } => hand_daemon::replay::replay(&hand_daemon::replay::ReplayRequest { file, profile, verify }).and_then(|summary| {
+        } => hand_daemon::cmd::replay::replay(&hand_daemon::cmd::replay::ReplayRequest { file, profile, verify }).and_then(|summary| {
             let text = if json {
                 serde_json::to_string_pretty(&summary).expect("the summary serialises") + "\n"
             } else {
@@ -343,14 +320,14 @@ fn main() -> ExitCode {
             once,
             json,
             timeout,
-        } => watch(service, once, json, timeout),
+        } => hand_daemon::cmd::watch::cli(service, once, json, timeout),
         Command::Sim {
             profile,
             object,
             duration,
             json,
             auto,
-        } => hand_daemon::sim(&hand_daemon::SimRequest {
+        } => hand_daemon::cmd::sim::sim(&hand_daemon::cmd::sim::SimRequest {
             profile,
             object,
             duration_s: duration,
@@ -367,7 +344,7 @@ fn main() -> ExitCode {
             realtime_priority,
             cpu,
             json,
-        } => hand_daemon::fake_hand::cli(&hand_daemon::fake_hand::FakeHandRequest {
+        } => hand_daemon::cmd::fake_hand::cli(&hand_daemon::cmd::fake_hand::FakeHandRequest {
             config,
             duration_s: duration,
             domain_id,

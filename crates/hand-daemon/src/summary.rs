@@ -10,31 +10,12 @@ use vm_grasp::{Profile, JOINT_NAMES};
 
 use crate::config::DaemonConfig;
 use crate::control::ControlLoop;
+use crate::ports::HandKind;
 use crate::recording::RecordingSummary;
 use crate::rt::RtStatus;
 use crate::runtime::CommandCounts;
 use crate::safety::FaultCounts;
 use crate::stats::Percentiles;
-
-/// Which hand the daemon drives.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub enum HandKind {
-    /// The built-in simulated hand (in process).
-    #[default]
-    Sim,
-    /// A hand on ROS 2 DDS (the Shadow driver, ros2_control, or `hand-daemon fake-hand`).
-    Ros2,
-}
-
-impl HandKind {
-    /// The CLI spelling.
-    pub fn as_str(&self) -> &'static str {
-        match self {
-            HandKind::Sim => "sim",
-            HandKind::Ros2 => "ros2",
-        }
-    }
-}
 
 /// What the shared-memory publisher did ([`crate::shm`]).
 #[derive(Clone, Debug, Default, PartialEq, Eq, Serialize)]

@@ -9,8 +9,8 @@
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 
+use hand_daemon::cmd::replay::{replay_recording, ReplayRequest};
 use hand_daemon::recording::{Recording, PROFILE_ATTACHMENT};
-use hand_daemon::replay::{replay_recording, ReplayRequest};
 use hand_daemon::state_record::{phase, StateRecord};
 use vm_grasp::sim::SimOptions;
 use vm_grasp::{Profile, Strategy, JOINT_NAMES};

@@ -274,7 +274,7 @@ fn the_control_loop_with_the_shm_publisher_does_not_allocate() {
     const TICKS: u64 = 4000;
     let (profile, _, shared, mut control) = fast_loop(RATE, 0.25, 1);
     let service = format!("hand_daemon_test/{}/no-alloc", std::process::id());
-    let tap = Arc::new(Tap::new(hand_daemon::daemon::shm_tap_capacity(1.0 / RATE)));
+    let tap = Arc::new(Tap::new(hand_daemon::cmd::run::shm_tap_capacity(1.0 / RATE)));
     let publisher = ShmPublisher::start(&service, tap.clone(), hand_daemon::shm::poll_interval(1.0 / RATE)).unwrap();
     control.add_tap(tap.clone()).unwrap();
     let reader_stop = Arc::new(AtomicBool::new(false));
@@ -365,12 +365,12 @@ fn the_control_loop_with_the_recorder_attached_does_not_allocate() {
     let counts = *control.supervisor().counts();
     assert!(counts.non_finite > 0 && counts.stale_ticks > 0, "{counts:?}");
     let rec = Recording::read(&file).unwrap();
-    let request = hand_daemon::replay::ReplayRequest {
+    let request = hand_daemon::cmd::replay::ReplayRequest {
         file: file.clone(),
         profile: None,
         verify: true,
     };
-    let replayed = hand_daemon::replay::replay_recording(&rec, &request).unwrap_or_else(|e| panic!("{e}"));
+    let replayed = hand_daemon::cmd::replay::replay_recording(&rec, &request).unwrap_or_else(|e| panic!("{e}"));
     assert!(replayed.identical && replayed.ticks == TICKS, "{replayed}");
     let _ = std::fs::remove_file(&file);
 }

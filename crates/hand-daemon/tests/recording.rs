@@ -430,12 +430,12 @@ fn damage_anywhere_never_panics() {
                     );
                     prefixes += 1;
                 }
-                let request = hand_daemon::replay::ReplayRequest {
+                let request = hand_daemon::cmd::replay::ReplayRequest {
                     file: damaged.clone(),
                     profile: None,
                     verify: true,
                 };
-                if let Err(e) = hand_daemon::replay::replay_recording(&rec, &request) {
+                if let Err(e) = hand_daemon::cmd::replay::replay_recording(&rec, &request) {
                     assert!(!e.is_empty(), "damage at {at}");
                 }
             }

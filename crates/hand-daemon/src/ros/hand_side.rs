@@ -4,7 +4,7 @@
 //! non-anatomical order [`DRIVER_JOINT_ORDER`]) and takes the daemon's commands in any of the
 //! three [`CommandStyle`]s, decoded by name into the 20 actuator targets (rad, the order of
 //! [`vm_grasp::ShadowHand::actuators`]). One type for both hands that speak DDS here:
-//! `hand-daemon fake-hand` (the built-in simulated hand, [`crate::fake_hand`]) and the MuJoCo
+//! `hand-daemon fake-hand` (the built-in simulated hand, [`crate::cmd::fake_hand`]) and the MuJoCo
 //! testbed's hand (`vmgrasp.DdsHand` in the Python bindings).
 //!
 //! A *complete* command is one message in the `forward` or `trajectory` style, or all 20

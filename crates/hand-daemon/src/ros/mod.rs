@@ -36,8 +36,6 @@ pub use port::{
     map_joint_state, CommandQueue, PortStats, PortWaker, ResultSender, RosPort, StatsHandle, LOOP_STATS_LABEL, LOOP_STATS_LAYOUT,
 };
 
-use vm_grasp::ShadowHand;
-
 /// The ROS 2 distribution this build speaks to (cargo feature `jazzy`, the default, or
 /// `humble`): the layout of the node-graph message `ros_discovery_info` differs (16-byte ids
 /// from Iron on, 24-byte ones up to Humble), so `ros2 node list` of the other one misses the
@@ -76,17 +74,4 @@ pub enum RosError {
     /// DDS could not be set up.
     #[error("dds: {0}")]
     Dds(String),
-}
-
-/// Opens the DDS hand port (see [`RosPort::open`]) behind the [`crate::io::HandPort`] trait.
-/// Use [`open_port_with_commands`] (or [`RosPort::open`]) to also get the run-time commands.
-pub fn open_port(config: &RosConfig, hand: &ShadowHand) -> Result<Box<dyn crate::io::HandPort>, RosError> {
-    Ok(Box::new(RosPort::open(config, hand)?))
-}
-
-/// [`open_port`] plus the run-time command queue (consume it on any one thread).
-pub fn open_port_with_commands(config: &RosConfig, hand: &ShadowHand) -> Result<(Box<dyn crate::io::HandPort>, CommandQueue), RosError> {
-    let mut port = RosPort::open(config, hand)?;
-    let queue = port.command_queue().expect("a new port has its queue");
-    Ok((Box::new(port), queue))
 }

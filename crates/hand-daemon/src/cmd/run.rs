@@ -1,7 +1,8 @@
-//! `hand-daemon run`: the threads, the progress report and the summary.
+//! `hand-daemon run`: the threads, the progress report and the summary ([`crate::summary`]).
 //!
 //! Threads: **control** ([`ControlLoop::run`], SCHED_FIFO and pinned when permitted), **I/O**
-//! ([`io_loop`] over a [`HandPort`]: the built-in [`SimPort`] or the ROS 2 port), and the
+//! ([`crate::control::io_loop`] over a [`crate::io::HandPort`] from [`ports::open`]: the built-in
+//! simulated hand or the ROS 2 port), and the
 //! calling thread, which prints progress once a second and waits for the end (the tick count
 //! of `--duration`, or `stop` — SIGINT/SIGTERM in the binary). At the end the control thread
 //! publishes a final hold, the I/O thread flushes it, and the summary is built.
@@ -15,19 +16,20 @@
 
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
+use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
-use vm_grasp::{Profile, N_JOINTS};
+use vm_grasp::Profile;
 
 use crate::config::DaemonConfig;
 use crate::control::{io_loop_tapped, poll_timeout, ControlLoop, Shared};
-use crate::io::HandPort;
+use crate::ports::{self, HandKind, OpenPort};
 use crate::recording::{Recorder, RecordingSetup};
+use crate::ros::{CommandQueue, ResultSender, StatsHandle};
 use crate::rt::{self, RtStatus};
 use crate::runtime::{CommandCounts, CommandHandler, Mailboxes};
-use crate::sim_hand::{SimHand, SimPort};
-use crate::summary::{summary, HandKind, RunSummary, ShmSummary};
+use crate::summary::{summary, RunSummary, ShmSummary};
 
 /// What `hand-daemon run` was asked to do.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -58,53 +60,6 @@ pub struct RunRequest {
 /// read ([`vm_core::text_file::READ_TIME_LIMIT`]) plus building its controller.
 pub const COMMAND_THREAD_GRACE: Duration = Duration::from_secs(4);
 
-/// Builds the hand port for `kind`.
-pub fn open_port(
-    kind: HandKind,
-    config: &DaemonConfig,
-    hand: &vm_grasp::ShadowHand,
-    controller: &vm_grasp::Controller,
-    period_s: f64,
-) -> Result<Box<dyn HandPort>, String> {
-    match kind {
-        HandKind::Sim => Ok(Box::new(sim_port(config, hand, controller, period_s)?)),
-        HandKind::Ros2 => open_ros2_port(config, hand),
-    }
-}
-
-/// The ROS 2 DDS port from `[ros2]` ([`crate::ros::open_port`]).
-fn open_ros2_port(config: &DaemonConfig, hand: &vm_grasp::ShadowHand) -> Result<Box<dyn HandPort>, String> {
-    let ros = ros2_config(config)?;
-    crate::ros::open_port(&ros, hand).map_err(|e| format!("--hand ros2: {e}"))
-}
-
-fn ros2_config(config: &DaemonConfig) -> Result<crate::ros::RosConfig, String> {
-    let ros: crate::ros::RosConfig = toml::Value::Table(config.ros2.clone())
-        .try_into()
-        .map_err(|e: toml::de::Error| format!("[ros2]: {e}"))?;
-    ros.validate().map_err(|e| e.to_string())?;
-    Ok(ros)
-}
-
-/// The built-in simulated hand for a controller: open (all joints 0, the Shadow hand's rest),
-/// publishing at `[sim] rate_hz` (default: the control rate), with the controller's object as
-/// an obstacle when `[sim] obstacle` is set and the controller models one; the object is put
-/// into the hand at the end of the start-up ([`SimPort::obstacle_after_startup`]).
-pub fn sim_port(
-    config: &DaemonConfig,
-    hand: &vm_grasp::ShadowHand,
-    controller: &vm_grasp::Controller,
-    period_s: f64,
-) -> Result<SimPort, String> {
-    let mut sim = SimHand::new(hand, [0.0; N_JOINTS], config.sim.hand());
-    if config.sim.obstacle {
-        if let Some((spec, pose)) = controller.object() {
-            sim = sim.with_obstacle(spec, pose).map_err(|e| e.to_string())?;
-        }
-    }
-    Ok(SimPort::new(sim, config.sim.rate_hz.unwrap_or(1.0 / period_s)).obstacle_after_startup())
-}
-
 /// Loads the configuration and the profile and applies the loop's rate and sub-steps to the
 /// profile (tick_s = 1 / rate, dt = tick / substeps).
 pub fn load(request: &RunRequest) -> Result<(DaemonConfig, Profile), String> {
@@ -133,85 +88,45 @@ pub fn load(request: &RunRequest) -> Result<(DaemonConfig, Profile), String> {
 }
 
 /// Runs the daemon until the `--duration` ticks are done or `stop` is set; returns the summary.
+/// Build (the loop through [`ControlLoop::from_profile`], the port, the recorder, shared
+/// memory, the command thread), start the I/O and control threads, report progress until the
+/// control thread ends, then stop the others in order and sum up.
 pub fn run(request: &RunRequest, stop: &AtomicBool) -> Result<RunSummary, String> {
     let (config, profile) = load(request)?;
-    let hand = profile.hand().map_err(|e| e.to_string())?;
-    let controller = profile.controller(&hand).map_err(|e| e.to_string())?;
     let period_s = profile.tick_s;
-    let mut commands = None;
-    let io_priority = (config.control.io_realtime_priority > 0).then_some(config.control.io_realtime_priority);
-    let mut dds_realtime = RtStatus::default();
-    let port: Box<dyn HandPort> = match request.hand {
-        HandKind::Sim => open_port(request.hand, &config, &hand, &controller, period_s)?,
-        HandKind::Ros2 => {
-            let ros = ros2_config(&config)?;
-            // Opened at the I/O priority and CPU so that RustDDS's threads inherit them.
-            let (opened, status) =
-                rt::with_inherited_scheduling(io_priority, config.control.io_cpu, || crate::ros::RosPort::open(&ros, &hand));
-            dds_realtime = status;
-            let mut port = opened.map_err(|e| format!("--hand ros2: {e}"))?;
-            let (queue, results) = port.command_queue_with_results().expect("a new port has its queue");
-            commands = Some((queue, results, port.stats_handle()));
-            Box::new(port)
-        }
-    };
     let shared = Arc::new(Shared::default());
-    let mut control = ControlLoop::new(
-        controller,
-        &profile.config.disabled,
-        config.safety,
-        period_s,
-        config.control.command_decimation,
-        shared.clone(),
-    )
-    .map_err(|e| e.to_string())?;
-    control.set_spin_us(config.control.spin_us);
-    control.set_trigger(config.control.trigger);
-    control.set_precompute(config.control.precompute);
-    control.set_start_on_command(config.control.start_on_command);
+    let mut control = ControlLoop::from_profile(&profile, &config, shared.clone()).map_err(|e| e.to_string())?;
+    let io_priority = (config.control.io_realtime_priority > 0).then_some(config.control.io_realtime_priority);
+    let OpenPort {
+        port,
+        commands,
+        dds_realtime,
+    } = ports::open(request.hand, &config, control.controller(), period_s, io_priority)?;
     control.set_output_waker(port.output_waker());
     let recorder = match &request.record {
         Some(path) => {
-            let recorder = Recorder::start(recording_setup(request, path, &config, &profile, &hand)?)?;
+            let recorder = Recorder::start(recording_setup(request, path, &config, &profile, control.controller().hand())?)?;
             control.add_tap(recorder.record_tap())?;
             Some(recorder)
         }
         None => None,
     };
     let io_tap = recorder.as_ref().map(|r| r.io_tap());
-    let mut mailboxes = None;
     let shm = start_shm(&config, &mut control, period_s)?;
     let command_stop = Arc::new(AtomicBool::new(false));
     let command_thread = match commands {
         Some((queue, results, port_stats)) => {
             let mail = Arc::new(Mailboxes::default());
-            mailboxes = Some(mail.clone());
             control.set_mailboxes(Some(mail.clone()));
-            let mut handler = CommandHandler::new(profile.clone(), config.clone(), mail)?;
-            let command_stop = command_stop.clone();
-            let counts = Arc::new(std::sync::Mutex::new(CommandCounts::default()));
-            let thread_counts = counts.clone();
-            let thread = std::thread::Builder::new()
-                .name("hand-commands".into())
-                .spawn(move || {
-                    while !command_stop.load(Ordering::Relaxed) {
-                        handler.collect();
-                        let Some(command) = queue.wait_command(Duration::from_millis(20)) else {
-                            continue;
-                        };
-                        let line = match handler.handle(command) {
-                            Ok(line) | Err(line) => line,
-                        };
-                        if let Ok(mut c) = thread_counts.lock() {
-                            *c = handler.counts();
-                        }
-                        crate::console::warn(format_args!("command: {line}"));
-                        results.send(line);
-                    }
-                    handler.collect();
-                })
-                .map_err(|e| format!("cannot start the command thread: {e}"))?;
-            Some((thread, counts, port_stats))
+            let handler = CommandHandler::new(profile.clone(), config.clone(), mail.clone())?;
+            Some(CommandThread::start(
+                handler,
+                queue,
+                results,
+                port_stats,
+                mail,
+                command_stop.clone(),
+            )?)
         }
         None => None,
     };
@@ -220,33 +135,88 @@ pub fn run(request: &RunRequest, stop: &AtomicBool) -> Result<RunSummary, String
     let control_stop = Arc::new(AtomicBool::new(false));
     let started = Instant::now();
 
-    let io_cpu = config.control.io_cpu;
     let io = {
         let shared = shared.clone();
         let mut port = port;
-        std::thread::Builder::new()
-            .name("hand-io".into())
-            .spawn(move || {
-                let status = rt::make_current_thread_realtime(io_priority, io_cpu);
-                io_loop_tapped(port.as_mut(), &shared, poll_timeout(period_s), io_tap.as_deref());
-                status
-            })
-            .map_err(|e| format!("cannot start the I/O thread: {e}"))?
+        let io_cpu = config.control.io_cpu;
+        spawn("hand-io", "I/O", move || {
+            let status = rt::make_current_thread_realtime(io_priority, io_cpu);
+            io_loop_tapped(port.as_mut(), &shared, poll_timeout(period_s), io_tap.as_deref());
+            status
+        })?
     };
-    let priority = (config.control.realtime_priority > 0).then_some(config.control.realtime_priority);
-    let cpu = config.control.cpu;
     let control_thread = {
         let control_stop = control_stop.clone();
-        std::thread::Builder::new()
-            .name("hand-control".into())
-            .spawn(move || {
-                let status = rt::make_current_thread_realtime(priority, cpu);
-                control.run(&control_stop, max_ticks);
-                (control, status)
-            })
-            .map_err(|e| format!("cannot start the control thread: {e}"))?
+        let priority = (config.control.realtime_priority > 0).then_some(config.control.realtime_priority);
+        let cpu = config.control.cpu;
+        spawn("hand-control", "control", move || {
+            let status = rt::make_current_thread_realtime(priority, cpu);
+            control.run(&control_stop, max_ticks);
+            (control, status)
+        })?
     };
 
+    let mut stopped_by = watch_progress(request, stop, &control_thread, &control_stop, &shared, started);
+    let (control, mut realtime) = control_thread.join().map_err(|_| "the control thread panicked".to_string())?;
+    if let Some(l) = &low_latency {
+        realtime.notes.extend(l.notes.iter().cloned());
+    }
+    drop(low_latency);
+    let wall_time_s = started.elapsed().as_secs_f64();
+    let shm = shm.map(|s| s.finish());
+    command_stop.store(true, Ordering::Relaxed);
+    let (runtime_commands, dds_publish_failures, applied) = match command_thread {
+        Some(thread) => thread.finish()?,
+        None => (CommandCounts::default(), 0, 0),
+    };
+    shared.io_stop.store(true, Ordering::Release);
+    let mut io_realtime = io.join().map_err(|_| "the I/O thread panicked".to_string())?;
+    io_realtime
+        .notes
+        .extend(dds_realtime.notes.into_iter().map(|n| format!("DDS threads: {n}")));
+    if stop.load(Ordering::Relaxed) {
+        stopped_by = "signal";
+    }
+    let recording = recorder.map(|r| r.finish(applied));
+    let mut summary = summary(
+        &control,
+        &profile,
+        &config,
+        request.hand,
+        realtime,
+        stopped_by,
+        wall_time_s,
+        runtime_commands,
+    );
+    summary.recording = recording;
+    summary.shm = shm;
+    summary.dds_publish_failures = dds_publish_failures;
+    summary.io_realtime = io_realtime;
+    // What stderr lost, once what is queued is out (bounded: a stalled stderr counts as lost).
+    crate::console::flush(Duration::from_secs(1));
+    summary.stderr_lines_lost = crate::console::lines_lost();
+    Ok(summary)
+}
+
+/// Starts a named thread; `what` names it in the error.
+fn spawn<T: Send + 'static>(name: &str, what: &str, f: impl FnOnce() -> T + Send + 'static) -> Result<JoinHandle<T>, String> {
+    std::thread::Builder::new()
+        .name(name.into())
+        .spawn(f)
+        .map_err(|e| format!("cannot start the {what} thread: {e}"))
+}
+
+/// The calling thread while the control thread runs: turns `stop` into the control thread's
+/// stop and prints a progress line once a second (`--quiet` off). Returns what stopped the
+/// run so far ("duration" or "signal").
+fn watch_progress(
+    request: &RunRequest,
+    stop: &AtomicBool,
+    control_thread: &JoinHandle<(ControlLoop, RtStatus)>,
+    control_stop: &AtomicBool,
+    shared: &Shared,
+    started: Instant,
+) -> &'static str {
     let mut stopped_by = "duration";
     let mut next_report = 1.0;
     while !control_thread.is_finished() {
@@ -273,66 +243,78 @@ pub fn run(request: &RunRequest, stop: &AtomicBool) -> Result<RunSummary, String
             ));
         }
     }
-    let (control, mut realtime) = control_thread.join().map_err(|_| "the control thread panicked".to_string())?;
-    if let Some(l) = &low_latency {
-        realtime.notes.extend(l.notes.iter().cloned());
+    stopped_by
+}
+
+/// The `hand-commands` thread (`--hand ros2`): takes the run-time commands the port parsed,
+/// prepares them ([`CommandHandler::handle`]), logs and publishes each verdict.
+struct CommandThread {
+    thread: JoinHandle<()>,
+    counts: Arc<Mutex<CommandCounts>>,
+    port_stats: StatsHandle,
+    mail: Arc<Mailboxes>,
+}
+
+impl CommandThread {
+    fn start(
+        mut handler: CommandHandler,
+        queue: CommandQueue,
+        results: ResultSender,
+        port_stats: StatsHandle,
+        mail: Arc<Mailboxes>,
+        stop: Arc<AtomicBool>,
+    ) -> Result<CommandThread, String> {
+        let counts = Arc::new(Mutex::new(CommandCounts::default()));
+        let thread_counts = counts.clone();
+        let thread = spawn("hand-commands", "command", move || {
+            while !stop.load(Ordering::Relaxed) {
+                handler.collect();
+                let Some(command) = queue.wait_command(Duration::from_millis(20)) else {
+                    continue;
+                };
+                let line = match handler.handle(command) {
+                    Ok(line) | Err(line) => line,
+                };
+                if let Ok(mut c) = thread_counts.lock() {
+                    *c = handler.counts();
+                }
+                crate::console::warn(format_args!("command: {line}"));
+                results.send(line);
+            }
+            handler.collect();
+        })?;
+        Ok(CommandThread {
+            thread,
+            counts,
+            port_stats,
+            mail,
+        })
     }
-    drop(low_latency);
-    let wall_time_s = started.elapsed().as_secs_f64();
-    let shm = shm.map(|s| s.finish());
-    command_stop.store(true, Ordering::Relaxed);
-    let (runtime_commands, dds_publish_failures) = match command_thread {
-        Some((thread, counts, port_stats)) => {
-            // The command thread reads profile files, bounded in time by
-            // `vm_core::text_file::READ_TIME_LIMIT`; a read stuck in the kernel (a hung network
-            // file system) must not hold up the end of the run: it is left behind.
-            let deadline = Instant::now() + COMMAND_THREAD_GRACE;
-            while !thread.is_finished() && Instant::now() < deadline {
-                std::thread::sleep(Duration::from_millis(5));
-            }
-            if thread.is_finished() {
-                thread.join().map_err(|_| "the command thread panicked".to_string())?;
-            } else {
-                crate::console::warn(format_args!(
-                    "the command thread did not stop within {} s (a run-time command is still being read); left behind",
-                    COMMAND_THREAD_GRACE.as_secs_f64()
-                ));
-            }
-            let mut counts = counts.lock().map(|c| *c).unwrap_or_default();
-            let port = port_stats.stats();
-            counts.rejected += port.commands_rejected;
-            (counts, port.publish_failures)
+
+    /// Waits (at most [`COMMAND_THREAD_GRACE`]) for the stopped thread; returns the command
+    /// counts (the port's rejections included), the port's failed publishes and the commands
+    /// the control loop applied.
+    fn finish(self) -> Result<(CommandCounts, u64, u64), String> {
+        // The command thread reads profile files, bounded in time by
+        // `vm_core::text_file::READ_TIME_LIMIT`; a read stuck in the kernel (a hung network
+        // file system) must not hold up the end of the run: it is left behind.
+        let deadline = Instant::now() + COMMAND_THREAD_GRACE;
+        while !self.thread.is_finished() && Instant::now() < deadline {
+            std::thread::sleep(Duration::from_millis(5));
         }
-        None => (CommandCounts::default(), 0),
-    };
-    shared.io_stop.store(true, Ordering::Release);
-    let mut io_realtime = io.join().map_err(|_| "the I/O thread panicked".to_string())?;
-    io_realtime
-        .notes
-        .extend(dds_realtime.notes.into_iter().map(|n| format!("DDS threads: {n}")));
-    if stop.load(Ordering::Relaxed) {
-        stopped_by = "signal";
+        if self.thread.is_finished() {
+            self.thread.join().map_err(|_| "the command thread panicked".to_string())?;
+        } else {
+            crate::console::warn(format_args!(
+                "the command thread did not stop within {} s (a run-time command is still being read); left behind",
+                COMMAND_THREAD_GRACE.as_secs_f64()
+            ));
+        }
+        let mut counts = self.counts.lock().map(|c| *c).unwrap_or_default();
+        let port = self.port_stats.stats();
+        counts.rejected += port.commands_rejected;
+        Ok((counts, port.publish_failures, self.mail.applied.load(Ordering::Relaxed)))
     }
-    let applied = mailboxes.map_or(0, |m| m.applied.load(Ordering::Relaxed));
-    let recording = recorder.map(|r| r.finish(applied));
-    let mut summary = summary(
-        &control,
-        &profile,
-        &config,
-        request.hand,
-        realtime,
-        stopped_by,
-        wall_time_s,
-        runtime_commands,
-    );
-    summary.recording = recording;
-    summary.shm = shm;
-    summary.dds_publish_failures = dds_publish_failures;
-    summary.io_realtime = io_realtime;
-    // What stderr lost, once what is queued is out (bounded: a stalled stderr counts as lost).
-    crate::console::flush(Duration::from_secs(1));
-    summary.stderr_lines_lost = crate::console::lines_lost();
-    Ok(summary)
 }
 
 /// The shared-memory publisher of a run and the tap that feeds it (or why it is off).
@@ -425,7 +407,7 @@ fn recording_setup(
 ) -> Result<RecordingSetup, String> {
     let profile_text = Profile::read_text(&request.profile).map_err(|e| e.to_string())?;
     let config_text = toml::to_string(config).map_err(|e| format!("cannot serialise the daemon configuration: {e}"))?;
-    let ros = ros2_config(config).unwrap_or_default();
+    let ros = ports::ros2_config(config).unwrap_or_default();
     Ok(RecordingSetup {
         path: path.to_owned(),
         profile_path: request.profile.display().to_string(),

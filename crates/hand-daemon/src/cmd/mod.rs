@@ -1,0 +1,12 @@
+//! The subcommands, one module each, over the library below them: `run` ([`run`], the loop
+//! built by [`crate::control::ControlLoop::from_profile`], the port by
+//! [`crate::ports::open`]), `replay` ([`replay`], the same builder from a recording), `sim`,
+//! `fake-hand`, `watch`, `info`. `main.rs` only parses the command line, calls one of them and
+//! turns the result into the output and exit status.
+
+pub mod fake_hand;
+pub mod info;
+pub mod replay;
+pub mod run;
+pub mod sim;
+pub mod watch;
