@@ -1,5 +1,5 @@
 //! `DdsHand`: the hand's side of the daemon's DDS interface, for a simulated hand in Python
-//! (the MuJoCo testbed's daemon-in-the-loop mode). A thin wrapper of hand-daemon's own
+//! (the MuJoCo testbed's daemon-in-the-loop mode). A thin wrapper of the hand-ros crate's
 //! [`HandSide`] (the type `hand-daemon fake-hand` runs on): joint states out on
 //! `/joint_states`, the daemon's commands in, in any command style, decoded by name.
 
@@ -7,8 +7,8 @@ use std::path::PathBuf;
 use std::sync::Mutex;
 use std::time::Duration;
 
-use hand_daemon::ros::hand_side::HandSide;
-use hand_daemon::ros::{CommandStyle, QosConfig, RosConfig, RosError};
+use hand_ros::hand_side::HandSide;
+use hand_ros::{CommandStyle, QosConfig, RosConfig, RosError};
 use numpy::PyArray1;
 use pyo3::exceptions::{PyRuntimeError, PyTimeoutError, PyValueError};
 use pyo3::prelude::*;

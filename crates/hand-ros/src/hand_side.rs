@@ -4,7 +4,7 @@
 //! non-anatomical order [`DRIVER_JOINT_ORDER`]) and takes the daemon's commands in any of the
 //! three [`CommandStyle`]s, decoded by name into the 20 actuator targets (rad, the order of
 //! [`vm_grasp::ShadowHand::actuators`]). One type for both hands that speak DDS here:
-//! `hand-daemon fake-hand` (the built-in simulated hand, [`crate::cmd::fake_hand`]) and the MuJoCo
+//! `hand-daemon fake-hand` (the built-in simulated hand, hand-daemon's `cmd::fake_hand`) and the MuJoCo
 //! testbed's hand (`vmgrasp.DdsHand` in the Python bindings).
 //!
 //! A *complete* command is one message in the `forward` or `trajectory` style, or all 20
@@ -17,9 +17,9 @@ use rustdds::mio1::{Events, Interest, Poll, Token};
 use serde::Serialize;
 use vm_grasp::{Commands, ShadowHand, JOINT_NAMES, N_ACTUATORS, N_JOINTS};
 
-use super::msg::{Float64, Float64MultiArray, Header, JointState, JointTrajectory, Time};
-use super::node::RosNode;
-use super::{CommandStyle, QosConfig, RosConfig, RosError};
+use crate::msg::{Float64, Float64MultiArray, Header, JointState, JointTrajectory, Time};
+use crate::node::RosNode;
+use crate::{CommandStyle, QosConfig, RosConfig, RosError};
 
 /// The Shadow driver's joint order on `/joint_states` (not the URDF's: consumers must map by name).
 pub const DRIVER_JOINT_ORDER: [&str; N_JOINTS] = [
@@ -356,7 +356,7 @@ mod tests {
         let mut c = [0.0; N_ACTUATORS];
         let m = JointTrajectory {
             joint_names: vec!["rh_THJ5".into(), "rh_FFJ0".into()],
-            points: vec![super::super::msg::JointTrajectoryPoint {
+            points: vec![crate::msg::JointTrajectoryPoint {
                 positions: vec![0.5, 1.5],
                 ..Default::default()
             }],

@@ -2,7 +2,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::RosError;
+use crate::RosError;
 
 /// How commands reach the hand.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -103,7 +103,7 @@ pub struct RosConfig {
     /// Measured joint states (`sensor_msgs/JointState`), subscribed.
     pub joint_states_topic: String,
     /// Skip joint names that are not hand joints (e.g. an arm's on a shared `/joint_states`)
-    /// instead of dropping the message as [`crate::io::InputFault::Unknown`].
+    /// instead of dropping the message as `InputFault::Unknown` (hand-daemon's `io`).
     pub ignore_unknown_joints: bool,
     /// How commands are published.
     pub command_style: CommandStyle,
@@ -115,7 +115,7 @@ pub struct RosConfig {
     pub trajectory_time_from_start_s: f64,
     /// The virtual hand (`sensor_msgs/JointState`, 24 joints), published with every output.
     pub virtual_joint_states_topic: String,
-    /// Loop statistics (`std_msgs/Float64MultiArray`, layout [`super::LOOP_STATS_LAYOUT`]).
+    /// Loop statistics (`std_msgs/Float64MultiArray`, layout `LOOP_STATS_LAYOUT` (hand-daemon's `ros::port`)).
     pub loop_stats_topic: String,
     /// Publish the virtual joint states and loop statistics with every `n`-th output (≥ 1).
     pub state_decimation: u32,
@@ -233,7 +233,7 @@ impl RosConfig {
             ("object_spec_topic", &self.object_spec_topic),
             ("command_result_topic", &self.command_result_topic),
         ] {
-            if let Err(e) = super::node::topic_name(topic) {
+            if let Err(e) = crate::topic::topic_name(topic) {
                 return bad(key, e.to_string());
             }
         }

@@ -1,19 +1,11 @@
 //! DDS participant, node and typed topics (ros2-client on RustDDS).
 
-use ros2_client::{Context, MessageTypeName, Name, Node, NodeName, NodeOptions, Publisher, Subscription};
+use ros2_client::{Context, MessageTypeName, Node, NodeName, NodeOptions, Publisher, Subscription};
 
-use super::config::{QosConfig, RosConfig};
-use super::msg::RosMessage;
-use super::RosError;
-
-/// A ROS topic name (`/ns/base`), checked.
-pub fn topic_name(topic: &str) -> Result<Name, RosError> {
-    let t = topic.trim();
-    if t.is_empty() {
-        return Err(RosError::Config("empty topic name".into()));
-    }
-    Name::parse(t).map_err(|e| RosError::Config(format!("'{t}' is not a valid ROS topic name: {e}")))
-}
+use crate::config::{QosConfig, RosConfig};
+use crate::msg::RosMessage;
+use crate::topic::topic_name;
+use crate::RosError;
 
 /// A ROS 2 node on its own DDS participant in `domain_id`, optionally confined to loopback.
 pub struct RosNode {
