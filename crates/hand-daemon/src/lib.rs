@@ -5,7 +5,8 @@
 //! Layers, bottom to top (a module only uses those below it; `python3
 //! scripts/module_graph.py crates/hand-daemon/src` finds no cycle):
 //!
-//! 1. lock-free primitives and the clock: [`rt`] (clock, absolute-deadline sleep, SCHED_FIFO /
+//! 1. the error type and lock-free primitives: [`error`] ([`Error`], the one error type of the
+//!    set-up and the subcommands), [`rt`] (clock, absolute-deadline sleep, SCHED_FIFO /
 //!    CPU pinning), [`stats`] (timing histograms), [`ring`] (the SPSC queue), [`console`]
 //!    (stderr and stdout lines that never block or panic the run);
 //! 2. what the threads exchange: [`io`] ([`io::Latest`] slots, [`io::HandPort`], the fault
@@ -26,6 +27,7 @@ pub mod cmd;
 pub mod config;
 pub mod console;
 pub mod control;
+pub mod error;
 pub mod io;
 pub mod ports;
 pub mod recording;
@@ -40,3 +42,5 @@ pub mod sim_hand;
 pub mod state_record;
 pub mod stats;
 pub mod summary;
+
+pub use error::{Error, Result};

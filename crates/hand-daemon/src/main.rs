@@ -258,7 +258,7 @@ fn main() -> ExitCode {
     let mut output_lost: Option<String> = None;
     let mut link_lost = false;
     let result = match cli.command {
-        Command::Info { urdf } => hand_daemon::cmd::info::info(&urdf).map_err(|e| e.to_string()),
+        Command::Info { urdf } => hand_daemon::cmd::info::info(&urdf).map_err(hand_daemon::Error::from),
         Command::Run {
             profile,
             hand,
@@ -312,7 +312,7 @@ fn main() -> ExitCode {
             if summary.identical || !verify {
                 Ok(text)
             } else {
-                Err(format!("replay differs: {text}"))
+                Err(hand_daemon::Error::ReplayDiffers(text))
             }
         }),
         Command::Watch {
@@ -334,7 +334,7 @@ fn main() -> ExitCode {
             json,
             auto,
         })
-        .map_err(|e| e.to_string()),
+        .map_err(hand_daemon::Error::from),
         Command::FakeHand {
             config,
             duration,

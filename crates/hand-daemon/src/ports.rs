@@ -5,6 +5,7 @@
 use vm_grasp::{Controller, ShadowHand, N_JOINTS};
 
 use crate::config::DaemonConfig;
+use crate::error::{Error, Result};
 use crate::io::HandPort;
 use crate::ros::{CommandQueue, ResultSender, RosConfig, RosPort, StatsHandle};
 use crate::rt::{self, RtStatus};
@@ -44,13 +45,7 @@ pub struct OpenPort {
 /// Opens the hand port of `kind` for `controller` (period `period_s`). A ROS 2 port is opened
 /// at the I/O thread's priority and CPU (`io_priority`, `[loop] io_cpu`) so that RustDDS's
 /// threads inherit them.
-pub fn open(
-    kind: HandKind,
-    config: &DaemonConfig,
-    controller: &Controller,
-    period_s: f64,
-    io_priority: Option<u8>,
-) -> Result<OpenPort, String> {
+pub fn open(kind: HandKind, config: &DaemonConfig, controller: &Controller, period_s: f64, io_priority: Option<u8>) -> Result<OpenPort> {
     match kind {
         HandKind::Sim => Ok(OpenPort {
             port: Box::new(sim_port(config, controller.hand(), controller, period_s)?),
@@ -61,7 +56,10 @@ pub fn open(
             let ros = ros2_config(config)?;
             let (opened, dds_realtime) =
                 rt::with_inherited_scheduling(io_priority, config.control.io_cpu, || RosPort::open(&ros, controller.hand()));
-            let mut port = opened.map_err(|e| format!("--hand ros2: {e}"))?;
+            let mut port = opened.map_err(|source| Error::Port {
+                flag: "--hand ros2",
+                source,
+            })?;
             let (queue, results) = port.command_queue_with_results().expect("a new port has its queue");
             let stats = port.stats_handle();
             Ok(OpenPort {
@@ -74,11 +72,11 @@ pub fn open(
 }
 
 /// The `[ros2]` section, decoded and checked.
-pub fn ros2_config(config: &DaemonConfig) -> Result<RosConfig, String> {
+pub fn ros2_config(config: &DaemonConfig) -> Result<RosConfig> {
     let ros: RosConfig = toml::Value::Table(config.ros2.clone())
         .try_into()
-        .map_err(|e: toml::de::Error| format!("[ros2]: {e}"))?;
-    ros.validate().map_err(|e| e.to_string())?;
+        .map_err(|e: toml::de::Error| Error::Config(format!("[ros2]: {e}")))?;
+    ros.validate()?;
     Ok(ros)
 }
 
@@ -86,11 +84,11 @@ pub fn ros2_config(config: &DaemonConfig) -> Result<RosConfig, String> {
 /// publishing at `[sim] rate_hz` (default: the control rate), with the controller's object as
 /// an obstacle when `[sim] obstacle` is set and the controller models one; the object is put
 /// into the hand at the end of the start-up ([`SimPort::obstacle_after_startup`]).
-pub fn sim_port(config: &DaemonConfig, hand: &ShadowHand, controller: &Controller, period_s: f64) -> Result<SimPort, String> {
+pub fn sim_port(config: &DaemonConfig, hand: &ShadowHand, controller: &Controller, period_s: f64) -> Result<SimPort> {
     let mut sim = SimHand::new(hand, [0.0; N_JOINTS], config.sim.hand());
     if config.sim.obstacle {
         if let Some((spec, pose)) = controller.object() {
-            sim = sim.with_obstacle(spec, pose).map_err(|e| e.to_string())?;
+            sim = sim.with_obstacle(spec, pose)?;
         }
     }
     Ok(SimPort::new(sim, config.sim.rate_hz.unwrap_or(1.0 / period_s)).obstacle_after_startup())

@@ -178,7 +178,7 @@ fn the_joint_state_triggered_loop_does_not_allocate() {
     const TICKS: u64 = 3000;
     const RATE: f64 = 1000.0;
     let (profile, _, shared, mut control) = fast_loop(RATE, 0.25, 1);
-    control.set_trigger_on_joint_states(true);
+    control.set_trigger(hand_daemon::config::Trigger::JointStates);
     control.set_precompute(true);
     let hand = profile.hand().unwrap();
     let port = SimPort::new(SimHand::new(&hand, [0.0; 24], SimHandParams::default()), RATE);

@@ -436,7 +436,7 @@ fn damage_anywhere_never_panics() {
                     verify: true,
                 };
                 if let Err(e) = hand_daemon::cmd::replay::replay_recording(&rec, &request) {
-                    assert!(!e.is_empty(), "damage at {at}");
+                    assert!(!e.to_string().is_empty(), "damage at {at}");
                 }
             }
         }

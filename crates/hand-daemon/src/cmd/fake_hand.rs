@@ -308,12 +308,10 @@ pub const DEFAULT_CONFIG: &str = "configs/daemon.toml";
 
 /// Runs `hand-daemon fake-hand` (until SIGINT/SIGTERM or the duration) and returns what to print.
 /// A second signal exits at once (status 130).
-pub fn cli(request: &FakeHandRequest) -> Result<String, String> {
+pub fn cli(request: &FakeHandRequest) -> crate::Result<String> {
     let mut config = match &request.config {
-        Some(path) => RosConfig::load(path).map_err(|e| e.to_string())?,
-        None if std::path::Path::new(DEFAULT_CONFIG).exists() => {
-            RosConfig::load(std::path::Path::new(DEFAULT_CONFIG)).map_err(|e| e.to_string())?
-        }
+        Some(path) => RosConfig::load(path)?,
+        None if std::path::Path::new(DEFAULT_CONFIG).exists() => RosConfig::load(std::path::Path::new(DEFAULT_CONFIG))?,
         None => RosConfig::default(),
     };
     if let Some(d) = request.domain_id {
@@ -330,7 +328,7 @@ pub fn cli(request: &FakeHandRequest) -> Result<String, String> {
     if let Some(rate) = request.rate_hz {
         options.rate_hz = rate;
     }
-    let hand = ShadowHand::project_default().map_err(|e| e.to_string())?;
+    let hand = ShadowHand::project_default()?;
     let stop = crate::rt::install_stop_signals();
     crate::console::line(format_args!(
         "hand-daemon fake-hand: domain {}, {} at {} Hz, listening to {}; Ctrl-C to stop",
@@ -347,7 +345,7 @@ pub fn cli(request: &FakeHandRequest) -> Result<String, String> {
     for note in &realtime.notes {
         crate::console::line(format_args!("hand-daemon fake-hand: {note}"));
     }
-    let summary = summary.map_err(|e| e.to_string())?;
+    let summary = summary?;
     Ok(if request.json {
         let mut text = serde_json::to_string_pretty(&summary).expect("the summary serialises");
         text.push('\n');

@@ -33,6 +33,7 @@ use vm_grasp::N_ACTUATORS;
 
 use crate::config::DaemonConfig;
 use crate::control::{ControlLoop, Shared};
+use crate::error::Error;
 use crate::io::MeasuredState;
 use crate::recording::reader::{CommandSample, JointStateSample};
 use crate::recording::{Recording, CONFIG_ATTACHMENT, END_METADATA, PROFILE_ATTACHMENT, STATE_RECORD_TOPIC};
@@ -151,56 +152,60 @@ fn toml_diff(a: &toml::Value, b: &toml::Value, at: &str) -> Option<String> {
 }
 
 /// Rebuilds the control loop a recording was made with.
-pub fn control_loop(rec: &Recording, profile_override: Option<&std::path::Path>) -> Result<(ControlLoop, vm_grasp::Profile), String> {
-    let profile_text = rec.attachment_text(PROFILE_ATTACHMENT).map_err(|e| e.to_string())?;
-    let config_text = rec.attachment_text(CONFIG_ATTACHMENT).map_err(|e| e.to_string())?;
+pub fn control_loop(rec: &Recording, profile_override: Option<&std::path::Path>) -> Result<(ControlLoop, vm_grasp::Profile), Error> {
+    let profile_text = rec
+        .attachment_text(PROFILE_ATTACHMENT)
+        .map_err(|e| Error::Recording(e.to_string()))?;
+    let config_text = rec
+        .attachment_text(CONFIG_ATTACHMENT)
+        .map_err(|e| Error::Recording(e.to_string()))?;
     let file = rec.path.display();
     if let Some(other) = profile_override {
-        let text = vm_grasp::Profile::read_text(other).map_err(|e| format!("--profile {e}"))?;
-        let theirs: toml::Value = toml::from_str(&text).map_err(|e| format!("--profile {}: {}", other.display(), e.message()))?;
-        let ours: toml::Value =
-            toml::from_str(profile_text).map_err(|e| format!("{file}: attachment {PROFILE_ATTACHMENT}: {}", e.message()))?;
+        let text = vm_grasp::Profile::read_text(other).map_err(|e| Error::Recording(format!("--profile {e}")))?;
+        let theirs: toml::Value =
+            toml::from_str(&text).map_err(|e| Error::Recording(format!("--profile {}: {}", other.display(), e.message())))?;
+        let ours: toml::Value = toml::from_str(profile_text)
+            .map_err(|e| Error::Recording(format!("{file}: attachment {PROFILE_ATTACHMENT}: {}", e.message())))?;
         if let Some(key) = toml_diff(&ours, &theirs, "") {
-            return Err(format!(
+            return Err(Error::Recording(format!(
                 "--profile {} differs from the profile recorded in {file} (attachment {PROFILE_ATTACHMENT}, recorded from {}) at key '{key}': \
                  this recording is from another profile",
                 other.display(),
                 rec.start_key("profile_path").unwrap_or("?")
-            ));
+            )));
         }
     }
-    let config = DaemonConfig::parse(config_text).map_err(|e| format!("{file}: attachment {CONFIG_ATTACHMENT}: {e}"))?;
-    let profile_path = rec.start_key("profile_path").map_err(|e| e.to_string())?;
-    let mut profile =
-        vm_grasp::Profile::parse(profile_text, format!("{file}#{PROFILE_ATTACHMENT} ({profile_path})")).map_err(|e| e.to_string())?;
+    let config = DaemonConfig::parse(config_text).map_err(|e| Error::Recording(format!("{file}: attachment {CONFIG_ATTACHMENT}: {e}")))?;
+    let profile_path = rec.start_key("profile_path").map_err(|e| Error::Recording(e.to_string()))?;
+    let mut profile = vm_grasp::Profile::parse(profile_text, format!("{file}#{PROFILE_ATTACHMENT} ({profile_path})"))?;
     crate::config::apply_timing(&mut profile, &config);
     let rate = (1.0 / profile.tick_s).to_string();
-    let recorded_rate = rec.start_key("rate_hz").map_err(|e| e.to_string())?;
+    let recorded_rate = rec.start_key("rate_hz").map_err(|e| Error::Recording(e.to_string()))?;
     if rate != recorded_rate {
-        return Err(format!(
+        return Err(Error::Recording(format!(
             "{file}: the recorded profile and configuration give {rate} Hz, metadata rate_hz says {recorded_rate}"
-        ));
+        )));
     }
-    let control = ControlLoop::from_profile(&profile, &config, Arc::new(Shared::default())).map_err(|e| e.to_string())?;
+    let control = ControlLoop::from_profile(&profile, &config, Arc::new(Shared::default()))?;
     Ok((control, profile))
 }
 
 /// Replays a recording (see the module documentation).
-pub fn replay(request: &ReplayRequest) -> Result<ReplaySummary, String> {
-    let rec = Recording::read(&request.file).map_err(|e| e.to_string())?;
+pub fn replay(request: &ReplayRequest) -> Result<ReplaySummary, Error> {
+    let rec = Recording::read(&request.file).map_err(|e| Error::Recording(e.to_string()))?;
     replay_recording(&rec, request)
 }
 
 /// [`replay`] of a recording already read.
-pub fn replay_recording(rec: &Recording, request: &ReplayRequest) -> Result<ReplaySummary, String> {
+pub fn replay_recording(rec: &Recording, request: &ReplayRequest) -> Result<ReplaySummary, Error> {
     let file = rec.path.display().to_string();
     if let Some(end) = rec.metadata.get(END_METADATA) {
         if let Some(n) = end.get("runtime_commands_applied").and_then(|v| v.parse::<u64>().ok()) {
             if n > 0 {
-                return Err(format!(
+                return Err(Error::Recording(format!(
                     "{file}: {n} run-time command(s) (grasp/profile/object topics) were applied during the recording; \
                      they are not recorded, so replay cannot reproduce this run"
-                ));
+                )));
             }
         }
     }
@@ -208,14 +213,16 @@ pub fn replay_recording(rec: &Recording, request: &ReplayRequest) -> Result<Repl
     let mut records: Vec<&StateRecord> = rec.state_records.iter().collect();
     records.sort_by_key(|r| r.seq);
     if records.is_empty() {
-        return Err(format!("{file}: channel {STATE_RECORD_TOPIC} has no messages: nothing to replay"));
+        return Err(Error::Recording(format!(
+            "{file}: channel {STATE_RECORD_TOPIC} has no messages: nothing to replay"
+        )));
     }
     for (i, r) in records.iter().enumerate() {
         if r.seq != i as u64 + 1 {
-            return Err(format!(
+            return Err(Error::Recording(format!(
                 "{file}: channel {STATE_RECORD_TOPIC}: state record seq {} missing (dropped while recording): the ticks cannot be replayed",
                 i + 1
-            ));
+            )));
         }
     }
     let states_topic = rec.joint_states_topic();
@@ -227,11 +234,11 @@ pub fn replay_recording(rec: &Recording, request: &ReplayRequest) -> Result<Repl
     let mut compared = 0u64;
     let mut outputs = 0u64;
     let verify = request.verify;
-    let mut note = |m: Option<Mismatch>, first: &mut Option<Mismatch>| -> Result<(), String> {
+    let mut note = |m: Option<Mismatch>, first: &mut Option<Mismatch>| -> Result<(), Error> {
         if let Some(m) = m {
             mismatches += 1;
             if verify {
-                return Err(format!("{file}: replay differs from the recording at {m}"));
+                return Err(Error::Recording(format!("{file}: replay differs from the recording at {m}")));
             }
             first.get_or_insert(m);
         }
@@ -266,20 +273,20 @@ pub fn replay_recording(rec: &Recording, request: &ReplayRequest) -> Result<Repl
             0 => None,
             v => {
                 let s = states.get(&v).ok_or_else(|| {
-                    format!(
+                    Error::Recording(format!(
                         "{file}: tick {} reads joint state version {v}, which is not on channel {states_topic} (dropped while recording?)",
                         r.tick
-                    )
+                    ))
                 })?;
                 let agree = s.stamp_s.to_bits() == r.measured_stamp_s.to_bits()
                     && s.position.iter().zip(&r.measured_q).all(|(a, b)| a.to_bits() == b.to_bits())
                     && s.velocity.iter().zip(&r.measured_qd).all(|(a, b)| a.to_bits() == b.to_bits());
                 if !agree {
-                    return Err(format!(
+                    return Err(Error::Recording(format!(
                         "{file}: joint state version {v} on channel {states_topic} disagrees with the state record of tick {} \
                          (channel {STATE_RECORD_TOPIC}): corrupt recording",
                         r.tick
-                    ));
+                    )));
                 }
                 Some(MeasuredState {
                     stamp_s: s.stamp_s,

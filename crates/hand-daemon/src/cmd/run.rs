@@ -24,6 +24,7 @@ use vm_grasp::Profile;
 
 use crate::config::DaemonConfig;
 use crate::control::{io_loop_tapped, poll_timeout, ControlLoop, Shared};
+use crate::error::{Error, Result};
 use crate::ports::{self, HandKind, OpenPort};
 use crate::recording::{Recorder, RecordingSetup};
 use crate::ros::{CommandQueue, ResultSender, StatsHandle};
@@ -62,10 +63,10 @@ pub const COMMAND_THREAD_GRACE: Duration = Duration::from_secs(4);
 
 /// Loads the configuration and the profile and applies the loop's rate and sub-steps to the
 /// profile (tick_s = 1 / rate, dt = tick / substeps).
-pub fn load(request: &RunRequest) -> Result<(DaemonConfig, Profile), String> {
+pub fn load(request: &RunRequest) -> Result<(DaemonConfig, Profile)> {
     let mut config = match &request.config {
-        Some(path) => DaemonConfig::load(path)?,
-        None => DaemonConfig::load_default()?,
+        Some(path) => DaemonConfig::load(path).map_err(Error::Config)?,
+        None => DaemonConfig::load_default().map_err(Error::Config)?,
     };
     if request.rate_hz.is_some() {
         config.control.rate_hz = request.rate_hz;
@@ -81,8 +82,8 @@ pub fn load(request: &RunRequest) -> Result<(DaemonConfig, Profile), String> {
     }
     config
         .validate()
-        .map_err(|e| format!("{e} (from the command line or the configuration)"))?;
-    let mut profile = Profile::load(&request.profile).map_err(|e| e.to_string())?;
+        .map_err(|e| Error::Config(format!("{e} (from the command line or the configuration)")))?;
+    let mut profile = Profile::load(&request.profile)?;
     crate::config::apply_timing(&mut profile, &config);
     Ok((config, profile))
 }
@@ -91,11 +92,11 @@ pub fn load(request: &RunRequest) -> Result<(DaemonConfig, Profile), String> {
 /// Build (the loop through [`ControlLoop::from_profile`], the port, the recorder, shared
 /// memory, the command thread), start the I/O and control threads, report progress until the
 /// control thread ends, then stop the others in order and sum up.
-pub fn run(request: &RunRequest, stop: &AtomicBool) -> Result<RunSummary, String> {
+pub fn run(request: &RunRequest, stop: &AtomicBool) -> Result<RunSummary> {
     let (config, profile) = load(request)?;
     let period_s = profile.tick_s;
     let shared = Arc::new(Shared::default());
-    let mut control = ControlLoop::from_profile(&profile, &config, shared.clone()).map_err(|e| e.to_string())?;
+    let mut control = ControlLoop::from_profile(&profile, &config, shared.clone())?;
     let io_priority = (config.control.io_realtime_priority > 0).then_some(config.control.io_realtime_priority);
     let OpenPort {
         port,
@@ -105,7 +106,8 @@ pub fn run(request: &RunRequest, stop: &AtomicBool) -> Result<RunSummary, String
     control.set_output_waker(port.output_waker());
     let recorder = match &request.record {
         Some(path) => {
-            let recorder = Recorder::start(recording_setup(request, path, &config, &profile, control.controller().hand())?)?;
+            let recorder = Recorder::start(recording_setup(request, path, &config, &profile, control.controller().hand())?)
+                .map_err(Error::Recording)?;
             control.add_tap(recorder.record_tap())?;
             Some(recorder)
         }
@@ -118,7 +120,7 @@ pub fn run(request: &RunRequest, stop: &AtomicBool) -> Result<RunSummary, String
         Some((queue, results, port_stats)) => {
             let mail = Arc::new(Mailboxes::default());
             control.set_mailboxes(Some(mail.clone()));
-            let handler = CommandHandler::new(profile.clone(), config.clone(), mail.clone())?;
+            let handler = CommandHandler::new(profile.clone(), config.clone(), mail.clone()).map_err(Error::Commands)?;
             Some(CommandThread::start(
                 handler,
                 queue,
@@ -157,7 +159,7 @@ pub fn run(request: &RunRequest, stop: &AtomicBool) -> Result<RunSummary, String
     };
 
     let mut stopped_by = watch_progress(request, stop, &control_thread, &control_stop, &shared, started);
-    let (control, mut realtime) = control_thread.join().map_err(|_| "the control thread panicked".to_string())?;
+    let (control, mut realtime) = control_thread.join().map_err(|_| Error::Panicked("control"))?;
     if let Some(l) = &low_latency {
         realtime.notes.extend(l.notes.iter().cloned());
     }
@@ -170,7 +172,7 @@ pub fn run(request: &RunRequest, stop: &AtomicBool) -> Result<RunSummary, String
         None => (CommandCounts::default(), 0, 0),
     };
     shared.io_stop.store(true, Ordering::Release);
-    let mut io_realtime = io.join().map_err(|_| "the I/O thread panicked".to_string())?;
+    let mut io_realtime = io.join().map_err(|_| Error::Panicked("I/O"))?;
     io_realtime
         .notes
         .extend(dds_realtime.notes.into_iter().map(|n| format!("DDS threads: {n}")));
@@ -199,11 +201,11 @@ pub fn run(request: &RunRequest, stop: &AtomicBool) -> Result<RunSummary, String
 }
 
 /// Starts a named thread; `what` names it in the error.
-fn spawn<T: Send + 'static>(name: &str, what: &str, f: impl FnOnce() -> T + Send + 'static) -> Result<JoinHandle<T>, String> {
+fn spawn<T: Send + 'static>(name: &str, what: &'static str, f: impl FnOnce() -> T + Send + 'static) -> Result<JoinHandle<T>> {
     std::thread::Builder::new()
         .name(name.into())
         .spawn(f)
-        .map_err(|e| format!("cannot start the {what} thread: {e}"))
+        .map_err(|source| Error::Spawn { what, source })
 }
 
 /// The calling thread while the control thread runs: turns `stop` into the control thread's
@@ -263,7 +265,7 @@ impl CommandThread {
         port_stats: StatsHandle,
         mail: Arc<Mailboxes>,
         stop: Arc<AtomicBool>,
-    ) -> Result<CommandThread, String> {
+    ) -> Result<CommandThread> {
         let counts = Arc::new(Mutex::new(CommandCounts::default()));
         let thread_counts = counts.clone();
         let thread = spawn("hand-commands", "command", move || {
@@ -294,7 +296,7 @@ impl CommandThread {
     /// Waits (at most [`COMMAND_THREAD_GRACE`]) for the stopped thread; returns the command
     /// counts (the port's rejections included), the port's failed publishes and the commands
     /// the control loop applied.
-    fn finish(self) -> Result<(CommandCounts, u64, u64), String> {
+    fn finish(self) -> Result<(CommandCounts, u64, u64)> {
         // The command thread reads profile files, bounded in time by
         // `vm_core::text_file::READ_TIME_LIMIT`; a read stuck in the kernel (a hung network
         // file system) must not hold up the end of the run: it is left behind.
@@ -303,7 +305,7 @@ impl CommandThread {
             std::thread::sleep(Duration::from_millis(5));
         }
         if self.thread.is_finished() {
-            self.thread.join().map_err(|_| "the command thread panicked".to_string())?;
+            self.thread.join().map_err(|_| Error::Panicked("command"))?;
         } else {
             crate::console::warn(format_args!(
                 "the command thread did not stop within {} s (a run-time command is still being read); left behind",
@@ -356,7 +358,7 @@ pub fn shm_tap_capacity(period_s: f64) -> usize {
 /// A service that cannot be opened (e.g. another daemon publishes on that name) does not stop
 /// the daemon: it runs without shared memory, says so on stderr and in the summary.
 #[cfg_attr(not(feature = "shm"), allow(unused_variables))]
-fn start_shm(config: &DaemonConfig, control: &mut ControlLoop, period_s: f64) -> Result<Option<ShmRun>, String> {
+fn start_shm(config: &DaemonConfig, control: &mut ControlLoop, period_s: f64) -> Result<Option<ShmRun>> {
     if !config.shm.enabled {
         return Ok(None);
     }
@@ -404,9 +406,9 @@ fn recording_setup(
     config: &DaemonConfig,
     profile: &Profile,
     hand: &vm_grasp::ShadowHand,
-) -> Result<RecordingSetup, String> {
-    let profile_text = Profile::read_text(&request.profile).map_err(|e| e.to_string())?;
-    let config_text = toml::to_string(config).map_err(|e| format!("cannot serialise the daemon configuration: {e}"))?;
+) -> Result<RecordingSetup> {
+    let profile_text = Profile::read_text(&request.profile)?;
+    let config_text = toml::to_string(config).map_err(|e| Error::Config(format!("cannot serialise the daemon configuration: {e}")))?;
     let ros = ports::ros2_config(config).unwrap_or_default();
     Ok(RecordingSetup {
         path: path.to_owned(),

@@ -12,10 +12,15 @@ use crate::state_record::StateRecord;
 /// `hand-daemon watch` from the command line: `service` defaults to `[shm] service` of
 /// `configs/daemon.toml` (if it exists). Prints to stdout; returns nothing more to print.
 #[cfg(feature = "shm")]
-pub fn cli(service: Option<String>, once: bool, json: bool, timeout_s: Option<f64>) -> Result<String, String> {
+pub fn cli(service: Option<String>, once: bool, json: bool, timeout_s: Option<f64>) -> crate::Result<String> {
     let service = match service {
         Some(s) => s,
-        None => crate::config::DaemonConfig::load_default()?.shm.service,
+        None => {
+            crate::config::DaemonConfig::load_default()
+                .map_err(crate::Error::Config)?
+                .shm
+                .service
+        }
     };
     let request = WatchRequest {
         service,
@@ -26,13 +31,13 @@ pub fn cli(service: Option<String>, once: bool, json: bool, timeout_s: Option<f6
     };
     watch(&request, &mut std::io::stdout().lock())
         .map(|_| String::new())
-        .map_err(|e| e.to_string())
+        .map_err(|e| crate::Error::Shm(e.to_string()))
 }
 
 /// Without the `shm` feature there is nothing to watch.
 #[cfg(not(feature = "shm"))]
-pub fn cli(_: Option<String>, _: bool, _: bool, _: Option<f64>) -> Result<String, String> {
-    Err("built without the shm feature".into())
+pub fn cli(_: Option<String>, _: bool, _: bool, _: Option<f64>) -> crate::Result<String> {
+    Err(crate::Error::NoShm)
 }
 
 /// What `hand-daemon watch` was asked to do.

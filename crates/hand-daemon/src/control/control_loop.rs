@@ -10,6 +10,7 @@ use vm_grasp::{Commands, Controller, DisabledActuators, N_ACTUATORS};
 use super::bits::{self, Faults, Status};
 use super::{Phase, Shared, Wait};
 use crate::config::{DaemonConfig, SafetyConfig, Trigger};
+use crate::error::Error;
 use crate::io::{fault, MeasuredState, Output, OutputWaker};
 use crate::ros::commands::GraspCommand;
 use crate::rt;
@@ -126,12 +127,6 @@ impl ControlLoop {
         self.spin_ns = spin_us as u64 * 1000;
     }
 
-    /// Tick on each new joint state (within half a period after the deadline at the latest)
-    /// instead of on the clock; see [`crate::config::Trigger`].
-    pub fn set_trigger_on_joint_states(&mut self, on: bool) {
-        self.set_trigger(if on { Trigger::JointStates } else { Trigger::Clock });
-    }
-
     /// What starts a tick ([`Trigger`]: the clock, new joint states, or lock-step).
     pub fn set_trigger(&mut self, trigger: Trigger) {
         self.trigger = trigger;
@@ -157,13 +152,13 @@ impl ControlLoop {
 
     /// Feeds each tick's [`StateRecord`] into `tap` (set up before the loop runs). Fails when
     /// [`MAX_TAPS`] taps are attached already.
-    pub fn add_tap(&mut self, tap: Arc<Tap>) -> Result<(), String> {
+    pub fn add_tap(&mut self, tap: Arc<Tap>) -> Result<(), Error> {
         match self.taps.iter_mut().find(|t| t.is_none()) {
             Some(slot) => {
                 *slot = Some(tap);
                 Ok(())
             }
-            None => Err(format!("at most {MAX_TAPS} state-record taps")),
+            None => Err(Error::TooManyTaps { max: MAX_TAPS }),
         }
     }
 

@@ -140,7 +140,7 @@ mod tests {
         config.control.rate_hz = Some(5.0);
         let shared = Arc::new(Shared::default());
         let mut control = ControlLoop::from_profile(&profile, &config, shared.clone()).unwrap();
-        control.set_trigger_on_joint_states(true);
+        control.set_trigger(Trigger::JointStates);
         let stop = AtomicBool::new(false);
         let pre_shape = *control.controller().pre_shape();
         let started = std::time::Instant::now();
