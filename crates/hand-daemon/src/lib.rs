@@ -2,25 +2,25 @@
 //!
 //! The daemon's logic lives here so the binary stays thin.
 //!
-//! Layers, bottom to top (a module only uses those below it; `python3
+//! Layers, bottom to top (a module only uses those of its own or a lower layer; `python3
 //! scripts/module_graph.py crates/hand-daemon/src` finds no cycle):
 //!
-//! 1. the error type and lock-free primitives: [`error`] ([`Error`], the one error type of the
-//!    set-up and the subcommands), [`rt`] (clock, absolute-deadline sleep, SCHED_FIFO /
-//!    CPU pinning), [`stats`] (timing histograms), [`ring`] (the SPSC queue), [`console`]
-//!    (stderr and stdout lines that never block or panic the run);
+//! 1. the error type and primitives: [`error`] ([`Error`], the one error type of the set-up and
+//!    the subcommands), [`rt`] (clock, absolute-deadline sleep, SCHED_FIFO / CPU pinning),
+//!    [`stats`] (timing histograms), [`ring`] (the SPSC queue), [`console`] (stderr and stdout
+//!    lines that never block or panic the run);
 //! 2. what the threads exchange: [`io`] ([`io::Latest`] slots, [`io::HandPort`], the fault
 //!    bits), [`state_record`] (the per-tick record and its taps);
-//! 3. configuration and safety: [`config`] (`configs/daemon.toml`), [`safety`] (the supervisor
-//!    and the start-up move);
-//! 4. the hand ports: [`sim_hand`] (the built-in simulated hand), [`ros`] (ROS 2 DDS: the port
+//! 3. the hand ports: [`sim_hand`] (the built-in simulated hand), [`ros`] (ROS 2 DDS: the port
 //!    and the run-time commands, over the `hand-ros` crate's messages, `[ros2]` configuration,
-//!    node and hand side), [`ports`] (opening one for a run);
-//! 5. run-time commands to the loop: [`runtime`];
+//!    node and hand side);
+//! 4. configuration, safety and commands: [`config`] (`configs/daemon.toml`), [`safety`] (the
+//!    supervisor and the start-up move), [`ports`] (a hand port opened for a run), [`runtime`]
+//!    (run-time commands handed to the loop);
+//! 5. what the loop feeds: [`recording`] (MCAP record and read), [`shm`] (feature `shm`, on by
+//!    default: the state records on iceoryx2);
 //! 6. the loop: [`control`] (the tick pipeline, the waiting policy, the I/O loop);
-//! 7. what the loop feeds: [`recording`] (MCAP record and read), [`shm`] (feature `shm`, on by
-//!    default: the state records on iceoryx2), [`summary`] (the end-of-run summary and exit
-//!    statuses);
+//! 7. the end of a run: [`summary`] (the end-of-run summary and exit statuses);
 //! 8. the subcommands: [`cmd`] (`run`, `replay`, `sim`, `fake-hand`, `watch`, `info`).
 
 pub mod cmd;
