@@ -196,9 +196,82 @@ pub fn replay(request: &ReplayRequest) -> Result<ReplaySummary, Error> {
     replay_recording(&rec, request)
 }
 
-/// [`replay`] of a recording already read.
+/// [`replay`] of a recording already read: check it can be replayed, rebuild the loop, run
+/// each recorded tick through [`ControlLoop::tick_with`] and compare, then the shutdown hold.
 pub fn replay_recording(rec: &Recording, request: &ReplayRequest) -> Result<ReplaySummary, Error> {
     let file = rec.path.display().to_string();
+    check_no_runtime_commands(rec, &file)?;
+    let (mut ctl, _profile) = control_loop(rec, request.profile.as_deref())?;
+    let records = records_in_order(rec, &file)?;
+    let states_topic = rec.joint_states_topic();
+    let states: HashMap<u64, &JointStateSample> = rec.joint_states.iter().map(|s| (s.sequence, s)).collect();
+    let commands: HashMap<u64, &CommandSample> = rec.commands.iter().map(|c| (c.seq, c)).collect();
+    let actuators: Vec<&str> = ctl.controller().hand().actuators().iter().map(|a| a.name).collect();
+    let mut tally = Tally {
+        file: &file,
+        verify: request.verify,
+        first: None,
+        mismatches: 0,
+    };
+    let mut compared = 0u64;
+    let mut outputs = 0u64;
+    for (i, r) in records.iter().enumerate() {
+        let latest = recorded_state(r, &states, &file, &states_topic)?;
+        let out = ctl.tick_with(r.tick, r.clock_s, r.input_faults, latest);
+        tally.note(tick_mismatch(&ctl, r, out.is_some(), &actuators))?;
+        if let Some(o) = out {
+            outputs += 1;
+            if let Some(c) = commands.get(&o.seq) {
+                compared += 1;
+                tally.note(first_difference(
+                    r.tick,
+                    o.seq,
+                    "command message",
+                    &actuators,
+                    &o.commands,
+                    &c.commands,
+                ))?;
+            }
+        }
+        // As the loop does between ticks (a no-op unless the recorded `[loop] precompute` is on).
+        ctl.prepare(records.get(i + 1).map_or(r.tick + 1, |next| next.tick));
+    }
+    let last_tick = records.last().map_or(0, |r| r.tick);
+    let next_seq = ctl.last_output().map_or(1, |o| o.seq + 1);
+    if let Some(c) = commands.get(&next_seq) {
+        if let Some(o) = ctl.shutdown(last_tick + 1) {
+            outputs += 1;
+            compared += 1;
+            tally.note(first_difference(
+                last_tick + 1,
+                o.seq,
+                "shutdown hold",
+                &actuators,
+                &o.commands,
+                &c.commands,
+            ))?;
+        }
+    }
+    Ok(ReplaySummary {
+        file: file.clone(),
+        controller: ctl.controller().kind().to_string(),
+        profile: rec.start_key("profile_path").unwrap_or("?").to_string(),
+        ticks: records.len() as u64,
+        outputs,
+        joint_states: rec.joint_states.len() as u64,
+        command_messages_compared: compared,
+        mismatches: tally.mismatches,
+        identical: tally.first.is_none(),
+        first_mismatch: tally.first,
+        phase: ctl.phase().name(),
+        final_commands: ctl
+            .last_output()
+            .map(|o| NamedValues(actuators.iter().zip(&o.commands).map(|(n, v)| (n.to_string(), *v)).collect())),
+    })
+}
+
+/// Run-time commands are not recorded: a recording in which any were applied is refused.
+fn check_no_runtime_commands(rec: &Recording, file: &str) -> Result<(), Error> {
     if let Some(end) = rec.metadata.get(END_METADATA) {
         if let Some(n) = end.get("runtime_commands_applied").and_then(|v| v.parse::<u64>().ok()) {
             if n > 0 {
@@ -209,7 +282,11 @@ pub fn replay_recording(rec: &Recording, request: &ReplayRequest) -> Result<Repl
             }
         }
     }
-    let (mut ctl, _profile) = control_loop(rec, request.profile.as_deref())?;
+    Ok(())
+}
+
+/// The state records in `seq` order, which must start at 1 and have no gaps.
+fn records_in_order<'a>(rec: &'a Recording, file: &str) -> Result<Vec<&'a StateRecord>, Error> {
     let mut records: Vec<&StateRecord> = rec.state_records.iter().collect();
     records.sort_by_key(|r| r.seq);
     if records.is_empty() {
@@ -225,133 +302,110 @@ pub fn replay_recording(rec: &Recording, request: &ReplayRequest) -> Result<Repl
             )));
         }
     }
-    let states_topic = rec.joint_states_topic();
-    let states: HashMap<u64, &JointStateSample> = rec.joint_states.iter().map(|s| (s.sequence, s)).collect();
-    let commands: HashMap<u64, &CommandSample> = rec.commands.iter().map(|c| (c.seq, c)).collect();
-    let actuators: Vec<&str> = ctl.controller().hand().actuators().iter().map(|a| a.name).collect();
-    let mut first: Option<Mismatch> = None;
-    let mut mismatches = 0u64;
-    let mut compared = 0u64;
-    let mut outputs = 0u64;
-    let verify = request.verify;
-    let mut note = |m: Option<Mismatch>, first: &mut Option<Mismatch>| -> Result<(), Error> {
-        if let Some(m) = m {
-            mismatches += 1;
-            if verify {
-                return Err(Error::Recording(format!("{file}: replay differs from the recording at {m}")));
-            }
-            first.get_or_insert(m);
-        }
-        Ok(())
+    Ok(records)
+}
+
+/// The joint state tick `r` read (its `measured_version`; `None` for 0), which must agree bit
+/// for bit with the record's own copy.
+fn recorded_state(
+    r: &StateRecord,
+    states: &HashMap<u64, &JointStateSample>,
+    file: &str,
+    states_topic: &str,
+) -> Result<Option<MeasuredState>, Error> {
+    let v = match r.measured_version {
+        0 => return Ok(None),
+        v => v,
     };
-    let arrays = |tick: u64, seq: u64, field: &str, names: &[&str], a: &[f64], b: &[f64]| {
-        a.iter()
-            .zip(b)
-            .enumerate()
-            .find(|(_, (x, y))| x.to_bits() != y.to_bits())
-            .map(|(k, (x, y))| Mismatch {
-                tick,
-                seq,
-                field: field.into(),
-                name: Some(names.get(k).map_or_else(|| k.to_string(), |n| n.to_string())),
-                replayed: *x,
-                recorded: *y,
-            })
-    };
-    let scalar = |tick: u64, seq: u64, field: &str, x: f64, y: f64| {
-        (x.to_bits() != y.to_bits()).then(|| Mismatch {
+    let s = states.get(&v).ok_or_else(|| {
+        Error::Recording(format!(
+            "{file}: tick {} reads joint state version {v}, which is not on channel {states_topic} (dropped while recording?)",
+            r.tick
+        ))
+    })?;
+    let agree = s.stamp_s.to_bits() == r.measured_stamp_s.to_bits()
+        && s.position.iter().zip(&r.measured_q).all(|(a, b)| a.to_bits() == b.to_bits())
+        && s.velocity.iter().zip(&r.measured_qd).all(|(a, b)| a.to_bits() == b.to_bits());
+    if !agree {
+        return Err(Error::Recording(format!(
+            "{file}: joint state version {v} on channel {states_topic} disagrees with the state record of tick {} \
+             (channel {STATE_RECORD_TOPIC}): corrupt recording",
+            r.tick
+        )));
+    }
+    Ok(Some(MeasuredState {
+        stamp_s: s.stamp_s,
+        position: s.position,
+        velocity: s.velocity,
+    }))
+}
+
+/// The first difference of the replayed tick from record `r`, in the order: the commands,
+/// whether it published, the phase, the fault bits, the virtual hand.
+fn tick_mismatch(ctl: &ControlLoop, r: &StateRecord, published: bool, actuators: &[&str]) -> Option<Mismatch> {
+    let replayed = ctl.last_output().map_or([0.0; N_ACTUATORS], |o| o.commands);
+    first_difference(r.tick, r.seq, "commands", actuators, &replayed, &r.commands)
+        .or_else(|| scalar_difference(r.tick, r.seq, "published", published as u32 as f64, r.published as f64))
+        .or_else(|| scalar_difference(r.tick, r.seq, "phase", ctl.phase().code() as f64, r.phase as f64))
+        .or_else(|| scalar_difference(r.tick, r.seq, "faults", ctl.record().faults as f64, r.faults as f64))
+        .or_else(|| {
+            let names = vm_grasp::JOINT_NAMES;
+            first_difference(
+                r.tick,
+                r.seq,
+                "virtual_q",
+                &names,
+                &ctl.controller().virtual_posture(),
+                &r.virtual_q,
+            )
+        })
+}
+
+/// The first element where `a` (replayed) and `b` (recorded) differ bit for bit, named.
+fn first_difference(tick: u64, seq: u64, field: &str, names: &[&str], a: &[f64], b: &[f64]) -> Option<Mismatch> {
+    a.iter()
+        .zip(b)
+        .enumerate()
+        .find(|(_, (x, y))| x.to_bits() != y.to_bits())
+        .map(|(k, (x, y))| Mismatch {
             tick,
             seq,
             field: field.into(),
-            name: None,
-            replayed: x,
-            recorded: y,
+            name: Some(names.get(k).map_or_else(|| k.to_string(), |n| n.to_string())),
+            replayed: *x,
+            recorded: *y,
         })
-    };
-    for (i, r) in records.iter().enumerate() {
-        let latest = match r.measured_version {
-            0 => None,
-            v => {
-                let s = states.get(&v).ok_or_else(|| {
-                    Error::Recording(format!(
-                        "{file}: tick {} reads joint state version {v}, which is not on channel {states_topic} (dropped while recording?)",
-                        r.tick
-                    ))
-                })?;
-                let agree = s.stamp_s.to_bits() == r.measured_stamp_s.to_bits()
-                    && s.position.iter().zip(&r.measured_q).all(|(a, b)| a.to_bits() == b.to_bits())
-                    && s.velocity.iter().zip(&r.measured_qd).all(|(a, b)| a.to_bits() == b.to_bits());
-                if !agree {
-                    return Err(Error::Recording(format!(
-                        "{file}: joint state version {v} on channel {states_topic} disagrees with the state record of tick {} \
-                         (channel {STATE_RECORD_TOPIC}): corrupt recording",
-                        r.tick
-                    )));
-                }
-                Some(MeasuredState {
-                    stamp_s: s.stamp_s,
-                    position: s.position,
-                    velocity: s.velocity,
-                })
-            }
-        };
-        let out = ctl.tick_with(r.tick, r.clock_s, r.input_faults, latest);
-        let replayed = ctl.last_output().map_or([0.0; N_ACTUATORS], |o| o.commands);
-        let m = arrays(r.tick, r.seq, "commands", &actuators, &replayed, &r.commands)
-            .or_else(|| scalar(r.tick, r.seq, "published", out.is_some() as u32 as f64, r.published as f64))
-            .or_else(|| scalar(r.tick, r.seq, "phase", ctl.phase().code() as f64, r.phase as f64))
-            .or_else(|| scalar(r.tick, r.seq, "faults", ctl.record().faults as f64, r.faults as f64))
-            .or_else(|| {
-                let names = vm_grasp::JOINT_NAMES;
-                arrays(
-                    r.tick,
-                    r.seq,
-                    "virtual_q",
-                    &names,
-                    &ctl.controller().virtual_posture(),
-                    &r.virtual_q,
-                )
-            });
-        note(m, &mut first)?;
-        if let Some(o) = out {
-            outputs += 1;
-            if let Some(c) = commands.get(&o.seq) {
-                compared += 1;
-                note(
-                    arrays(r.tick, o.seq, "command message", &actuators, &o.commands, &c.commands),
-                    &mut first,
-                )?;
-            }
-        }
-        // As the loop does between ticks (a no-op unless the recorded `[loop] precompute` is on).
-        ctl.prepare(records.get(i + 1).map_or(r.tick + 1, |next| next.tick));
-    }
-    let last_tick = records.last().map_or(0, |r| r.tick);
-    let next_seq = ctl.last_output().map_or(1, |o| o.seq + 1);
-    if let Some(c) = commands.get(&next_seq) {
-        if let Some(o) = ctl.shutdown(last_tick + 1) {
-            outputs += 1;
-            compared += 1;
-            note(
-                arrays(last_tick + 1, o.seq, "shutdown hold", &actuators, &o.commands, &c.commands),
-                &mut first,
-            )?;
-        }
-    }
-    Ok(ReplaySummary {
-        file,
-        controller: ctl.controller().kind().to_string(),
-        profile: rec.start_key("profile_path").unwrap_or("?").to_string(),
-        ticks: records.len() as u64,
-        outputs,
-        joint_states: rec.joint_states.len() as u64,
-        command_messages_compared: compared,
-        mismatches,
-        identical: first.is_none(),
-        first_mismatch: first,
-        phase: ctl.phase().name(),
-        final_commands: ctl
-            .last_output()
-            .map(|o| NamedValues(actuators.iter().zip(&o.commands).map(|(n, v)| (n.to_string(), *v)).collect())),
+}
+
+/// `x` (replayed) against `y` (recorded), bit for bit.
+fn scalar_difference(tick: u64, seq: u64, field: &str, x: f64, y: f64) -> Option<Mismatch> {
+    (x.to_bits() != y.to_bits()).then(|| Mismatch {
+        tick,
+        seq,
+        field: field.into(),
+        name: None,
+        replayed: x,
+        recorded: y,
     })
+}
+
+/// The mismatches so far: counted, the first kept; with `--verify` the first is an error.
+struct Tally<'a> {
+    file: &'a str,
+    verify: bool,
+    first: Option<Mismatch>,
+    mismatches: u64,
+}
+
+impl Tally<'_> {
+    fn note(&mut self, m: Option<Mismatch>) -> Result<(), Error> {
+        if let Some(m) = m {
+            self.mismatches += 1;
+            if self.verify {
+                return Err(Error::Recording(format!("{}: replay differs from the recording at {m}", self.file)));
+            }
+            self.first.get_or_insert(m);
+        }
+        Ok(())
+    }
 }
