@@ -8,6 +8,7 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
+use crate::error::Error;
 use crate::sim_hand::SimHandParams;
 
 /// The project's daemon configuration, relative to the repository root.
@@ -244,17 +245,17 @@ pub fn apply_timing(profile: &mut vm_grasp::Profile, config: &DaemonConfig) {
 
 impl DaemonConfig {
     /// Reads and validates a configuration file; errors name the file and the key.
-    pub fn load(path: &Path) -> Result<Self, String> {
-        let text =
-            vm_core::text_file::read_text(path, vm_core::text_file::MAX_CONFIG_BYTES).map_err(|e| format!("{}: {e}", path.display()))?;
-        let mut config = Self::parse(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+    pub fn load(path: &Path) -> crate::Result<Self> {
+        let text = vm_core::text_file::read_text(path, vm_core::text_file::MAX_CONFIG_BYTES)
+            .map_err(|e| Error::config(e.to_string()).in_config_file(path))?;
+        let mut config = Self::parse(&text).map_err(|e| e.in_config_file(path))?;
         config.path = Some(path.to_owned());
         Ok(config)
     }
 
     /// `configs/daemon.toml` (in the current directory, else in the project) if it exists,
     /// else the defaults.
-    pub fn load_default() -> Result<Self, String> {
+    pub fn load_default() -> crate::Result<Self> {
         let here = Path::new(DEFAULT_CONFIG);
         let path = if here.exists() {
             here.to_owned()
@@ -269,34 +270,34 @@ impl DaemonConfig {
     }
 
     /// Parses and validates.
-    pub fn parse(text: &str) -> Result<Self, String> {
-        let config: DaemonConfig = toml::from_str(text).map_err(|e| e.message().to_owned() + &span_hint(text, &e))?;
+    pub fn parse(text: &str) -> crate::Result<Self> {
+        let config: DaemonConfig = toml::from_str(text).map_err(|e| Error::config(e.message().to_owned() + &span_hint(text, &e)))?;
         config.validate()?;
         Ok(config)
     }
 
     /// Checks every value against [`RANGES`] (and the service name); the message names the
     /// key and its range.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> crate::Result<()> {
         for r in RANGES {
             if let Some(v) = (r.get)(self) {
-                r.check(v)?;
+                r.check(v).map_err(Error::config)?;
             }
         }
         let s = &self.safety;
         if s.link_lost_periods < s.stale_periods {
-            return Err(format!(
+            return Err(Error::config(format!(
                 "safety.link_lost_periods must be ≥ safety.stale_periods ({}), got {}",
                 s.stale_periods, s.link_lost_periods
-            ));
+            )));
         }
-        self.sim.hand().validate().map_err(|e| format!("sim.{e}"))?;
-        self.shm.validate()?;
+        self.sim.hand().validate().map_err(|e| Error::config(format!("sim.{e}")))?;
+        self.shm.validate().map_err(Error::config)?;
         // `[ros2]` is checked whichever hand runs: a file is valid or not, not per run.
         let ros: crate::ros::RosConfig = toml::Value::Table(self.ros2.clone())
             .try_into()
-            .map_err(|e: toml::de::Error| format!("[ros2]: {}", e.message().trim()))?;
-        ros.validate().map_err(|e| e.to_string())?;
+            .map_err(|e: toml::de::Error| Error::config(format!("[ros2]: {}", e.message().trim())))?;
+        ros.validate().map_err(|e| Error::config(e.to_string()))?;
         Ok(())
     }
 }
@@ -435,7 +436,7 @@ mod tests {
             ("[shm]\nservice = \"iox2://x\"\n", "shm.service"),
             ("[shm]\nenable = true\n", "enable"),
         ] {
-            let e = DaemonConfig::parse(text).unwrap_err();
+            let e = DaemonConfig::parse(text).unwrap_err().to_string();
             assert!(e.contains(key), "{text}: {e}");
         }
         let c = DaemonConfig::parse("[shm]\nenabled = false\nservice = \"x/y\"\n").unwrap();
@@ -455,7 +456,7 @@ mod tests {
             ("[loop]\nrate_hz = 0.001\n", "loop.rate_hz"),
             ("[loop]\nsubsteps = 1000000000\n", "loop.substeps"),
         ] {
-            let e = DaemonConfig::parse(text).unwrap_err();
+            let e = DaemonConfig::parse(text).unwrap_err().to_string();
             assert!(e.contains(key) && e.contains("must be in ["), "{text}: {e}");
         }
         // [ros2] is the ROS 2 backend's: anything goes here.
@@ -500,7 +501,9 @@ mod tests {
                 for b in bad {
                     let mut d = doc.clone();
                     d[section].as_table_mut().unwrap().insert(name.clone(), b.clone());
-                    let e = DaemonConfig::parse(&toml::to_string(&d).unwrap()).expect_err(&format!("{key} = {b}"));
+                    let e = DaemonConfig::parse(&toml::to_string(&d).unwrap())
+                        .expect_err(&format!("{key} = {b}"))
+                        .to_string();
                     assert!(e.contains(&key), "{key} = {b}: {e}");
                     checked += 1;
                 }

@@ -6,15 +6,22 @@
 //! messages where those are the product (a run-time command's verdict, published on the
 //! command-result topic) and are wrapped here where a subcommand fails on them.
 
+use std::path::{Path, PathBuf};
+
 use hand_ros::RosError;
 
 /// What went wrong.
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
-    /// The daemon configuration (`configs/daemon.toml`, the command-line overrides): the
-    /// message names the file and the key.
-    #[error("{0}")]
-    Config(String),
+    /// The daemon configuration (`configs/daemon.toml`, the command-line overrides): the file
+    /// it came from, if any, and a message that names the key (and its range).
+    #[error("{}", in_file(file.as_deref(), message))]
+    Config {
+        /// The file, `None` for values from the command line or built in.
+        file: Option<PathBuf>,
+        /// What is wrong, naming the key.
+        message: String,
+    },
     /// A grasp profile, its hand or its controller (vm-grasp's error names the file and key).
     #[error(transparent)]
     Grasp(#[from] vm_grasp::GraspError),
@@ -67,6 +74,34 @@ pub enum Error {
     Panicked(&'static str),
 }
 
+impl Error {
+    /// [`Error::Config`] not from a file.
+    pub fn config(message: impl Into<String>) -> Error {
+        Error::Config {
+            file: None,
+            message: message.into(),
+        }
+    }
+
+    /// A configuration error as found in `file`.
+    pub fn in_config_file(self, file: &Path) -> Error {
+        match self {
+            Error::Config { file: None, message } => Error::Config {
+                file: Some(file.to_owned()),
+                message,
+            },
+            other => other,
+        }
+    }
+}
+
+fn in_file(file: Option<&Path>, message: &str) -> String {
+    match file {
+        Some(f) => format!("{}: {message}", f.display()),
+        None => message.to_owned(),
+    }
+}
+
 /// [`std::result::Result`] with [`Error`].
 pub type Result<T, E = Error> = std::result::Result<T, E>;
 
@@ -88,5 +123,11 @@ mod tests {
         assert_eq!(Error::ReplayDiffers("x".into()).to_string(), "replay differs: x");
         assert_eq!(Error::NoShm.to_string(), "built without the shm feature");
         assert_eq!(Error::Ros(RosError::Config("k".into())).to_string(), "ros2 config: k");
+        let e = Error::config("loop.rate_hz must be in [10, 20000] Hz, got 1");
+        assert_eq!(e.to_string(), "loop.rate_hz must be in [10, 20000] Hz, got 1");
+        assert_eq!(
+            e.in_config_file(Path::new("c.toml")).to_string(),
+            "c.toml: loop.rate_hz must be in [10, 20000] Hz, got 1"
+        );
     }
 }

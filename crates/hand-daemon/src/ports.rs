@@ -75,7 +75,7 @@ pub fn open(kind: HandKind, config: &DaemonConfig, controller: &Controller, peri
 pub fn ros2_config(config: &DaemonConfig) -> Result<RosConfig> {
     let ros: RosConfig = toml::Value::Table(config.ros2.clone())
         .try_into()
-        .map_err(|e: toml::de::Error| Error::Config(format!("[ros2]: {e}")))?;
+        .map_err(|e: toml::de::Error| Error::config(format!("[ros2]: {e}")))?;
     ros.validate()?;
     Ok(ros)
 }

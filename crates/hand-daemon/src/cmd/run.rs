@@ -65,8 +65,8 @@ pub const COMMAND_THREAD_GRACE: Duration = Duration::from_secs(4);
 /// profile (tick_s = 1 / rate, dt = tick / substeps).
 pub fn load(request: &RunRequest) -> Result<(DaemonConfig, Profile)> {
     let mut config = match &request.config {
-        Some(path) => DaemonConfig::load(path).map_err(Error::Config)?,
-        None => DaemonConfig::load_default().map_err(Error::Config)?,
+        Some(path) => DaemonConfig::load(path)?,
+        None => DaemonConfig::load_default()?,
     };
     if request.rate_hz.is_some() {
         config.control.rate_hz = request.rate_hz;
@@ -82,7 +82,7 @@ pub fn load(request: &RunRequest) -> Result<(DaemonConfig, Profile)> {
     }
     config
         .validate()
-        .map_err(|e| Error::Config(format!("{e} (from the command line or the configuration)")))?;
+        .map_err(|e| Error::config(format!("{e} (from the command line or the configuration)")))?;
     let mut profile = Profile::load(&request.profile)?;
     crate::config::apply_timing(&mut profile, &config);
     Ok((config, profile))
@@ -408,7 +408,7 @@ fn recording_setup(
     hand: &vm_grasp::ShadowHand,
 ) -> Result<RecordingSetup> {
     let profile_text = Profile::read_text(&request.profile)?;
-    let config_text = toml::to_string(config).map_err(|e| Error::Config(format!("cannot serialise the daemon configuration: {e}")))?;
+    let config_text = toml::to_string(config).map_err(|e| Error::config(format!("cannot serialise the daemon configuration: {e}")))?;
     let ros = ports::ros2_config(config).unwrap_or_default();
     Ok(RecordingSetup {
         path: path.to_owned(),

@@ -15,12 +15,7 @@ use crate::state_record::StateRecord;
 pub fn cli(service: Option<String>, once: bool, json: bool, timeout_s: Option<f64>) -> crate::Result<String> {
     let service = match service {
         Some(s) => s,
-        None => {
-            crate::config::DaemonConfig::load_default()
-                .map_err(crate::Error::Config)?
-                .shm
-                .service
-        }
+        None => crate::config::DaemonConfig::load_default()?.shm.service,
     };
     let request = WatchRequest {
         service,
