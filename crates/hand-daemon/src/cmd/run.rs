@@ -104,32 +104,18 @@ pub fn run(request: &RunRequest, stop: &AtomicBool) -> Result<RunSummary> {
         dds_realtime,
     } = ports::open(request.hand, &config, control.controller(), period_s, io_priority)?;
     control.set_output_waker(port.output_waker());
-    let recorder = match &request.record {
-        Some(path) => {
-            let recorder = Recorder::start(recording_setup(request, path, &config, &profile, control.controller().hand())?)
-                .map_err(Error::Recording)?;
-            control.add_tap(recorder.record_tap())?;
-            Some(recorder)
-        }
-        None => None,
-    };
+    let recorder = start_recorder(request, &config, &profile, &mut control)?;
     let io_tap = recorder.as_ref().map(|r| r.io_tap());
     let shm = start_shm(&config, &mut control, period_s)?;
     let command_stop = Arc::new(AtomicBool::new(false));
     let command_thread = match commands {
-        Some((queue, results, port_stats)) => {
-            let mail = Arc::new(Mailboxes::default());
-            control.set_mailboxes(Some(mail.clone()));
-            let handler = CommandHandler::new(profile.clone(), config.clone(), mail.clone()).map_err(Error::Commands)?;
-            Some(CommandThread::start(
-                handler,
-                queue,
-                results,
-                port_stats,
-                mail,
-                command_stop.clone(),
-            )?)
-        }
+        Some(commands) => Some(CommandThread::for_loop(
+            commands,
+            &mut control,
+            &profile,
+            &config,
+            command_stop.clone(),
+        )?),
         None => None,
     };
     let low_latency = config.control.low_latency.then(rt::LowLatency::request);
@@ -147,16 +133,7 @@ pub fn run(request: &RunRequest, stop: &AtomicBool) -> Result<RunSummary> {
             status
         })?
     };
-    let control_thread = {
-        let control_stop = control_stop.clone();
-        let priority = (config.control.realtime_priority > 0).then_some(config.control.realtime_priority);
-        let cpu = config.control.cpu;
-        spawn("hand-control", "control", move || {
-            let status = rt::make_current_thread_realtime(priority, cpu);
-            control.run(&control_stop, max_ticks);
-            (control, status)
-        })?
-    };
+    let control_thread = spawn_control(control, &config, control_stop.clone(), max_ticks)?;
 
     let mut stopped_by = watch_progress(request, stop, &control_thread, &control_stop, &shared, started);
     let (control, mut realtime) = control_thread.join().map_err(|_| Error::Panicked("control"))?;
@@ -198,6 +175,32 @@ pub fn run(request: &RunRequest, stop: &AtomicBool) -> Result<RunSummary> {
     crate::console::flush(Duration::from_secs(1));
     summary.stderr_lines_lost = crate::console::lines_lost();
     Ok(summary)
+}
+
+/// With `--record`: the recorder, fed by a tap on `control` (and, later, the I/O thread's).
+fn start_recorder(request: &RunRequest, config: &DaemonConfig, profile: &Profile, control: &mut ControlLoop) -> Result<Option<Recorder>> {
+    let Some(path) = &request.record else { return Ok(None) };
+    let recorder =
+        Recorder::start(recording_setup(request, path, config, profile, control.controller().hand())?).map_err(Error::Recording)?;
+    control.add_tap(recorder.record_tap())?;
+    Ok(Some(recorder))
+}
+
+/// The `hand-control` thread: real-time when permitted (`[loop] realtime_priority`, `cpu`),
+/// runs `control` until `stop` or `max_ticks`, gives it back with the scheduling it got.
+fn spawn_control(
+    mut control: ControlLoop,
+    config: &DaemonConfig,
+    stop: Arc<AtomicBool>,
+    max_ticks: Option<u64>,
+) -> Result<JoinHandle<(ControlLoop, RtStatus)>> {
+    let priority = (config.control.realtime_priority > 0).then_some(config.control.realtime_priority);
+    let cpu = config.control.cpu;
+    spawn("hand-control", "control", move || {
+        let status = rt::make_current_thread_realtime(priority, cpu);
+        control.run(&stop, max_ticks);
+        (control, status)
+    })
 }
 
 /// Starts a named thread; `what` names it in the error.
@@ -258,6 +261,21 @@ struct CommandThread {
 }
 
 impl CommandThread {
+    /// The command thread for the port's run-time `commands`, handing them to `control`
+    /// through new mailboxes (a [`CommandHandler`] for `profile` and `config`).
+    fn for_loop(
+        (queue, results, port_stats): (CommandQueue, ResultSender, StatsHandle),
+        control: &mut ControlLoop,
+        profile: &Profile,
+        config: &DaemonConfig,
+        stop: Arc<AtomicBool>,
+    ) -> Result<CommandThread> {
+        let mail = Arc::new(Mailboxes::default());
+        control.set_mailboxes(Some(mail.clone()));
+        let handler = CommandHandler::new(profile.clone(), config.clone(), mail.clone()).map_err(Error::Commands)?;
+        CommandThread::start(handler, queue, results, port_stats, mail, stop)
+    }
+
     fn start(
         mut handler: CommandHandler,
         queue: CommandQueue,
