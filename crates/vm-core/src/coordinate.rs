@@ -171,6 +171,18 @@ impl Coordinate {
         }
     }
 
+    /// The frame or joint this coordinate reads directly (its name as written), if any.
+    pub(crate) fn item(&self) -> Option<&str> {
+        match self {
+            Coordinate::FrameOrigin { frame }
+            | Coordinate::FramePoint { frame, .. }
+            | Coordinate::FrameAngularVelocity { frame }
+            | Coordinate::Rotated { frame, .. } => Some(frame),
+            Coordinate::JointSubspace { joint } => Some(joint),
+            _ => None,
+        }
+    }
+
     /// The names of the coordinates this one is computed from.
     pub(crate) fn inputs(&self) -> Vec<&str> {
         match self {

@@ -100,16 +100,40 @@ impl System {
         self
     }
 
-    /// Scales the controller's impedance by `s` ([`Component::scaled`]): every component of
-    /// the virtual mechanism and every system-level component present now. The robot's
-    /// components (the plant, never evaluated) are left alone. Couplings added afterwards are
-    /// not scaled: build the virtual mechanism, scale it, then couple it to the robot.
+    /// Scales the virtual mechanism's impedance by `s` ([`Component::scaled`]): every
+    /// component of the virtual mechanism, and every system-level component present now whose
+    /// coordinate does not depend on the robot (a spring between two virtual points is part of
+    /// the mechanism). System-level components on a coordinate that reads the robot are
+    /// couplings: they act on the robot, and scaling them would multiply the torques the robot
+    /// gets (e.g. the feedback controller's deadzone springs), so they keep their values. The
+    /// robot's components (the plant, never evaluated) are left alone. Couplings added
+    /// afterwards are not scaled either: build the virtual mechanism, scale it, then couple it.
     pub fn scale_impedance(&mut self, s: f64) -> &mut Self {
         self.virtual_mechanism.scale_impedance(s);
-        for (_, c) in &mut self.components {
-            *c = c.scaled(s);
+        let on_robot: Vec<bool> = self.components.iter().map(|(_, c)| self.reads_robot(c.coord(), 0)).collect();
+        for ((_, c), on_robot) in self.components.iter_mut().zip(on_robot) {
+            if !on_robot {
+                *c = c.scaled(s);
+            }
         }
         self
+    }
+
+    /// Whether the system-level reference `name` (a prefixed robot or virtual item, or a
+    /// system-level coordinate) depends on the robot's state. `depth` bounds the walk through
+    /// the system-level coordinates (a cycle among them is the compiler's error to report).
+    fn reads_robot(&self, name: &str, depth: usize) -> bool {
+        if name.starts_with(ROBOT_PREFIX) {
+            return true;
+        }
+        if name.starts_with(VIRTUAL_PREFIX) || depth > self.coordinates.len() {
+            return false;
+        }
+        let Some((_, coordinate)) = self.coordinates.iter().find(|(n, _)| n == name) else {
+            return false;
+        };
+        coordinate.item().is_some_and(|item| item.starts_with(ROBOT_PREFIX))
+            || coordinate.inputs().iter().any(|input| self.reads_robot(input, depth + 1))
     }
 
     /// System-level deadzone springs; see [`Mechanism::add_deadzone_springs`].

@@ -658,14 +658,17 @@ fn deadzone_bounds_move_with_their_constants() {
     assert_eq!(data.generalized_forces()[0], 0.0);
 }
 
-/// `System::scale_impedance(s)` (every virtual and system-level component through
-/// `Component::scaled`): the virtual mechanism's free motion is the same (every force and every
-/// inertance scale together, gravity included), while the forces it exerts on the robot scale
-/// by s. Would catch a component kind left unscaled (its force would no longer match the
-/// scaled inertances: the motion changes) or a width/bound scaled by mistake.
+/// `System::scale_impedance(s)` (every virtual component and every system-level component
+/// that does not read the robot, through `Component::scaled`): the virtual mechanism's free
+/// motion is the same (every force and every inertance scale together, gravity included), so
+/// with its coupling scaled by hand the forces on the robot scale by s; a coupling (a
+/// system-level component on a coordinate that reads the robot) keeps its value whether it was
+/// added before or after the scaling. Would catch a component kind left unscaled (its force
+/// would no longer match the scaled inertances: the motion changes), a width/bound scaled by
+/// mistake, a system-level virtual spring left unscaled, or a coupling scaled.
 #[test]
 fn scaled_impedance_keeps_free_motion_and_scales_forces() {
-    let build = |s: Option<f64>| {
+    let build = |s: Option<f64>, coupling: f64, couple_first: bool| {
         let mut vm = conservative_mechanism_with_deadzone();
         add_dampers(&mut vm);
         vm.add_coordinate("j1 q", Coordinate::joint_subspace("j1"));
@@ -678,24 +681,49 @@ fn scaled_impedance_keeps_free_motion_and_scales_forces() {
         robot_mech.add_joint("j1", Joint::new("world", "link", JointKind::revolute(Vec3::x())));
         robot_mech.add_coordinate("q", Coordinate::joint_subspace("j1"));
         let mut system = System::new("scaled", robot_mech, vm);
-        system.add_coordinate("error", Coordinate::difference(robot("q"), virtual_mechanism("j1 q")));
-        system.add_component("coupling", Component::linear_spring("error", 2.0));
-        system.add_component("coupling damper", Component::linear_damper("error", 0.3));
+        // a system-level spring on the virtual mechanism alone: part of the mechanism
+        system.add_coordinate("virtual j1", Coordinate::slice(virtual_mechanism("j1 q"), &[0]));
+        system.add_component("virtual spring", Component::linear_spring("virtual j1", 0.7));
+        let couple = |system: &mut System| {
+            system.add_coordinate("error", Coordinate::difference(robot("q"), virtual_mechanism("j1 q")));
+            system.add_component("coupling", Component::linear_spring("error", coupling));
+            system.add_component("coupling damper", Component::linear_damper("error", 0.15 * coupling));
+        };
+        if couple_first {
+            couple(&mut system);
+        }
         if let Some(s) = s {
             system.scale_impedance(s);
         }
+        if !couple_first {
+            couple(&mut system);
+        }
         system.compile_with(settings(Integrator::Rk4, 1e-4)).unwrap()
     };
-    let reference = build(None);
+    let reference = build(None, 2.0, true);
     for s in [1000.0, 0.37] {
-        let scaled = build(Some(s));
+        // the whole system × s: the mechanism by scale_impedance, its coupling by hand
+        let scaled = build(Some(s), 2.0 * s, false);
+        // a coupling present when scaling keeps its value, as one added afterwards
+        let (coupled_first, coupled_after) = (build(Some(s), 2.0, true), build(Some(s), 2.0, false));
         let (mut a, mut b) = (Data::new(&reference), Data::new(&scaled));
+        let (mut c1, mut c2) = (Data::new(&coupled_first), Data::new(&coupled_after));
         random_state(&reference, &mut a, 7);
         random_state(&scaled, &mut b, 7);
+        random_state(&coupled_first, &mut c1, 7);
+        random_state(&coupled_after, &mut c2, 7);
         let mut checked = 0;
         for k in 0..300 {
             let ta = control_step(&reference, &mut a, k as f64 * 1e-4, &[0.3], &[-0.5]).unwrap().to_vec();
             let tb = control_step(&scaled, &mut b, k as f64 * 1e-4, &[0.3], &[-0.5]).unwrap().to_vec();
+            let t1 = control_step(&coupled_first, &mut c1, k as f64 * 1e-4, &[0.3], &[-0.5])
+                .unwrap()
+                .to_vec();
+            let t2 = control_step(&coupled_after, &mut c2, k as f64 * 1e-4, &[0.3], &[-0.5])
+                .unwrap()
+                .to_vec();
+            assert_eq!(t1, t2, "step {k}: a coupling declared before the scaling was scaled");
+            assert_eq!(c1.q(), c2.q());
             // the robot's torque scales by s
             assert!(
                 (tb[0] - s * ta[0]).abs() <= 1e-9 * s * ta[0].abs().max(1.0),

@@ -42,9 +42,9 @@
 //! s·I q̈ + c q̇ + k q = 0, one coordinate at a time; semi-implicit Euler:
 //! 2·c_tot·dt + k·dt² < 4·s·I). The lightest coupled virtual coordinate is a J0 (the J1 + J2
 //! sum, I = 1/(J M⁻¹ Jᵀ) ≈ 1.9e-6 kg·m² from the hand's mass matrix with the other joints free):
-//! at dt = 0.8 ms and the defaults, k·dt = 8e-4 < c_tot = 0.02 + 0.05 < 2·s·I/dt ≈ 4.7
+//! at dt = 0.8 ms and the defaults, k·dt = 4e-3 < c_tot = 0.05 + 50 < 2·s·I/dt ≈ 4.7e3
 //! N·m·s/rad. With s = 1 (the thesis' impedance) the same coupling is unstable
-//! (c_tot ≈ 0.020 > 2·I/dt ≈ 0.0047): the test
+//! (c_tot ≈ 0.05 > 2·I/dt ≈ 0.0047): the test
 //! `effort::default_coupling_is_stable_and_unscaled_mechanism_is_not` checks the bound for
 //! every actuator and runs all seven controllers (both Euler schemes) and the s = 1 case.
 //!
@@ -87,17 +87,20 @@ impl Actuation {
 ///
 /// A controller gain, not a fact of the hand. Reference: Shadow's own position loop, in SI
 /// (`vmgrasp.testbed.servo`: |p|/1023 × the URDF effort limit) is about 11 N·m/rad on a finger
-/// J3 (15 on a J4, 30 on THJ5) — but that loop runs at 1 kHz on the hand, while the effort
-/// commands change once per 8 ms tick. Sampled at 8 ms (T) on a finger joint of the testbed's
-/// 2e-4 kg·m² armature (I), a spring k is comfortably stable for k·T²/I ≲ 0.5: 11 N·m/rad gives
-/// 3.5 (unstable), 1 N·m/rad gives 0.32. At 1 N·m/rad a 0.1 rad lag is 0.1 N·m, the finger's
-/// stall torque (1.17 N·m, Shadow's max_force) is reached at about 1.2 rad.
-pub const DEFAULT_COUPLING_STIFFNESS: f64 = 1.0;
-/// Default coupling damping of every actuator but the wrist (N·m·s/rad): c·T/I = 0.8 on the
-/// 2e-4 kg·m² finger armature at T = 8 ms (stable: < 2; a J0 tendon sees its two joints'
-/// armatures, 1e-4 kg·m² on the sum: 1.6), and c > k·T/2 = 0.004 (the sampled spring's energy
-/// gain per tick is damped out); damping ratio c/(2√(kI)) ≈ 0.7 on the armature.
-pub const DEFAULT_COUPLING_DAMPING: f64 = 0.02;
+/// J3 (15 on a J4, 30 on THJ5), at 1 kHz; the effort commands change once per tick (8 ms by
+/// default). On the armature alone (2e-4 kg·m²) the sampled rule k·T²/I ≲ 0.5 would allow
+/// 1.5 N·m/rad; the finger's links and its joint damping (testbed 0.05 N·m·s/rad) carry more:
+/// in the MuJoCo testbed (REPORT.md, "Effort mode") 10 N·m/rad at 8 ms still holds, 5 holds with
+/// a factor 2 to spare, and 1 N·m/rad (the first default) grips too softly to hold anything
+/// through the shaking test (the metal can: 7 N against 176 N in position mode). At 5 N·m/rad a
+/// 0.1 rad lag is 0.5 N·m; the stall torque (1.17 N·m) is reached at 0.23 rad. A faster tick
+/// allows more (`configs/effort/`: 2 ms, 20 N·m/rad).
+pub const DEFAULT_COUPLING_STIFFNESS: f64 = 5.0;
+/// Default coupling damping of every actuator but the wrist (N·m·s/rad): c·T/I = 2 on the
+/// 2e-4 kg·m² finger armature at T = 8 ms, 1.3 with the finger's links; c > k·T/2 = 0.02 (the
+/// sampled spring's energy gain per tick is damped out). In the testbed 0.1 at 8 ms chatters and
+/// drops most objects (c·T/I ≈ 2.7), 0.05 holds.
+pub const DEFAULT_COUPLING_DAMPING: f64 = 0.05;
 /// Default wrist coupling stiffnesses (N·m/rad): the wrist carries the hand (about 0.44 N·m of
 /// weight on WRJ1 in the testbed, `vmgrasp.testbed.servo`), so at the fingers' 1 N·m/rad it
 /// would sag by 0.44 rad without gravity compensation; 10 N·m/rad sags 44 mrad (turn
@@ -111,15 +114,16 @@ pub const DEFAULT_WRIST_STIFFNESS: [(&str, f64); 2] = [("rh_WRJ1", 10.0), ("rh_W
 pub const DEFAULT_WRIST_DAMPING: [(&str, f64); 2] = [("rh_WRJ1", 0.2), ("rh_WRJ2", 0.3)];
 /// Default `mechanism_scale` (dimensionless). The thesis' virtual mechanism moves with the
 /// real finger masses and motion-sized springs (1e-4 N·m·s/rad joint damping, base stiffness
-/// 0.05 N/m): coupled two ways at 1 N·m/rad it would be dragged along by the real hand and
-/// exert ~1e-4 N·m. Scaled by 1000, the coupling's reaction on it is k/s = 1e-3 N·m/rad in the
-/// thesis' own units — the feedback controller's tried feedback stiffness (ch. 6: 5e-4 in the
-/// code, 1e-3 also tried), so the virtual hand feels the real one about as the thesis' feedback
-/// made it; its joint damping becomes 0.1 N·m·s/rad, above the real hand's (testbed 0.05), so
-/// the virtual hand leads and the real one follows; and its lightest coupled coordinate (a J0,
-/// s·I ≈ 1.9e-3 kg·m²) is far inside the explicit-Euler bound at 0.8 ms (module doc), where
-/// s = 1 is outside it.
-pub const DEFAULT_MECHANISM_SCALE: f64 = 1000.0;
+/// 0.05 N/m): coupled two ways it would be dragged along by the real hand and exert ~1e-4 N·m.
+/// The scale sets how much of the grip the mechanism's own stiffnesses decide: the coupling's
+/// reaction on the virtual hand is k/s in the thesis' units. At s = 1000 (the first default:
+/// k/s = 1e-3 N·m/rad, the feedback stiffness the thesis tried in ch. 6) the contact springs
+/// and the coupling act in series and the grip is a few newtons (REPORT.md, "Effort mode":
+/// grip force against k_b and s); at 1e6 the virtual hand keeps to its own motion (k/s = 5e-6)
+/// and the grip is the coupling's stiffness times the squeeze, which holds the testbed's
+/// objects (nominal 4.61 at 8 ms). Its lightest coupled coordinate (a J0, s·I ≈ 1.9 kg·m²) is
+/// far inside the explicit-Euler bound at 0.8 ms (module doc), where s = 1 is outside it.
+pub const DEFAULT_MECHANISM_SCALE: f64 = 1.0e6;
 
 /// `[actuation]`: the mode and, for effort mode, the coupling.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

@@ -47,6 +47,6 @@ pub const ANGLE: Quantity = Quantity {
 /// A virtual force (N, signed).
 pub const FORCE: Quantity = Quantity { unit: "N", max: 1e3 };
 /// A dimensionless scale of a whole mechanism's impedance (`actuation.mechanism_scale`).
-pub const SCALE: Quantity = Quantity { unit: "", max: 1e6 };
+pub const SCALE: Quantity = Quantity { unit: "", max: 1e9 };
 /// An acceleration (m/s², signed): gravity, ten times the Earth's at most.
 pub const ACCELERATION: Quantity = Quantity { unit: "m/s²", max: 100.0 };

@@ -5,6 +5,7 @@
 mod common;
 
 use common::{hand, j};
+use vm_grasp::actuation::{DEFAULT_COUPLING_DAMPING, DEFAULT_COUPLING_STIFFNESS};
 use vm_grasp::hand::ACTUATOR_JOINTS;
 use vm_grasp::vm_core::{self, Component, Data, Integrator, System, Vec3};
 use vm_grasp::{Actuation, ActuationParams, Controller, Profile, N_ACTUATORS, N_JOINTS};
@@ -55,6 +56,10 @@ fn varied_actuation() -> ActuationParams {
     let mut a = ActuationParams::effort();
     a.coupling_stiffness = 0.8;
     a.coupling_damping = 0.03;
+    // the energy gradient is taken by differences of the controller's total energy, whose
+    // scaled mechanism part grows with the scale: at 1e3 its rounding stays below the check's
+    // 1e-7 relative tolerance (the property does not depend on the scale)
+    a.mechanism_scale = 1000.0;
     a.stiffness.insert("rh_FFJ0".into(), 1.7);
     a.stiffness.insert("THJ5".into(), 2.5);
     a.stiffness.insert("rh_MFJ3".into(), 0.6);
@@ -441,9 +446,10 @@ fn bad_actuation_values_are_refused_by_key() {
     let idx = |n: &str| hand().actuator_index(n).unwrap();
     assert_eq!(gains[idx("WRJ1")], (10.0, 0.2), "default wrist override kept");
     assert_eq!(gains[idx("WRJ2")].0, 5.0, "replaced by the profile's (without the prefix)");
-    assert_eq!(gains[idx("FFJ3")], (3.0, 0.02));
-    assert_eq!(gains[idx("FFJ0")], (1.0, 0.01));
-    assert_eq!(gains[idx("THJ4")], (1.0, 0.02));
+    let (k, c) = (DEFAULT_COUPLING_STIFFNESS, DEFAULT_COUPLING_DAMPING);
+    assert_eq!(gains[idx("FFJ3")], (3.0, c));
+    assert_eq!(gains[idx("FFJ0")], (k, 0.01));
+    assert_eq!(gains[idx("THJ4")], (k, c));
 }
 
 /// The effective inertia of each actuator coordinate of the virtual hand at posture `q`:
