@@ -199,6 +199,7 @@ impl CommandHandler {
                 {
                     return Err("its hand description differs from the running one".into());
                 }
+                crate::control::require_position_mode(&profile).map_err(|e| e.to_string())?;
                 let held = crate::safety::Supervisor::held_actuators(&hand, &profile.config.disabled).map_err(|e| e.to_string())?;
                 let controller = profile.controller(&hand).map_err(|e| e.to_string())?;
                 let probe = profile.controller(&hand).map_err(|e| e.to_string())?;

@@ -352,6 +352,10 @@ fn run_rejects_bad_flags_and_configs() {
     let err = fails(&["--profile", p, "--config", bad.to_str().unwrap()]);
     assert!(err.contains("slew_rads") && err.contains("daemon.toml"), "{err}");
     std::fs::remove_dir_all(&dir).unwrap();
+    // an effort-mode profile: the loop sends position commands, so it is refused by file and key
+    let effort = "configs/effort/object-centric_medium-wrap.toml";
+    let err = fails(&["--profile", effort, "--hand", "sim", "--duration", "0.1"]);
+    assert!(err.contains("actuation.mode") && err.contains("object-centric_medium-wrap.toml"), "{err}");
 }
 
 /// `[loop] io_cpu` pins the I/O thread (the summary's `io_realtime.cpu`); a CPU that is not

@@ -105,6 +105,7 @@ impl ControlLoop {
 
     /// Builds the loop for a profile (with the daemon's rate and sub-steps already applied).
     pub fn from_profile(profile: &vm_grasp::Profile, config: &DaemonConfig, shared: Arc<Shared>) -> vm_grasp::Result<Self> {
+        require_position_mode(profile)?;
         let hand = profile.hand()?;
         let controller = profile.controller(&hand)?;
         let mut control = Self::new(
@@ -598,3 +599,19 @@ impl ControlLoop {
 #[cfg(test)]
 #[path = "tests.rs"]
 pub(crate) mod tests;
+
+/// The loop publishes position commands (the supervisor's slew limits, holds and the hand
+/// ports are in radians): a profile in effort mode (`[actuation] mode = "effort"`, issue 16)
+/// is refused, naming the file and the key, before anything moves. The daemon's effort output
+/// (command styles for Shadow's effort controllers, the supervisor in torque terms) is not
+/// built yet; `hand-daemon sim` and the MuJoCo testbed run effort profiles.
+pub fn require_position_mode(profile: &vm_grasp::Profile) -> vm_grasp::Result<()> {
+    if profile.actuation() == vm_grasp::Actuation::Position {
+        return Ok(());
+    }
+    Err(vm_grasp::GraspError::Profile {
+        file: profile.path.clone(),
+        key: "actuation.mode".into(),
+        message: "\"effort\": hand-daemon run sends position commands only (its effort output is not built yet); use mode = \"position\", or hand-daemon sim / the MuJoCo testbed for effort mode".into(),
+    })
+}
