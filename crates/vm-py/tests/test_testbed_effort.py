@@ -149,3 +149,23 @@ def test_the_bench_refuses_effort_without_a_compiled_strategy():
 
     with pytest.raises(SystemExit):
         parse_args(["--strategy", "posture-servo", "--actuation", "effort"])
+
+
+@pytest.mark.parametrize("name", ["metal_can", "tennis_ball", "small_wood_piece"])
+def test_one_object_per_grasp_holds_in_effort_mode(name):
+    """Issue 16: an object of each grasp type holds (score ≥ 4) with the compiled controller
+    driving the motors by effort (configs/effort/, the quick protocol at the profile's 2 ms
+    tick), through the bench's own path (profile, testbed options, protocol tick)."""
+    from vmgrasp.testbed.bench import main
+
+    import csv as _csv
+    import tempfile
+    from pathlib import Path
+
+    with tempfile.TemporaryDirectory() as out:
+        argv = ["--strategy", "object-centric", "--objects", name, "--quick", "--actuation", "effort", "--profiles", str(Path(__file__).resolve().parents[3] / "configs" / "effort"), "--out", out, "--quiet"]
+        assert main(argv) == 0
+        rows = list(_csv.DictReader(open(Path(out) / "trials.csv")))
+        summary = (Path(out) / "summary.md").read_text()
+    assert "actuation effort" in summary
+    assert len(rows) == 1 and int(rows[0]["score"]) >= 4, rows
