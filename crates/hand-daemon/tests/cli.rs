@@ -355,7 +355,10 @@ fn run_rejects_bad_flags_and_configs() {
     // an effort-mode profile: the loop sends position commands, so it is refused by file and key
     let effort = "configs/effort/object-centric_medium-wrap.toml";
     let err = fails(&["--profile", effort, "--hand", "sim", "--duration", "0.1"]);
-    assert!(err.contains("actuation.mode") && err.contains("object-centric_medium-wrap.toml"), "{err}");
+    assert!(
+        err.contains("actuation.mode") && err.contains("object-centric_medium-wrap.toml"),
+        "{err}"
+    );
 }
 
 /// `[loop] io_cpu` pins the I/O thread (the summary's `io_realtime.cpu`); a CPU that is not
