@@ -61,6 +61,7 @@ def main(argv=None) -> int:
     p.add_argument("results", nargs="+", type=Path, help="study results folders (trials.csv)")
     p.add_argument("--x", required=True, help="the varied profile key on the x axis")
     p.add_argument("--out", type=Path, default=None, help="PNG to write")
+    p.add_argument("--log-y", action="store_true", help="log scale for the grip force")
     a = p.parse_args(argv)
     lines = {}
     for folder in a.results:
@@ -75,17 +76,21 @@ def main(argv=None) -> int:
 
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
+        import matplotlib.ticker
 
-        fig, ax = plt.subplots(figsize=(7, 4.5))
+        fig, ax = plt.subplots(figsize=(9, 4.8))
         for label, line in lines.items():
             xs = [v[0] for v in line]
             ax.plot(xs, [v[1] for v in line], marker="o", label=f"{label} (held)")
             ax.plot(xs, [v[3] for v in line], marker="x", linestyle=":", color=ax.lines[-1].get_color(), label=f"{label} (closed)")
         ax.set_xscale("log")
+        ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
+        if a.log_y:
+            ax.set_yscale("log")
         ax.set_xlabel(a.x)
         ax.set_ylabel("mean total grip force (N)")
         ax.grid(True, which="both", alpha=0.3)
-        ax.legend(fontsize=7)
+        ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
         fig.tight_layout()
         a.out.parent.mkdir(parents=True, exist_ok=True)
         fig.savefig(a.out, dpi=120)
