@@ -39,9 +39,6 @@ pub enum Error {
         /// Why.
         source: RosError,
     },
-    /// The run-time command handler could not be set up (its profile).
-    #[error("{0}")]
-    Commands(String),
     /// A recording: writing, reading or replaying it (the message names the file and the
     /// channel or attachment).
     #[error("{0}")]

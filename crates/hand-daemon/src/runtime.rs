@@ -22,11 +22,11 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Arc;
 
 use serde::Serialize;
-use vm_grasp::{Controller, ObjectSpec, Profile};
+use vm_grasp::{Controller, ControllerKind, ObjectSpec, Profile};
 
 use crate::config::DaemonConfig;
 use crate::ring::Ring;
-use crate::ros::commands::{GraspCommand, RuntimeCommand};
+use crate::ros::commands::{CommandError, GraspCommand, RuntimeCommand};
 
 /// What the control thread receives.
 pub enum ControlCommand {
@@ -81,6 +81,78 @@ pub struct CommandCounts {
     pub rejected: u64,
 }
 
+/// Why the command thread rejected a command. `Display` is the reason published on the
+/// command-result topic (after `rejected <command>: `), part of the wire interface.
+#[derive(Debug, thiserror::Error)]
+pub enum Rejection {
+    /// The profile file named by the command ([`crate::ros::commands::load_profile`]).
+    #[error(transparent)]
+    Command(#[from] CommandError),
+    /// The grasp is latched stopped.
+    #[error("the grasp is stopped (energy bound or controller fault): restart the daemon")]
+    Stopped,
+    /// [`Mailboxes::commands`] is full.
+    #[error("the control loop's command queue is full")]
+    QueueFull,
+    /// A [`RuntimeCommand::ProfilePath`] reached `prepare` unread.
+    #[error("the profile was not loaded")]
+    ProfileNotLoaded,
+    /// [`MAX_SWITCHES_IN_FLIGHT`] switches are in flight.
+    #[error("the previous profile switch is still in progress")]
+    SwitchInProgress,
+    /// The new profile's tick differs from the running loop's.
+    #[error("its tick {new} s differs from the running loop's {running} s (set [loop] rate_hz)")]
+    TickDiffers {
+        /// The new profile's tick (s), the daemon's timing applied.
+        new: f64,
+        /// The running loop's tick (s).
+        running: f64,
+    },
+    /// The new profile's hand has other actuator limits.
+    #[error("its hand description differs from the running one")]
+    HandDiffers,
+    /// The running controller has no object model.
+    #[error("the {0} controller has no object model")]
+    NoObjectModel(ControllerKind),
+    /// The running controller models another primitive.
+    #[error("the {controller} controller models a {modelled}, not a {given}")]
+    OtherPrimitive {
+        /// The running controller.
+        controller: ControllerKind,
+        /// The primitive it models.
+        modelled: &'static str,
+        /// The one the command gives.
+        given: &'static str,
+    },
+    /// The profile, its hand or controller, or the object, failed vm-grasp's checks.
+    #[error(transparent)]
+    Grasp(#[from] vm_grasp::GraspError),
+}
+
+/// A rejected command: what it was and why. `Display` is the report line (logged and published
+/// on the command-result topic), `rejected <command>: <reason>` cut to
+/// [`crate::ros::commands::MAX_REPORT_CHARS`].
+#[derive(Debug)]
+pub struct Rejected {
+    /// The command ([`RuntimeCommand::describe`]).
+    pub what: String,
+    /// Why.
+    pub reason: Rejection,
+}
+
+impl std::fmt::Display for Rejected {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let line = crate::ros::commands::bounded_report(format!("rejected {}: {}", self.what, self.reason));
+        f.write_str(&line)
+    }
+}
+
+impl std::error::Error for Rejected {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        Some(&self.reason)
+    }
+}
+
 /// The command thread's side: turns [`RuntimeCommand`]s into [`ControlCommand`]s.
 pub struct CommandHandler {
     config: DaemonConfig,
@@ -96,9 +168,9 @@ pub struct CommandHandler {
 
 impl CommandHandler {
     /// A handler for a loop that runs `profile` (timing applied) under `config`.
-    pub fn new(profile: Profile, config: DaemonConfig, mail: Arc<Mailboxes>) -> Result<Self, String> {
-        let hand = profile.hand().map_err(|e| e.to_string())?;
-        let probe = profile.controller(&hand).map_err(|e| e.to_string())?;
+    pub fn new(profile: Profile, config: DaemonConfig, mail: Arc<Mailboxes>) -> crate::Result<Self> {
+        let hand = profile.hand()?;
+        let probe = profile.controller(&hand)?;
         Ok(CommandHandler {
             config,
             profile,
@@ -132,9 +204,9 @@ impl CommandHandler {
         }
     }
 
-    /// Prepares and sends one command; `Ok(report)` or `Err(reason)` (nothing changed). The
-    /// caller logs and publishes the result. Counts either way.
-    pub fn handle(&mut self, command: RuntimeCommand) -> Result<String, String> {
+    /// Prepares and sends one command; `Ok(report)` or `Err(rejected)` (nothing changed; its
+    /// `Display` is the report). The caller logs and publishes the report. Counts either way.
+    pub fn handle(&mut self, command: RuntimeCommand) -> Result<String, Rejected> {
         self.collect();
         // A profile named by its path is read here (bounded: regular file, size and time),
         // on the command thread, never on the I/O or control thread.
@@ -144,18 +216,18 @@ impl CommandHandler {
                 Err(reason) => {
                     self.counts.rejected += 1;
                     let what = RuntimeCommand::ProfilePath(path).describe();
-                    return Err(crate::ros::commands::bounded_report(format!("rejected {what}: {reason}")));
+                    return Err(Rejected {
+                        what,
+                        reason: reason.into(),
+                    });
                 }
             },
             other => other,
         };
         let what = command.describe();
-        let result = self.prepare(command).and_then(|c| {
-            self.mail
-                .commands
-                .push(c)
-                .map_err(|_| "the control loop's command queue is full".to_string())
-        });
+        let result = self
+            .prepare(command)
+            .and_then(|c| self.mail.commands.push(c).map_err(|_| Rejection::QueueFull));
         match result {
             Ok(()) => {
                 self.counts.accepted += 1;
@@ -163,46 +235,46 @@ impl CommandHandler {
             }
             Err(reason) => {
                 self.counts.rejected += 1;
-                Err(crate::ros::commands::bounded_report(format!("rejected {what}: {reason}")))
+                Err(Rejected { what, reason })
             }
         }
     }
 
-    fn prepare(&mut self, command: RuntimeCommand) -> Result<ControlCommand, String> {
+    fn prepare(&mut self, command: RuntimeCommand) -> Result<ControlCommand, Rejection> {
         if self.mail.stopped.load(Ordering::Relaxed) {
-            return Err("the grasp is stopped (energy bound or controller fault): restart the daemon".into());
+            return Err(Rejection::Stopped);
         }
         if self.mail.commands.len() >= COMMAND_CAPACITY {
-            return Err("the control loop's command queue is full".into());
+            return Err(Rejection::QueueFull);
         }
         match command {
             RuntimeCommand::Grasp(g) => Ok(ControlCommand::Grasp(g)),
-            RuntimeCommand::ProfilePath(_) => Err("the profile was not loaded".into()),
+            RuntimeCommand::ProfilePath(_) => Err(Rejection::ProfileNotLoaded),
             RuntimeCommand::SwitchProfile { profile, .. } => {
                 if self.switches_in_flight >= MAX_SWITCHES_IN_FLIGHT {
-                    return Err("the previous profile switch is still in progress".into());
+                    return Err(Rejection::SwitchInProgress);
                 }
                 let mut profile = *profile;
                 crate::config::apply_timing(&mut profile, &self.config);
                 if profile.tick_s != self.profile.tick_s {
-                    return Err(format!(
-                        "its tick {} s differs from the running loop's {} s (set [loop] rate_hz)",
-                        profile.tick_s, self.profile.tick_s
-                    ));
+                    return Err(Rejection::TickDiffers {
+                        new: profile.tick_s,
+                        running: self.profile.tick_s,
+                    });
                 }
-                let hand = profile.hand().map_err(|e| e.to_string())?;
+                let hand = profile.hand()?;
                 if hand
                     .actuators()
                     .iter()
                     .zip(self.probe.hand().actuators())
                     .any(|(a, b)| a.lower != b.lower || a.upper != b.upper)
                 {
-                    return Err("its hand description differs from the running one".into());
+                    return Err(Rejection::HandDiffers);
                 }
-                crate::control::require_position_mode(&profile).map_err(|e| e.to_string())?;
-                let held = crate::safety::Supervisor::held_actuators(&hand, &profile.config.disabled).map_err(|e| e.to_string())?;
-                let controller = profile.controller(&hand).map_err(|e| e.to_string())?;
-                let probe = profile.controller(&hand).map_err(|e| e.to_string())?;
+                crate::control::require_position_mode(&profile)?;
+                let held = crate::safety::Supervisor::held_actuators(&hand, &profile.config.disabled)?;
+                let controller = profile.controller(&hand)?;
+                let probe = profile.controller(&hand)?;
                 self.profile = profile;
                 self.probe = probe;
                 self.switches_in_flight += 1;
@@ -210,23 +282,22 @@ impl CommandHandler {
             }
             RuntimeCommand::SetObject(placement) => {
                 match self.probe.object() {
-                    None => return Err(format!("the {} controller has no object model", self.probe.kind())),
+                    None => return Err(Rejection::NoObjectModel(self.probe.kind())),
                     Some((spec, _)) if spec.kind() != placement.spec.kind() => {
-                        return Err(format!(
-                            "the {} controller models a {}, not a {}",
-                            self.probe.kind(),
-                            spec.kind(),
-                            placement.spec.kind()
-                        ))
+                        return Err(Rejection::OtherPrimitive {
+                            controller: self.probe.kind(),
+                            modelled: spec.kind(),
+                            given: placement.spec.kind(),
+                        })
                     }
                     Some(_) => {}
                 }
                 let pose = match placement.pose() {
                     Some(p) => p,
-                    None => self.probe.object_placement(&placement.spec).map_err(|e| e.to_string())?,
+                    None => self.probe.object_placement(&placement.spec)?,
                 };
                 // The same checks the control thread's call makes, on the copy.
-                self.probe.set_object(placement.spec, pose).map_err(|e| e.to_string())?;
+                self.probe.set_object(placement.spec, pose)?;
                 if let Ok(p) = self.profile.with_object(placement) {
                     self.profile = p;
                 }

@@ -493,6 +493,7 @@ fn runtime_commands_arrive_and_bad_ones_are_rejected() {
     ));
     assert!(hand_daemon::ros::commands::load_profile(paths[1])
         .unwrap_err()
+        .to_string()
         .contains("no-such-profile"));
     assert!(got
         .iter()

@@ -272,7 +272,7 @@ impl CommandThread {
     ) -> Result<CommandThread> {
         let mail = Arc::new(Mailboxes::default());
         control.set_mailboxes(Some(mail.clone()));
-        let handler = CommandHandler::new(profile.clone(), config.clone(), mail.clone()).map_err(Error::Commands)?;
+        let handler = CommandHandler::new(profile.clone(), config.clone(), mail.clone())?;
         CommandThread::start(handler, queue, results, port_stats, mail, stop)
     }
 
@@ -293,7 +293,8 @@ impl CommandThread {
                     continue;
                 };
                 let line = match handler.handle(command) {
-                    Ok(line) | Err(line) => line,
+                    Ok(line) => line,
+                    Err(rejected) => rejected.to_string(),
                 };
                 if let Ok(mut c) = thread_counts.lock() {
                     *c = handler.counts();

@@ -261,7 +261,7 @@ impl Rig {
         self.run(ticks)
     }
 
-    pub(crate) fn send(&mut self, command: crate::ros::RuntimeCommand) -> Result<String, String> {
+    pub(crate) fn send(&mut self, command: crate::ros::RuntimeCommand) -> Result<String, crate::runtime::Rejected> {
         self.handler.handle(command)
     }
 }
@@ -376,14 +376,15 @@ fn objects_are_set_and_bad_commands_change_nothing() {
     rig.run(1);
     assert!((rig.ctl.controller().object().unwrap().1.translation.z - 0.1).abs() < 1e-12);
     let now = rig.ctl.controller().object().unwrap();
-    let e = rig.send(object("sphere:radius=0.04")).unwrap_err();
+    let e = rig.send(object("sphere:radius=0.04")).unwrap_err().to_string();
     assert!(e.starts_with("rejected object sphere") && e.contains("cylinder"), "{e}");
-    let e = rig.send(object("box:half_extents=0.01/0.05/0.05")).unwrap_err();
+    let e = rig.send(object("box:half_extents=0.01/0.05/0.05")).unwrap_err().to_string();
     assert!(e.contains("box"), "{e}");
     // A profile path is read by the handler (the command thread), and a missing file rejected.
     let e = rig
         .send(crate::ros::commands::parse_profile("configs/no-such-profile.toml").unwrap())
-        .unwrap_err();
+        .unwrap_err()
+        .to_string();
     assert!(e.starts_with("rejected profile configs/no-such-profile.toml"), "{e}");
     assert!(rig.handler.mailboxes().commands.is_empty(), "nothing reaches the loop");
     rig.run(5);
@@ -393,7 +394,7 @@ fn objects_are_set_and_bad_commands_change_nothing() {
     // A controller without an object model.
     let mut rig = Rig::new("hand-centric_power-sphere");
     rig.run(5);
-    let e = rig.send(object("sphere:radius=0.04")).unwrap_err();
+    let e = rig.send(object("sphere:radius=0.04")).unwrap_err().to_string();
     assert!(e.contains("no object model"), "{e}");
     assert!(rig.ctl.controller().object().is_none());
 }

@@ -63,10 +63,86 @@ pub fn bounded_report(line: String) -> String {
     }
 }
 
+/// Why a run-time command was rejected while parsing. `Display` is the reason published on the
+/// command-result topic (after `rejected <topic> '<text>': `), part of the wire interface.
+#[derive(Debug, thiserror::Error)]
+pub enum CommandError {
+    /// The text is longer than [`MAX_COMMAND_TEXT_BYTES`].
+    #[error("{len} bytes, more than the {} accepted", MAX_COMMAND_TEXT_BYTES)]
+    TooLong {
+        /// Its length (bytes).
+        len: usize,
+    },
+    /// Not a grasp word (the text as an [`excerpt`]).
+    #[error("'{0}': expected start, release or hold")]
+    NotAGraspWord(String),
+    /// An empty profile path.
+    #[error("empty profile path")]
+    EmptyProfilePath,
+    /// A profile path with a NUL character.
+    #[error("the profile path contains a NUL character")]
+    NulInProfilePath,
+    /// The profile file or the object spec (vm-grasp's error names the file or field).
+    #[error(transparent)]
+    Grasp(#[from] vm_grasp::GraspError),
+    /// An object size above [`MAX_OBJECT_SIZE_M`].
+    #[error("size {size} m is larger than {} m", MAX_OBJECT_SIZE_M)]
+    ObjectTooLarge {
+        /// The size parameter (m).
+        size: f64,
+    },
+    /// A position that is not finite.
+    #[error("position {0:?} is not finite")]
+    PositionNotFinite([f64; 3]),
+    /// A position farther than [`MAX_OBJECT_DISTANCE_M`] from the hand.
+    #[error("position {position:?} is {distance:.3} m from the hand, more than {} m", MAX_OBJECT_DISTANCE_M)]
+    ObjectTooFar {
+        /// The position (m).
+        position: [f64; 3],
+        /// Its distance from the hand's origin (m).
+        distance: f64,
+    },
+    /// Orientation angles that are not finite.
+    #[error("rpy {0:?} is not finite")]
+    RpyNotFinite([f64; 3]),
+    /// `layout.data_offset` beyond the data.
+    #[error("data_offset {offset} is beyond the {len} data values")]
+    DataOffset {
+        /// `layout.data_offset`.
+        offset: usize,
+        /// `data.len()`.
+        len: usize,
+    },
+    /// An object array of a length that names no primitive.
+    #[error("{0} values: expected [size…] or [size…, x, y, z, roll, pitch, yaw] with 1 (sphere), 2 (cylinder) or 3 (box) size values")]
+    ArrayLength(usize),
+    /// An object array value that is not finite.
+    #[error("value {index} is not finite ({value})")]
+    NotFinite {
+        /// Its index (after `data_offset`).
+        index: usize,
+        /// The value.
+        value: f64,
+    },
+    /// `layout.dim[0].label` names another primitive than the length does.
+    #[error("label '{label}' but {sizes} size values mean a {kind}")]
+    LabelDisagrees {
+        /// The label.
+        label: String,
+        /// Size values given.
+        sizes: usize,
+        /// The primitive they mean.
+        kind: &'static str,
+    },
+    /// The DDS message could not be decoded.
+    #[error("undecodable: {0}")]
+    Undecodable(String),
+}
+
 /// Rejects a command text longer than [`MAX_COMMAND_TEXT_BYTES`] before it is parsed.
-pub fn check_text_size(text: &str) -> Result<(), String> {
+pub fn check_text_size(text: &str) -> Result<(), CommandError> {
     if text.len() > MAX_COMMAND_TEXT_BYTES {
-        return Err(format!("{} bytes, more than the {MAX_COMMAND_TEXT_BYTES} accepted", text.len()));
+        return Err(CommandError::TooLong { len: text.len() });
     }
     Ok(())
 }
@@ -146,27 +222,27 @@ impl RuntimeCommand {
 }
 
 /// `start` | `release` | `hold` (surrounding white space and case ignored).
-pub fn parse_grasp(text: &str) -> Result<RuntimeCommand, String> {
+pub fn parse_grasp(text: &str) -> Result<RuntimeCommand, CommandError> {
     check_text_size(text)?;
     let g = match text.trim().to_ascii_lowercase().as_str() {
         "start" => GraspCommand::Start,
         "release" => GraspCommand::Release,
         "hold" => GraspCommand::Hold,
-        _ => return Err(format!("'{}': expected start, release or hold", excerpt(text, MAX_ECHO_CHARS))),
+        _ => return Err(CommandError::NotAGraspWord(excerpt(text, MAX_ECHO_CHARS))),
     };
     Ok(RuntimeCommand::Grasp(g))
 }
 
 /// A profile path (surrounding white space ignored): checked for form only here, so that the
 /// thread taking commands from DDS never opens a file; [`load_profile`] reads it.
-pub fn parse_profile(text: &str) -> Result<RuntimeCommand, String> {
+pub fn parse_profile(text: &str) -> Result<RuntimeCommand, CommandError> {
     check_text_size(text)?;
     let path = text.trim();
     if path.is_empty() {
-        return Err("empty profile path".into());
+        return Err(CommandError::EmptyProfilePath);
     }
     if path.contains('\0') {
-        return Err("the profile path contains a NUL character".into());
+        return Err(CommandError::NulInProfilePath);
     }
     Ok(RuntimeCommand::ProfilePath(PathBuf::from(path)))
 }
@@ -175,38 +251,36 @@ pub fn parse_profile(text: &str) -> Result<RuntimeCommand, String> {
 /// at most [`vm_grasp::profile::MAX_PROFILE_BYTES`], read within
 /// [`vm_core::text_file::READ_TIME_LIMIT`]; a FIFO, device or directory is refused without
 /// blocking). Call it off the I/O and control threads.
-pub fn load_profile(path: &Path) -> Result<RuntimeCommand, String> {
-    let profile = Profile::load(path).map_err(|e| e.to_string())?;
+pub fn load_profile(path: &Path) -> Result<RuntimeCommand, CommandError> {
+    let profile = Profile::load(path)?;
     Ok(RuntimeCommand::SwitchProfile {
         path: path.to_owned(),
         profile: Box::new(profile),
     })
 }
 
-fn check_placement(o: ObjectPlacement) -> Result<RuntimeCommand, String> {
-    o.spec.validate().map_err(|e| e.to_string())?;
+fn check_placement(o: ObjectPlacement) -> Result<RuntimeCommand, CommandError> {
+    o.spec.validate()?;
     let sizes: &[f64] = match &o.spec {
         ObjectSpec::Cylinder { radius, half_length } => &[*radius, *half_length],
         ObjectSpec::Sphere { radius } => std::slice::from_ref(radius),
         ObjectSpec::Box { half_extents } => half_extents,
     };
     if let Some(v) = sizes.iter().find(|v| **v > MAX_OBJECT_SIZE_M) {
-        return Err(format!("size {v} m is larger than {MAX_OBJECT_SIZE_M} m"));
+        return Err(CommandError::ObjectTooLarge { size: *v });
     }
     if let Some(p) = o.position {
         if p.iter().any(|v| !v.is_finite()) {
-            return Err(format!("position {p:?} is not finite"));
+            return Err(CommandError::PositionNotFinite(p));
         }
         let d = (p[0] * p[0] + p[1] * p[1] + p[2] * p[2]).sqrt();
         if d > MAX_OBJECT_DISTANCE_M {
-            return Err(format!(
-                "position {p:?} is {d:.3} m from the hand, more than {MAX_OBJECT_DISTANCE_M} m"
-            ));
+            return Err(CommandError::ObjectTooFar { position: p, distance: d });
         }
     }
     if let Some(r) = o.rpy {
         if r.iter().any(|v| !v.is_finite()) {
-            return Err(format!("rpy {r:?} is not finite"));
+            return Err(CommandError::RpyNotFinite(r));
         }
     }
     Ok(RuntimeCommand::SetObject(o))
@@ -222,23 +296,16 @@ fn check_placement(o: ObjectPlacement) -> Result<RuntimeCommand, String> {
 ///
 /// Without the six pose values the controller's placement policy places the object. If
 /// `layout.dim[0].label` is `sphere`, `cylinder` or `box` it must agree with the length.
-pub fn parse_object_array(m: &Float64MultiArray) -> Result<RuntimeCommand, String> {
+pub fn parse_object_array(m: &Float64MultiArray) -> Result<RuntimeCommand, CommandError> {
     let offset = m.layout.data_offset as usize;
-    let data = m
-        .data
-        .get(offset..)
-        .ok_or_else(|| format!("data_offset {offset} is beyond the {} data values", m.data.len()))?;
+    let data = m.data.get(offset..).ok_or(CommandError::DataOffset { offset, len: m.data.len() })?;
     let (n_size, posed) = match data.len() {
         n @ 1..=3 => (n, false),
         n @ 7..=9 => (n - 6, true),
-        n => {
-            return Err(format!(
-                "{n} values: expected [size…] or [size…, x, y, z, roll, pitch, yaw] with 1 (sphere), 2 (cylinder) or 3 (box) size values"
-            ))
-        }
+        n => return Err(CommandError::ArrayLength(n)),
     };
     if let Some(i) = data.iter().position(|v| !v.is_finite()) {
-        return Err(format!("value {i} is not finite ({})", data[i]));
+        return Err(CommandError::NotFinite { index: i, value: data[i] });
     }
     let spec = match n_size {
         1 => ObjectSpec::Sphere { radius: data[0] },
@@ -252,7 +319,11 @@ pub fn parse_object_array(m: &Float64MultiArray) -> Result<RuntimeCommand, Strin
     };
     if let Some(label) = m.layout.dim.first().map(|d| d.label.trim()).filter(|l| !l.is_empty()) {
         if ["sphere", "cylinder", "box"].contains(&label) && label != spec.kind() {
-            return Err(format!("label '{label}' but {} size values mean a {}", n_size, spec.kind()));
+            return Err(CommandError::LabelDisagrees {
+                label: label.to_owned(),
+                sizes: n_size,
+                kind: spec.kind(),
+            });
         }
     }
     let (position, rpy) = if posed {
@@ -266,9 +337,9 @@ pub fn parse_object_array(m: &Float64MultiArray) -> Result<RuntimeCommand, Strin
 
 /// The object in the command line's `--object` syntax, e.g.
 /// `cylinder:radius=0.03,half_length=0.1,position=0.02/0/0.1,rpy=0/0/0`.
-pub fn parse_object_spec(text: &str) -> Result<RuntimeCommand, String> {
+pub fn parse_object_spec(text: &str) -> Result<RuntimeCommand, CommandError> {
     check_text_size(text)?;
-    let o = ObjectPlacement::parse(text.trim()).map_err(|e| e.to_string())?;
+    let o = ObjectPlacement::parse(text.trim())?;
     check_placement(o)
 }
 
@@ -293,7 +364,7 @@ mod tests {
         ));
         assert!(matches!(parse_grasp("HOLD"), Ok(RuntimeCommand::Grasp(GraspCommand::Hold))));
         for bad in ["", "go", "start now", "stop"] {
-            let e = parse_grasp(bad).unwrap_err();
+            let e = parse_grasp(bad).unwrap_err().to_string();
             assert!(e.contains("expected start, release or hold"), "{bad}: {e}");
         }
     }
@@ -311,12 +382,12 @@ mod tests {
             }
             other => panic!("{other:?}"),
         }
-        let e = load_profile(Path::new("no/such/profile.toml")).unwrap_err();
+        let e = load_profile(Path::new("no/such/profile.toml")).unwrap_err().to_string();
         assert!(e.contains("no/such/profile.toml"), "{e}");
-        assert!(parse_profile("  ").unwrap_err().contains("empty"));
-        assert!(parse_profile("a\0b").unwrap_err().contains("NUL"));
+        assert!(parse_profile("  ").unwrap_err().to_string().contains("empty"));
+        assert!(parse_profile("a\0b").unwrap_err().to_string().contains("NUL"));
         let long = "x".repeat(MAX_COMMAND_TEXT_BYTES + 1);
-        assert!(parse_profile(&long).unwrap_err().contains("more than the 4096"));
+        assert!(parse_profile(&long).unwrap_err().to_string().contains("more than the 4096"));
         let dir = std::env::temp_dir().join(format!("hd-ros-cmd-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let broken = dir.join("broken.toml");
@@ -324,12 +395,12 @@ mod tests {
         assert!(load_profile(&broken).is_err());
         // Not a regular file, or too large: refused without reading it (or blocking).
         for (path, why) in [(dir.clone(), "a directory"), (PathBuf::from("/dev/zero"), "a character device")] {
-            let e = load_profile(&path).unwrap_err();
+            let e = load_profile(&path).unwrap_err().to_string();
             assert!(e.contains(why), "{}: {e}", path.display());
         }
         let big = dir.join("big.toml");
         std::fs::write(&big, vec![b'#'; vm_grasp::profile::MAX_PROFILE_BYTES as usize + 1]).unwrap();
-        assert!(load_profile(&big).unwrap_err().contains("too large"));
+        assert!(load_profile(&big).unwrap_err().to_string().contains("too large"));
         std::fs::remove_dir_all(&dir).ok();
     }
 
@@ -338,7 +409,7 @@ mod tests {
         assert_eq!(excerpt("hold", 10), "hold");
         assert_eq!(excerpt("abcdef", 3), "abc…");
         assert_eq!(excerpt("a\nb", 10), "a\\nb", "control characters are escaped");
-        let e = parse_grasp(&"z".repeat(1000)).unwrap_err();
+        let e = parse_grasp(&"z".repeat(1000)).unwrap_err().to_string();
         assert!(e.len() < 200 && e.contains('…'), "{e}");
         let line = bounded_report("é".repeat(MAX_REPORT_CHARS + 10));
         assert_eq!(line.chars().count(), MAX_REPORT_CHARS + 1);
@@ -397,7 +468,7 @@ mod tests {
             (&[0.9][..], "larger than"),
             (&[0.04, 5.0, 0.0, 0.0, 0.0, 0.0, 0.0][..], "from the hand"),
         ] {
-            let e = parse_object_array(&array(data)).unwrap_err();
+            let e = parse_object_array(&array(data)).unwrap_err().to_string();
             assert!(e.contains(why), "{data:?}: {e}");
         }
         let mut labelled = array(&[0.04]);
@@ -406,10 +477,10 @@ mod tests {
             size: 1,
             stride: 1,
         });
-        assert!(parse_object_array(&labelled).unwrap_err().contains("label 'box'"));
+        assert!(parse_object_array(&labelled).unwrap_err().to_string().contains("label 'box'"));
         let mut offset = array(&[0.04]);
         offset.layout.data_offset = 5;
-        assert!(parse_object_array(&offset).unwrap_err().contains("data_offset"));
+        assert!(parse_object_array(&offset).unwrap_err().to_string().contains("data_offset"));
     }
 
     #[test]
@@ -421,13 +492,14 @@ mod tests {
             }
             other => panic!("{other:?}"),
         }
-        assert!(parse_object_spec("cone:radius=1").unwrap_err().contains("cone"));
+        assert!(parse_object_spec("cone:radius=1").unwrap_err().to_string().contains("cone"));
         assert!(parse_object_spec("sphere:radius=-1").is_err());
         // Beyond the profile range of a coordinate (±2 m), or within it but too far from the hand.
-        let e = parse_object_spec("sphere:radius=0.04,position=9/0/0").unwrap_err();
+        let e = parse_object_spec("sphere:radius=0.04,position=9/0/0").unwrap_err().to_string();
         assert!(e.contains("position[0]") && e.contains("[-2, 2] m"), "{e}");
         assert!(parse_object_spec("sphere:radius=0.04,position=1.5/1.5/0")
             .unwrap_err()
+            .to_string()
             .contains("from the hand"));
     }
 

@@ -27,7 +27,7 @@ pub mod port;
 
 pub use hand_ros::{config, hand_side, msg, node, topic, RosError, ROS_DISTRIBUTION};
 
-pub use commands::{GraspCommand, RuntimeCommand};
+pub use commands::{CommandError, GraspCommand, RuntimeCommand};
 pub use config::{CommandStyle, QosConfig, Reliability, RosConfig};
 pub use port::{
     map_joint_state, CommandQueue, PortStats, PortWaker, ResultSender, RosPort, StatsHandle, LOOP_STATS_LABEL, LOOP_STATS_LAYOUT,

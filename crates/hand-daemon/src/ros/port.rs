@@ -25,7 +25,7 @@ use rustdds::mio1::{Events, Interest, Poll, Token, Waker};
 use serde::Serialize;
 use vm_grasp::{ShadowHand, JOINT_NAMES, N_JOINTS};
 
-use super::commands::{self, RuntimeCommand};
+use super::commands::{self, CommandError, RuntimeCommand};
 use super::config::{CommandStyle, RosConfig};
 use super::msg::{Float64, Float64MultiArray, Header, JointState, JointTrajectory, JointTrajectoryPoint, StringMsg, Time};
 use super::node::RosNode;
@@ -542,33 +542,49 @@ impl RosPort {
 
     fn drain_commands(&mut self) {
         // (topic, parse result) of everything that arrived.
-        let mut arrived: Vec<(String, String, Result<RuntimeCommand, String>)> = Vec::new();
+        let mut arrived: Vec<(String, String, Result<RuntimeCommand, CommandError>)> = Vec::new();
         for _ in 0..64 {
             match self.grasp.take() {
                 Ok(Some((m, _))) => arrived.push((self.grasp_topic.clone(), m.data.clone(), commands::parse_grasp(&m.data))),
                 Ok(None) => break,
-                Err(e) => arrived.push((self.grasp_topic.clone(), String::new(), Err(format!("undecodable: {e}")))),
+                Err(e) => arrived.push((
+                    self.grasp_topic.clone(),
+                    String::new(),
+                    Err(CommandError::Undecodable(e.to_string())),
+                )),
             }
         }
         for _ in 0..64 {
             match self.profile.take() {
                 Ok(Some((m, _))) => arrived.push((self.profile_topic.clone(), m.data.clone(), commands::parse_profile(&m.data))),
                 Ok(None) => break,
-                Err(e) => arrived.push((self.profile_topic.clone(), String::new(), Err(format!("undecodable: {e}")))),
+                Err(e) => arrived.push((
+                    self.profile_topic.clone(),
+                    String::new(),
+                    Err(CommandError::Undecodable(e.to_string())),
+                )),
             }
         }
         for _ in 0..64 {
             match self.object.take() {
                 Ok(Some((m, _))) => arrived.push((self.object_topic.clone(), array_excerpt(&m.data), commands::parse_object_array(&m))),
                 Ok(None) => break,
-                Err(e) => arrived.push((self.object_topic.clone(), String::new(), Err(format!("undecodable: {e}")))),
+                Err(e) => arrived.push((
+                    self.object_topic.clone(),
+                    String::new(),
+                    Err(CommandError::Undecodable(e.to_string())),
+                )),
             }
         }
         for _ in 0..64 {
             match self.object_spec.take() {
                 Ok(Some((m, _))) => arrived.push((self.object_spec_topic.clone(), m.data.clone(), commands::parse_object_spec(&m.data))),
                 Ok(None) => break,
-                Err(e) => arrived.push((self.object_spec_topic.clone(), String::new(), Err(format!("undecodable: {e}")))),
+                Err(e) => arrived.push((
+                    self.object_spec_topic.clone(),
+                    String::new(),
+                    Err(CommandError::Undecodable(e.to_string())),
+                )),
             }
         }
         for (topic, text, result) in arrived {
