@@ -43,6 +43,24 @@ pub enum Error {
     /// channel or attachment).
     #[error("{0}")]
     Recording(String),
+    /// `--record`: the recording file cannot be created.
+    #[error("--record {}: cannot create: {source}", path.display())]
+    RecordCreate {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        source: std::io::Error,
+    },
+    /// `--record`: a part of the recording cannot be written.
+    #[error("--record {}: cannot write {what}: {source}", path.display())]
+    RecordWrite {
+        /// The file.
+        path: PathBuf,
+        /// Which part ("the header", "a schema", "a channel", an attachment's name, …).
+        what: &'static str,
+        /// Why.
+        source: mcap::McapError,
+    },
     /// `replay --verify`: the replay differs (the replay summary follows).
     #[error("replay differs: {0}")]
     ReplayDiffers(String),
@@ -61,7 +79,7 @@ pub enum Error {
     /// A thread could not be started.
     #[error("cannot start the {what} thread: {source}")]
     Spawn {
-        /// Which ("control", "I/O", "command").
+        /// Which ("control", "I/O", "command", "recorder").
         what: &'static str,
         /// Why.
         source: std::io::Error,

@@ -180,8 +180,7 @@ pub fn run(request: &RunRequest, stop: &AtomicBool) -> Result<RunSummary> {
 /// With `--record`: the recorder, fed by a tap on `control` (and, later, the I/O thread's).
 fn start_recorder(request: &RunRequest, config: &DaemonConfig, profile: &Profile, control: &mut ControlLoop) -> Result<Option<Recorder>> {
     let Some(path) = &request.record else { return Ok(None) };
-    let recorder =
-        Recorder::start(recording_setup(request, path, config, profile, control.controller().hand())?).map_err(Error::Recording)?;
+    let recorder = Recorder::start(recording_setup(request, path, config, profile, control.controller().hand())?)?;
     control.add_tap(recorder.record_tap())?;
     Ok(Some(recorder))
 }

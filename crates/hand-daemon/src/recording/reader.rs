@@ -255,7 +255,7 @@ impl Recording {
                 let bad = |e: String| format!("channel {topic}: message {}: {e}", header.sequence);
                 match kind {
                     Kind::JointStates | Kind::Virtual => {
-                        let m: JointState = schemas::decode(&data).map_err(|e| self.error(bad(e)))?;
+                        let m: JointState = schemas::decode(&data).map_err(|e| self.error(bad(e.to_string())))?;
                         let sample = joint_sample(header.sequence as u64, header.log_time, &m).map_err(|e| self.error(bad(e)))?;
                         if *kind == Kind::JointStates {
                             self.joint_states.push(sample);
@@ -264,7 +264,7 @@ impl Recording {
                         }
                     }
                     Kind::Commands => {
-                        let m: Float64MultiArray = schemas::decode(&data).map_err(|e| self.error(bad(e)))?;
+                        let m: Float64MultiArray = schemas::decode(&data).map_err(|e| self.error(bad(e.to_string())))?;
                         let commands: [f64; N_ACTUATORS] = m
                             .data
                             .as_slice()
@@ -277,7 +277,7 @@ impl Recording {
                         });
                     }
                     Kind::Records => {
-                        let r: StateRecord = schemas::decode(&data).map_err(|e| self.error(bad(e)))?;
+                        let r: StateRecord = schemas::decode(&data).map_err(|e| self.error(bad(e.to_string())))?;
                         if r.version != STATE_RECORD_VERSION {
                             return Err(self.error(bad(format!(
                                 "StateRecord layout version {}, this build reads {STATE_RECORD_VERSION}",

@@ -75,25 +75,45 @@ float64 exec_s
 uint64[4] input_faults
 ";
 
+/// A message that does not encode or decode as CDR.
+#[derive(Debug, thiserror::Error)]
+pub enum CdrError {
+    /// Fewer bytes than the encapsulation header.
+    #[error("{len} bytes: too short for a CDR message")]
+    TooShort {
+        /// The message's length (bytes).
+        len: usize,
+    },
+    /// An encapsulation header that is neither little- nor big-endian plain CDR.
+    #[error("unknown CDR encapsulation kind {0}")]
+    Encapsulation(u8),
+    /// The payload does not decode as the type.
+    #[error("CDR: {0}")]
+    Decode(cdr_encoding::Error),
+    /// The value does not encode.
+    #[error("{0}")]
+    Encode(cdr_encoding::Error),
+}
+
 /// Encodes `value` as a CDR (little-endian) message with its encapsulation header into `buf`
 /// (cleared first; reuse it to avoid allocating).
-pub fn encode<T: Serialize>(value: &T, buf: &mut Vec<u8>) -> Result<(), String> {
+pub fn encode<T: Serialize>(value: &T, buf: &mut Vec<u8>) -> Result<(), CdrError> {
     buf.clear();
     buf.extend_from_slice(&[0, 1, 0, 0]);
-    cdr_encoding::to_writer::<T, byteorder::LittleEndian, _>(&mut *buf, value).map_err(|e| e.to_string())
+    cdr_encoding::to_writer::<T, byteorder::LittleEndian, _>(&mut *buf, value).map_err(CdrError::Encode)
 }
 
 /// Decodes a CDR message (little- or big-endian, by its encapsulation header).
-pub fn decode<T: DeserializeOwned>(data: &[u8]) -> Result<T, String> {
+pub fn decode<T: DeserializeOwned>(data: &[u8]) -> Result<T, CdrError> {
     if data.len() < 4 {
-        return Err(format!("{} bytes: too short for a CDR message", data.len()));
+        return Err(CdrError::TooShort { len: data.len() });
     }
     let result = match data[1] {
         1 => cdr_encoding::from_bytes::<T, byteorder::LittleEndian>(&data[4..]),
         0 => cdr_encoding::from_bytes::<T, byteorder::BigEndian>(&data[4..]),
-        other => return Err(format!("unknown CDR encapsulation kind {other}")),
+        other => return Err(CdrError::Encapsulation(other)),
     };
-    result.map(|(v, _)| v).map_err(|e| format!("CDR: {e}"))
+    result.map(|(v, _)| v).map_err(CdrError::Decode)
 }
 
 #[cfg(test)]

@@ -24,6 +24,7 @@ use super::{
     crc32, IoTap, COMMANDS_LABEL, COMMANDS_TOPIC, CONFIG_ATTACHMENT, END_METADATA, FORMAT_VERSION, IO_TAP_CAPACITY, PROFILE_ATTACHMENT,
     START_METADATA, STATE_RECORD_TOPIC,
 };
+use crate::error::{Error, Result};
 use crate::io::MeasuredState;
 use crate::ros::msg::{Float64MultiArray, Header, JointState, Time};
 use crate::state_record::{StateRecord, Tap, STATE_RECORD_VERSION};
@@ -138,13 +139,20 @@ fn with_cause(e: &dyn std::error::Error) -> String {
     text
 }
 
-fn mcap_err(path: &Path, what: &str, e: mcap::McapError) -> String {
-    format!("--record {}: cannot write {what}: {e}", path.display())
+fn mcap_err(path: &Path, what: &'static str, source: mcap::McapError) -> Error {
+    Error::RecordWrite {
+        path: path.to_owned(),
+        what,
+        source,
+    }
 }
 
-fn open(setup: &RecordingSetup, clock: RosClock) -> Result<(McapWriter, Channels), String> {
+fn open(setup: &RecordingSetup, clock: RosClock) -> Result<(McapWriter, Channels)> {
     let path = &setup.path;
-    let file = File::create(path).map_err(|e| format!("--record {}: cannot create: {e}", path.display()))?;
+    let file = File::create(path).map_err(|source| Error::RecordCreate {
+        path: path.to_owned(),
+        source,
+    })?;
     let options = mcap::WriteOptions::new()
         .profile("ros2")
         .library(format!("hand-daemon {}", env!("CARGO_PKG_VERSION")))
@@ -358,7 +366,7 @@ impl Sink {
 impl Recorder {
     /// Creates the file, writes the header, schemas, channels, attachments and the start
     /// metadata (flushed at once), and starts the recorder thread.
-    pub fn start(setup: RecordingSetup) -> Result<Recorder, String> {
+    pub fn start(setup: RecordingSetup) -> Result<Recorder> {
         let clock = RosClock::now();
         let (w, ch) = open(&setup, clock)?;
         let records = Arc::new(Tap::new(RECORD_TAP_CAPACITY));
@@ -446,7 +454,7 @@ impl Recorder {
                     sink.summary.bytes = std::fs::metadata(&sink.path).map(|m| m.len()).unwrap_or(0);
                     sink.summary
                 })
-                .map_err(|e| format!("cannot start the recorder thread: {e}"))?
+                .map_err(|source| Error::Spawn { what: "recorder", source })?
         };
         Ok(Recorder {
             records,
