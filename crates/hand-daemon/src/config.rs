@@ -224,10 +224,12 @@ impl Default for ShmConfig {
 
 impl ShmConfig {
     /// Checks the service name; the message names the key.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), Error> {
         let s = &self.service;
         if s.is_empty() || s.len() > 255 || s.starts_with("iox2://") {
-            return Err(format!("shm.service must be 1–255 bytes and not start with 'iox2://', got '{s}'"));
+            return Err(Error::config(format!(
+                "shm.service must be 1–255 bytes and not start with 'iox2://', got '{s}'"
+            )));
         }
         Ok(())
     }
@@ -281,7 +283,7 @@ impl DaemonConfig {
     pub fn validate(&self) -> crate::Result<()> {
         for r in RANGES {
             if let Some(v) = (r.get)(self) {
-                r.check(v).map_err(Error::config)?;
+                r.check(v)?;
             }
         }
         let s = &self.safety;
@@ -292,7 +294,7 @@ impl DaemonConfig {
             )));
         }
         self.sim.hand().validate().map_err(|e| Error::config(format!("sim.{e}")))?;
-        self.shm.validate().map_err(Error::config)?;
+        self.shm.validate()?;
         // `[ros2]` is checked whichever hand runs: a file is valid or not, not per run.
         let ros: crate::ros::RosConfig = toml::Value::Table(self.ros2.clone())
             .try_into()
@@ -316,20 +318,41 @@ pub struct KeyRange {
     get: fn(&DaemonConfig) -> Option<f64>,
 }
 
+/// A value outside its [`KeyRange`]; the message names the key and the range.
+#[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
+#[error("{key} must be in [{min}, {max}]{}{unit}, got {value}", if unit.is_empty() { "" } else { " " })]
+pub struct OutOfRange {
+    /// The dotted key.
+    pub key: &'static str,
+    /// Smallest value accepted.
+    pub min: f64,
+    /// Largest value accepted.
+    pub max: f64,
+    /// Its unit ("" for counts).
+    pub unit: &'static str,
+    /// The value given.
+    pub value: f64,
+}
+
+impl From<OutOfRange> for Error {
+    fn from(e: OutOfRange) -> Error {
+        Error::config(e.to_string())
+    }
+}
+
 impl KeyRange {
     /// `Err` naming the key and the range unless `min ≤ v ≤ max` (NaN fails).
-    pub fn check(&self, v: f64) -> Result<(), String> {
+    pub fn check(&self, v: f64) -> Result<(), OutOfRange> {
         if v >= self.min && v <= self.max {
             Ok(())
         } else {
-            Err(format!(
-                "{} must be in [{}, {}]{}{}, got {v}",
-                self.key,
-                self.min,
-                self.max,
-                if self.unit.is_empty() { "" } else { " " },
-                self.unit
-            ))
+            Err(OutOfRange {
+                key: self.key,
+                min: self.min,
+                max: self.max,
+                unit: self.unit,
+                value: v,
+            })
         }
     }
 }
@@ -409,6 +432,40 @@ fn span_hint(text: &str, e: &toml::de::Error) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The typed errors keep the words of the strings they replaced.
+    #[test]
+    fn range_and_shm_messages() {
+        let e = range("loop.rate_hz").check(1.0).unwrap_err();
+        assert_eq!(e.to_string(), "loop.rate_hz must be in [10, 20000] Hz, got 1");
+        let e = range("loop.substeps").check(0.0).unwrap_err();
+        assert_eq!(e.to_string(), "loop.substeps must be in [1, 1000], got 0");
+        assert_eq!(Error::from(e).to_string(), "loop.substeps must be in [1, 1000], got 0");
+        let shm = ShmConfig {
+            service: "iox2://x".into(),
+            ..ShmConfig::default()
+        };
+        assert_eq!(
+            shm.validate().unwrap_err().to_string(),
+            "shm.service must be 1–255 bytes and not start with 'iox2://', got 'iox2://x'"
+        );
+        let sim = SimHandParams {
+            time_constant_s: -1.0,
+            ..SimHandParams::default()
+        };
+        assert_eq!(
+            sim.validate().unwrap_err().to_string(),
+            "time_constant_s must be finite and ≥ 0 s, got -1"
+        );
+        let sim = SimHandParams {
+            max_speed_rad_s: 0.0,
+            ..SimHandParams::default()
+        };
+        assert_eq!(
+            sim.validate().unwrap_err().to_string(),
+            "max_speed_rad_s must be finite and > 0 rad/s, got 0"
+        );
+    }
 
     #[test]
     fn the_project_config_loads() {

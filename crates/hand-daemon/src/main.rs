@@ -236,13 +236,19 @@ fn sim_seconds(s: &str) -> Result<f64, String> {
 /// `--rate-hz`: the range of `[loop] rate_hz`.
 fn loop_rate_hz(s: &str) -> Result<f64, String> {
     let v = number(s)?;
-    hand_daemon::config::range("loop.rate_hz").check(v).map(|_| v)
+    hand_daemon::config::range("loop.rate_hz")
+        .check(v)
+        .map(|_| v)
+        .map_err(|e| e.to_string())
 }
 
 /// `--substeps`: the range of `[loop] substeps`.
 fn loop_substeps(s: &str) -> Result<usize, String> {
     let v: i64 = s.parse().map_err(|e| format!("not a whole number: {e}"))?;
-    hand_daemon::config::range("loop.substeps").check(v as f64).map(|_| v as usize)
+    hand_daemon::config::range("loop.substeps")
+        .check(v as f64)
+        .map(|_| v as usize)
+        .map_err(|e| e.to_string())
 }
 
 fn fake_hand_rate_hz(s: &str) -> Result<f64, String> {

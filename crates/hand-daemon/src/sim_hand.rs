@@ -42,17 +42,34 @@ impl Default for SimHandParams {
     }
 }
 
+/// A [`SimHandParams`] value out of its range; the message names the field.
+#[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
+#[error("{field} must be finite and {rule}, got {value}")]
+pub struct InvalidParam {
+    /// The field, e.g. `time_constant_s`.
+    pub field: &'static str,
+    /// What it must be, e.g. `≥ 0 s`.
+    pub rule: &'static str,
+    /// The value given.
+    pub value: f64,
+}
+
 impl SimHandParams {
     /// Checks the values (names the field).
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), InvalidParam> {
         if !(self.time_constant_s.is_finite() && self.time_constant_s >= 0.0) {
-            return Err(format!("time_constant_s must be finite and ≥ 0 s, got {}", self.time_constant_s));
+            return Err(InvalidParam {
+                field: "time_constant_s",
+                rule: "≥ 0 s",
+                value: self.time_constant_s,
+            });
         }
         if !(self.max_speed_rad_s.is_finite() && self.max_speed_rad_s > 0.0) {
-            return Err(format!(
-                "max_speed_rad_s must be finite and > 0 rad/s, got {}",
-                self.max_speed_rad_s
-            ));
+            return Err(InvalidParam {
+                field: "max_speed_rad_s",
+                rule: "> 0 rad/s",
+                value: self.max_speed_rad_s,
+            });
         }
         Ok(())
     }

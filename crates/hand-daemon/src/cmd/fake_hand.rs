@@ -136,7 +136,7 @@ pub fn run(options: &FakeHandOptions, hand: &ShadowHand, stop: impl Fn() -> bool
     if !(options.rate_hz.is_finite() && options.rate_hz > 0.0 && options.rate_hz <= 10_000.0) {
         return Err(RosError::Config(format!("rate must be in (0, 10000] Hz, got {}", options.rate_hz)));
     }
-    options.sim.validate().map_err(RosError::Config)?;
+    options.sim.validate().map_err(|e| RosError::Config(e.to_string()))?;
     let mut sim = SimHand::new(hand, options.initial, options.sim);
     let mut side = HandSide::open(
         config,
