@@ -159,12 +159,12 @@ impl Recording {
                     st.data_end = true;
                     check_data_section(bytes, end.data_section_crc)
                 }
-                Record::Footer(_) if !st.data_end => Err("corrupt data end: no data end record before the footer".into()),
+                Record::Footer(_) if !st.data_end => Err(Corrupt::NoDataEndBeforeFooter),
                 Record::Footer(footer) => check_summary(bytes, footer),
                 _ => Ok(()),
             };
             if let Err(why) = checked {
-                self.truncated = Some(why);
+                self.truncated = Some(why.to_string());
                 break;
             }
             if let Record::Chunk { header, data } = record {
@@ -174,7 +174,7 @@ impl Recording {
                 }) {
                     Ok(inner) => inner,
                     Err(e) => {
-                        self.truncated = Some(e);
+                        self.truncated = Some(e.to_string());
                         break;
                     }
                 };
@@ -256,7 +256,8 @@ impl Recording {
                 match kind {
                     Kind::JointStates | Kind::Virtual => {
                         let m: JointState = schemas::decode(&data).map_err(|e| self.error(bad(e.to_string())))?;
-                        let sample = joint_sample(header.sequence as u64, header.log_time, &m).map_err(|e| self.error(bad(e)))?;
+                        let sample =
+                            joint_sample(header.sequence as u64, header.log_time, &m).map_err(|e| self.error(bad(e.to_string())))?;
                         if *kind == Kind::JointStates {
                             self.joint_states.push(sample);
                         } else {
@@ -393,6 +394,42 @@ impl Recording {
     }
 }
 
+/// What is corrupt in a recording's framing (the chunk, message index, CRC and footer checks
+/// the MCAP library does not make); `Display` is [`Recording::truncated`]'s text.
+#[derive(Debug, thiserror::Error)]
+enum Corrupt {
+    #[error("corrupt chunk: a record runs past its end")]
+    RecordPastChunk,
+    #[error("corrupt chunk: its time bounds [{start}, {end}] ns are not its messages' [{first}, {last}] ns")]
+    ChunkBounds { start: u64, end: u64, first: u64, last: u64 },
+    #[error("corrupt message index of channel {0} after a chunk: it does not list that chunk's messages")]
+    MessageIndex(u16),
+    #[error("no data end record where the records say")]
+    NoDataEndRecord,
+    #[error("corrupt data end: no data end record before the footer")]
+    NoDataEndBeforeFooter,
+    #[error(
+        "data section CRC mismatch (saved {saved:08x}, computed {computed:08x}): a record outside the chunks (a message index, metadata, a chunk header) is corrupt"
+    )]
+    DataCrc { saved: u32, computed: u32 },
+    #[error("no footer record where the records say")]
+    NoFooterRecord,
+    #[error("corrupt footer: summary start {0} is past the footer")]
+    SummaryStart(u64),
+    #[error("summary section CRC mismatch (saved {saved:08x}, computed {computed:08x}): an index or statistics record is corrupt")]
+    SummaryCrc { saved: u32, computed: u32 },
+    #[error("corrupt chunk: uncompressed size {0} bytes")]
+    ChunkSize(u64),
+    #[error("corrupt zstd chunk: {0}")]
+    Zstd(std::io::Error),
+    #[error("chunk compression '{0}' is not supported (hand-daemon writes zstd)")]
+    Compression(String),
+    #[error("corrupt chunk: {decompressed} bytes decompressed, header says {header}")]
+    ChunkLength { decompressed: usize, header: u64 },
+    #[error("corrupt chunk: CRC mismatch")]
+    ChunkCrc,
+}
+
 #[derive(Default)]
 struct DecodeState {
     schemas: HashMap<u16, (String, String)>,
@@ -407,7 +444,7 @@ struct DecodeState {
 /// Lists a decompressed chunk's messages into `messages` and checks the chunk's time bounds
 /// against them (the MCAP specification: the earliest and the latest message log time, zero
 /// without messages), which its CRC does not cover.
-fn chunk_messages(header: &mcap::records::ChunkHeader, inner: &[u8], messages: &mut Vec<(u16, u64, u64)>) -> Result<(), String> {
+fn chunk_messages(header: &mcap::records::ChunkHeader, inner: &[u8], messages: &mut Vec<(u16, u64, u64)>) -> Result<(), Corrupt> {
     messages.clear();
     let mut offset = 0usize;
     // opcode (1), record length (8); a message starts with channel id (2), sequence (4),
@@ -417,7 +454,7 @@ fn chunk_messages(header: &mcap::records::ChunkHeader, inner: &[u8], messages: &
         let end = offset
             .checked_add(9 + len)
             .filter(|&e| e <= inner.len())
-            .ok_or("corrupt chunk: a record runs past its end")?;
+            .ok_or(Corrupt::RecordPastChunk)?;
         if inner[offset] == mcap::records::op::MESSAGE && len >= 14 {
             let body = &inner[offset + 9..end];
             let channel = u16::from_le_bytes([body[0], body[1]]);
@@ -433,48 +470,45 @@ fn chunk_messages(header: &mcap::records::ChunkHeader, inner: &[u8], messages: &
         })
         .unwrap_or((0, 0));
     if bounds != (header.message_start_time, header.message_end_time) {
-        return Err(format!(
-            "corrupt chunk: its time bounds [{}, {}] ns are not its messages' [{}, {}] ns",
-            header.message_start_time, header.message_end_time, bounds.0, bounds.1
-        ));
+        return Err(Corrupt::ChunkBounds {
+            start: header.message_start_time,
+            end: header.message_end_time,
+            first: bounds.0,
+            last: bounds.1,
+        });
     }
     Ok(())
 }
 
 /// A message index must list, in order, the (log time, offset) of every message of its
 /// channel in the chunk before it.
-fn check_message_index(index: &mcap::records::MessageIndex, chunk: &[(u16, u64, u64)]) -> Result<(), String> {
+fn check_message_index(index: &mcap::records::MessageIndex, chunk: &[(u16, u64, u64)]) -> Result<(), Corrupt> {
     let listed = chunk.iter().filter(|&&(c, _, _)| c == index.channel_id).map(|&(_, t, o)| (t, o));
     if !listed.eq(index.records.iter().map(|e| (e.log_time, e.offset))) {
-        return Err(format!(
-            "corrupt message index of channel {} after a chunk: it does not list that chunk's messages",
-            index.channel_id
-        ));
+        return Err(Corrupt::MessageIndex(index.channel_id));
     }
     Ok(())
 }
 
 /// The data end record's CRC: of every byte before it, from the magic on (zero: not computed).
-fn check_data_section(bytes: &[u8], saved: u32) -> Result<(), String> {
+fn check_data_section(bytes: &[u8], saved: u32) -> Result<(), Corrupt> {
     if saved == 0 {
         return Ok(());
     }
-    let at = top_level_offset(bytes, mcap::records::op::DATA_END).ok_or("no data end record where the records say")?;
+    let at = top_level_offset(bytes, mcap::records::op::DATA_END).ok_or(Corrupt::NoDataEndRecord)?;
     let computed = super::crc32(&bytes[..at]);
     if computed != saved {
-        return Err(format!(
-            "data section CRC mismatch (saved {saved:08x}, computed {computed:08x}): a record outside the chunks (a message index, metadata, a chunk header) is corrupt"
-        ));
+        return Err(Corrupt::DataCrc { saved, computed });
     }
     Ok(())
 }
 
 /// The footer's CRC: of the summary section and the footer up to the CRC (zero: not computed).
-fn check_summary(bytes: &[u8], footer: &mcap::records::Footer) -> Result<(), String> {
+fn check_summary(bytes: &[u8], footer: &mcap::records::Footer) -> Result<(), Corrupt> {
     if footer.summary_crc == 0 {
         return Ok(());
     }
-    let at = top_level_offset(bytes, mcap::records::op::FOOTER).ok_or("no footer record where the records say")?;
+    let at = top_level_offset(bytes, mcap::records::op::FOOTER).ok_or(Corrupt::NoFooterRecord)?;
     // opcode (1), length (8), summary_start (8), summary_offset_start (8)
     let end = at + 25;
     let start = if footer.summary_start == 0 {
@@ -483,14 +517,14 @@ fn check_summary(bytes: &[u8], footer: &mcap::records::Footer) -> Result<(), Str
         footer.summary_start as usize
     };
     if start > at || end > bytes.len() {
-        return Err(format!("corrupt footer: summary start {} is past the footer", footer.summary_start));
+        return Err(Corrupt::SummaryStart(footer.summary_start));
     }
     let computed = super::crc32(&bytes[start..end]);
     if computed != footer.summary_crc {
-        return Err(format!(
-            "summary section CRC mismatch (saved {:08x}, computed {computed:08x}): an index or statistics record is corrupt",
-            footer.summary_crc
-        ));
+        return Err(Corrupt::SummaryCrc {
+            saved: footer.summary_crc,
+            computed,
+        });
     }
     Ok(())
 }
@@ -513,41 +547,51 @@ fn top_level_offset(bytes: &[u8], opcode: u8) -> Option<usize> {
 const MAX_CHUNK: u64 = 256 << 20;
 
 /// A chunk's records, decompressed and CRC-checked.
-fn unchunk(header: &mcap::records::ChunkHeader, data: &[u8]) -> Result<Vec<u8>, String> {
+fn unchunk(header: &mcap::records::ChunkHeader, data: &[u8]) -> Result<Vec<u8>, Corrupt> {
     if header.uncompressed_size > MAX_CHUNK {
-        return Err(format!("corrupt chunk: uncompressed size {} bytes", header.uncompressed_size));
+        return Err(Corrupt::ChunkSize(header.uncompressed_size));
     }
     let inner = match header.compression.as_str() {
         "" => data.to_vec(),
-        "zstd" => zstd::bulk::decompress(data, header.uncompressed_size as usize).map_err(|e| format!("corrupt zstd chunk: {e}"))?,
-        other => return Err(format!("chunk compression '{other}' is not supported (hand-daemon writes zstd)")),
+        "zstd" => zstd::bulk::decompress(data, header.uncompressed_size as usize).map_err(Corrupt::Zstd)?,
+        other => return Err(Corrupt::Compression(other.to_owned())),
     };
     if inner.len() as u64 != header.uncompressed_size {
-        return Err(format!(
-            "corrupt chunk: {} bytes decompressed, header says {}",
-            inner.len(),
-            header.uncompressed_size
-        ));
+        return Err(Corrupt::ChunkLength {
+            decompressed: inner.len(),
+            header: header.uncompressed_size,
+        });
     }
     if header.uncompressed_crc != 0 && super::crc32(&inner) != header.uncompressed_crc {
-        return Err("corrupt chunk: CRC mismatch".into());
+        return Err(Corrupt::ChunkCrc);
     }
     Ok(inner)
 }
 
-fn joint_sample(sequence: u64, log_time_ns: u64, m: &JointState) -> Result<JointStateSample, String> {
+/// A recorded joint state that is not the hand's.
+#[derive(Debug, thiserror::Error)]
+enum BadJointState {
+    #[error("joint names are not the {} hand joints in order", N_JOINTS)]
+    Names,
+    #[error("{given} positions, expected {}", N_JOINTS)]
+    Positions { given: usize },
+    #[error("{given} velocities, expected {} or none", N_JOINTS)]
+    Velocities { given: usize },
+}
+
+fn joint_sample(sequence: u64, log_time_ns: u64, m: &JointState) -> Result<JointStateSample, BadJointState> {
     if m.name.len() != N_JOINTS || m.name.iter().zip(vm_grasp::JOINT_NAMES).any(|(a, b)| a != b) {
-        return Err(format!("joint names are not the {N_JOINTS} hand joints in order"));
+        return Err(BadJointState::Names);
     }
     let position: [f64; N_JOINTS] = m
         .position
         .as_slice()
         .try_into()
-        .map_err(|_| format!("{} positions, expected {N_JOINTS}", m.position.len()))?;
+        .map_err(|_| BadJointState::Positions { given: m.position.len() })?;
     let velocity = match m.velocity.len() {
         0 => [0.0; N_JOINTS],
         N_JOINTS => m.velocity.as_slice().try_into().expect("checked"),
-        n => return Err(format!("{n} velocities, expected {N_JOINTS} or none")),
+        n => return Err(BadJointState::Velocities { given: n }),
     };
     Ok(JointStateSample {
         sequence,
@@ -557,4 +601,67 @@ fn joint_sample(sequence: u64, log_time_ns: u64, m: &JointState) -> Result<Joint
         position,
         velocity,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The typed errors keep the words of the strings they replaced (`truncated`, and the
+    /// message of a bad joint state).
+    #[test]
+    fn messages_keep_their_words() {
+        let cases: [(Corrupt, &str); 8] = [
+            (Corrupt::RecordPastChunk, "corrupt chunk: a record runs past its end"),
+            (
+                Corrupt::ChunkBounds {
+                    start: 1,
+                    end: 2,
+                    first: 3,
+                    last: 4,
+                },
+                "corrupt chunk: its time bounds [1, 2] ns are not its messages' [3, 4] ns",
+            ),
+            (
+                Corrupt::MessageIndex(3),
+                "corrupt message index of channel 3 after a chunk: it does not list that chunk's messages",
+            ),
+            (
+                Corrupt::DataCrc { saved: 0xab, computed: 0x1234 },
+                "data section CRC mismatch (saved 000000ab, computed 00001234): a record outside the chunks (a message index, metadata, a chunk header) is corrupt",
+            ),
+            (
+                Corrupt::SummaryCrc { saved: 1, computed: 2 },
+                "summary section CRC mismatch (saved 00000001, computed 00000002): an index or statistics record is corrupt",
+            ),
+            (Corrupt::SummaryStart(9), "corrupt footer: summary start 9 is past the footer"),
+            (
+                Corrupt::Compression("lz4".into()),
+                "chunk compression 'lz4' is not supported (hand-daemon writes zstd)",
+            ),
+            (
+                Corrupt::ChunkLength {
+                    decompressed: 5,
+                    header: 6,
+                },
+                "corrupt chunk: 5 bytes decompressed, header says 6",
+            ),
+        ];
+        for (e, text) in cases {
+            assert_eq!(e.to_string(), text);
+        }
+        assert_eq!(Corrupt::ChunkSize(7).to_string(), "corrupt chunk: uncompressed size 7 bytes");
+        assert_eq!(
+            BadJointState::Names.to_string(),
+            format!("joint names are not the {N_JOINTS} hand joints in order")
+        );
+        assert_eq!(
+            BadJointState::Positions { given: 3 }.to_string(),
+            format!("3 positions, expected {N_JOINTS}")
+        );
+        assert_eq!(
+            BadJointState::Velocities { given: 2 }.to_string(),
+            format!("2 velocities, expected {N_JOINTS} or none")
+        );
+    }
 }
