@@ -191,21 +191,61 @@ const EXIT_STATUS: &str = "Exit status:
   4  run: the run ended with the link to the hand lost (no joint state for
      [safety] link_lost_periods; the commands were held), whatever else happened";
 
-fn command_style(s: &str) -> Result<hand_daemon::ros::CommandStyle, String> {
+/// A command-line value that does not parse; clap prints it after
+/// `invalid value '…' for '--flag …': `.
+#[derive(Debug, thiserror::Error)]
+enum ArgError {
+    /// Not one of the words accepted.
+    #[error("expected {expected}, got '{got}'")]
+    NotOneOf {
+        /// The words, e.g. `sim or ros2`.
+        expected: &'static str,
+        /// The value given.
+        got: String,
+    },
+    /// Not a number.
+    #[error("not a number: {0}")]
+    NotANumber(#[from] std::num::ParseFloatError),
+    /// Not a whole number.
+    #[error("not a whole number: {0}")]
+    NotAWholeNumber(#[from] std::num::ParseIntError),
+    /// A duration out of (0, max].
+    #[error("must be a number of seconds in (0, {max}], got {value}")]
+    Seconds {
+        /// The longest accepted (s).
+        max: f64,
+        /// The value given (s).
+        value: f64,
+    },
+    /// Out of the range of the `daemon.toml` key the flag overrides.
+    #[error(transparent)]
+    OutOfRange(#[from] hand_daemon::config::OutOfRange),
+    /// `fake-hand --rate-hz` out of [1, 20000] Hz.
+    #[error("must be in [1, 20000] Hz, got {0}")]
+    FakeHandRate(f64),
+}
+
+fn command_style(s: &str) -> Result<hand_daemon::ros::CommandStyle, ArgError> {
     use hand_daemon::ros::CommandStyle::*;
     match s {
         "shadow" => Ok(Shadow),
         "forward" => Ok(Forward),
         "trajectory" => Ok(Trajectory),
-        _ => Err(format!("expected shadow, forward or trajectory, got '{s}'")),
+        _ => Err(ArgError::NotOneOf {
+            expected: "shadow, forward or trajectory",
+            got: s.to_owned(),
+        }),
     }
 }
 
-fn hand_kind(s: &str) -> Result<hand_daemon::ports::HandKind, String> {
+fn hand_kind(s: &str) -> Result<hand_daemon::ports::HandKind, ArgError> {
     match s {
         "sim" => Ok(hand_daemon::ports::HandKind::Sim),
         "ros2" => Ok(hand_daemon::ports::HandKind::Ros2),
-        _ => Err(format!("expected sim or ros2, got '{s}'")),
+        _ => Err(ArgError::NotOneOf {
+            expected: "sim or ros2",
+            got: s.to_owned(),
+        }),
     }
 }
 
@@ -214,47 +254,43 @@ const MAX_DURATION_S: f64 = 365.0 * 86_400.0;
 /// Longest `sim --duration` (s): a bound on how long the simulation computes.
 const MAX_SIM_DURATION_S: f64 = 3600.0;
 
-fn number(s: &str) -> Result<f64, String> {
-    s.parse::<f64>().map_err(|e| format!("not a number: {e}"))
+fn number(s: &str) -> Result<f64, ArgError> {
+    Ok(s.parse::<f64>()?)
 }
 
-fn seconds_up_to(s: &str, max: f64) -> Result<f64, String> {
+fn seconds_up_to(s: &str, max: f64) -> Result<f64, ArgError> {
     match number(s)? {
         v if v > 0.0 && v <= max => Ok(v),
-        v => Err(format!("must be a number of seconds in (0, {max}], got {v}")),
+        value => Err(ArgError::Seconds { max, value }),
     }
 }
 
-fn duration_seconds(s: &str) -> Result<f64, String> {
+fn duration_seconds(s: &str) -> Result<f64, ArgError> {
     seconds_up_to(s, MAX_DURATION_S)
 }
 
-fn sim_seconds(s: &str) -> Result<f64, String> {
+fn sim_seconds(s: &str) -> Result<f64, ArgError> {
     seconds_up_to(s, MAX_SIM_DURATION_S)
 }
 
 /// `--rate-hz`: the range of `[loop] rate_hz`.
-fn loop_rate_hz(s: &str) -> Result<f64, String> {
+fn loop_rate_hz(s: &str) -> Result<f64, ArgError> {
     let v = number(s)?;
-    hand_daemon::config::range("loop.rate_hz")
-        .check(v)
-        .map(|_| v)
-        .map_err(|e| e.to_string())
+    hand_daemon::config::range("loop.rate_hz").check(v)?;
+    Ok(v)
 }
 
 /// `--substeps`: the range of `[loop] substeps`.
-fn loop_substeps(s: &str) -> Result<usize, String> {
-    let v: i64 = s.parse().map_err(|e| format!("not a whole number: {e}"))?;
-    hand_daemon::config::range("loop.substeps")
-        .check(v as f64)
-        .map(|_| v as usize)
-        .map_err(|e| e.to_string())
+fn loop_substeps(s: &str) -> Result<usize, ArgError> {
+    let v: i64 = s.parse()?;
+    hand_daemon::config::range("loop.substeps").check(v as f64)?;
+    Ok(v as usize)
 }
 
-fn fake_hand_rate_hz(s: &str) -> Result<f64, String> {
+fn fake_hand_rate_hz(s: &str) -> Result<f64, ArgError> {
     match number(s)? {
         v if (1.0..=20_000.0).contains(&v) => Ok(v),
-        v => Err(format!("must be in [1, 20000] Hz, got {v}")),
+        v => Err(ArgError::FakeHandRate(v)),
     }
 }
 
@@ -387,4 +423,32 @@ fn main() -> ExitCode {
     };
     hand_daemon::console::flush(std::time::Duration::from_secs(1));
     code
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The typed errors keep the words of the strings they replaced (clap prints them).
+    #[test]
+    fn argument_messages_keep_their_words() {
+        let e = |r: Result<f64, ArgError>| r.unwrap_err().to_string();
+        assert_eq!(hand_kind("x").unwrap_err().to_string(), "expected sim or ros2, got 'x'");
+        assert_eq!(
+            command_style("x").unwrap_err().to_string(),
+            "expected shadow, forward or trajectory, got 'x'"
+        );
+        assert_eq!(e(number("x")), "not a number: invalid float literal");
+        assert_eq!(e(sim_seconds("0")), "must be a number of seconds in (0, 3600], got 0");
+        assert_eq!(e(loop_rate_hz("1")), "loop.rate_hz must be in [10, 20000] Hz, got 1");
+        assert_eq!(e(fake_hand_rate_hz("0.5")), "must be in [1, 20000] Hz, got 0.5");
+        assert_eq!(
+            loop_substeps("1.5").unwrap_err().to_string(),
+            "not a whole number: invalid digit found in string"
+        );
+        assert_eq!(
+            loop_substeps("0").unwrap_err().to_string(),
+            "loop.substeps must be in [1, 1000], got 0"
+        );
+    }
 }
