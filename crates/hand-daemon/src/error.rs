@@ -2,9 +2,13 @@
 //! the context that names what failed: the file, key, flag, channel or thread. `Display` gives
 //! the messages `hand-daemon` prints (the same words as before there was a type).
 //!
-//! The bottom of the crate: it uses no other module. Lower-level parts keep their own
-//! messages where those are the product (a run-time command's verdict, published on the
-//! command-result topic) and are wrapped here where a subcommand fails on them.
+//! The bottom of the crate: it uses no other module. Lower-level parts have their own typed
+//! errors where those read better and are wrapped here where a subcommand fails on them:
+//! the run-time commands' `ros::commands::CommandError` and `runtime::Rejection` (their
+//! `Display` is the verdict published on the command-result topic, part of the wire
+//! interface), the recording's `schemas::CdrError` and `RecordingError` (with the reader's
+//! private framing errors), `config::OutOfRange`, `sim_hand::InvalidParam`. No function of
+//! hand-daemon or hand-ros returns `Result<_, String>`.
 
 use std::path::{Path, PathBuf};
 
