@@ -2,9 +2,13 @@
 //! the context that names what failed: the file, key, flag, channel or thread. `Display` gives
 //! the messages `hand-daemon` prints (the same words as before there was a type).
 //!
-//! The bottom of the crate: it uses no other module. Lower-level parts keep their own
-//! messages where those are the product (a run-time command's verdict, published on the
-//! command-result topic) and are wrapped here where a subcommand fails on them.
+//! The bottom of the crate: it uses no other module. Lower-level parts have their own typed
+//! errors where those read better and are wrapped here where a subcommand fails on them:
+//! the run-time commands' `ros::commands::CommandError` and `runtime::Rejection` (their
+//! `Display` is the verdict published on the command-result topic, part of the wire
+//! interface), the recording's `schemas::CdrError` and `RecordingError` (with the reader's
+//! private framing errors), `config::OutOfRange`, `sim_hand::InvalidParam`. No function of
+//! hand-daemon or hand-ros returns `Result<_, String>`.
 
 use std::path::{Path, PathBuf};
 
@@ -39,13 +43,28 @@ pub enum Error {
         /// Why.
         source: RosError,
     },
-    /// The run-time command handler could not be set up (its profile).
-    #[error("{0}")]
-    Commands(String),
     /// A recording: writing, reading or replaying it (the message names the file and the
     /// channel or attachment).
     #[error("{0}")]
     Recording(String),
+    /// `--record`: the recording file cannot be created.
+    #[error("--record {}: cannot create: {source}", path.display())]
+    RecordCreate {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        source: std::io::Error,
+    },
+    /// `--record`: a part of the recording cannot be written.
+    #[error("--record {}: cannot write {what}: {source}", path.display())]
+    RecordWrite {
+        /// The file.
+        path: PathBuf,
+        /// Which part ("the header", "a schema", "a channel", an attachment's name, …).
+        what: &'static str,
+        /// Why.
+        source: mcap::McapError,
+    },
     /// `replay --verify`: the replay differs (the replay summary follows).
     #[error("replay differs: {0}")]
     ReplayDiffers(String),
@@ -64,7 +83,7 @@ pub enum Error {
     /// A thread could not be started.
     #[error("cannot start the {what} thread: {source}")]
     Spawn {
-        /// Which ("control", "I/O", "command").
+        /// Which ("control", "I/O", "command", "recorder").
         what: &'static str,
         /// Why.
         source: std::io::Error,

@@ -180,8 +180,7 @@ pub fn run(request: &RunRequest, stop: &AtomicBool) -> Result<RunSummary> {
 /// With `--record`: the recorder, fed by a tap on `control` (and, later, the I/O thread's).
 fn start_recorder(request: &RunRequest, config: &DaemonConfig, profile: &Profile, control: &mut ControlLoop) -> Result<Option<Recorder>> {
     let Some(path) = &request.record else { return Ok(None) };
-    let recorder =
-        Recorder::start(recording_setup(request, path, config, profile, control.controller().hand())?).map_err(Error::Recording)?;
+    let recorder = Recorder::start(recording_setup(request, path, config, profile, control.controller().hand())?)?;
     control.add_tap(recorder.record_tap())?;
     Ok(Some(recorder))
 }
@@ -272,7 +271,7 @@ impl CommandThread {
     ) -> Result<CommandThread> {
         let mail = Arc::new(Mailboxes::default());
         control.set_mailboxes(Some(mail.clone()));
-        let handler = CommandHandler::new(profile.clone(), config.clone(), mail.clone()).map_err(Error::Commands)?;
+        let handler = CommandHandler::new(profile.clone(), config.clone(), mail.clone())?;
         CommandThread::start(handler, queue, results, port_stats, mail, stop)
     }
 
@@ -293,7 +292,8 @@ impl CommandThread {
                     continue;
                 };
                 let line = match handler.handle(command) {
-                    Ok(line) | Err(line) => line,
+                    Ok(line) => line,
+                    Err(rejected) => rejected.to_string(),
                 };
                 if let Ok(mut c) = thread_counts.lock() {
                     *c = handler.counts();
