@@ -346,13 +346,7 @@ pub fn cli(request: &FakeHandRequest) -> crate::Result<String> {
         crate::console::line(format_args!("hand-daemon fake-hand: {note}"));
     }
     let summary = summary?;
-    Ok(if request.json {
-        let mut text = serde_json::to_string_pretty(&summary).expect("the summary serialises");
-        text.push('\n');
-        text
-    } else {
-        summary.to_string()
-    })
+    Ok(super::summary_text(&summary, request.json))
 }
 
 #[cfg(test)]

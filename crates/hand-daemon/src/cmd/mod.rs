@@ -10,3 +10,14 @@ pub mod replay;
 pub mod run;
 pub mod sim;
 pub mod watch;
+
+/// A subcommand's summary as it prints it: pretty JSON with a final newline, or its `Display`.
+fn summary_text(summary: &(impl serde::Serialize + std::fmt::Display), json: bool) -> String {
+    if json {
+        let mut text = serde_json::to_string_pretty(summary).expect("the summary serialises");
+        text.push('\n');
+        text
+    } else {
+        summary.to_string()
+    }
+}

@@ -37,13 +37,7 @@ pub fn sim(request: &SimRequest) -> vm_grasp::Result<String> {
             duration_s: request.duration_s,
         },
     )?;
-    Ok(if request.json {
-        let mut text = serde_json::to_string_pretty(&summary).expect("the summary serialises");
-        text.push('\n');
-        text
-    } else {
-        summary.to_string()
-    })
+    Ok(super::summary_text(&summary, request.json))
 }
 
 fn with_hint(e: vm_grasp::GraspError, profile: &std::path::Path) -> vm_grasp::GraspError {
