@@ -327,6 +327,11 @@ pub struct Controller {
     pre_shape: [f64; N_JOINTS],
     disabled: DisabledActuators,
     actuation: Actuation,
+    /// Effort mode: (stiffness N·m/rad, damping N·m·s/rad) of each actuator's coupling (0 for
+    /// a disabled actuator); position mode: all 0.
+    coupling: [(f64, f64); crate::hand::N_ACTUATORS],
+    /// Effort mode: `mechanism_scale`; position mode: 1.
+    mechanism_scale: f64,
     /// Where each actuator's effort comes from ([`Controller::efforts`]).
     effort_sources: [EffortSource; crate::hand::N_ACTUATORS],
     q_robot: Vec<f64>,
@@ -386,6 +391,18 @@ impl Controller {
         let effort_sources = actuation::sources(mode, hand, &robot_dofs, &disabled);
         let object = built.object.map(|m| ObjectRuntime::resolve(&model, m)).transpose()?;
         let nr = model.n_robot_dof();
+        let (coupling, mechanism_scale) = match mode {
+            Actuation::Position => ([(0.0, 0.0); crate::hand::N_ACTUATORS], 1.0),
+            Actuation::Effort => {
+                let mut gains = config.actuation.per_actuator();
+                for (k, g) in gains.iter_mut().enumerate() {
+                    if disabled.is_disabled(k) {
+                        *g = (0.0, 0.0);
+                    }
+                }
+                (gains, config.actuation.mechanism_scale)
+            }
+        };
         let mut controller = Controller {
             kind,
             params: config.params.clone(),
@@ -398,6 +415,8 @@ impl Controller {
             pre_shape: built.pre_shape,
             disabled,
             actuation: mode,
+            coupling,
+            mechanism_scale,
             effort_sources,
             q_robot: vec![0.0; nr],
             qd_robot: vec![0.0; nr],
@@ -474,6 +493,33 @@ impl Controller {
                 EffortSource::Tendon(a, b) => 0.5 * (tau[a] + tau[b]),
             };
         }
+    }
+
+    /// Effort mode: each actuator's coupling (stiffness N·m/rad, damping N·m·s/rad),
+    /// [`crate::ACTUATOR_JOINTS`] order, 0 for a disabled actuator; position mode: all 0.
+    pub fn coupling(&self) -> [(f64, f64); crate::hand::N_ACTUATORS] {
+        self.coupling
+    }
+
+    /// The factor on the virtual mechanism's impedance (`[actuation] mechanism_scale` in effort
+    /// mode, 1 in position mode): [`Controller::energy`] is that many times the thesis'
+    /// mechanism's.
+    pub fn mechanism_scale(&self) -> f64 {
+        self.mechanism_scale
+    }
+
+    /// Effort mode between the grasp's steps: the measured state goes into the model and the
+    /// forces are evaluated with the virtual mechanism where it is, not moved, so that
+    /// [`Controller::efforts`] is the coupling's pull of the hand towards the virtual hand now
+    /// (a daemon's start-up and release, which put the virtual hand on a path with
+    /// [`Controller::reset_to`], and its `hold`, which freezes it). The virtual velocities are
+    /// kept (at rest after `reset_to`). Non-finite states are refused. Allocation-free.
+    pub fn track(&mut self, q_measured: &[f64; N_JOINTS], qd_measured: &[f64; N_JOINTS]) -> Result<()> {
+        self.set_measured(q_measured, qd_measured);
+        vm_core::set_robot_state(&self.model, &mut self.data, &self.q_robot, &self.qd_robot)?;
+        vm_core::update_all(&self.model, &mut self.data);
+        vm_core::generalized_forces(&self.model, &mut self.data);
+        Ok(())
     }
 
     /// Sets the gravity (m/s², hand world frame, finite) the effort mode's gravity

@@ -65,9 +65,53 @@ pub struct Actuator {
     pub lower: f64,
     /// Upper end of the command range (rad).
     pub upper: f64,
-    /// The Shadow driver's position-controller command topic (`std_msgs/Float64`).
+    /// The Shadow driver's position-controller command topic (`std_msgs/Float64`, rad).
     pub topic: String,
+    /// The Shadow driver's effort-controller command topic (`std_msgs/Float64`, driver units:
+    /// [`Actuator::driver_units`]).
+    pub effort_topic: String,
+    /// Joint torque of a full-scale driver demand (N·m, [`DRIVER_FULL_SCALE`] units): the
+    /// description's effort limit of its joint (J0: J1's; the URDF gives J1 and J2 the same).
+    /// The same driver-units ↔ N·m map as the MuJoCo testbed's (`vmgrasp.testbed.servo`).
+    pub full_scale_effort: f64,
+    /// The largest effort command (N·m): Shadow's effort controller clamps its demand to
+    /// `max_force` ([`SHADOW_EFFORT_MAX_FORCE`]), which is `max_force / 1023 ·
+    /// full_scale_effort` at the joint. 0 when the description has no effort limit.
+    pub effort_limit: f64,
 }
+
+impl Actuator {
+    /// The driver's demand (units of ±[`DRIVER_FULL_SCALE`]) for a torque `effort_nm` (N·m);
+    /// 0 for an actuator whose description has no effort limit.
+    pub fn driver_units(&self, effort_nm: f64) -> f64 {
+        if self.full_scale_effort > 0.0 {
+            effort_nm * DRIVER_FULL_SCALE / self.full_scale_effort
+        } else {
+            0.0
+        }
+    }
+
+    /// The torque (N·m) of a driver demand `units` (the inverse of [`Actuator::driver_units`]).
+    pub fn effort_of_driver_units(&self, units: f64) -> f64 {
+        units * self.full_scale_effort / DRIVER_FULL_SCALE
+    }
+}
+
+/// Full scale of the Shadow driver's motor demand (the PWM duty, ±1023 units).
+pub const DRIVER_FULL_SCALE: f64 = 1023.0;
+
+/// `max_force` (driver units) of each actuator's effort controller (`SrhEffortJointController`),
+/// [`ACTUATOR_JOINTS`] order: `shadow-robot/sr-config`,
+/// `sr_ethercat_hand_config/controls/host/rh/sr_edc_effort_controllers_PWM.yaml` at commit
+/// 009746168a197c13cb5ab3cf121e7ec70ca53c0c (the MuJoCo testbed's `SHADOW_EFFORT_MAX_FORCE`).
+pub const SHADOW_EFFORT_MAX_FORCE: [f64; N_ACTUATORS] = [
+    800.0, 800.0, // WRJ1, WRJ2
+    600.0, 600.0, 400.0, // FFJ0, FFJ3, FFJ4
+    600.0, 600.0, 400.0, // MF
+    600.0, 600.0, 400.0, // RF
+    600.0, 600.0, 400.0, 500.0, // LFJ0, LFJ3, LFJ4, LFJ5
+    500.0, 500.0, 400.0, 600.0, 600.0, // THJ1 … THJ5
+];
 
 /// The hand: its kinematic description and its joint and actuator tables.
 #[derive(Clone, Debug)]
@@ -143,12 +187,17 @@ impl ShadowHand {
                     .collect();
                 let lower = indices.iter().map(|&i| joints[i].limits.lower).sum();
                 let upper = indices.iter().map(|&i| joints[i].limits.upper).sum();
+                let full_scale_effort = joints[indices[0]].limits.effort.max(0.0);
+                let k = ACTUATOR_JOINTS.iter().position(|(n, _)| n == name).expect("table");
                 Actuator {
                     name,
                     joints: indices,
                     lower,
                     upper,
                     topic: format!("/sh_{}_position_controller/command", name.to_lowercase()),
+                    effort_topic: format!("/sh_{}_effort_controller/command", name.to_lowercase()),
+                    full_scale_effort,
+                    effort_limit: SHADOW_EFFORT_MAX_FORCE[k] / DRIVER_FULL_SCALE * full_scale_effort,
                 }
             })
             .collect();
@@ -264,12 +313,33 @@ mod tests {
     use super::*;
 
     #[test]
+    fn effort_limits_are_shadows_max_force_in_newton_metres() {
+        let hand = ShadowHand::project_default().unwrap();
+        for a in hand.actuators() {
+            // A J0 tendon: one full-scale torque for both joints (the URDF gives them the same).
+            let efforts: Vec<f64> = a.joints.iter().map(|&j| hand.joints()[j].limits.effort).collect();
+            assert!(efforts.iter().all(|e| *e == efforts[0]), "{}: {efforts:?}", a.name);
+            assert_eq!(a.full_scale_effort, efforts[0], "{}", a.name);
+            assert!(a.effort_limit > 0.0 && a.effort_limit < a.full_scale_effort, "{}", a.name);
+            // Driver units and back.
+            let u = a.driver_units(a.effort_limit);
+            let k = hand.actuator_index(a.name).unwrap();
+            assert!((u - SHADOW_EFFORT_MAX_FORCE[k]).abs() < 1e-9, "{}: {u}", a.name);
+            assert!((a.effort_of_driver_units(u) - a.effort_limit).abs() < 1e-12);
+        }
+        // FFJ3: 600 of 1023 units of its 2 N·m.
+        let ff3 = &hand.actuators()[hand.actuator_index("FFJ3").unwrap()];
+        assert!((ff3.effort_limit - 600.0 / 1023.0 * 2.0).abs() < 1e-12);
+    }
+
+    #[test]
     fn tables_match_the_spec() {
         let hand = ShadowHand::project_default().unwrap();
         assert_eq!(hand.joints().len(), 24);
         assert_eq!(hand.actuators().len(), 20);
         let ff0 = &hand.actuators()[hand.actuator_index("rh_FFJ0").unwrap()];
         assert_eq!(ff0.topic, "/sh_rh_ffj0_position_controller/command");
+        assert_eq!(ff0.effort_topic, "/sh_rh_ffj0_effort_controller/command");
         assert_eq!(
             ff0.joints,
             vec![hand.joint_index("FFJ1").unwrap(), hand.joint_index("FFJ2").unwrap()]
