@@ -18,15 +18,48 @@ pub enum CommandStyle {
     /// `trajectory_msgs/JointTrajectory` on `trajectory_topic`: one point, joint names = the 20
     /// actuator names, reached after `trajectory_time_from_start_s`.
     Trajectory,
+    /// Effort: the Shadow driver's 20 `/sh_rh_<j>_effort_controller/command` topics
+    /// (`std_msgs/Float64`), one per actuator ([`vm_grasp::hand::Actuator::effort_topic`]), in
+    /// the driver's units: torque × 1023 / the joint's URDF effort limit
+    /// ([`vm_grasp::hand::Actuator::driver_units`]).
+    ShadowEffort,
+    /// Effort: ros2_control's effort forward command controller (`effort_controllers/
+    /// JointGroupEffortController`): `/<forward_effort_controller>/commands`
+    /// (`std_msgs/Float64MultiArray`, N·m, the 20 actuators in `ACTUATOR_JOINTS` order).
+    ForwardEffort,
 }
 
 impl CommandStyle {
+    /// Every style, position ones first.
+    pub const ALL: [CommandStyle; 5] = [
+        CommandStyle::Shadow,
+        CommandStyle::Forward,
+        CommandStyle::Trajectory,
+        CommandStyle::ShadowEffort,
+        CommandStyle::ForwardEffort,
+    ];
+
     /// Config spelling.
     pub fn as_str(&self) -> &'static str {
         match self {
             CommandStyle::Shadow => "shadow",
             CommandStyle::Forward => "forward",
             CommandStyle::Trajectory => "trajectory",
+            CommandStyle::ShadowEffort => "shadow_effort",
+            CommandStyle::ForwardEffort => "forward_effort",
+        }
+    }
+
+    /// The style of a config spelling.
+    pub fn parse(text: &str) -> Option<CommandStyle> {
+        Self::ALL.into_iter().find(|s| s.as_str() == text)
+    }
+
+    /// What the style's commands are: joint positions (rad) or actuator torques.
+    pub fn actuation(&self) -> vm_grasp::Actuation {
+        match self {
+            CommandStyle::Shadow | CommandStyle::Forward | CommandStyle::Trajectory => vm_grasp::Actuation::Position,
+            CommandStyle::ShadowEffort | CommandStyle::ForwardEffort => vm_grasp::Actuation::Effort,
         }
     }
 }
@@ -109,6 +142,9 @@ pub struct RosConfig {
     pub command_style: CommandStyle,
     /// `forward` style: the controller name; the topic is `/<forward_controller>/commands`.
     pub forward_controller: String,
+    /// `forward_effort` style: the controller name; the topic is
+    /// `/<forward_effort_controller>/commands`.
+    pub forward_effort_controller: String,
     /// `trajectory` style: the `trajectory_msgs/JointTrajectory` topic.
     pub trajectory_topic: String,
     /// `trajectory` style: `time_from_start` of the single point (s).
@@ -153,6 +189,7 @@ impl Default for RosConfig {
             ignore_unknown_joints: false,
             command_style: CommandStyle::Shadow,
             forward_controller: "rh_forward_position_controller".into(),
+            forward_effort_controller: "rh_forward_effort_controller".into(),
             trajectory_topic: "/rh_trajectory_controller/joint_trajectory".into(),
             trajectory_time_from_start_s: 0.008,
             virtual_joint_states_topic: "/hand_daemon/virtual_joint_states".into(),
@@ -208,6 +245,11 @@ impl RosConfig {
         format!("/{}/commands", self.forward_controller.trim_matches('/'))
     }
 
+    /// The effort forward-controller command topic.
+    pub fn forward_effort_topic(&self) -> String {
+        format!("/{}/commands", self.forward_effort_controller.trim_matches('/'))
+    }
+
     /// Checks every value (names the key).
     pub fn validate(&self) -> Result<(), RosError> {
         let bad = |key: &str, m: String| Err(RosError::Config(format!("ros2.{key}: {m}")));
@@ -221,9 +263,11 @@ impl RosConfig {
             return bad("node_name", format!("'{}' is not a valid ROS node name", self.node_name));
         }
         let forward = self.forward_topic();
+        let forward_effort = self.forward_effort_topic();
         for (key, topic) in [
             ("joint_states_topic", &self.joint_states_topic),
             ("forward_controller", &forward),
+            ("forward_effort_controller", &forward_effort),
             ("trajectory_topic", &self.trajectory_topic),
             ("virtual_joint_states_topic", &self.virtual_joint_states_topic),
             ("loop_stats_topic", &self.loop_stats_topic),

@@ -1,9 +1,11 @@
 //! [`HandSide`]: the hand's side of the DDS interface, what the Shadow driver is to the daemon.
 //!
 //! It publishes `/joint_states` (`sensor_msgs/JointState`, the 24 joints in the driver's
-//! non-anatomical order [`DRIVER_JOINT_ORDER`]) and takes the daemon's commands in any of the
-//! three [`CommandStyle`]s, decoded by name into the 20 actuator targets (rad, the order of
-//! [`vm_grasp::ShadowHand::actuators`]). One type for both hands that speak DDS here:
+//! non-anatomical order [`DRIVER_JOINT_ORDER`]) and takes the daemon's commands in the
+//! [`CommandStyle`]s it is opened with, decoded by name into the 20 actuator commands (the
+//! order of [`vm_grasp::ShadowHand::actuators`]): targets (rad) in the position styles, torques
+//! (N·m; `shadow_effort`'s driver units converted back) in the effort styles. A hand side takes
+//! one kind: position styles or effort styles, not both. One type for both hands that speak DDS here:
 //! `hand-daemon fake-hand` (the built-in simulated hand, hand-daemon's `cmd::fake_hand`) and the MuJoCo
 //! testbed's hand (`vmgrasp.DdsHand` in the Python bindings).
 //!
@@ -30,9 +32,10 @@ pub const DRIVER_JOINT_ORDER: [&str; N_JOINTS] = [
 /// Messages received per command style.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
 pub struct StyleCounts {
-    /// `std_msgs/Float64` messages on the 20 Shadow controller topics.
+    /// `std_msgs/Float64` messages on the 20 Shadow controller topics (position or effort).
     pub shadow: u64,
-    /// `std_msgs/Float64MultiArray` messages on the forward controller topic.
+    /// `std_msgs/Float64MultiArray` messages on the forward controller topic (position or
+    /// effort).
     pub forward: u64,
     /// `trajectory_msgs/JointTrajectory` messages.
     pub trajectory: u64,
@@ -67,6 +70,9 @@ pub struct HandSide {
     names: Vec<String>,
     driver_index: [usize; N_JOINTS],
     actuator_names: Vec<&'static str>,
+    actuation: vm_grasp::Actuation,
+    /// `shadow_effort`: the torque (N·m) of one driver unit per actuator; else 1.
+    shadow_scale: Commands,
     commands: Commands,
     shadow_seen: [bool; N_ACTUATORS],
     counts: StyleCounts,
@@ -94,26 +100,50 @@ impl HandSide {
         if styles.is_empty() {
             return Err(RosError::Config("listen to at least one command style".into()));
         }
+        let actuation = styles[0].actuation();
+        if let Some(other) = styles.iter().find(|s| s.actuation() != actuation) {
+            return Err(RosError::Config(format!(
+                "command styles '{}' ({}) and '{}' ({}) mix positions and efforts: a hand takes one kind",
+                styles[0].as_str(),
+                actuation.as_str(),
+                other.as_str(),
+                other.actuation().as_str()
+            )));
+        }
         let mut node = RosNode::from_config(config, node_name)?;
         let js_pub: Publisher<JointState> = node.publisher(&config.joint_states_topic, &config.publisher_qos)?;
         let poll = Poll::new().map_err(|e| RosError::Dds(format!("mio poll: {e}")))?;
         let reg = |r: std::io::Result<()>| r.map_err(|e| RosError::Dds(format!("mio register: {e}")));
         let mut topics = Vec::new();
         let mut shadow = Vec::new();
-        if styles.contains(&CommandStyle::Shadow) {
+        let mut shadow_scale = [1.0; N_ACTUATORS];
+        let effort = styles.contains(&CommandStyle::ShadowEffort);
+        if effort || styles.contains(&CommandStyle::Shadow) {
             for (k, a) in hand.actuators().iter().enumerate() {
-                let mut s = node.subscription::<Float64>(&a.topic, command_qos)?;
+                let topic = if effort { &a.effort_topic } else { &a.topic };
+                let mut s = node.subscription::<Float64>(topic, command_qos)?;
                 reg(poll.registry().register(&mut s, Token(k), Interest::READABLE))?;
                 shadow.push(s);
-                topics.push(a.topic.clone());
+                topics.push(topic.clone());
+                if effort {
+                    shadow_scale[k] = a.effort_of_driver_units(1.0);
+                }
             }
         }
         let mut forward = None;
-        if styles.contains(&CommandStyle::Forward) {
-            let mut s = node.subscription::<Float64MultiArray>(&config.forward_topic(), command_qos)?;
+        let forward_topic = match (
+            styles.contains(&CommandStyle::Forward),
+            styles.contains(&CommandStyle::ForwardEffort),
+        ) {
+            (true, _) => Some(config.forward_topic()),
+            (_, true) => Some(config.forward_effort_topic()),
+            _ => None,
+        };
+        if let Some(topic) = forward_topic {
+            let mut s = node.subscription::<Float64MultiArray>(&topic, command_qos)?;
             reg(poll.registry().register(&mut s, TOKEN_FORWARD, Interest::READABLE))?;
             forward = Some(s);
-            topics.push(config.forward_topic());
+            topics.push(topic);
         }
         let mut trajectory = None;
         if styles.contains(&CommandStyle::Trajectory) {
@@ -135,6 +165,8 @@ impl HandSide {
             names: DRIVER_JOINT_ORDER.iter().map(|s| s.to_string()).collect(),
             driver_index: std::array::from_fn(|k| JOINT_NAMES.iter().position(|n| *n == DRIVER_JOINT_ORDER[k]).expect("a hand joint")),
             actuator_names: hand.actuators().iter().map(|a| a.name).collect(),
+            actuation,
+            shadow_scale,
             commands: initial,
             shadow_seen: [false; N_ACTUATORS],
             counts: StyleCounts::default(),
@@ -185,7 +217,7 @@ impl HandSide {
                 taken.messages += 1;
                 taken.source_ns = info.source_timestamp().map(|t| t.to_nanos());
                 if m.data.is_finite() {
-                    self.commands[k] = m.data;
+                    self.commands[k] = m.data * self.shadow_scale[k];
                     self.shadow_seen[k] = true;
                 } else {
                     self.rejected += 1;
@@ -262,9 +294,15 @@ impl HandSide {
         (readers, writers)
     }
 
-    /// The latest actuator targets (rad, actuator order; the initial ones until a command).
+    /// The latest actuator commands (actuator order; the initial ones until a command):
+    /// targets (rad) or, in the effort styles, torques (N·m).
     pub fn commands(&self) -> &Commands {
         &self.commands
+    }
+
+    /// What [`HandSide::commands`] are: positions or efforts (the styles opened).
+    pub fn actuation(&self) -> vm_grasp::Actuation {
+        self.actuation
     }
 
     /// The `shadow` topics not heard from since the last joint state (or complete command).

@@ -90,13 +90,12 @@ impl PyDdsHand {
             None => vec![CommandStyle::Shadow, CommandStyle::Forward, CommandStyle::Trajectory],
             Some(names) => names
                 .iter()
-                .map(|n| match n.as_str() {
-                    "shadow" => Ok(CommandStyle::Shadow),
-                    "forward" => Ok(CommandStyle::Forward),
-                    "trajectory" => Ok(CommandStyle::Trajectory),
-                    other => Err(PyValueError::new_err(format!(
-                        "styles: unknown command style {other:?} (shadow, forward or trajectory)"
-                    ))),
+                .map(|n| {
+                    CommandStyle::parse(n).ok_or_else(|| {
+                        PyValueError::new_err(format!(
+                            "styles: unknown command style {n:?} (shadow, forward, trajectory, shadow_effort or forward_effort)"
+                        ))
+                    })
                 })
                 .collect::<PyResult<_>>()?,
         };
