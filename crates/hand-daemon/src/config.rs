@@ -8,6 +8,8 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
+use vm_grasp::ShadowHand;
+
 use crate::error::Error;
 use crate::sim_hand::SimHandParams;
 
@@ -131,18 +133,28 @@ impl Default for LoopConfig {
 }
 
 /// `[safety]`.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SafetyConfig {
-    /// Largest command change per actuator (rad/s).
+    /// Largest command change per actuator (rad/s), position commands.
     pub slew_rad_s: f64,
+    /// Largest torque change per actuator (N·m/s), effort commands (an effort profile with an
+    /// effort command style). The safe torque a hold sends is not rate-limited: going limp or
+    /// damping is never held back.
+    pub effort_rate_nm_s: f64,
+    /// Effort commands: the largest torque per actuator (N·m) by actuator name (`rh_FFJ3` or
+    /// `FFJ3`); an actuator not named keeps Shadow's effort-controller limit
+    /// ([`vm_grasp::hand::Actuator::effort_limit`]: 0.49 N·m on THJ1 to 23 N·m on WRJ1).
+    pub effort_limit_nm: std::collections::BTreeMap<String, f64>,
     /// A joint state older than this many control periods is stale: hold.
     pub stale_periods: u32,
     /// No new joint state for this many control periods (≥ `stale_periods`) means the link to
     /// the hand is lost: reported as the fault `link-lost` (summary phase, progress line,
     /// fault bits) until a fresh state arrives. The commands are held either way.
     pub link_lost_periods: u32,
-    /// Stop the grasp and hold when the controller's total energy exceeds this (J).
+    /// Stop the grasp and hold when the controller's total energy exceeds this (J). In effort
+    /// mode the mechanism's energy over its `[actuation] mechanism_scale` is bounded (the
+    /// virtual mechanism in the thesis' units; the coupling's own energy is then negligible).
     pub energy_bound_j: f64,
     /// Shortest start-up (s): the commands move from the measured posture to the pre-shape
     /// along a minimum-jerk path, never faster than 80 % of the slew limit (so it may take
@@ -154,11 +166,65 @@ impl Default for SafetyConfig {
     fn default() -> Self {
         SafetyConfig {
             slew_rad_s: 3.0,
+            effort_rate_nm_s: DEFAULT_EFFORT_RATE_NM_S,
+            effort_limit_nm: Default::default(),
             stale_periods: 5,
             link_lost_periods: 125,
             energy_bound_j: 0.1,
             startup_s: 1.0,
         }
+    }
+}
+
+/// Default `[safety] effort_rate_nm_s` (N·m/s): 0.16 N·m per 8 ms tick, a seventh of a finger
+/// J3's 1.17 N·m limit. The coupling's own torques change far slower (5 N·m/rad × a finger
+/// closing at 2 rad/s = 10 N·m/s), so the limit does not shape a normal grasp; a jump
+/// (a bad state, a switched profile) reaches the hand over several ticks.
+pub const DEFAULT_EFFORT_RATE_NM_S: f64 = 20.0;
+
+impl SafetyConfig {
+    /// The effort limit of each actuator (N·m, [`vm_grasp::hand::ACTUATOR_JOINTS`] order):
+    /// `effort_limit_nm`'s, else Shadow's. An unknown actuator name, a value that is not finite
+    /// and > 0, or an enabled actuator left without a limit (a description with no effort
+    /// limit) is an error naming `safety.effort_limit_nm.<name>`.
+    pub fn effort_limits(&self, hand: &ShadowHand) -> crate::Result<vm_grasp::Commands> {
+        let overrides = self.effort_limit_overrides()?;
+        let limits: vm_grasp::Commands = std::array::from_fn(|k| overrides[k].unwrap_or(hand.actuators()[k].effort_limit));
+        if let Some(k) = limits.iter().position(|l| l.is_nan() || *l <= 0.0) {
+            return Err(Error::config(format!(
+                "safety.effort_limit_nm.{}: the hand description gives no effort limit; set one (N·m)",
+                hand.actuators()[k].name
+            )));
+        }
+        Ok(limits)
+    }
+
+    /// `effort_limit_nm` by actuator index, checked (names, values).
+    fn effort_limit_overrides(&self) -> crate::Result<[Option<f64>; vm_grasp::N_ACTUATORS]> {
+        use vm_grasp::hand::ACTUATOR_JOINTS;
+        let mut out = [None; vm_grasp::N_ACTUATORS];
+        for (name, &value) in &self.effort_limit_nm {
+            let k = ACTUATOR_JOINTS
+                .iter()
+                .position(|(n, _)| n == name || n.strip_prefix("rh_") == Some(name.as_str()))
+                .ok_or_else(|| {
+                    Error::config(format!(
+                        "safety.effort_limit_nm.{name}: unknown actuator (expected one of {})",
+                        ACTUATOR_JOINTS.iter().map(|(n, _)| *n).collect::<Vec<_>>().join(", ")
+                    ))
+                })?;
+            if !(value.is_finite() && value > 0.0) {
+                return Err(Error::config(format!(
+                    "safety.effort_limit_nm.{name} must be finite and > 0 N·m, got {value}"
+                )));
+            }
+            if out[k].replace(value).is_some() {
+                return Err(Error::config(format!(
+                    "safety.effort_limit_nm.{name}: given twice (with and without the rh_ prefix)"
+                )));
+            }
+        }
+        Ok(out)
     }
 }
 
@@ -174,6 +240,14 @@ pub struct SimConfig {
     pub time_constant_s: f64,
     /// Velocity limit of each actuator (rad/s).
     pub max_speed_rad_s: f64,
+    /// Torque-driven hand (effort profiles): inertia of each finger and thumb actuator (kg·m²).
+    pub effort_inertia_kg_m2: f64,
+    /// Torque-driven hand: inertia of each wrist actuator (kg·m²).
+    pub wrist_effort_inertia_kg_m2: f64,
+    /// Torque-driven hand: viscous damping of each finger and thumb actuator (N·m·s/rad).
+    pub effort_damping_nms_rad: f64,
+    /// Torque-driven hand: viscous damping of each wrist actuator (N·m·s/rad).
+    pub wrist_effort_damping_nms_rad: f64,
     /// Put the profile's object in the simulated world as a rigid obstacle that stops the fingers.
     pub obstacle: bool,
 }
@@ -185,6 +259,10 @@ impl Default for SimConfig {
             rate_hz: None,
             time_constant_s: hand.time_constant_s,
             max_speed_rad_s: hand.max_speed_rad_s,
+            effort_inertia_kg_m2: hand.effort_inertia_kg_m2,
+            wrist_effort_inertia_kg_m2: hand.wrist_effort_inertia_kg_m2,
+            effort_damping_nms_rad: hand.effort_damping_nms_rad,
+            wrist_effort_damping_nms_rad: hand.wrist_effort_damping_nms_rad,
             obstacle: true,
         }
     }
@@ -196,6 +274,10 @@ impl SimConfig {
         SimHandParams {
             time_constant_s: self.time_constant_s,
             max_speed_rad_s: self.max_speed_rad_s,
+            effort_inertia_kg_m2: self.effort_inertia_kg_m2,
+            wrist_effort_inertia_kg_m2: self.wrist_effort_inertia_kg_m2,
+            effort_damping_nms_rad: self.effort_damping_nms_rad,
+            wrist_effort_damping_nms_rad: self.wrist_effort_damping_nms_rad,
         }
     }
 }
@@ -293,6 +375,7 @@ impl DaemonConfig {
                 s.stale_periods, s.link_lost_periods
             )));
         }
+        s.effort_limit_overrides()?;
         self.sim.hand().validate().map_err(|e| Error::config(format!("sim.{e}")))?;
         self.shm.validate()?;
         // `[ros2]` is checked whichever hand runs: a file is valid or not, not per run.
@@ -389,6 +472,9 @@ pub const RANGES: &[KeyRange] = &[
     range_of("loop.io_cpu", 0.0, 65535.0, "", |c| c.control.io_cpu.map(|n| n as f64)),
     range_of("loop.spin_us", 0.0, 100_000.0, "µs", |c| Some(c.control.spin_us.into())),
     range_of("safety.slew_rad_s", 0.001, 100.0, "rad/s", |c| Some(c.safety.slew_rad_s)),
+    range_of("safety.effort_rate_nm_s", 0.001, 10_000.0, "N·m/s", |c| {
+        Some(c.safety.effort_rate_nm_s)
+    }),
     range_of("safety.stale_periods", 1.0, 1000.0, "periods", |c| {
         Some(c.safety.stale_periods.into())
     }),
@@ -400,6 +486,18 @@ pub const RANGES: &[KeyRange] = &[
     range_of("sim.rate_hz", 1.0, 20_000.0, "Hz", |c| c.sim.rate_hz),
     range_of("sim.time_constant_s", 0.0, 10.0, "s", |c| Some(c.sim.time_constant_s)),
     range_of("sim.max_speed_rad_s", 0.001, 100.0, "rad/s", |c| Some(c.sim.max_speed_rad_s)),
+    range_of("sim.effort_inertia_kg_m2", 1e-7, 10.0, "kg·m²", |c| {
+        Some(c.sim.effort_inertia_kg_m2)
+    }),
+    range_of("sim.wrist_effort_inertia_kg_m2", 1e-7, 10.0, "kg·m²", |c| {
+        Some(c.sim.wrist_effort_inertia_kg_m2)
+    }),
+    range_of("sim.effort_damping_nms_rad", 0.0, 100.0, "N·m·s/rad", |c| {
+        Some(c.sim.effort_damping_nms_rad)
+    }),
+    range_of("sim.wrist_effort_damping_nms_rad", 0.0, 100.0, "N·m·s/rad", |c| {
+        Some(c.sim.wrist_effort_damping_nms_rad)
+    }),
 ];
 
 /// " (line N, key table.key)" for a decoding error, so that a type or range error of serde
@@ -465,6 +563,28 @@ mod tests {
             sim.validate().unwrap_err().to_string(),
             "max_speed_rad_s must be finite and > 0 rad/s, got 0"
         );
+        let sim = SimHandParams {
+            wrist_effort_inertia_kg_m2: 0.0,
+            ..SimHandParams::default()
+        };
+        assert_eq!(
+            sim.validate().unwrap_err().to_string(),
+            "wrist_effort_inertia_kg_m2 must be finite and > 0 kg·m², got 0"
+        );
+        let sim = SimHandParams {
+            effort_damping_nms_rad: f64::NAN,
+            ..SimHandParams::default()
+        };
+        assert!(sim
+            .validate()
+            .unwrap_err()
+            .to_string()
+            .starts_with("effort_damping_nms_rad must be finite"));
+        // A bad [safety.effort_limit_nm] entry is an error of the file, naming the key.
+        let e = DaemonConfig::parse("[safety.effort_limit_nm]\nrh_XXJ9 = 1.0\n")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("safety.effort_limit_nm.rh_XXJ9: unknown actuator"), "{e}");
     }
 
     #[test]

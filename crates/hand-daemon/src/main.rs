@@ -145,7 +145,8 @@ enum Command {
     },
     /// Be the Shadow hand on DDS (for running the daemon end to end on one machine): a
     /// simulated position-controlled hand that follows the command topics (shadow, forward and
-    /// trajectory styles) and publishes /joint_states at 125 Hz.
+    /// trajectory styles), or with --effort a torque-driven one (shadow_effort and
+    /// forward_effort styles), and publishes /joint_states at 125 Hz.
     FakeHand {
         /// Daemon config whose [ros2] section gives the domain, topics and QoS
         /// [default: configs/daemon.toml if it exists, else built-in defaults].
@@ -157,9 +158,17 @@ enum Command {
         /// DDS domain id (overrides ros2.domain_id; 0..=232).
         #[arg(long, value_name = "N")]
         domain_id: Option<u16>,
-        /// Listen to one command style only: shadow, forward or trajectory [default: all three].
+        /// Listen to one command style only: shadow, forward, trajectory, shadow_effort or
+        /// forward_effort [default: the three position styles; with --effort the two effort
+        /// styles].
         #[arg(long, value_name = "STYLE", value_parser = command_style)]
         style: Option<hand_daemon::ros::CommandStyle>,
+        /// Be a torque-driven hand: listen to the effort styles (shadow_effort: 20 ×
+        /// /sh_rh_<j>_effort_controller/command in driver units; forward_effort:
+        /// /<forward_effort_controller>/commands in N·m) and integrate the torques (the
+        /// built-in [sim] hand's default inertia and damping) [default: position-driven].
+        #[arg(long)]
+        effort: bool,
         /// Joint-state rate in Hz, 1 to 20000 [default: 125].
         #[arg(long, value_name = "HZ", value_parser = fake_hand_rate_hz, allow_negative_numbers = true)]
         rate: Option<f64>,
@@ -226,16 +235,10 @@ enum ArgError {
 }
 
 fn command_style(s: &str) -> Result<hand_daemon::ros::CommandStyle, ArgError> {
-    use hand_daemon::ros::CommandStyle::*;
-    match s {
-        "shadow" => Ok(Shadow),
-        "forward" => Ok(Forward),
-        "trajectory" => Ok(Trajectory),
-        _ => Err(ArgError::NotOneOf {
-            expected: "shadow, forward or trajectory",
-            got: s.to_owned(),
-        }),
-    }
+    hand_daemon::ros::CommandStyle::parse(s).ok_or_else(|| ArgError::NotOneOf {
+        expected: "shadow, forward, trajectory, shadow_effort or forward_effort",
+        got: s.to_owned(),
+    })
 }
 
 fn hand_kind(s: &str) -> Result<hand_daemon::ports::HandKind, ArgError> {
@@ -382,6 +385,7 @@ fn main() -> ExitCode {
             duration,
             domain_id,
             style,
+            effort,
             rate,
             realtime_priority,
             cpu,
@@ -391,6 +395,7 @@ fn main() -> ExitCode {
             duration_s: duration,
             domain_id,
             style,
+            effort,
             rate_hz: rate,
             realtime_priority,
             cpu,
@@ -436,7 +441,7 @@ mod tests {
         assert_eq!(hand_kind("x").unwrap_err().to_string(), "expected sim or ros2, got 'x'");
         assert_eq!(
             command_style("x").unwrap_err().to_string(),
-            "expected shadow, forward or trajectory, got 'x'"
+            "expected shadow, forward, trajectory, shadow_effort or forward_effort, got 'x'"
         );
         assert_eq!(e(number("x")), "not a number: invalid float literal");
         assert_eq!(e(sim_seconds("0")), "must be a number of seconds in (0, 3600], got 0");

@@ -83,9 +83,10 @@ pub fn ros2_config(config: &DaemonConfig) -> Result<RosConfig> {
 /// The built-in simulated hand for a controller: open (all joints 0, the Shadow hand's rest),
 /// publishing at `[sim] rate_hz` (default: the control rate), with the controller's object as
 /// an obstacle when `[sim] obstacle` is set and the controller models one; the object is put
-/// into the hand at the end of the start-up ([`SimPort::obstacle_after_startup`]).
+/// into the hand at the end of the start-up ([`SimPort::obstacle_after_startup`]). Driven by
+/// torques when the controller is in effort mode ([`SimHand::step_effort`]).
 pub fn sim_port(config: &DaemonConfig, hand: &ShadowHand, controller: &Controller, period_s: f64) -> Result<SimPort> {
-    let mut sim = SimHand::new(hand, [0.0; N_JOINTS], config.sim.hand());
+    let mut sim = SimHand::new(hand, [0.0; N_JOINTS], config.sim.hand()).driven_by(controller.actuation());
     if config.sim.obstacle {
         if let Some((spec, pose)) = controller.object() {
             sim = sim.with_obstacle(spec, pose)?;

@@ -271,7 +271,7 @@ impl CommandHandler {
                 {
                     return Err(Rejection::HandDiffers);
                 }
-                crate::control::require_position_mode(&profile)?;
+                crate::control::require_actuation(&profile, self.profile.actuation(), "the running profile")?;
                 let held = crate::safety::Supervisor::held_actuators(&hand, &profile.config.disabled)?;
                 let controller = profile.controller(&hand)?;
                 let probe = profile.controller(&hand)?;

@@ -16,9 +16,23 @@
 //! the measured posture ([`Supervisor::begin`]), so even the first command obeys the slew
 //! limit. The start-up ([`StartUp`]) moves from the measured posture to the pre-shape along a
 //! minimum-jerk path no faster than 80 % of the slew limit.
+//!
+//! **Effort commands** ([`Supervisor::for_effort`]: an effort profile sent in an effort command
+//! style) are torques (N·m), and the same pipeline works in torque terms:
+//! * holding never re-sends the last torque (a held torque keeps pushing a finger whose state
+//!   is unknown): it sends the **safe torque**, damping only, −c·q̇ per actuator with the
+//!   coupling's damping c on this tick's measured actuator velocity when the tick's joint state
+//!   is fresh and finite (a latched stop, a dropped message, a commanded stop), and zero (the
+//!   hand goes limp) when it is not (none yet, stale, non-finite, link lost) and at shutdown;
+//! * a commanded `hold` is not a fault: the control loop freezes the virtual mechanism and its
+//!   coupling keeps pulling the hand to it ([`vm_grasp::Controller::track`]), filtered as usual;
+//! * the filter clamps each torque to ±its limit (`[safety] effort_limit_nm`, default Shadow's
+//!   effort-controller `max_force`) and its change to `effort_rate_nm_s` × period; disabled
+//!   actuators get 0 N·m. The safe torque is clamped but not rate-limited, and is the reference
+//!   the next torques ramp from; before the first command the reference is 0 N·m.
 
 use serde::Serialize;
-use vm_grasp::{Commands, DisabledActuators, ShadowHand, N_ACTUATORS, N_JOINTS};
+use vm_grasp::{Actuation, Commands, DisabledActuators, ShadowHand, N_ACTUATORS, N_JOINTS};
 
 use crate::config::SafetyConfig;
 use crate::io::{fault, InputFault, MeasuredState};
@@ -72,6 +86,16 @@ pub struct Supervisor {
     counts: FaultCounts,
     /// No new joint state for `link_lost_periods` (until the next fresh one).
     link_lost: bool,
+    /// Position targets (rad) or torques (N·m) ([`Supervisor::for_effort`]).
+    actuation: Actuation,
+    /// Effort: the largest torque per actuator (N·m).
+    effort_limit: Commands,
+    /// Effort: the safe torque's damping per actuator (N·m·s/rad).
+    damping: Commands,
+    /// The joints each actuator drives (the second `None` but for a J0 tendon).
+    actuator_joints: [(usize, Option<usize>); N_ACTUATORS],
+    /// The actuator velocities (rad/s) of this tick's joint state, if it was usable.
+    fresh_velocity: Option<Commands>,
 }
 
 impl Supervisor {
@@ -101,6 +125,10 @@ impl Supervisor {
             upper[k] = a.upper;
         }
         let held = Self::held_actuators(hand, disabled)?;
+        let actuator_joints = std::array::from_fn(|k| {
+            let joints = &hand.actuators()[k].joints;
+            (joints[0], joints.get(1).copied())
+        });
         Ok(Supervisor {
             params,
             period_s,
@@ -112,6 +140,52 @@ impl Supervisor {
             input_totals: [0; 4],
             counts: FaultCounts::default(),
             link_lost: false,
+            actuation: Actuation::Position,
+            effort_limit: [0.0; N_ACTUATORS],
+            damping: [0.0; N_ACTUATORS],
+            actuator_joints,
+            fresh_velocity: None,
+        })
+    }
+
+    /// The supervisor for effort commands (module docs): torque limits from `[safety]
+    /// effort_limit_nm` and the hand's, `damping` (N·m·s/rad per actuator, the coupling's:
+    /// [`vm_grasp::Controller::coupling`]) for the safe torque. A bad `effort_limit_nm` is an
+    /// error naming it.
+    pub fn for_effort(mut self, hand: &ShadowHand, damping: Commands) -> crate::Result<Self> {
+        self.effort_limit = self.params.effort_limits(hand)?;
+        self.actuation = Actuation::Effort;
+        self.set_damping(damping);
+        Ok(self)
+    }
+
+    /// Replaces the safe torque's damping (a profile switch). Allocation-free.
+    pub fn set_damping(&mut self, damping: Commands) {
+        self.damping = damping;
+    }
+
+    /// Whether the commands are positions (rad) or torques (N·m).
+    pub fn actuation(&self) -> Actuation {
+        self.actuation
+    }
+
+    /// Effort: the largest torque per actuator (N·m); position: all 0.
+    pub fn effort_limits(&self) -> &Commands {
+        &self.effort_limit
+    }
+
+    /// Effort: the torque a hold sends now (N·m): −c·q̇ on the actuator velocities of this
+    /// tick's joint state if it was usable, else 0; clamped to the limits, 0 for disabled
+    /// actuators.
+    pub fn safe_torque(&self) -> Commands {
+        let Some(v) = self.fresh_velocity else {
+            return [0.0; N_ACTUATORS];
+        };
+        std::array::from_fn(|k| {
+            if self.disabled[k].is_some() {
+                return 0.0;
+            }
+            (-self.damping[k] * v[k]).clamp(-self.effort_limit[k], self.effort_limit[k])
         })
     }
 
@@ -135,9 +209,13 @@ impl Supervisor {
         self.last.as_ref()
     }
 
-    /// Sets the slew reference to the measured actuator positions before the first command.
+    /// Sets the slew reference to the measured actuator positions before the first command
+    /// (effort: to 0 N·m, whatever is measured).
     pub fn begin(&mut self, measured_actuators: Commands) {
-        self.last = Some(measured_actuators);
+        self.last = Some(match self.actuation {
+            Actuation::Position => measured_actuators,
+            Actuation::Effort => [0.0; N_ACTUATORS],
+        });
     }
 
     /// The latest joint state, if usable: `Err(bits)` for none yet ([`fault::NO_STATE`]), stale
@@ -145,6 +223,17 @@ impl Supervisor {
     /// `link_lost_periods` × period also [`fault::LINK_LOST`], counted once per loss) or
     /// non-finite ([`fault::INPUT`], counted as a dropped message).
     pub fn check_state(&mut self, now_s: f64, latest: Option<MeasuredState>) -> Result<MeasuredState, u32> {
+        self.fresh_velocity = None;
+        let state = self.usable_state(now_s, latest)?;
+        let qd = &state.velocity;
+        self.fresh_velocity = Some(std::array::from_fn(|k| match self.actuator_joints[k] {
+            (j, None) => qd[j],
+            (j1, Some(j2)) => qd[j1] + qd[j2],
+        }));
+        Ok(state)
+    }
+
+    fn usable_state(&mut self, now_s: f64, latest: Option<MeasuredState>) -> Result<MeasuredState, u32> {
         let Some(state) = latest else {
             self.counts.no_state_ticks += 1;
             return Err(fault::NO_STATE);
@@ -234,26 +323,45 @@ impl Supervisor {
     /// The command to send for the controller's `target` given this tick's `hold` bits:
     /// the last safe command when holding (any [`fault::HOLDING`] bit, or a latched stop);
     /// otherwise `target` with disabled actuators held, clamped to the ranges and slew-limited.
+    /// Effort commands: [`Supervisor::safe_torque`] when holding (a commanded hold excepted:
+    /// module docs), else the torques clamped and rate-limited.
     /// Returns the command and this tick's fault bits; `None` before [`Supervisor::begin`].
     /// Allocation-free.
     pub fn filter(&mut self, target: &Commands, hold: u32) -> Option<(Commands, u32)> {
         let previous = self.last?;
         let mut bits = hold | self.latched;
-        if bits & fault::HOLDING == 0 && target.iter().any(|c| !c.is_finite()) {
+        let holding = match self.actuation {
+            Actuation::Position => fault::HOLDING,
+            Actuation::Effort => fault::HOLDING & !fault::COMMANDED_HOLD,
+        };
+        if bits & holding == 0 && target.iter().any(|c| !c.is_finite()) {
             self.controller_failed();
             bits |= self.latched;
         }
-        if bits & fault::HOLDING != 0 {
+        if bits & holding != 0 {
             self.counts.hold_ticks += 1;
+            if self.actuation == Actuation::Effort {
+                let safe = self.safe_torque();
+                self.last = Some(safe);
+                return Some((safe, bits));
+            }
             return Some((previous, bits));
         }
-        let max_step = self.params.slew_rad_s * self.period_s;
+        if bits & fault::COMMANDED_HOLD != 0 {
+            self.counts.hold_ticks += 1;
+        }
+        let (max_step, lower, upper) = match self.actuation {
+            Actuation::Position => (self.params.slew_rad_s * self.period_s, &self.lower, &self.upper),
+            Actuation::Effort => (self.params.effort_rate_nm_s * self.period_s, &self.effort_limit, &self.effort_limit),
+        };
+        let effort = self.actuation == Actuation::Effort;
         let mut out = *target;
         for k in 0..N_ACTUATORS {
             if let Some(v) = self.disabled[k] {
-                out[k] = v;
+                out[k] = if effort { 0.0 } else { v };
             }
-            let clamped = out[k].clamp(self.lower[k], self.upper[k]);
+            let (lo, hi) = if effort { (-lower[k], upper[k]) } else { (lower[k], upper[k]) };
+            let clamped = out[k].clamp(lo, hi);
             if clamped != out[k] {
                 bits |= fault::CLAMPED;
             }
@@ -276,10 +384,16 @@ impl Supervisor {
         Some((out, bits))
     }
 
-    /// Holds from now on (shutdown): the last safe command with [`fault::SHUTDOWN`].
+    /// Holds from now on (shutdown): the last safe command with [`fault::SHUTDOWN`]
+    /// (effort: 0 N·m, the hand limp: nothing damps it once the daemon is gone).
     pub fn hold_for_shutdown(&mut self) -> Option<(Commands, u32)> {
         let last = self.last?;
-        Some((last, fault::SHUTDOWN | self.latched))
+        let out = match self.actuation {
+            Actuation::Position => last,
+            Actuation::Effort => [0.0; N_ACTUATORS],
+        };
+        self.last = Some(out);
+        Some((out, fault::SHUTDOWN | self.latched))
     }
 }
 
@@ -351,6 +465,7 @@ mod tests {
             link_lost_periods: 20,
             energy_bound_j: 0.1,
             startup_s: 0.5,
+            ..SafetyConfig::default()
         }
     }
 
@@ -608,6 +723,167 @@ mod tests {
                 assert!((q[i] - previous[i]).abs() <= 0.8 * 2.0 * PERIOD + 1e-12);
             }
             previous = q;
+        }
+    }
+
+    /// The effort supervisor with 0.1 N·m·s/rad of damping on every actuator, begun.
+    fn effort_started(hand: &ShadowHand, params: SafetyConfig, disabled: &[(String, f64)]) -> Supervisor {
+        let mut s = Supervisor::new(hand, disabled, params, PERIOD)
+            .unwrap()
+            .for_effort(hand, [0.1; N_ACTUATORS])
+            .unwrap();
+        s.begin([0.3; N_ACTUATORS]);
+        s
+    }
+
+    fn moving(stamp_s: f64, hand: &ShadowHand) -> MeasuredState {
+        let mut m = state(stamp_s);
+        m.velocity[hand.joint_index("FFJ3").unwrap()] = 2.0;
+        // A J0 tendon's velocity is J1's plus J2's.
+        m.velocity[hand.joint_index("MFJ1").unwrap()] = 0.5;
+        m.velocity[hand.joint_index("MFJ2").unwrap()] = 1.0;
+        m
+    }
+
+    /// Torques are clamped to ±Shadow's limit (or the config's), each change to the torque
+    /// rate × period; the first ramps from 0 N·m, whatever the measured posture.
+    #[test]
+    fn effort_commands_are_clamped_to_their_limits_and_rate_limited() {
+        let h = hand();
+        let ff3 = h.actuator_index("FFJ3").unwrap();
+        let th5 = h.actuator_index("THJ5").unwrap();
+        let mut limits = std::collections::BTreeMap::new();
+        limits.insert("THJ5".to_string(), 0.25);
+        let mut s = effort_started(
+            &h,
+            SafetyConfig {
+                effort_rate_nm_s: 10.0,
+                effort_limit_nm: limits,
+                ..params()
+            },
+            &[],
+        );
+        assert_eq!(s.effort_limits()[ff3], h.actuators()[ff3].effort_limit);
+        assert_eq!(s.effort_limits()[th5], 0.25);
+        let mut target = [0.0; 20];
+        target[ff3] = 5.0; // far beyond FFJ3's 1.17 N·m
+        target[th5] = -5.0;
+        let step = 10.0 * PERIOD;
+        let mut previous = [0.0; 20];
+        for tick in 1..=40 {
+            let (out, bits) = s.filter(&target, 0).unwrap();
+            assert!(bits & fault::CLAMPED != 0);
+            for k in [ff3, th5] {
+                assert!((out[k] - previous[k]).abs() <= step + 1e-12, "tick {tick}: a jump");
+            }
+            if tick == 1 {
+                assert!((out[ff3] - step).abs() < 1e-12, "ramps from 0 N·m: {}", out[ff3]);
+                assert!(bits & fault::SLEW != 0);
+            }
+            previous = out;
+        }
+        assert_eq!(previous[ff3], h.actuators()[ff3].effort_limit);
+        assert_eq!(previous[th5], -0.25);
+        // Within the limits and the rate a torque passes bit for bit.
+        let mut target = previous;
+        target[ff3] -= 0.5 * step;
+        let (out, bits) = s.filter(&target, 0).unwrap();
+        assert_eq!(out[ff3].to_bits(), target[ff3].to_bits());
+        assert_eq!(bits & fault::SLEW, 0);
+    }
+
+    /// A stale, missing or non-finite joint state sends 0 N·m, never the last torque; with a
+    /// fresh state a latched stop sends damping only (−c·q̇ per actuator, a J0 on J1 + J2);
+    /// the shutdown sends 0 N·m. The next torques ramp from the safe one.
+    #[test]
+    fn effort_holds_send_the_safe_torque_never_the_last_one() {
+        let h = hand();
+        let ff3 = h.actuator_index("FFJ3").unwrap();
+        let mf0 = h.actuator_index("MFJ0").unwrap();
+        let mut s = effort_started(
+            &h,
+            SafetyConfig {
+                effort_rate_nm_s: 1e4,
+                ..params()
+            },
+            &[],
+        );
+        let target = [0.2; 20];
+        s.check_state(0.0, Some(moving(0.0, &h))).unwrap();
+        let (out, _) = s.filter(&target, 0).unwrap();
+        assert_eq!(out, target);
+        // Stale: 6 periods old.
+        let bits = s.check_state(6.0 * PERIOD, Some(moving(0.0, &h))).unwrap_err();
+        let (out, bits) = s.filter(&target, bits).unwrap();
+        assert!(bits & fault::STALE != 0);
+        assert_eq!(out, [0.0; 20], "stale: limp, not the last torque");
+        // None yet, and non-finite, alike.
+        let bits = s.check_state(0.0, None).unwrap_err();
+        assert_eq!(s.filter(&target, bits).unwrap().0, [0.0; 20]);
+        let mut bad = moving(0.0, &h);
+        bad.velocity[3] = f64::NAN;
+        let bits = s.check_state(0.0, Some(bad)).unwrap_err();
+        assert_eq!(s.filter(&target, bits).unwrap().0, [0.0; 20]);
+        // Fresh again but the grasp is stopped: damping only.
+        s.check_state(0.0, Some(moving(0.0, &h))).unwrap();
+        s.check_energy(1.0);
+        let (out, bits) = s.filter(&target, 0).unwrap();
+        assert!(bits & fault::ENERGY != 0);
+        assert!((out[ff3] - -0.1 * 2.0).abs() < 1e-12, "{}", out[ff3]);
+        assert!((out[mf0] - -0.1 * 1.5).abs() < 1e-12, "{}", out[mf0]);
+        assert!(out.iter().enumerate().all(|(k, v)| k == ff3 || k == mf0 || *v == 0.0));
+        assert_eq!(s.last_command(), Some(&out), "the reference the next torques ramp from");
+        // Shutdown: limp.
+        let (out, bits) = s.hold_for_shutdown().unwrap();
+        assert_eq!(out, [0.0; 20]);
+        assert!(bits & fault::SHUTDOWN != 0);
+        assert_eq!(s.counts().hold_ticks, 4);
+    }
+
+    /// A commanded hold in effort mode is not a fault: the loop freezes the virtual hand and
+    /// its coupling's torque passes the filter; disabled actuators get 0 N·m.
+    #[test]
+    fn an_effort_commanded_hold_passes_the_torques_and_disabled_actuators_get_none() {
+        let h = hand();
+        let rf0 = h.actuator_index("RFJ0").unwrap();
+        let mut s = effort_started(
+            &h,
+            SafetyConfig {
+                effort_rate_nm_s: 1e4,
+                ..params()
+            },
+            &[("rh_RFJ0".into(), 0.0)],
+        );
+        s.check_state(0.0, Some(moving(0.0, &h))).unwrap();
+        let target = [0.2; 20];
+        let (out, bits) = s.filter(&target, fault::COMMANDED_HOLD).unwrap();
+        assert!(bits & fault::COMMANDED_HOLD != 0);
+        assert_eq!(out[rf0], 0.0);
+        assert!(out.iter().enumerate().all(|(k, v)| k == rf0 || *v == 0.2));
+        assert_eq!(s.counts().hold_ticks, 1);
+    }
+
+    /// Bad `effort_limit_nm` entries are refused naming the key.
+    #[test]
+    fn bad_effort_limits_name_the_key() {
+        let h = hand();
+        for (name, value, expected) in [
+            ("XXJ9", 1.0, "safety.effort_limit_nm.XXJ9: unknown actuator"),
+            ("FFJ3", 0.0, "safety.effort_limit_nm.FFJ3 must be finite and > 0"),
+            ("rh_FFJ3", f64::NAN, "safety.effort_limit_nm.rh_FFJ3 must be finite"),
+        ] {
+            let mut limits = std::collections::BTreeMap::new();
+            limits.insert(name.to_string(), value);
+            let p = SafetyConfig {
+                effort_limit_nm: limits,
+                ..params()
+            };
+            let e = Supervisor::new(&h, &[], p, PERIOD)
+                .unwrap()
+                .for_effort(&h, [0.0; 20])
+                .err()
+                .unwrap();
+            assert!(e.to_string().contains(expected), "{e}");
         }
     }
 }

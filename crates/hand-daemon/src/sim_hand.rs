@@ -1,8 +1,19 @@
-//! The built-in simulated Shadow hand: a position-controlled hand without dynamics.
+//! The built-in simulated Shadow hand: a position-controlled hand without dynamics, or a
+//! torque-driven one.
 //!
-//! Each of the 20 actuators tracks its command with a first-order lag (time constant
-//! [`SimHandParams::time_constant_s`]) and a velocity limit ([`SimHandParams::max_speed_rad_s`]).
-//! The actuator values are split into joint positions as the thesis §3.1 describes
+//! **Position-driven** (the default, [`SimHand::step`]): each of the 20 actuators tracks its
+//! command with a first-order lag (time constant [`SimHandParams::time_constant_s`]) and a
+//! velocity limit ([`SimHandParams::max_speed_rad_s`]).
+//!
+//! **Torque-driven** ([`SimHand::driven_by`] effort, [`SimHand::step_effort`]): each actuator
+//! is a rigid coordinate of inertia I with viscous damping b, I·v̇ = τ − b·v, the torque held
+//! over the step (as a hand's effort controller holds each command until the next), integrated
+//! in sub-steps of at most 1 ms with the damping implicit (stable for any b); the joint ranges
+//! are hard stops. I and b: [`SimHandParams::effort_inertia_kg_m2`] and
+//! [`SimHandParams::effort_damping_nms_rad`] (the MuJoCo testbed's armature and joint damping),
+//! the wrist's apart (it carries the hand). No gravity, no friction.
+//!
+//! Either way the actuator values are split into joint positions as the thesis §3.1 describes
 //! ([`ShadowHand::joint_targets`]: a coupled J0 moves J2 first up to its limit, then J1), each
 //! joint clamped to its URDF limits.
 //!
@@ -10,7 +21,7 @@
 //! of the hand's points (every finger link's origin and centre of mass, the tips, the palm) to
 //! the object's parry shape are evaluated with a vm-core [`vm_core::Coordinate::shape_distance`]
 //! model of the hand; an actuator's move that would push a point of its finger (deeper) inside
-//! the object is rejected, so the finger stops at the surface.
+//! the object is rejected, so the finger stops at the surface (torque-driven: at rest there).
 //!
 //! [`SimPort`] puts a `SimHand` behind the [`HandPort`] interface: joint states at a fixed rate
 //! (125 Hz by default, the Shadow driver's), stepping the hand with the latest commands.
@@ -19,7 +30,7 @@ use std::time::Duration;
 
 use serde::{Deserialize, Serialize};
 use vm_core::{Coordinate, Data, Model, Pose, System};
-use vm_grasp::{Commands, ObjectSpec, ShadowHand, JOINT_NAMES, N_ACTUATORS, N_JOINTS};
+use vm_grasp::{Actuation, Commands, ObjectSpec, ShadowHand, JOINT_NAMES, N_ACTUATORS, N_JOINTS};
 
 use crate::io::{HandPort, InputFault, MeasuredState, Output};
 
@@ -31,6 +42,18 @@ pub struct SimHandParams {
     pub time_constant_s: f64,
     /// Velocity limit of each actuator (rad/s).
     pub max_speed_rad_s: f64,
+    /// Torque-driven: inertia of each finger and thumb actuator (kg·m²). Default 2e-4, the
+    /// MuJoCo testbed's joint armature (its finger links add little: a J0's ≈ 2e-6).
+    pub effort_inertia_kg_m2: f64,
+    /// Torque-driven: inertia of each wrist actuator (kg·m²). Default 5e-3: the hand about
+    /// WRJ2 in the testbed's mass matrix (4.8e-3) with the armature; WRJ1 (1.6e-3) gets it
+    /// too, which only slows it.
+    pub wrist_effort_inertia_kg_m2: f64,
+    /// Torque-driven: viscous damping of each finger and thumb actuator (N·m·s/rad), the
+    /// testbed's joint damping.
+    pub effort_damping_nms_rad: f64,
+    /// Torque-driven: viscous damping of each wrist actuator (N·m·s/rad), the testbed's.
+    pub wrist_effort_damping_nms_rad: f64,
 }
 
 impl Default for SimHandParams {
@@ -38,9 +61,16 @@ impl Default for SimHandParams {
         SimHandParams {
             time_constant_s: 0.05,
             max_speed_rad_s: 2.0,
+            effort_inertia_kg_m2: 2e-4,
+            wrist_effort_inertia_kg_m2: 5e-3,
+            effort_damping_nms_rad: 0.05,
+            wrist_effort_damping_nms_rad: 0.5,
         }
     }
 }
+
+/// The longest sub-step of the torque-driven hand (s).
+const MAX_EFFORT_SUBSTEP_S: f64 = 1e-3;
 
 /// A [`SimHandParams`] value out of its range; the message names the field.
 #[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
@@ -70,6 +100,26 @@ impl SimHandParams {
                 rule: "> 0 rad/s",
                 value: self.max_speed_rad_s,
             });
+        }
+        for (field, value, rule) in [
+            ("effort_inertia_kg_m2", self.effort_inertia_kg_m2, "> 0 kg·m²"),
+            ("wrist_effort_inertia_kg_m2", self.wrist_effort_inertia_kg_m2, "> 0 kg·m²"),
+        ] {
+            if !(value.is_finite() && value > 0.0) {
+                return Err(InvalidParam { field, rule, value });
+            }
+        }
+        for (field, value) in [
+            ("effort_damping_nms_rad", self.effort_damping_nms_rad),
+            ("wrist_effort_damping_nms_rad", self.wrist_effort_damping_nms_rad),
+        ] {
+            if !(value.is_finite() && value >= 0.0) {
+                return Err(InvalidParam {
+                    field,
+                    rule: "≥ 0 N·m·s/rad",
+                    value,
+                });
+            }
         }
         Ok(())
     }
@@ -178,12 +228,18 @@ impl Obstacle {
     }
 }
 
-/// A simulated position-controlled Shadow hand.
+/// A simulated Shadow hand, position- or torque-driven.
 pub struct SimHand {
     hand: ShadowHand,
     params: SimHandParams,
+    /// What its commands are ([`SimHand::drive`]).
+    actuation: Actuation,
     /// Actuator values (rad), [`vm_grasp::hand::ACTUATOR_JOINTS`] order.
     actuators: Commands,
+    /// Torque-driven: actuator velocities (rad/s).
+    actuator_velocity: Commands,
+    /// Torque-driven: the torques of the last step (N·m; non-finite ones taken as 0).
+    applied: Commands,
     position: [f64; N_JOINTS],
     velocity: [f64; N_JOINTS],
     /// Finger group of each actuator.
@@ -212,7 +268,10 @@ impl SimHand {
         SimHand {
             hand: hand.clone(),
             params,
+            actuation: Actuation::Position,
             actuators,
+            actuator_velocity: [0.0; N_ACTUATORS],
+            applied: [0.0; N_ACTUATORS],
             position,
             velocity: [0.0; N_JOINTS],
             actuator_group,
@@ -234,6 +293,26 @@ impl SimHand {
         Ok(self)
     }
 
+    /// The hand driven by position targets (the default) or by torques.
+    pub fn driven_by(mut self, actuation: Actuation) -> Self {
+        self.actuation = actuation;
+        self
+    }
+
+    /// What the hand's commands are.
+    pub fn actuation(&self) -> Actuation {
+        self.actuation
+    }
+
+    /// Advances `dt` seconds with `commands`: [`SimHand::step`] (rad) or
+    /// [`SimHand::step_effort`] (N·m), as [`SimHand::driven_by`] says.
+    pub fn drive(&mut self, commands: &Commands, dt: f64) {
+        match self.actuation {
+            Actuation::Position => self.step(commands, dt),
+            Actuation::Effort => self.step_effort(commands, dt),
+        }
+    }
+
     /// Advances `dt` seconds tracking `commands` (rad, actuator order; non-finite commands are
     /// ignored: that actuator holds). Allocation-free, with or without an obstacle.
     pub fn step(&mut self, commands: &Commands, dt: f64) {
@@ -246,7 +325,6 @@ impl SimHand {
             1.0
         };
         let max_step = self.params.max_speed_rad_s * dt;
-        let old_actuators = self.actuators;
         let mut candidate = self.actuators;
         for (k, a) in self.hand.actuators().iter().enumerate() {
             let c = commands[k];
@@ -257,6 +335,60 @@ impl SimHand {
             candidate[k] += ((target - candidate[k]) * alpha).clamp(-max_step, max_step);
         }
         let old_position = self.position;
+        self.move_to(candidate);
+        self.set_velocity_since(&old_position, dt);
+    }
+
+    /// Joint velocities: the finite difference from `old_position` over `dt`.
+    fn set_velocity_since(&mut self, old_position: &[f64; N_JOINTS], dt: f64) {
+        for ((v, q), q0) in self.velocity.iter_mut().zip(&self.position).zip(old_position) {
+            *v = (q - q0) / dt;
+        }
+    }
+
+    /// Advances `dt` seconds under the actuator torques `torques` (N·m, actuator order, held
+    /// over the step; a non-finite torque counts as 0): I·v̇ = τ − b·v per actuator in
+    /// sub-steps of at most 1 ms (damping implicit), the joint ranges and the obstacle stop an
+    /// actuator (its velocity then 0). Allocation-free, with or without an obstacle.
+    pub fn step_effort(&mut self, torques: &Commands, dt: f64) {
+        if !(dt.is_finite() && dt > 0.0) {
+            return;
+        }
+        let substeps = (dt / MAX_EFFORT_SUBSTEP_S).ceil().max(1.0);
+        let h = dt / substeps;
+        let old_position = self.position;
+        for (applied, &t) in self.applied.iter_mut().zip(torques) {
+            *applied = if t.is_finite() { t } else { 0.0 };
+        }
+        for _ in 0..substeps as usize {
+            let mut candidate = self.actuators;
+            for (k, a) in self.hand.actuators().iter().enumerate() {
+                let (inertia, damping) = if self.actuator_group[k] == WRIST {
+                    (self.params.wrist_effort_inertia_kg_m2, self.params.wrist_effort_damping_nms_rad)
+                } else {
+                    (self.params.effort_inertia_kg_m2, self.params.effort_damping_nms_rad)
+                };
+                let v = (self.actuator_velocity[k] + h * self.applied[k] / inertia) / (1.0 + h * damping / inertia);
+                let next = candidate[k] + h * v;
+                let stopped = next.clamp(a.lower, a.upper);
+                self.actuator_velocity[k] = if stopped == next { v } else { 0.0 };
+                candidate[k] = stopped;
+            }
+            self.move_to(candidate);
+            for (v, (accepted, wanted)) in self.actuator_velocity.iter_mut().zip(self.actuators.iter().zip(&candidate)) {
+                if accepted != wanted {
+                    // The obstacle stopped it.
+                    *v = 0.0;
+                }
+            }
+        }
+        self.set_velocity_since(&old_position, dt);
+    }
+
+    /// Moves the actuators to `candidate` as far as the obstacle lets them (a finger that would
+    /// push a point inside stays; the wrist first), and the joints with them.
+    fn move_to(&mut self, mut candidate: Commands) {
+        let old_actuators = self.actuators;
         let mut q = [0.0; N_JOINTS];
         self.hand.joint_targets(&candidate, &mut q);
         if let Some(obstacle) = self.obstacle.as_mut().filter(|o| o.enabled) {
@@ -325,9 +457,6 @@ impl SimHand {
         }
         self.actuators = candidate;
         self.position = q;
-        for i in 0..N_JOINTS {
-            self.velocity[i] = (q[i] - old_position[i]) / dt;
-        }
     }
 
     /// Joint positions (rad), [`JOINT_NAMES`] order.
@@ -343,6 +472,23 @@ impl SimHand {
     /// Actuator values (rad), actuator order.
     pub fn actuators(&self) -> &Commands {
         &self.actuators
+    }
+
+    /// Torque-driven: the torques of the last step (N·m, actuator order); 0 otherwise.
+    pub fn applied_efforts(&self) -> &Commands {
+        &self.applied
+    }
+
+    /// Joint efforts (N·m, [`JOINT_NAMES`] order) of the last step's torques: each actuator's
+    /// torque on each joint it drives (a J0 tendon's on J1 and J2); 0 when position-driven.
+    pub fn joint_efforts(&self) -> [f64; N_JOINTS] {
+        let mut out = [0.0; N_JOINTS];
+        for (a, &t) in self.hand.actuators().iter().zip(&self.applied) {
+            for &j in &a.joints {
+                out[j] = t;
+            }
+        }
+        out
     }
 
     /// Smallest signed distance of any hand point to the obstacle over the run (m); `None`
@@ -419,7 +565,7 @@ impl SimPort {
     /// Steps once without waiting and returns the state (for tests and replay).
     pub fn step_now(&mut self) -> MeasuredState {
         if let Some(c) = self.commands {
-            self.hand.step(&c, self.period_s);
+            self.hand.drive(&c, self.period_s);
         } else {
             self.hand.velocity = [0.0; N_JOINTS];
         }
@@ -477,6 +623,7 @@ mod tests {
         let params = SimHandParams {
             time_constant_s: 0.05,
             max_speed_rad_s: 2.0,
+            ..SimHandParams::default()
         };
         let mut sim = SimHand::new(&h, [0.0; 24], params);
         let mut c = [0.0; 20];
@@ -510,6 +657,7 @@ mod tests {
             SimHandParams {
                 time_constant_s: 0.0,
                 max_speed_rad_s: 1.0,
+                ..SimHandParams::default()
             },
         );
         let mut c = [0.0; 20];
@@ -538,6 +686,7 @@ mod tests {
             SimHandParams {
                 time_constant_s: 0.0,
                 max_speed_rad_s: 100.0,
+                ..SimHandParams::default()
             },
         );
         let mut c = [0.0; 20];
@@ -611,5 +760,81 @@ mod tests {
         output.faults = 0;
         port.send(&output);
         assert!(port.hand().obstacle_enabled());
+    }
+
+    /// Torque-driven: I·v̇ = τ − b·v per actuator. A constant torque on a free finger joint
+    /// reaches the speed τ/b with the time constant I/b; the range stops it at rest; a
+    /// non-finite torque counts as 0.
+    #[test]
+    fn a_torque_driven_actuator_follows_its_torque_and_stops_at_its_range() {
+        let h = hand();
+        let params = SimHandParams::default();
+        let mut sim = SimHand::new(&h, [0.0; 24], params).driven_by(Actuation::Effort);
+        let k = idx(&h, "FFJ3");
+        let j = h.joint_index("FFJ3").unwrap();
+        let mut tau = [0.0; 20];
+        tau[k] = 0.02;
+        tau[idx(&h, "MFJ3")] = f64::NAN;
+        let tc = params.effort_inertia_kg_m2 / params.effort_damping_nms_rad;
+        let terminal = 0.02 / params.effort_damping_nms_rad;
+        let mut t = 0.0;
+        for _ in 0..10 {
+            sim.drive(&tau, 0.008);
+            t += 0.008;
+        }
+        // q(t) = v∞·(t − τc·(1 − e^{−t/τc})) for the continuous system; 1 ms implicit sub-steps
+        // stay within 5 %.
+        let expected = terminal * (t - tc * (1.0 - (-t / tc).exp()));
+        assert!(
+            (sim.position()[j] - expected).abs() < 0.05 * expected,
+            "{} vs {expected}",
+            sim.position()[j]
+        );
+        assert!((sim.velocity()[j] - terminal).abs() < 0.02 * terminal, "{}", sim.velocity()[j]);
+        assert_eq!(sim.position()[h.joint_index("MFJ3").unwrap()], 0.0, "NaN torque: nothing");
+        assert_eq!(sim.applied_efforts()[idx(&h, "MFJ3")], 0.0);
+        assert_eq!(sim.joint_efforts()[j], 0.02);
+        // A J0 tendon's torque is on both of its joints.
+        tau[idx(&h, "FFJ0")] = 0.01;
+        sim.drive(&tau, 0.008);
+        let e = sim.joint_efforts();
+        assert_eq!((e[h.joint_index("FFJ1").unwrap()], e[h.joint_index("FFJ2").unwrap()]), (0.01, 0.01));
+        // Pushed on, it ends at its upper limit and at rest.
+        tau[k] = 0.5;
+        for _ in 0..200 {
+            sim.drive(&tau, 0.008);
+        }
+        assert_eq!(sim.position()[j], h.joints()[j].limits.upper);
+        assert_eq!(sim.velocity()[j], 0.0);
+    }
+
+    /// Torque-driven fingers pushed into the object stop at its surface and rest there.
+    #[test]
+    fn torque_driven_fingers_stop_at_the_obstacle() {
+        let h = hand();
+        let profile = vm_grasp::Profile::load(vm_grasp::project_path("configs/object-centric_medium-wrap.toml")).unwrap();
+        let controller = profile.controller(&h).unwrap();
+        let (spec, pose) = controller.object().unwrap();
+        let mut blocked = SimHand::new(&h, *controller.pre_shape(), SimHandParams::default())
+            .driven_by(Actuation::Effort)
+            .with_obstacle(spec, pose)
+            .unwrap();
+        let mut tau = [0.0; 20];
+        for (k, a) in h.actuators().iter().enumerate() {
+            if a.name.ends_with("J3") || a.name.ends_with("J0") {
+                tau[k] = 0.05;
+            }
+        }
+        for _ in 0..400 {
+            blocked.drive(&tau, 0.008);
+        }
+        let ff3 = h.joint_index("FFJ3").unwrap();
+        assert!(
+            blocked.position()[ff3] < h.joints()[ff3].limits.upper - 0.2,
+            "stopped by the object"
+        );
+        assert!(blocked.rejected_moves() > 0);
+        assert!(blocked.min_obstacle_distance().unwrap() > -0.005);
+        assert!(blocked.velocity().iter().all(|v| v.abs() < 1e-9), "{:?}", blocked.velocity());
     }
 }

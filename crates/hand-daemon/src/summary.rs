@@ -99,8 +99,11 @@ pub struct RunSummary {
     pub flushed: bool,
     /// The last measured posture (rad), by joint name.
     pub measured: Option<NamedValues>,
-    /// The last command sent (rad), by actuator name.
+    /// The last command sent (rad; N·m in effort mode, see `actuation`), by actuator name.
     pub commanded: Option<NamedValues>,
+    /// What the commands were: `"position"` (rad) or `"effort"` (N·m), the profile's
+    /// `[actuation] mode`.
+    pub actuation: &'static str,
     /// The virtual hand at the end (rad), by joint name.
     pub virtual_q: NamedValues,
     /// Faults seen, counted by kind.
@@ -222,6 +225,7 @@ pub fn summary(
             .is_some_and(|o| shared.last_sent.load(Ordering::Relaxed) == o.seq),
         measured: control.last_measured().map(|m| named(JOINT_NAMES.iter().copied(), &m.position)),
         commanded: control.last_output().map(|o| named(actuator_names(), &o.commands)),
+        actuation: control.controller().actuation().as_str(),
         virtual_q: named(JOINT_NAMES.iter().copied(), &control.controller().virtual_posture()),
         faults: *control.supervisor().counts(),
         energy_j: control.controller().energy().total(),
@@ -353,7 +357,15 @@ impl fmt::Display for RunSummary {
         if self.dds_publish_failures > 0 {
             writeln!(f, "DDS               {} publish calls failed", self.dds_publish_failures)?;
         }
-        writeln!(f, "\n{:<10} {:>10}   {:<10} {:>10}", "joint", "measured", "actuator", "commanded")?;
+        let commanded_header = match self.actuation {
+            "effort" => "cmd (N·m)",
+            _ => "commanded",
+        };
+        writeln!(
+            f,
+            "\n{:<10} {:>10}   {:<10} {:>10}",
+            "joint", "measured", "actuator", commanded_header
+        )?;
         let empty = NamedValues::default();
         let measured = self.measured.as_ref().unwrap_or(&empty);
         let commanded = self.commanded.as_ref().unwrap_or(&empty);

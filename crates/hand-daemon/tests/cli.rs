@@ -351,14 +351,50 @@ fn run_rejects_bad_flags_and_configs() {
     std::fs::write(&bad, "[safety]\nslew_rads = 1.0\n").unwrap();
     let err = fails(&["--profile", p, "--config", bad.to_str().unwrap()]);
     assert!(err.contains("slew_rads") && err.contains("daemon.toml"), "{err}");
-    std::fs::remove_dir_all(&dir).unwrap();
-    // an effort-mode profile: the loop sends position commands, so it is refused by file and key
+    // an effort-mode profile on DDS needs an effort command style, and a position profile a
+    // position one: refused by the profile's file and key and the config's style, before any
+    // port opens
     let effort = "configs/effort/object-centric_medium-wrap.toml";
-    let err = fails(&["--profile", effort, "--hand", "sim", "--duration", "0.1"]);
+    let err = fails(&["--profile", effort, "--hand", "ros2", "--duration", "0.1"]);
     assert!(
-        err.contains("actuation.mode") && err.contains("object-centric_medium-wrap.toml"),
+        err.contains("actuation.mode")
+            && err.contains("object-centric_medium-wrap.toml")
+            && err.contains("ros2.command_style = \"shadow\""),
         "{err}"
     );
+    let style = dir.join("effort-style.toml");
+    std::fs::write(&style, "[ros2]\ncommand_style = \"forward_effort\"\n").unwrap();
+    let err = fails(&[
+        "--profile",
+        p,
+        "--hand",
+        "ros2",
+        "--config",
+        style.to_str().unwrap(),
+        "--duration",
+        "0.1",
+    ]);
+    assert!(
+        err.contains("actuation.mode") && err.contains("\"position\"") && err.contains("forward_effort"),
+        "{err}"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// `hand-daemon run --hand sim` with an effort profile drives the built-in hand by torque: the
+/// grasp runs to the end without a fault, the fingers close on the object (the obstacle), and
+/// the final command (the shutdown) is 0 N·m everywhere.
+#[test]
+fn run_drives_the_simulated_hand_by_torque_with_an_effort_profile() {
+    let s = run_json(&["--profile", "configs/effort/object-centric_medium-wrap.toml", "--duration", "4"]);
+    assert_eq!(s["phase"], "running", "{s}");
+    for kind in ["energy_stops", "controller_faults"] {
+        assert_eq!(s["faults"][kind].as_u64(), Some(0), "{kind}: {s}");
+    }
+    let commanded = s["commanded"].as_object().unwrap();
+    assert_eq!(commanded.len(), 20, "{s}");
+    assert!(commanded.values().all(|v| v.as_f64() == Some(0.0)), "limp at the end: {s}");
+    assert!(s["measured"]["rh_FFJ3"].as_f64().unwrap() > 0.3, "the finger closed: {s}");
 }
 
 /// `[loop] io_cpu` pins the I/O thread (the summary's `io_realtime.cpu`); a CPU that is not

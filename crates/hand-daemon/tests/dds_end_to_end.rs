@@ -285,6 +285,141 @@ fn fixed_target_reaches_the_hand(domain: u16, style: CommandStyle, style_name: &
     assert_eq!(s["commands_rejected"].as_u64(), Some(0), "{s}");
 }
 
+/// Fixed torques sent in an effort `style` reach `fake-hand --effort` as the same N·m
+/// (`shadow_effort` goes through the driver's units and back), and the torque-driven hand
+/// moves with them.
+fn fixed_torque_reaches_the_hand(domain: u16, style: CommandStyle, style_name: &str) {
+    let hand = ShadowHand::project_default().unwrap();
+    let child = fake_hand_effort(domain, 10.0);
+    let mut port = RosPort::open(&config(domain, style), &hand).unwrap();
+    let torque: [f64; N_ACTUATORS] = std::array::from_fn(|k| 0.01 + 0.001 * k as f64);
+    let report = drive(&mut port, Duration::from_secs(3), 0.008, |_, _, commands, _| *commands = torque);
+    drop(port);
+    child.interrupt();
+    let s = summary(child, Duration::from_secs(10));
+    assert!(report.states > 150, "{report:?}");
+    assert_eq!(s["actuation"], "effort", "{s}");
+    assert!(s["final_tracking_error_rad"].is_null(), "{s}");
+    let received = s["commands_received"][style_name].as_u64().unwrap();
+    assert!(received > 100, "{style_name}: {received} messages ({s})");
+    for (k, a) in hand.actuators().iter().enumerate() {
+        let got = named(&s, "final_commands", a.name);
+        assert!(
+            (got - torque[k]).abs() < 1e-12 * (1.0 + a.full_scale_effort),
+            "{}: {got} N·m ({s})",
+            a.name
+        );
+    }
+    // Positive torques on a free hand: every finger joint moved the positive way.
+    for j in ["rh_FFJ3", "rh_MFJ3", "rh_THJ5"] {
+        assert!(named(&s, "final_position", j) > 0.05, "{j}: {s}");
+    }
+    assert_eq!(s["commands_rejected"].as_u64(), Some(0), "{s}");
+}
+
+/// `hand-daemon fake-hand --effort` for `duration_s`.
+fn fake_hand_effort(domain: u16, duration_s: f64) -> ChildGuard {
+    let args: Vec<String> = [
+        "fake-hand",
+        "--json",
+        "--effort",
+        "--domain-id",
+        &domain.to_string(),
+        "--duration",
+        &duration_s.to_string(),
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    ChildGuard::spawn(&binary(), &args, &repo_root(), "hand-daemon fake-hand --effort")
+}
+
+#[test]
+fn shadow_effort_style_reaches_the_fake_hand_in_newton_metres() {
+    fixed_torque_reaches_the_hand(86, CommandStyle::ShadowEffort, "shadow");
+}
+
+#[test]
+fn forward_effort_style_reaches_the_fake_hand() {
+    fixed_torque_reaches_the_hand(87, CommandStyle::ForwardEffort, "forward");
+}
+
+/// The daemon in effort mode end to end: `hand-daemon run --hand ros2` with an effort profile
+/// and `command_style = "shadow_effort"` against `fake-hand --effort` (a torque-driven hand in
+/// another process): the grasp runs without a fault, the fingers close, the real hand ends
+/// where the virtual hand is (the coupling pulled it there), every torque within its limit,
+/// and the shutdown leaves the hand limp (0 N·m, not the last torque).
+#[test]
+fn the_daemon_runs_an_effort_grasp_against_the_torque_driven_fake_hand() {
+    let domain = 88;
+    let dir = std::env::temp_dir().join(format!("hand-daemon-dds-effort-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let config = dir.join("daemon.toml");
+    std::fs::write(
+        &config,
+        format!("[ros2]\ndomain_id = {domain}\ncommand_style = \"shadow_effort\"\n"),
+    )
+    .unwrap();
+    let profile = dir.join("effort.toml");
+    let position = std::fs::read_to_string(repo_root().join("configs/object-centric_power-sphere.toml")).unwrap();
+    std::fs::write(&profile, format!("{position}\n[actuation]\nmode = \"effort\"\n")).unwrap();
+    let child = fake_hand_effort(domain, 20.0);
+    let args: Vec<String> = [
+        "run",
+        "--profile",
+        profile.to_str().unwrap(),
+        "--hand",
+        "ros2",
+        "--config",
+        config.to_str().unwrap(),
+        "--duration",
+        "6",
+        "--json",
+        "--quiet",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    let daemon = ChildGuard::spawn(
+        &PathBuf::from(env!("CARGO_BIN_EXE_hand-daemon")),
+        &args,
+        &repo_root(),
+        "hand-daemon run (effort)",
+    );
+    let (ok, out, err) = daemon.wait(Duration::from_secs(30));
+    assert!(ok, "hand-daemon run --hand ros2 (effort) failed:\n{out}\n{err}");
+    child.interrupt();
+    let fake = summary(child, Duration::from_secs(10));
+    std::fs::remove_dir_all(&dir).ok();
+    let run: serde_json::Value = serde_json::from_str(&out).unwrap_or_else(|e| panic!("{e}: {out}\n{err}"));
+    assert_eq!(run["phase"], "running", "the grasp was not stopped: {run}");
+    assert!(run["outputs_sent"].as_u64().unwrap() > 300, "{run}");
+    for kind in ["energy_stops", "controller_faults", "non_finite", "malformed"] {
+        assert_eq!(run["faults"][kind].as_u64(), Some(0), "{kind}: {run}");
+    }
+    assert_eq!(fake["actuation"], "effort", "{fake}");
+    assert!(fake["commands_received"]["shadow"].as_u64().unwrap() >= 20 * 300, "{fake}");
+    let hand = ShadowHand::project_default().unwrap();
+    for a in hand.actuators() {
+        assert_eq!(
+            named(&run, "commanded", a.name),
+            0.0,
+            "{}: the shutdown sends 0 N·m ({run})",
+            a.name
+        );
+        assert!(named(&fake, "final_commands", a.name).abs() < 1e-12, "{}: {fake}", a.name);
+    }
+    for j in ["rh_FFJ3", "rh_MFJ3", "rh_RFJ3"] {
+        let q = named(&run, "measured", j);
+        let v = named(&run, "virtual_q", j);
+        assert!(q > 0.2, "{j}: the finger did not close ({run})");
+        assert!(
+            (q - v).abs() < 0.1,
+            "{j}: measured {q}, virtual {v}: the coupling did not pull it there"
+        );
+    }
+}
+
 #[test]
 fn forward_controller_style_reaches_the_fake_hand() {
     fixed_target_reaches_the_hand(24, CommandStyle::Forward, "forward");
@@ -710,7 +845,10 @@ fn fake_hand_rejects_bad_arguments() {
     let (ok, err) = run(&["--domain-id", "300", "--duration", "1"]);
     assert!(!ok && err.contains("domain_id"), "{err}");
     let (ok, err) = run(&["--style", "telepathy"]);
-    assert!(!ok && err.contains("shadow, forward or trajectory"), "{err}");
+    assert!(
+        !ok && err.contains("shadow, forward, trajectory, shadow_effort or forward_effort"),
+        "{err}"
+    );
     let (ok, err) = run(&["--config", "no/such/daemon.toml", "--duration", "1"]);
     assert!(!ok && err.contains("no/such/daemon.toml"), "{err}");
     let (ok, err) = run(&["--cpu", "first"]);

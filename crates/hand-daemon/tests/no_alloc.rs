@@ -107,7 +107,18 @@ impl HandPort for FaultyPort {
 /// loose slew limit, a `startup_s` start-up and commands every `decimation` ticks, for the
 /// allocation tests: its profile, configuration, shared slots and loop.
 fn fast_loop(rate: f64, startup_s: f64, decimation: u32) -> (vm_grasp::Profile, DaemonConfig, Arc<Shared>, ControlLoop) {
+    fast_loop_in(vm_grasp::Actuation::Position, rate, startup_s, decimation)
+}
+
+/// [`fast_loop`] with the profile in `actuation` mode (effort: the default coupling).
+fn fast_loop_in(
+    actuation: vm_grasp::Actuation,
+    rate: f64,
+    startup_s: f64,
+    decimation: u32,
+) -> (vm_grasp::Profile, DaemonConfig, Arc<Shared>, ControlLoop) {
     let mut profile = vm_grasp::Profile::load(vm_grasp::project_path(MEDIUM_WRAP)).unwrap();
+    profile.config.actuation.mode = actuation;
     let mut config = DaemonConfig::default();
     config.control.rate_hz = Some(rate);
     config.control.substeps = Some(2);
@@ -166,6 +177,38 @@ fn the_control_loop_does_not_allocate_over_10000_ticks() {
     assert!(counts.non_finite > 0 && counts.missing_joint > 0, "{counts:?}");
     assert!(counts.stale_ticks > 0, "{counts:?}");
     assert!(counts.hold_ticks > 0, "{counts:?}");
+    let ffj3 = hand.joint_index("FFJ3").unwrap();
+    assert!(control.controller().virtual_posture()[ffj3] > 0.02, "the controller ran");
+}
+
+/// Effort mode (torques, the supervisor in torque terms, the coupling tracked in the start-up,
+/// the safe torque on stale and dropped states) on the torque-driven simulated hand with the
+/// obstacle: no allocation either.
+#[test]
+fn the_effort_control_loop_does_not_allocate() {
+    const TICKS: u64 = 6000;
+    const RATE: f64 = 4000.0;
+    let (profile, _, shared, mut control) = fast_loop_in(vm_grasp::Actuation::Effort, RATE, 0.25, 2);
+    assert_eq!(control.supervisor().actuation(), vm_grasp::Actuation::Effort);
+    let hand = profile.hand().unwrap();
+    let (spec, pose) = control.controller().object().unwrap();
+    let sim = SimHand::new(&hand, [0.0; 24], SimHandParams::default())
+        .driven_by(vm_grasp::Actuation::Effort)
+        .with_obstacle(spec, pose)
+        .unwrap();
+    let t0 = hand_daemon::rt::now_s();
+    let port = FaultyPort {
+        inner: SimPort::new(sim, RATE),
+        polls: 0,
+        gap: (t0 + 0.9, t0 + 0.94),
+    };
+    let (n, ticks) = run_counted(&mut control, &shared, port, RATE, TICKS);
+    assert_eq!(ticks, TICKS);
+    assert_eq!(n, 0, "the effort control loop allocated or freed {n} times in {TICKS} ticks");
+    assert!(matches!(control.phase(), Phase::Running { .. }), "{:?}", control.phase());
+    let counts = *control.supervisor().counts();
+    assert!(counts.stale_ticks > 0 && counts.hold_ticks > 0, "{counts:?}");
+    assert_eq!(counts.energy_stops + counts.controller_faults, 0, "{counts:?}");
     let ffj3 = hand.joint_index("FFJ3").unwrap();
     assert!(control.controller().virtual_posture()[ffj3] > 0.02, "the controller ran");
 }
@@ -320,6 +363,7 @@ fn the_control_loop_with_the_recorder_attached_does_not_allocate() {
     let hand = profile.hand().unwrap();
     let file = std::env::temp_dir().join(format!("hand-daemon-no-alloc-{}.mcap", std::process::id()));
     let recorder = Recorder::start(RecordingSetup {
+        actuation: vm_grasp::Actuation::Position,
         path: file.clone(),
         profile_path: path.display().to_string(),
         profile_text: std::fs::read_to_string(&path).unwrap(),

@@ -641,6 +641,7 @@ fn zstd_chunks_state_their_content_size() {
 
 fn setup(path: &Path) -> hand_daemon::recording::RecordingSetup {
     hand_daemon::recording::RecordingSetup {
+        actuation: vm_grasp::Actuation::Position,
         path: path.to_owned(),
         profile_path: "configs/object-centric_medium-wrap.toml".into(),
         profile_text: std::fs::read_to_string(root().join("configs/object-centric_medium-wrap.toml")).unwrap(),

@@ -20,6 +20,7 @@ fn params() -> SafetyConfig {
         link_lost_periods: 125,
         energy_bound_j: 0.1,
         startup_s: 0.5,
+        ..SafetyConfig::default()
     }
 }
 

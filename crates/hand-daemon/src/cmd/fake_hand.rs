@@ -1,12 +1,13 @@
 //! `hand-daemon fake-hand`: a separate process that is the Shadow hand on DDS.
 //!
-//! It drives the built-in simulated hand ([`SimHand`]) with whatever commands arrive, in any of
-//! the three command styles of [`crate::ros::CommandStyle`] (by default it listens to all
-//! three), and publishes `/joint_states` (`sensor_msgs/JointState`) at 125 Hz on an absolute
-//! schedule, with the 24 joints in the Shadow driver's (non-anatomical) order
-//! [`DRIVER_JOINT_ORDER`]: position, velocity and a pseudo effort
-//! ([`PSEUDO_EFFORT_GAIN`] × tracking error). Until the first command it holds its initial
-//! posture.
+//! It drives the built-in simulated hand ([`SimHand`]) with whatever commands arrive, in the
+//! command styles of [`crate::ros::CommandStyle`] it listens to (by default the three position
+//! styles; `--effort`: the two effort styles, and the hand is then torque-driven), and
+//! publishes `/joint_states` (`sensor_msgs/JointState`) at 125 Hz on an absolute schedule,
+//! with the 24 joints in the Shadow driver's (non-anatomical) order [`DRIVER_JOINT_ORDER`]:
+//! position, velocity and effort (position styles: a pseudo effort, [`PSEUDO_EFFORT_GAIN`] ×
+//! tracking error; effort styles: the torque applied). Until the first command it holds its
+//! initial posture (effort: 0 N·m).
 //!
 //! Latency: after each joint-state publication, the first complete command that arrives
 //! before the next publication (all 20 topics in the `shadow` style; one message otherwise)
@@ -52,7 +53,10 @@ impl Default for FakeHandOptions {
             config: RosConfig::default(),
             duration_s: None,
             rate_hz: 125.0,
-            styles: vec![CommandStyle::Shadow, CommandStyle::Forward, CommandStyle::Trajectory],
+            styles: CommandStyle::ALL
+                .into_iter()
+                .filter(|s| s.actuation() == vm_grasp::Actuation::Position)
+                .collect(),
             sim: SimHandParams::default(),
             initial: [0.0; N_JOINTS],
         }
@@ -126,8 +130,10 @@ pub struct FakeHandSummary {
     pub final_position: NamedValues,
     /// The last commanded actuator values (rad), by actuator name (initial posture if none).
     pub final_commands: NamedValues,
-    /// Largest |command − actuator value| at the end (rad).
-    pub final_tracking_error_rad: f64,
+    /// Largest |command − actuator value| at the end (rad); `None` in the effort styles.
+    pub final_tracking_error_rad: Option<f64>,
+    /// What the commands were: `"position"` (rad) or `"effort"` (N·m).
+    pub actuation: &'static str,
 }
 
 /// Runs the fake hand until `stop()` returns true or the duration has passed.
@@ -137,15 +143,13 @@ pub fn run(options: &FakeHandOptions, hand: &ShadowHand, stop: impl Fn() -> bool
         return Err(RosError::Config(format!("rate must be in (0, 10000] Hz, got {}", options.rate_hz)));
     }
     options.sim.validate().map_err(|e| RosError::Config(e.to_string()))?;
-    let mut sim = SimHand::new(hand, options.initial, options.sim);
-    let mut side = HandSide::open(
-        config,
-        hand,
-        &options.styles,
-        &config.subscription_qos,
-        "fake_shadow_hand",
-        *sim.actuators(),
-    )?;
+    let actuation = options.styles.first().map_or(vm_grasp::Actuation::Position, |s| s.actuation());
+    let mut sim = SimHand::new(hand, options.initial, options.sim).driven_by(actuation);
+    let initial = match actuation {
+        vm_grasp::Actuation::Position => *sim.actuators(),
+        vm_grasp::Actuation::Effort => [0.0; vm_grasp::N_ACTUATORS],
+    };
+    let mut side = HandSide::open(config, hand, &options.styles, &config.subscription_qos, "fake_shadow_hand", initial)?;
     let actuator_names: Vec<&str> = hand.actuators().iter().map(|a| a.name).collect();
     let period = Duration::from_secs_f64(1.0 / options.rate_hz);
     let start = Instant::now();
@@ -167,12 +171,17 @@ pub fn run(options: &FakeHandOptions, hand: &ShadowHand, stop: impl Fn() -> bool
         }
         if now >= next_tick {
             if side.published() > 0 {
-                sim.step(side.commands(), period.as_secs_f64());
+                sim.drive(side.commands(), period.as_secs_f64());
             }
-            hand.joint_targets(side.commands(), &mut targets);
             let q = *sim.position();
-            for (e, (t, q)) in effort.iter_mut().zip(targets.iter().zip(&q)) {
-                *e = PSEUDO_EFFORT_GAIN * (t - q);
+            match actuation {
+                vm_grasp::Actuation::Position => {
+                    hand.joint_targets(side.commands(), &mut targets);
+                    for (e, (t, q)) in effort.iter_mut().zip(targets.iter().zip(&q)) {
+                        *e = PSEUDO_EFFORT_GAIN * (t - q);
+                    }
+                }
+                vm_grasp::Actuation::Effort => effort = sim.joint_efforts(),
             }
             let t = Instant::now();
             if side.publish_state(&q, sim.velocity(), &effort) {
@@ -211,12 +220,13 @@ pub fn run(options: &FakeHandOptions, hand: &ShadowHand, stop: impl Fn() -> bool
     let commands = *side.commands();
     let final_position = NamedValues(JOINT_NAMES.iter().zip(sim.position()).map(|(n, v)| (n.to_string(), *v)).collect());
     let final_commands = NamedValues(actuator_names.iter().zip(commands).map(|(n, v)| (n.to_string(), v)).collect());
-    let final_tracking_error_rad = hand
-        .actuators()
-        .iter()
-        .enumerate()
-        .map(|(k, a)| (commands[k].clamp(a.lower, a.upper) - sim.actuators()[k]).abs())
-        .fold(0.0, f64::max);
+    let final_tracking_error_rad = (actuation == vm_grasp::Actuation::Position).then(|| {
+        hand.actuators()
+            .iter()
+            .enumerate()
+            .map(|(k, a)| (commands[k].clamp(a.lower, a.upper) - sim.actuators()[k]).abs())
+            .fold(0.0, f64::max)
+    });
     Ok(FakeHandSummary {
         domain_id: config.domain_id,
         duration_s: start.elapsed().as_secs_f64(),
@@ -231,6 +241,7 @@ pub fn run(options: &FakeHandOptions, hand: &ShadowHand, stop: impl Fn() -> bool
         final_position,
         final_commands,
         final_tracking_error_rad,
+        actuation: actuation.as_str(),
     })
 }
 
@@ -260,8 +271,17 @@ impl std::fmt::Display for FakeHandSummary {
             )?,
             None => writeln!(f, "latency           — (no command answered a joint state)")?,
         }
-        writeln!(f, "tracking error    {:.5} rad at the end", self.final_tracking_error_rad)?;
-        writeln!(f, "\n{:<10} {:>9}   {:<10} {:>9}", "joint", "q (rad)", "actuator", "cmd (rad)")?;
+        let unit = match self.final_tracking_error_rad {
+            Some(e) => {
+                writeln!(f, "tracking error    {e:.5} rad at the end")?;
+                "cmd (rad)"
+            }
+            None => {
+                writeln!(f, "commands          efforts (N·m), torque-driven hand")?;
+                "cmd (N·m)"
+            }
+        };
+        writeln!(f, "\n{:<10} {:>9}   {:<10} {:>9}", "joint", "q (rad)", "actuator", unit)?;
         for i in 0..self.final_position.len().max(self.final_commands.len()) {
             let left = self
                 .final_position
@@ -291,8 +311,11 @@ pub struct FakeHandRequest {
     pub duration_s: Option<f64>,
     /// Overrides `ros2.domain_id`.
     pub domain_id: Option<u16>,
-    /// Listen to this command style only (default: all three).
+    /// Listen to this command style only (default: the three position styles, or with
+    /// `effort` the two effort styles).
     pub style: Option<CommandStyle>,
+    /// Listen to both effort styles and be a torque-driven hand.
+    pub effort: bool,
     /// Joint-state rate (Hz; default 125).
     pub rate_hz: Option<f64>,
     /// SCHED_FIFO priority for the fake hand's loop and its DDS threads (`None`: normal).
@@ -322,7 +345,16 @@ pub fn cli(request: &FakeHandRequest) -> crate::Result<String> {
         duration_s: request.duration_s,
         ..Default::default()
     };
+    if request.effort {
+        options.styles = vec![CommandStyle::ShadowEffort, CommandStyle::ForwardEffort];
+    }
     if let Some(style) = request.style {
+        if request.effort && style.actuation() != vm_grasp::Actuation::Effort {
+            return Err(crate::Error::config(format!(
+                "fake-hand: --style {} is a position style, --effort listens to the effort styles",
+                style.as_str()
+            )));
+        }
         options.styles = vec![style];
     }
     if let Some(rate) = request.rate_hz {

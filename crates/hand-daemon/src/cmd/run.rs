@@ -94,6 +94,12 @@ pub fn load(request: &RunRequest) -> Result<(DaemonConfig, Profile)> {
 /// control thread ends, then stop the others in order and sum up.
 pub fn run(request: &RunRequest, stop: &AtomicBool) -> Result<RunSummary> {
     let (config, profile) = load(request)?;
+    if request.hand == HandKind::Ros2 {
+        // Position profiles go out in position styles, effort profiles in effort styles.
+        let style = ports::ros2_config(&config)?.command_style;
+        let why = format!("ros2.command_style = \"{}\"", style.as_str());
+        crate::control::require_actuation(&profile, style.actuation(), &why)?;
+    }
     let period_s = profile.tick_s;
     let shared = Arc::new(Shared::default());
     let mut control = ControlLoop::from_profile(&profile, &config, shared.clone())?;
@@ -437,6 +443,7 @@ fn recording_setup(
         joint_states_topic: ros.joint_states_topic,
         virtual_joint_states_topic: ros.virtual_joint_states_topic,
         controller: profile.kind.to_string(),
+        actuation: profile.actuation(),
         hand: request.hand.as_str().into(),
         rate_hz: 1.0 / profile.tick_s,
         substeps: profile.config.settings.substeps,

@@ -5,7 +5,7 @@
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
-use vm_grasp::{Commands, Controller, DisabledActuators, N_ACTUATORS};
+use vm_grasp::{Actuation, Commands, Controller, DisabledActuators, N_ACTUATORS};
 
 use super::bits::{self, Faults, Status};
 use super::{Phase, Shared, Wait};
@@ -65,7 +65,8 @@ pub struct ControlLoop {
 
 impl ControlLoop {
     /// A loop running `controller` at `period_s` (the controller's own settings give the
-    /// sub-steps) with `disabled` actuators held, publishing every `decimation` ticks.
+    /// sub-steps) with `disabled` actuators held, publishing every `decimation` ticks. An
+    /// effort-mode controller gets the supervisor in torque terms ([`Supervisor::for_effort`]).
     pub fn new(
         controller: Controller,
         disabled: &[(String, f64)],
@@ -73,8 +74,11 @@ impl ControlLoop {
         period_s: f64,
         decimation: u32,
         shared: Arc<Shared>,
-    ) -> vm_grasp::Result<Self> {
-        let supervisor = Supervisor::new(controller.hand(), disabled, safety, period_s)?;
+    ) -> crate::Result<Self> {
+        let mut supervisor = Supervisor::new(controller.hand(), disabled, safety, period_s)?;
+        if controller.actuation() == Actuation::Effort {
+            supervisor = supervisor.for_effort(controller.hand(), coupling_damping(&controller))?;
+        }
         Ok(ControlLoop {
             controller,
             supervisor,
@@ -104,14 +108,13 @@ impl ControlLoop {
     }
 
     /// Builds the loop for a profile (with the daemon's rate and sub-steps already applied).
-    pub fn from_profile(profile: &vm_grasp::Profile, config: &DaemonConfig, shared: Arc<Shared>) -> vm_grasp::Result<Self> {
-        require_position_mode(profile)?;
+    pub fn from_profile(profile: &vm_grasp::Profile, config: &DaemonConfig, shared: Arc<Shared>) -> crate::Result<Self> {
         let hand = profile.hand()?;
         let controller = profile.controller(&hand)?;
         let mut control = Self::new(
             controller,
             &profile.config.disabled,
-            config.safety,
+            config.safety.clone(),
             profile.tick_s,
             config.control.command_decimation,
             shared,
@@ -326,18 +329,24 @@ impl ControlLoop {
         // switch since then discards it).
         let prepared = self.prepared.take();
         if self.held_since.is_some() {
+            self.track(input);
             return Some(Status::NONE);
         }
         Some(match self.phase {
             Phase::StartUp { plan, tick0 } => {
                 self.follow(plan, tick0, n);
+                self.track(input);
                 Status::START_UP
             }
             Phase::Releasing { plan, tick0 } => {
                 self.follow(plan, tick0, n);
+                self.track(input);
                 Status::RELEASED
             }
-            Phase::Idle => Status::RELEASED,
+            Phase::Idle => {
+                self.track(input);
+                Status::RELEASED
+            }
             Phase::Running { tick0 } => {
                 self.step(n, tick0, prepared);
                 Status::NONE
@@ -371,6 +380,27 @@ impl ControlLoop {
         }
     }
 
+    /// Effort mode on a tick that does not step the grasp (start-up, release, idle, `hold`):
+    /// the coupling's torques towards the virtual hand where it is now
+    /// ([`Controller::track`]) for this tick's fresh joint state. Without one the supervisor
+    /// sends its safe torque anyway. Position mode: nothing (the virtual posture is the
+    /// command).
+    fn track(&mut self, input: Input) {
+        if self.controller.actuation() != Actuation::Effort || !input.fresh {
+            return;
+        }
+        let Some(m) = self.last_measured else { return };
+        if self.controller.track(&m.position, &m.velocity).is_err() {
+            self.supervisor.controller_failed();
+        }
+    }
+
+    /// The energy the bound applies to (J): the controller's total over its mechanism scale
+    /// (1 in position mode; `[safety] energy_bound_j`).
+    fn bounded_energy(&self) -> f64 {
+        self.controller.energy().total() / self.controller.mechanism_scale()
+    }
+
     /// The controller's step of tick `n` (controller time (n − `tick0`)·period) unless the
     /// grasp is stopped, or the one `prepared` for it; a failed step or too much energy
     /// latches a stop.
@@ -388,7 +418,7 @@ impl ControlLoop {
             }
         };
         if stepped {
-            self.supervisor.check_energy(self.controller.energy().total());
+            self.supervisor.check_energy(self.bounded_energy());
         } else {
             self.supervisor.controller_failed();
         }
@@ -399,7 +429,10 @@ impl ControlLoop {
     /// before the start-up began.
     fn filter(&mut self, hold: Faults) -> Option<(Commands, Faults)> {
         let mut target: Commands = [0.0; N_ACTUATORS];
-        self.controller.commands(&mut target);
+        match self.controller.actuation() {
+            Actuation::Position => self.controller.commands(&mut target),
+            Actuation::Effort => self.controller.efforts(&mut target),
+        }
         let (commands, bits) = self.supervisor.filter(&target, hold.0)?;
         Some((commands, Faults(bits)))
     }
@@ -422,6 +455,7 @@ impl ControlLoop {
                 ControlCommand::Switch(mut next, held) => {
                     std::mem::swap(&mut self.controller, &mut *next);
                     self.supervisor.set_held_actuators(held);
+                    self.supervisor.set_damping(coupling_damping(&self.controller));
                     if self.retired.is_none() {
                         self.retired = mail.retired.push(next).err();
                     } else {
@@ -600,18 +634,22 @@ impl ControlLoop {
 #[path = "tests.rs"]
 pub(crate) mod tests;
 
-/// The loop publishes position commands (the supervisor's slew limits, holds and the hand
-/// ports are in radians): a profile in effort mode (`[actuation] mode = "effort"`, issue 16)
-/// is refused, naming the file and the key, before anything moves. The daemon's effort output
-/// (command styles for Shadow's effort controllers, the supervisor in torque terms) is not
-/// built yet; `hand-daemon sim` and the MuJoCo testbed run effort profiles.
-pub fn require_position_mode(profile: &vm_grasp::Profile) -> vm_grasp::Result<()> {
-    if profile.actuation() == vm_grasp::Actuation::Position {
+/// The coupling damping of each actuator (N·m·s/rad; 0 in position mode): the supervisor's
+/// safe torque in effort mode.
+fn coupling_damping(controller: &Controller) -> Commands {
+    controller.coupling().map(|(_, damping)| damping)
+}
+
+/// Refuses a profile whose `[actuation] mode` is not `expected`, naming the file and
+/// `actuation.mode`; `why` says what requires it (a command style, the running profile).
+pub fn require_actuation(profile: &vm_grasp::Profile, expected: Actuation, why: &str) -> vm_grasp::Result<()> {
+    let mode = profile.actuation();
+    if mode == expected {
         return Ok(());
     }
     Err(vm_grasp::GraspError::Profile {
         file: profile.path.clone(),
         key: "actuation.mode".into(),
-        message: "\"effort\": hand-daemon run sends position commands only (its effort output is not built yet); use mode = \"position\", or hand-daemon sim / the MuJoCo testbed for effort mode".into(),
+        message: format!("\"{}\": {why} needs \"{}\"", mode.as_str(), expected.as_str()),
     })
 }

@@ -21,6 +21,7 @@ fn safety() -> SafetyConfig {
         link_lost_periods: 20,
         energy_bound_j: 0.1,
         startup_s: 0.2,
+        ..SafetyConfig::default()
     }
 }
 
@@ -480,4 +481,119 @@ fn precomputed_steps_publish_the_same_commands() {
         assert!(feedback.ctl.prepared.is_none(), "a feedback controller stepped ahead");
     }
     assert!(matches!(feedback.ctl.phase(), Phase::Running { .. }));
+}
+
+/// The profile `name` in effort mode with the default coupling.
+fn effort_profile(name: &str) -> vm_grasp::Profile {
+    let mut p = profile(name);
+    p.config.actuation = vm_grasp::ActuationParams::effort();
+    p
+}
+
+/// An effort loop on the torque-driven simulated hand with the profile's object as an obstacle
+/// (put in after the start-up), stepped in lock-step; `check` sees every output.
+fn run_effort(p: &vm_grasp::Profile, ticks: u64, mut check: impl FnMut(u64, &ControlLoop, &SimPort, &Output)) -> (ControlLoop, SimPort) {
+    let hand = p.hand().unwrap();
+    let controller = p.controller(&hand).unwrap();
+    let (spec, pose) = controller.object().unwrap();
+    let mut ctl = ControlLoop::new(controller, &[], safety(), PERIOD, 1, Arc::new(Shared::default())).unwrap();
+    let sim = SimHand::new(&hand, [0.0; N_JOINTS], SimHandParams::default())
+        .driven_by(Actuation::Effort)
+        .with_obstacle(spec, pose)
+        .unwrap();
+    let mut sim = SimPort::new(sim, 1.0 / PERIOD).obstacle_after_startup();
+    for n in 0..ticks {
+        if let Some(o) = ctl.last_output() {
+            sim.send(o);
+        }
+        let mut m = sim.step_now();
+        m.stamp_s = n as f64 * PERIOD;
+        ctl.shared().measured.publish(m);
+        let out = ctl.tick(n, n as f64 * PERIOD).unwrap();
+        check(n, &ctl, &sim, &out);
+    }
+    (ctl, sim)
+}
+
+/// Effort mode through the whole loop: the start-up's coupling pulls the torque-driven hand to
+/// the pre-shape, the grasp closes it on the cylinder, and a finger the object blocks is pushed
+/// with the coupling stiffness times the virtual finger's lead (at rest the dampers add
+/// nothing). Every torque stays within its limit and the torque rate; nothing trips (the energy
+/// bound applies to the mechanism in the thesis' units).
+#[test]
+fn effort_mode_closes_the_torque_driven_hand_on_the_object() {
+    let p = effort_profile("object-centric_medium-wrap");
+    let step = crate::config::DEFAULT_EFFORT_RATE_NM_S * PERIOD;
+    let mut previous = [0.0; N_ACTUATORS];
+    let (ctl, sim) = run_effort(&p, 600, |n, ctl, _, out| {
+        assert_eq!(ctl.supervisor().actuation(), Actuation::Effort);
+        assert_eq!(out.faults & fault::HOLDING, 0, "tick {n}: {:#x}", out.faults);
+        let limits = ctl.supervisor().effort_limits();
+        for k in 0..N_ACTUATORS {
+            assert!(out.commands[k].abs() <= limits[k], "tick {n}, actuator {k}: {}", out.commands[k]);
+            assert!(
+                (out.commands[k] - previous[k]).abs() <= step + 1e-12,
+                "tick {n}, actuator {k}: a jump"
+            );
+        }
+        previous = out.commands;
+    });
+    assert!(matches!(ctl.phase(), Phase::Running { .. }));
+    let hand = ctl.controller().hand();
+    let pre = ctl.controller().pre_shape();
+    let j = hand.joint_index("FFJ3").unwrap();
+    let k = hand.actuator_index("FFJ3").unwrap();
+    let q = sim.hand().position()[j];
+    assert!(q > pre[j] + 0.05, "the finger closed: {q} from {}", pre[j]);
+    assert!(sim.hand().rejected_moves() > 0, "on the object");
+    let lead = ctl.controller().virtual_posture()[j] - q;
+    assert!(lead > 0.01, "the virtual finger is inside the object: {lead} rad ahead");
+    let stiffness = ctl.controller().coupling()[k].0;
+    let torque = ctl.last_output().unwrap().commands[k];
+    assert!(
+        (torque - stiffness * lead).abs() < 0.1 * torque.abs() + 1e-3,
+        "{torque} N·m vs k·lead = {}",
+        stiffness * lead
+    );
+}
+
+/// Effort mode: a stale joint state sends 0 N·m (the hand goes limp), not the last torque; a
+/// commanded hold freezes the virtual hand and keeps the grip (its coupling still pulls).
+#[test]
+fn effort_mode_goes_limp_on_a_stale_state_and_holds_its_grip_on_hold() {
+    let p = effort_profile("object-centric_medium-wrap");
+    let (mut ctl, _) = run_effort(&p, 500, |_, _, _, _| {});
+    let hand = ctl.controller().hand().clone();
+    let k = hand.actuator_index("FFJ3").unwrap();
+    let gripping = ctl.last_output().unwrap().commands[k];
+    assert!(gripping > 0.01, "{gripping}");
+    let last = ctl.shared().measured.read().unwrap().1;
+    // Hold: the grip stays.
+    let mail = Arc::new(Mailboxes::default());
+    ctl.set_mailboxes(Some(mail.clone()));
+    mail.commands.push(ControlCommand::Grasp(GraspCommand::Hold)).ok().unwrap();
+    let virtual_q = ctl.controller().virtual_posture();
+    let mut held = None;
+    for n in 500..520u64 {
+        let mut m = last;
+        m.stamp_s = n as f64 * PERIOD;
+        ctl.shared().measured.publish(m);
+        let out = ctl.tick(n, n as f64 * PERIOD).unwrap();
+        assert!(out.faults & fault::COMMANDED_HOLD != 0);
+        // The coupling at the frozen virtual hand (evaluated at the tick's end, where the step's
+        // torque was at its last sub-step's start): the grip, and the same every tick.
+        assert!(
+            (out.commands[k] - gripping).abs() < 0.2 * gripping,
+            "tick {n}: {} vs {gripping}",
+            out.commands[k]
+        );
+        assert_eq!(*held.get_or_insert(out.commands), out.commands, "tick {n}");
+    }
+    assert_eq!(ctl.controller().virtual_posture(), virtual_q, "frozen");
+    // No new state for 6 periods: limp.
+    let out = (520..=525u64).map(|n| ctl.tick(n, n as f64 * PERIOD).unwrap()).last().unwrap();
+    assert!(out.faults & fault::STALE != 0);
+    assert_eq!(out.commands, [0.0; N_ACTUATORS]);
+    // Shutdown: limp too.
+    assert_eq!(ctl.shutdown(526).unwrap().commands, [0.0; N_ACTUATORS]);
 }

@@ -69,6 +69,9 @@ pub struct RecordingSetup {
     pub command_decimation: u32,
     /// Actuator names, [`vm_grasp::hand::ACTUATOR_JOINTS`] order.
     pub actuator_names: Vec<String>,
+    /// What the commands are: the profile's `[actuation] mode` (position: rad; effort: N·m),
+    /// the commands channel's `actuation` metadata.
+    pub actuation: vm_grasp::Actuation,
     /// `[ros2] publisher_qos`: the channels' `offered_qos_profiles` ([`super::qos`]).
     pub publisher_qos: crate::ros::config::QosConfig,
 }
@@ -174,6 +177,7 @@ fn open(setup: &RecordingSetup, clock: RosClock) -> Result<(McapWriter, Channels
     )]);
     let mut commands_meta = qos.clone();
     commands_meta.insert("actuator_names".into(), setup.actuator_names.join(","));
+    commands_meta.insert("actuation".into(), setup.actuation.as_str().into());
     let ch = |e| mcap_err(path, "a channel", e);
     let channels = Channels {
         joint_states: w.add_channel(js, &setup.joint_states_topic, "cdr", &qos).map_err(ch)?,

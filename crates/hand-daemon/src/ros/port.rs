@@ -238,7 +238,9 @@ struct DelayedState {
 }
 
 enum CommandPublishers {
-    Shadow(Vec<Publisher<Float64>>),
+    /// The 20 per-actuator topics, each value × its factor (1; `shadow_effort`: driver units
+    /// per N·m).
+    Shadow(Vec<Publisher<Float64>>, vm_grasp::Commands),
     Forward(Publisher<Float64MultiArray>),
     Trajectory(Publisher<JointTrajectory>),
 }
@@ -305,8 +307,17 @@ impl RosPort {
                     .iter()
                     .map(|a| node.publisher::<Float64>(&a.topic, &pq))
                     .collect::<Result<_, _>>()?,
+                [1.0; vm_grasp::N_ACTUATORS],
+            ),
+            CommandStyle::ShadowEffort => CommandPublishers::Shadow(
+                hand.actuators()
+                    .iter()
+                    .map(|a| node.publisher::<Float64>(&a.effort_topic, &pq))
+                    .collect::<Result<_, _>>()?,
+                std::array::from_fn(|k| hand.actuators()[k].driver_units(1.0)),
             ),
             CommandStyle::Forward => CommandPublishers::Forward(node.publisher(&config.forward_topic(), &pq)?),
+            CommandStyle::ForwardEffort => CommandPublishers::Forward(node.publisher(&config.forward_effort_topic(), &pq)?),
             CommandStyle::Trajectory => CommandPublishers::Trajectory(node.publisher(&config.trajectory_topic, &pq)?),
         };
         let virtual_pub = node.publisher::<JointState>(&config.virtual_joint_states_topic, &pq)?;
@@ -445,9 +456,9 @@ impl RosPort {
         let n = self.outputs;
         let mut ok = true;
         match &self.command_pub {
-            CommandPublishers::Shadow(pubs) => {
-                for (p, c) in pubs.iter().zip(out.commands) {
-                    ok &= p.publish(Float64 { data: c }).is_ok();
+            CommandPublishers::Shadow(pubs, factor) => {
+                for ((p, c), f) in pubs.iter().zip(out.commands).zip(factor) {
+                    ok &= p.publish(Float64 { data: c * f }).is_ok();
                 }
             }
             CommandPublishers::Forward(p) => {
