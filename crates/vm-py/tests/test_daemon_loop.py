@@ -21,6 +21,7 @@ from vmgrasp.testbed.objects import objects_by_name
 #: Own DDS domains (UDP ports 7400 + 250 · domain), apart from the Rust tests' (23, 27, 41, ...).
 DOMAIN_LOOP = 61
 DOMAIN_SILENT = 62
+DOMAIN_EFFORT = 63
 
 
 class _Recording:
@@ -37,6 +38,15 @@ class _Recording:
         c = self.inner.step(t, q_measured, qd_measured)
         self.commands.append(np.array(c))
         return c
+
+    def efforts(self):
+        e = self.inner.efforts()
+        self.efforts_given.append(np.array(e))
+        return e
+
+    @property
+    def efforts_given(self):
+        return self.__dict__.setdefault("_efforts_given", [])
 
 
 def _supervisor_filter(commands, limits):
@@ -100,6 +110,52 @@ def test_the_daemon_drives_the_mujoco_hand_through_the_protocol(hand_daemon):
     # and so the trials agree
     assert (r.score, r.dropped_in, r.sim_time_s) == (r_local.score, r_local.dropped_in, r_local.sim_time_s)
     assert r.slip_mm == pytest.approx(r_local.slip_mm, abs=1e-6)  # mm: a nanometre
+
+
+def test_the_daemon_drives_the_mujoco_hand_by_torque(hand_daemon, tmp_path):
+    """Effort mode in the loop (issue 16, deliverable 3): the object-centric power sphere as an
+    effort profile (the default coupling, 8 ms), the testbed's motors driven by the torques
+    `hand-daemon run --hand ros2` sends in the `forward_effort` style (N·m over DDS), against
+    the same profile in process. Every torque is the in-process controller's clamped to
+    Shadow's effort limits (the daemon's supervisor; the testbed's daemon config lifts the rate
+    limit), bit for bit, and so the trials agree; the daemon ran lock-step without a fault.
+    (The `shadow_effort` style's driver units round N·m by an ulp, which the contacts then
+    carry on: hand-daemon's dds_end_to_end tests check that style to 1e-12.)"""
+    from vmgrasp.testbed.model import ModelOptions
+
+    o = objects_by_name(load_objects())["tennis_ball"]
+    position = (CONFIGS / "object-centric_power-sphere.toml").read_text()
+    profile = tmp_path / "object-centric_power-sphere_effort.toml"
+    profile.write_text(position + '\n[actuation]\nmode = "effort"\n')
+    cfg = ProtocolConfig.quick()
+    cfg.close_s = 3.0
+    cfg.shake_axes = ((0.0, 1.0, 0.0),)
+    options = ModelOptions(actuation="effort")
+
+    local = _Recording(vmgrasp_controller(str(profile), o.object_spec()))
+    r_local = run_trial(local, o, cfg, options)
+    r, ctl, summary = run_daemon_trial(hand_daemon, profile, o, cfg, options, object_spec=o.object_spec(), domain_id=DOMAIN_EFFORT, style="forward_effort", record=True)
+
+    assert ctl.actuation == "effort"
+    assert summary["phase"] == "running" and summary["actuation"] == "effort", summary
+    assert summary["ticks"] == ctl.ticks + 1 == summary["states_received"]
+    for kind, n in summary["faults"].items():
+        assert n == 0, (kind, summary["faults"])
+    assert ctl.hand_counts["forward"] >= ctl.ticks + 1, ctl.hand_counts
+    raw = np.asarray(local.efforts_given)
+    assert ctl.commands.shape == raw.shape == (ctl.ticks, 20)
+    from vmgrasp.testbed.model import default_urdf, urdf_effort_table
+    from vmgrasp.testbed.servo import effort_limit
+
+    efforts = urdf_effort_table(default_urdf())
+    limit = np.array([effort_limit(n, efforts) for n in vmgrasp.actuator_names()])
+    expected = np.clip(raw, -limit, limit)
+    diff = np.abs(ctl.commands - expected).max(axis=1)
+    assert diff.max() == 0.0, f"{diff.max()} N·m at tick {int(np.argmax(diff))}"
+    assert np.abs(raw).max() > 0.05, "the coupling pushed"
+    assert r.contacts_closed > 0
+    assert (r.score, r.dropped_in, r.sim_time_s) == (r_local.score, r_local.dropped_in, r_local.sim_time_s)
+    assert r.slip_mm == pytest.approx(r_local.slip_mm, abs=1e-6)
 
 
 def test_a_silent_daemon_is_a_timeout_naming_the_topics():

@@ -151,6 +151,20 @@ def test_the_bench_refuses_effort_without_a_compiled_strategy():
         parse_args(["--strategy", "posture-servo", "--actuation", "effort"])
 
 
+def test_the_bench_refuses_a_daemon_command_style_of_the_other_kind(capsys):
+    """--daemon in effort mode sends torques: a position style with --actuation effort (or an
+    effort style without it) is a usage error naming both."""
+    from vmgrasp.testbed.bench import parse_args
+
+    for argv in (["--actuation", "effort", "--command-style", "shadow"], ["--command-style", "forward_effort"]):
+        with pytest.raises(SystemExit):
+            parse_args(["--strategy", "object-centric", "--daemon", "/bin/true", *argv])
+        err = capsys.readouterr().err
+        assert "--command-style" in err and "--actuation" in err, err
+    a = parse_args(["--strategy", "object-centric", "--daemon", "/bin/true", "--actuation", "effort"])
+    assert a.command_style is None  # run_daemon_trial then takes shadow_effort
+
+
 @pytest.mark.parametrize("name", ["metal_can", "tennis_ball", "small_wood_piece"])
 def test_one_object_per_grasp_holds_in_effort_mode(name):
     """Issue 16: an object of each grasp type holds (score ≥ 4) with the compiled controller

@@ -155,13 +155,16 @@ def parse_args(argv: Optional[Sequence[str]] = None) -> argparse.Namespace:
     p.add_argument("--tell-start-shift", action="store_true", help="tell the controller the start shift that clears the hand (ProtocolConfig.tell_start_shift)")
     p.add_argument("--daemon", nargs="?", const="", default=None, metavar="PATH", help="drive the hand with hand-daemon run --hand ros2 over DDS (PATH: the binary; default: find it)")
     p.add_argument("--domain-id", type=int, default=77, help="DDS domain of --daemon (0..232, default 77)")
-    p.add_argument("--command-style", choices=("shadow", "forward", "trajectory"), default="shadow", help="the daemon's command style with --daemon")
+    p.add_argument("--command-style", choices=("shadow", "forward", "trajectory", "shadow_effort", "forward_effort"), default=None, help="the daemon's command style with --daemon (default: shadow, or shadow_effort with --actuation effort)")
     p.add_argument("--quiet", action="store_true")
     a = p.parse_args(argv)
     if a.actuation == "effort" and a.strategy == "posture-servo":
         p.error("--actuation effort needs a compiled strategy (hand-centric or object-centric)")
-    if a.actuation == "effort" and a.daemon is not None:
-        p.error("--actuation effort with --daemon: the daemon has no effort mode yet (issue 16, deliverable 2)")
+    if a.command_style is not None and a.daemon is not None:
+        from .daemon import style_actuation
+
+        if style_actuation(a.command_style) != a.actuation:
+            p.error(f"--command-style {a.command_style} sends {style_actuation(a.command_style)} commands, --actuation is {a.actuation}")
     if a.daemon is not None:
         if a.strategy == "posture-servo":
             p.error("--daemon needs a compiled strategy (hand-centric or object-centric)")

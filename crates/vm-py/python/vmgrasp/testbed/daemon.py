@@ -49,15 +49,26 @@ import numpy as np
 from .model import ACTUATOR_NAMES, JOINT_NAMES, project_root
 
 #: The daemon's command styles (``[ros2] command_style``).
-COMMAND_STYLES = ("shadow", "forward", "trajectory")
+COMMAND_STYLES = ("shadow", "forward", "trajectory", "shadow_effort", "forward_effort")
+#: The styles that carry torques (effort profiles, ``[actuation] mode = "effort"``).
+EFFORT_STYLES = ("shadow_effort", "forward_effort")
+
+
+def style_actuation(style: str) -> str:
+    """``"effort"`` for an effort command style, else ``"position"``."""
+    return "effort" if style in EFFORT_STYLES else "position"
 
 
 def daemon_config_text(domain_id: int, style: str = "shadow") -> str:
     """A daemon.toml for the daemon in the loop: lock-step ticks, a start-up of one tick,
     reliable joint states, no shared memory, no real-time requests, DDS on loopback in
-    ``domain_id`` (0..=232; UDP ports 7400 + 250 · domain)."""
+    ``domain_id`` (0..=232; UDP ports 7400 + 250 · domain). In an effort style the torque
+    rate limit is lifted to its maximum (the testbed's motors clamp the torques as the
+    daemon's limits do, and the in-process run has no rate limit to compare with); the
+    daemon's own default is tested in hand-daemon's tests."""
     if style not in COMMAND_STYLES:
         raise ValueError(f"style must be one of {COMMAND_STYLES}, not {style!r}")
+    effort_rate = "effort_rate_nm_s = 10000.0  # the testbed clamps; no rate limit, as in process\n" if style in EFFORT_STYLES else ""
     if not 0 <= int(domain_id) <= 232:
         raise ValueError(f"domain_id must be in 0..=232, not {domain_id}")
     return f"""# hand-daemon run for the MuJoCo testbed (vmgrasp.testbed.daemon)
@@ -69,7 +80,7 @@ precompute = false
 
 [safety]
 startup_s = 0.0           # the hand starts at the pre-shape: a one-tick start-up
-
+{effort_rate}
 [shm]
 enabled = false
 
@@ -195,7 +206,10 @@ class DaemonController:
     """The protocol's controller interface, stepped by the daemon over DDS.
 
     ``step(t, q, qd)`` publishes the measured state (:meth:`vmgrasp.DdsHand.exchange`) and
-    returns the daemon's answer (20 actuator targets, rad). ``pre_shape``, ``object``,
+    returns the daemon's answer (20 actuator targets, rad). An effort profile's answer is 20
+    torques (N·m): :meth:`efforts` returns them (what the protocol gives the motors), and
+    ``step`` the measured actuator posture (the testbed keeps position commands only for the
+    record in effort mode). ``pre_shape``, ``object``,
     ``tick_s`` and ``natural_duration`` come from ``local``, the same profile's controller
     built in process (only read, never stepped), so the protocol places the hand and the
     object as it does for the in-process run. The first step also spends the daemon's
@@ -215,6 +229,9 @@ class DaemonController:
         if tuple(hand.joint_names) != self.joint_names or tuple(hand.actuator_names) != self.actuator_names:
             raise ValueError("DdsHand's joint or actuator names differ from the testbed's")
         self.kind = f"daemon ({getattr(local, 'kind', type(local).__name__)})"
+        #: ``"position"`` or ``"effort"``: the profile's ``[actuation] mode``.
+        self.actuation = str(getattr(local, "actuation", "position"))
+        self._efforts = np.zeros(20)
         self.tick_s = float(local.tick_s)
         self.natural_duration = float(getattr(local, "natural_duration", 2.5))
         self.step_timeout_s = float(step_timeout_s)
@@ -255,19 +272,35 @@ class DaemonController:
         self.ticks += 1
         if self.record:
             self._commands.append(cmd)
+        if self.actuation == "effort":
+            from .controllers import commands_from_posture
+
+            self._efforts = cmd
+            return commands_from_posture(q)
         return cmd
 
+    def efforts(self) -> np.ndarray:
+        """Effort mode: the daemon's last answer, 20 torques (N·m, actuator order)."""
+        return self._efforts.copy()
 
-def run_daemon_trial(binary: os.PathLike, profile: os.PathLike, obj, cfg=None, options=None, *, object_spec: Optional[str] = None, domain_id: int = 0, style: str = "shadow", record: bool = False, step_timeout_s: float = 10.0, **trial_kw):
+
+def run_daemon_trial(binary: os.PathLike, profile: os.PathLike, obj, cfg=None, options=None, *, object_spec: Optional[str] = None, domain_id: int = 0, style: Optional[str] = None, record: bool = False, step_timeout_s: float = 10.0, **trial_kw):
     """One protocol run (:func:`.protocol.run_trial`) with ``hand-daemon run --hand ros2``
     (``binary``, ``profile``, ``object_spec`` as the told object) as the controller, in DDS
-    domain ``domain_id``. Returns (TrialResult, DaemonController, the daemon's JSON summary)."""
+    domain ``domain_id``, commands in ``style`` (default ``shadow``, or ``shadow_effort`` for
+    an effort profile; the style must carry what the profile commands). Returns (TrialResult,
+    DaemonController, the daemon's JSON summary)."""
     import vmgrasp
 
     from .controllers import vmgrasp_controller
     from .protocol import run_trial
 
     local = vmgrasp_controller(str(profile), object_spec)
+    actuation = str(getattr(local, "actuation", "position"))
+    if style is None:
+        style = "shadow_effort" if actuation == "effort" else "shadow"
+    if style_actuation(style) != actuation:
+        raise ValueError(f"command style {style!r} sends {style_actuation(style)} commands; the profile {profile} commands by {actuation} ([actuation] mode)")
     with DaemonProcess(binary, profile, object_spec=object_spec, domain_id=domain_id, style=style) as daemon:
         with vmgrasp.DdsHand(domain_id, styles=[style]) as hand:
             controller = DaemonController(hand, local, step_timeout_s=step_timeout_s, record=record)
