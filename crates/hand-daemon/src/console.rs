@@ -6,7 +6,7 @@
 //! head -1`), a terminal gone after SIGHUP, a full disk behind `2>log` — and the panic kills
 //! the thread that wrote mid-run (the progress line is the main thread's: no final hold, exit
 //! 101). A write to a pipe nobody reads blocks, and would hold up whichever thread wrote (the
-//! I/O thread logs rejected commands). So [`line`] only queues the line (bounded, never
+//! I/O thread logs rejected commands). So [`line()`] only queues the line (bounded, never
 //! blocking; a full queue drops it and counts), and one thread, `hand-console`, writes the
 //! queue to stderr, counting the lines it could not write. [`flush`] waits (bounded) for the
 //! queue to empty at the end of a run; [`lines_lost`] is what the summary reports.
@@ -75,7 +75,7 @@ pub fn line(args: fmt::Arguments) {
     }
 }
 
-/// [`line`] with the `hand-daemon: ` prefix.
+/// [`line()`] with the `hand-daemon: ` prefix.
 pub fn warn(args: fmt::Arguments) {
     line(format_args!("hand-daemon: {args}"))
 }

@@ -182,7 +182,7 @@ impl ActuationParams {
 
     /// Coupling (stiffness N·m/rad, damping N·m·s/rad) of each actuator, in
     /// [`ACTUATOR_JOINTS`] order: the overrides, else the common values. Unknown names are
-    /// refused by [`ActuationParams::validate`].
+    /// refused when the profile is read.
     pub fn per_actuator(&self) -> [(f64, f64); crate::hand::N_ACTUATORS] {
         let mut out = [(self.coupling_stiffness, self.coupling_damping); crate::hand::N_ACTUATORS];
         for (name, k) in &self.stiffness {

@@ -467,7 +467,7 @@ impl Controller {
         self.actuation
     }
 
-    /// The actuator torque commands (N·m, [`crate::ACTUATOR_JOINTS`] order, as
+    /// The actuator torque commands (N·m, [`crate::hand::ACTUATOR_JOINTS`] order, as
     /// [`Controller::commands`]) from the last [`Controller::step`]: the robot-side
     /// generalised forces of everything coupled to the measured hand (the effort coupling, the
     /// gravity compensators, a feedback controller's deadzone springs), evaluated, as
@@ -496,7 +496,7 @@ impl Controller {
     }
 
     /// Effort mode: each actuator's coupling (stiffness N·m/rad, damping N·m·s/rad),
-    /// [`crate::ACTUATOR_JOINTS`] order, 0 for a disabled actuator; position mode: all 0.
+    /// [`crate::hand::ACTUATOR_JOINTS`] order, 0 for a disabled actuator; position mode: all 0.
     pub fn coupling(&self) -> [(f64, f64); crate::hand::N_ACTUATORS] {
         self.coupling
     }

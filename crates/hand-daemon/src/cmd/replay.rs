@@ -15,7 +15,7 @@
 //! Compared per tick, bit for bit (`f64::to_bits`): the commands (the record's `commands` =
 //! the last published ones), whether the tick published, the phase, the fault bits, the
 //! virtual hand; and each published output against the command message with the same `seq`
-//! on [`COMMANDS_TOPIC`], the final shutdown hold included. `--verify` fails on the first
+//! on [`crate::recording::COMMANDS_TOPIC`], the final shutdown hold included. `--verify` fails on the first
 //! difference, naming the tick and the actuator (or field).
 //!
 //! Limitation: run-time commands (`/hand_daemon/grasp`, profile switches, objects) are not

@@ -1,7 +1,7 @@
 //! `hand-daemon run`: the threads, the progress report and the summary ([`crate::summary`]).
 //!
 //! Threads: **control** ([`ControlLoop::run`], SCHED_FIFO and pinned when permitted), **I/O**
-//! ([`crate::control::io_loop`] over a [`crate::io::HandPort`] from [`ports::open`]: the built-in
+//! ([`crate::control::io_loop()`] over a [`crate::io::HandPort`] from [`ports::open`]: the built-in
 //! simulated hand or the ROS 2 port), and the
 //! calling thread, which prints progress once a second and waits for the end (the tick count
 //! of `--duration`, or `stop` — SIGINT/SIGTERM in the binary). At the end the control thread

@@ -34,7 +34,7 @@
 //! states), [`bits`] (this tick's [`Faults`] and [`Status`], composed into the wire word),
 //! [`wait`] (what starts a tick: [`Wait`]), [`control_loop`] ([`ControlLoop`]: the tick as a
 //! pipeline, `check_input` → `advance_phase` → `filter` → `publish`, and the thread's loop),
-//! [`io_loop`].
+//! [`io_loop()`].
 
 pub mod bits;
 pub mod control_loop;
