@@ -435,3 +435,12 @@ def test_random_design_is_seeded_and_in_range(tmp_path):
     assert all(0.25 <= v <= 4.0 for v in ps)
     # log-uniform: about half the draws below the geometric mean 1.0
     assert 5 <= sum(v < 1.0 for v in ps) <= 15
+
+
+@pytest.mark.parametrize("path", sorted((REPO / "studies").glob("*.toml")) + sorted((REPO / "studies" / "small").glob("*.toml")), ids=lambda p: p.name)
+def test_every_committed_study_file_loads(path):
+    """A study file in studies/ is read as `python -m vmgrasp.study run` reads it: its keys, its
+    base profile, and every varied key present in that profile (load_study's checks)."""
+    study = load_study(path)
+    # named after its file (studies/small/X.toml: small_X), so that results folders do not collide
+    assert study.name in (path.stem, f"{path.parent.name}_{path.stem}"), (study.name, path)
