@@ -75,7 +75,7 @@ pub struct Output {
     pub seq: u64,
     /// Solver time of the tick (s) = tick × period.
     pub time_s: f64,
-    /// Actuator commands (rad), [`vm_grasp::hand::ACTUATOR_JOINTS`] order, after the safety filter.
+    /// Actuator commands (rad; N·m for an effort profile), [`vm_grasp::hand::ACTUATOR_JOINTS`] order, after the safety filter.
     pub commands: Commands,
     /// The virtual hand's joint positions (rad), [`vm_grasp::JOINT_NAMES`] order.
     pub virtual_q: [f64; N_JOINTS],

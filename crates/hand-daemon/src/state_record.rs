@@ -73,7 +73,7 @@ pub struct StateRecord {
     pub measured_qd: [f64; N_JOINTS],
     /// The virtual hand's joint positions after the tick (rad).
     pub virtual_q: [f64; N_JOINTS],
-    /// Actuator commands after the safety filter (rad) — the last published ones when this
+    /// Actuator commands after the safety filter (rad; N·m for an effort profile) — the last published ones when this
     /// tick published nothing.
     pub commands: [f64; N_ACTUATORS],
     /// [`crate::io::fault`] bits of this tick.
