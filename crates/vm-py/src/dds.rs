@@ -74,7 +74,8 @@ impl PyDdsHand {
     /// Opens a DDS participant in `domain_id` (default: the config's, else 0) with the topics
     /// and QoS of the `[ros2]` section of `config` (a daemon.toml; default: built-in defaults),
     /// publishing joint states and listening to the command `styles` ("shadow", "forward",
-    /// "trajectory"; default all three). Commands are subscribed reliable (the daemon
+    /// "trajectory"; default all three; or the effort styles "shadow_effort", "forward_effort",
+    /// whose commands are torques, N·m). Commands are subscribed reliable (the daemon
     /// publishes them reliable), so none is lost between the daemon and this hand.
     #[new]
     #[pyo3(signature = (domain_id = None, *, config = None, styles = None, node_name = "mujoco_shadow_hand"))]

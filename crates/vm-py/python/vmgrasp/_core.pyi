@@ -196,8 +196,11 @@ class DdsHand:
     ``wait_command`` for the 20 actuator targets the daemon (``hand-daemon run --hand ros2``)
     answers with, in any command style (shadow: 20 ``std_msgs/Float64`` topics; forward:
     ``std_msgs/Float64MultiArray``; trajectory: ``trajectory_msgs/JointTrajectory``), decoded
-    by actuator name. Joint states are published and commands subscribed reliable. Usable as
-    a context manager (``close`` at the end). Waits release the GIL; Ctrl-C interrupts them."""
+    by actuator name. With the effort styles (``shadow_effort``: Shadow's 20 effort-controller
+    topics in driver units, converted to N·m here; ``forward_effort``: N·m) the commands are 20
+    torques (N·m) instead of targets (rad); one kind per hand. Joint states are published and
+    commands subscribed reliable. Usable as a context manager (``close`` at the end). Waits
+    release the GIL; Ctrl-C interrupts them."""
 
     def __init__(
         self,
@@ -210,8 +213,9 @@ class DdsHand:
         """Joins DDS domain ``domain_id`` (0..=232; default the config's, else 0) with the
         topic names, loopback setting and publisher QoS of the ``[ros2]`` section of
         ``config`` (a daemon.toml; default the built-in defaults), listening to the command
-        ``styles`` (default all three). ValueError for a bad config or style, RuntimeError if
-        DDS cannot be set up."""
+        ``styles`` (default the three position styles; ``shadow_effort``, ``forward_effort``
+        for torques, not mixed with the position ones). ValueError for a bad config or style,
+        RuntimeError if DDS cannot be set up."""
     def publish(self, q: ArrayLike, qd: Optional[ArrayLike] = None, effort: Optional[ArrayLike] = None) -> None:
         """Publishes one joint state: positions ``q`` (24, rad), velocities ``qd`` (24, rad/s,
         default zeros), efforts (24, N·m, default zeros), in ``joint_names`` (URDF) order,
