@@ -171,6 +171,8 @@ def test_a_silent_daemon_is_a_timeout_naming_the_topics():
         hand.publish(np.zeros(24))
     with pytest.raises(ValueError, match="unknown command style"):
         vmgrasp.DdsHand(DOMAIN_SILENT, styles=["semaphore"])
+    with pytest.raises(ValueError, match="mix positions and efforts"):
+        vmgrasp.DdsHand(DOMAIN_SILENT, styles=["shadow", "forward_effort"])
 
 
 def test_daemon_controller_refuses_a_skipped_tick():
