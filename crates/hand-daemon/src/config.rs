@@ -176,11 +176,14 @@ impl Default for SafetyConfig {
     }
 }
 
-/// Default `[safety] effort_rate_nm_s` (N·m/s): 0.16 N·m per 8 ms tick, a seventh of a finger
-/// J3's 1.17 N·m limit. The coupling's own torques change far slower (5 N·m/rad × a finger
-/// closing at 2 rad/s = 10 N·m/s), so the limit does not shape a normal grasp; a jump
-/// (a bad state, a switched profile) reaches the hand over several ticks.
-pub const DEFAULT_EFFORT_RATE_NM_S: f64 = 20.0;
+/// Default `[safety] effort_rate_nm_s` (N·m/s): above the coupling's own torque rates, so that
+/// the limit does not shape a normal grasp (stiffness × the speed of the lag: the stiffest
+/// coupling shipped, `configs/effort/`'s 20 N·m/rad, × a finger closing at 2.5 rad/s), while a
+/// jump to a finger J3's 1.17 N·m limit (a bad state, a switched profile) still takes 23 ms:
+/// 3 ticks at 8 ms, 12 at 2 ms. (20 N·m/s, the first value, limited the torques on 2713 of
+/// the 3000 ticks of a `configs/effort/` power sphere over DDS against `fake-hand --effort`,
+/// on a loaded machine.)
+pub const DEFAULT_EFFORT_RATE_NM_S: f64 = 50.0;
 
 impl SafetyConfig {
     /// The effort limit of each actuator (N·m, [`vm_grasp::hand::ACTUATOR_JOINTS`] order):
