@@ -1,9 +1,10 @@
 //! The safety supervisor at its boundaries, which the unit tests in `src/safety.rs` leave
 //! open (each would let a mutant such as `>` → `>=`, a dropped `|| !stamp.is_finite()` or a
 //! dropped `max(startup_s)` survive; `scripts/mutants.sh safety` runs cargo-mutants against
-//! these and the unit tests): exactly at the stale age, exactly at the energy bound, a
-//! non-finite stamp, a stop latched before shutdown, a step exactly at the slew limit, the
-//! start-up's shortest duration and its zero-length case.
+//! these and the unit tests): exactly at the stale age and at the link-lost age, exactly at
+//! the energy bound, a non-finite stamp, a stop latched before shutdown, a step exactly at the
+//! slew limit, a profile switch's held actuators, the start-up's shortest duration and its
+//! zero-length case.
 
 use hand_daemon::config::SafetyConfig;
 use hand_daemon::io::{fault, MeasuredState};
@@ -50,6 +51,49 @@ fn stale_starts_just_past_stale_periods() {
     // A state from the future (clock skew between threads) is not stale.
     assert!(s.check_state(now, Some(state(now + 1.0))).is_ok());
     assert_eq!(s.counts().stale_ticks, 1);
+}
+
+/// The link is lost past `link_lost_periods` periods: exactly that old (to the clocks'
+/// rounding) is only stale, 1 µs more is stale and lost (counted once per loss), and a fresh
+/// state restores it.
+#[test]
+fn the_link_is_lost_just_past_link_lost_periods() {
+    let hand = ShadowHand::project_default().unwrap();
+    let mut s = started(&hand);
+    let now = 10.0;
+    assert_eq!(s.check_state(now, Some(state(now - 125.0 * PERIOD))).err(), Some(fault::STALE));
+    assert!(!s.link_lost());
+    let lost = Some(state(now - 125.0 * PERIOD - 1e-6));
+    assert_eq!(s.check_state(now, lost).err(), Some(fault::STALE | fault::LINK_LOST));
+    assert_eq!(s.check_state(now, lost).err(), Some(fault::STALE | fault::LINK_LOST));
+    assert!(s.link_lost());
+    assert_eq!(s.counts().link_losses, 1, "one loss, however many ticks it lasts");
+    assert!(s.check_state(now, Some(state(now))).is_ok());
+    assert!(!s.link_lost());
+}
+
+/// A profile switch's held actuators (`set_held_actuators`) hold from the next filtered command
+/// whatever the controller asks, and the old profile's are freed.
+#[test]
+fn switched_held_actuators_hold_whatever_the_target() {
+    let hand = ShadowHand::project_default().unwrap();
+    let mut s = Supervisor::new(
+        &hand,
+        &[("rh_FFJ0".into(), 0.3)],
+        SafetyConfig {
+            slew_rad_s: 100.0,
+            ..params()
+        },
+        PERIOD,
+    )
+    .unwrap();
+    s.begin([0.0; N_ACTUATORS]);
+    let (ff0, rf0) = (hand.actuator_index("FFJ0").unwrap(), hand.actuator_index("RFJ0").unwrap());
+    let target = [0.2; N_ACTUATORS];
+    assert_eq!(s.filter(&target, 0).unwrap().0[ff0], 0.3);
+    s.set_held_actuators(Supervisor::held_actuators(&hand, &[("rh_RFJ0".into(), 0.25)]).unwrap());
+    let (out, _) = s.filter(&target, 0).unwrap();
+    assert_eq!((out[ff0], out[rf0]), (0.2, 0.25));
 }
 
 /// A non-finite receive stamp is a bad message, counted as non-finite (never stale or fresh).
