@@ -68,6 +68,7 @@ fn the_link_is_lost_just_past_link_lost_periods() {
     assert_eq!(s.check_state(now, lost).err(), Some(fault::STALE | fault::LINK_LOST));
     assert!(s.link_lost());
     assert_eq!(s.counts().link_losses, 1, "one loss, however many ticks it lasts");
+    assert_eq!(s.counts().stale_ticks, 3, "every tick of a lost link is a stale tick too");
     assert!(s.check_state(now, Some(state(now))).is_ok());
     assert!(!s.link_lost());
 }
