@@ -621,6 +621,9 @@ mod tests {
         assert_eq!(held, sent);
         assert!(out_bits & fault::INPUT != 0);
         assert_eq!(s.note_input_faults([1, 2, 0, 0]), 0, "nothing new");
+        // Running totals: only what is new since the last call is counted.
+        assert_eq!(s.note_input_faults([3, 2, 0, 0]), fault::INPUT);
+        assert_eq!((s.counts().non_finite, s.counts().missing_joint), (3, 2));
         assert_eq!(s.note_input_fault(InputFault::Unknown), fault::INPUT);
         assert_eq!(s.note_input_fault(InputFault::Malformed), fault::INPUT);
         // A state with NaN that reached the supervisor anyway is rejected too.
@@ -631,8 +634,8 @@ mod tests {
         bad.velocity[7] = f64::INFINITY;
         assert_eq!(s.check_state(1.0, Some(bad)), Err(fault::INPUT));
         let c = s.counts();
-        assert_eq!((c.non_finite, c.missing_joint, c.unknown_joint, c.malformed), (3, 2, 1, 1));
-        assert_eq!(c.input_faults(), 7);
+        assert_eq!((c.non_finite, c.missing_joint, c.unknown_joint, c.malformed), (5, 2, 1, 1));
+        assert_eq!(c.input_faults(), 9);
     }
 
     #[test]
