@@ -507,6 +507,8 @@ mod tests {
                 assert_eq!(out[k].to_bits(), target[k].to_bits(), "actuator {k}");
             }
         }
+        let c = s.counts();
+        assert_eq!((c.clamped_ticks, c.slew_limited_ticks, c.hold_ticks), (0, 0, 0), "nothing to count");
     }
 
     #[test]
