@@ -17,8 +17,13 @@
 # build; do not edit the tree meanwhile).
 #
 # Measured here (cargo-mutants 27.1.0, in place, the safety scope narrowed with
-# `--re check_energy`): 13 mutants, 13 caught, 9 min on the shared 2-core machine. The full
-# safety scope has 168 mutants, not yet run.
+# `--re check_energy`): 13 mutants, 13 caught, 9 min on the shared 2-core machine.
+# The whole safety scope (2026-12-24, a copied tree, one job; effort mode included): 167
+# mutants in 34 min (+ 8 min for the copy's first build), 157 caught, 1 unviable, 9 missed;
+# 5 of those are caught since by tests added then (a switch's held actuators, the link-lost
+# age, a lost link's stale count, the port's running totals, no clamp count within limits).
+# The 4 left (and `|` → `^` in hold_for_shutdown) are equivalent: `|` → `^` on fault bits that
+# never overlap, and `>` → `>=` against an age with 1 ns of slack.
 #
 # The results are in $MUTANTS_OUT/<scope>/mutants.out/ (missed.txt: the survivors, caught.txt,
 # timeout.txt, unviable.txt). The exit status is cargo-mutants': 0 when every viable mutant
