@@ -336,12 +336,12 @@ fn fake_hand_effort(domain: u16, duration_s: f64) -> ChildGuard {
 
 #[test]
 fn shadow_effort_style_reaches_the_fake_hand_in_newton_metres() {
-    fixed_torque_reaches_the_hand(86, CommandStyle::ShadowEffort, "shadow");
+    fixed_torque_reaches_the_hand(42, CommandStyle::ShadowEffort, "shadow");
 }
 
 #[test]
 fn forward_effort_style_reaches_the_fake_hand() {
-    fixed_torque_reaches_the_hand(87, CommandStyle::ForwardEffort, "forward");
+    fixed_torque_reaches_the_hand(43, CommandStyle::ForwardEffort, "forward");
 }
 
 /// The daemon in effort mode end to end: `hand-daemon run --hand ros2` with an effort profile
@@ -351,7 +351,7 @@ fn forward_effort_style_reaches_the_fake_hand() {
 /// and the shutdown leaves the hand limp (0 N·m, not the last torque).
 #[test]
 fn the_daemon_runs_an_effort_grasp_against_the_torque_driven_fake_hand() {
-    let domain = 88;
+    let domain = 44;
     let dir = std::env::temp_dir().join(format!("hand-daemon-dds-effort-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let config = dir.join("daemon.toml");
