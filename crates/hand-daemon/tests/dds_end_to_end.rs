@@ -8,7 +8,7 @@ mod dds_support;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
-use dds_support::{controller_tick, drive, fake_hand, repo_root, ChildGuard};
+use dds_support::{controller_tick, drive, fake_hand, fake_hand_with, repo_root, ChildGuard};
 use hand_daemon::io::{HandPort, InputFault, Output};
 use hand_daemon::ros::msg::{Float64MultiArray, Header, JointState, StringMsg};
 use hand_daemon::ros::node::RosNode;
@@ -104,28 +104,7 @@ fn the_daemon_runs_a_grasp_against_the_fake_hand() {
     let config = dir.join("daemon.toml");
     std::fs::write(&config, format!("[ros2]\ndomain_id = {domain}\n")).unwrap();
     let child = fake_hand(&binary(), domain, None, 20.0);
-    let args: Vec<String> = [
-        "run",
-        "--profile",
-        "configs/object-centric_power-sphere.toml",
-        "--hand",
-        "ros2",
-        "--config",
-        config.to_str().unwrap(),
-        "--duration",
-        "6",
-        "--json",
-        "--quiet",
-    ]
-    .iter()
-    .map(|s| s.to_string())
-    .collect();
-    let daemon = ChildGuard::spawn(
-        &PathBuf::from(env!("CARGO_BIN_EXE_hand-daemon")),
-        &args,
-        &repo_root(),
-        "hand-daemon run",
-    );
+    let daemon = run_on_ros2("configs/object-centric_power-sphere.toml", &config, 6.0, "hand-daemon run");
     let (ok, out, err) = daemon.wait(Duration::from_secs(30));
     assert!(ok, "hand-daemon run --hand ros2 failed:\n{out}\n{err}");
     child.interrupt();
@@ -179,28 +158,7 @@ fn the_daemon_applies_and_rejects_run_time_commands() {
     let config = dir.join("daemon.toml");
     std::fs::write(&config, format!("[ros2]\ndomain_id = {domain}\n")).unwrap();
     let child = fake_hand(&binary(), domain, None, 30.0);
-    let args: Vec<String> = [
-        "run",
-        "--profile",
-        "configs/object-centric_power-sphere.toml",
-        "--hand",
-        "ros2",
-        "--config",
-        config.to_str().unwrap(),
-        "--duration",
-        "10",
-        "--json",
-        "--quiet",
-    ]
-    .iter()
-    .map(|s| s.to_string())
-    .collect();
-    let daemon = ChildGuard::spawn(
-        &PathBuf::from(env!("CARGO_BIN_EXE_hand-daemon")),
-        &args,
-        &repo_root(),
-        "hand-daemon run",
-    );
+    let daemon = run_on_ros2("configs/object-centric_power-sphere.toml", &config, 10.0, "hand-daemon run");
     let mut node = RosNode::new(domain, true, "ros2_topic_pub").unwrap();
     let q = QosConfig::RELIABLE;
     let grasp = node.publisher::<StringMsg>("/hand_daemon/grasp", &q).unwrap();
@@ -317,21 +275,31 @@ fn fixed_torque_reaches_the_hand(domain: u16, style: CommandStyle, style_name: &
     assert_eq!(s["commands_rejected"].as_u64(), Some(0), "{s}");
 }
 
-/// `hand-daemon fake-hand --effort` for `duration_s`.
-fn fake_hand_effort(domain: u16, duration_s: f64) -> ChildGuard {
+/// `hand-daemon run --profile PROFILE --hand ros2 --config CONFIG --duration S --json --quiet`
+/// from the repository root, as the child `name`.
+fn run_on_ros2(profile: &str, config: &std::path::Path, duration_s: f64, name: &str) -> ChildGuard {
     let args: Vec<String> = [
-        "fake-hand",
-        "--json",
-        "--effort",
-        "--domain-id",
-        &domain.to_string(),
+        "run",
+        "--profile",
+        profile,
+        "--hand",
+        "ros2",
+        "--config",
+        config.to_str().unwrap(),
         "--duration",
         &duration_s.to_string(),
+        "--json",
+        "--quiet",
     ]
     .iter()
     .map(|s| s.to_string())
     .collect();
-    ChildGuard::spawn(&binary(), &args, &repo_root(), "hand-daemon fake-hand --effort")
+    ChildGuard::spawn(&PathBuf::from(env!("CARGO_BIN_EXE_hand-daemon")), &args, &repo_root(), name)
+}
+
+/// `hand-daemon fake-hand --effort` for `duration_s`.
+fn fake_hand_effort(domain: u16, duration_s: f64) -> ChildGuard {
+    fake_hand_with(&binary(), domain, &["--effort"], duration_s)
 }
 
 #[test]
@@ -364,28 +332,7 @@ fn the_daemon_runs_an_effort_grasp_against_the_torque_driven_fake_hand() {
     let position = std::fs::read_to_string(repo_root().join("configs/object-centric_power-sphere.toml")).unwrap();
     std::fs::write(&profile, format!("{position}\n[actuation]\nmode = \"effort\"\n")).unwrap();
     let child = fake_hand_effort(domain, 20.0);
-    let args: Vec<String> = [
-        "run",
-        "--profile",
-        profile.to_str().unwrap(),
-        "--hand",
-        "ros2",
-        "--config",
-        config.to_str().unwrap(),
-        "--duration",
-        "6",
-        "--json",
-        "--quiet",
-    ]
-    .iter()
-    .map(|s| s.to_string())
-    .collect();
-    let daemon = ChildGuard::spawn(
-        &PathBuf::from(env!("CARGO_BIN_EXE_hand-daemon")),
-        &args,
-        &repo_root(),
-        "hand-daemon run (effort)",
-    );
+    let daemon = run_on_ros2(profile.to_str().unwrap(), &config, 6.0, "hand-daemon run (effort)");
     let (ok, out, err) = daemon.wait(Duration::from_secs(30));
     assert!(ok, "hand-daemon run --hand ros2 (effort) failed:\n{out}\n{err}");
     child.interrupt();

@@ -14,6 +14,14 @@ use vm_grasp::{Commands, Controller, N_ACTUATORS, N_JOINTS};
 /// `hand-daemon fake-hand` (the binary `program`) in `domain` for `duration_s` (summary as
 /// JSON on stdout), in `style` (its default when `None`).
 pub fn fake_hand(program: &Path, domain: u16, style: Option<&str>, duration_s: f64) -> ChildGuard {
+    match style {
+        Some(s) => fake_hand_with(program, domain, &["--style", s], duration_s),
+        None => fake_hand_with(program, domain, &[], duration_s),
+    }
+}
+
+/// [`fake_hand`] with the extra flags `extra` (e.g. `--effort`).
+pub fn fake_hand_with(program: &Path, domain: u16, extra: &[&str], duration_s: f64) -> ChildGuard {
     let mut args: Vec<String> = [
         "fake-hand",
         "--json",
@@ -25,9 +33,7 @@ pub fn fake_hand(program: &Path, domain: u16, style: Option<&str>, duration_s: f
     .iter()
     .map(|s| s.to_string())
     .collect();
-    if let Some(s) = style {
-        args.extend(["--style".to_string(), s.to_string()]);
-    }
+    args.extend(extra.iter().map(|s| s.to_string()));
     ChildGuard::spawn(program, &args, &repo_root(), "fake-hand")
 }
 
