@@ -275,26 +275,9 @@ fn fixed_torque_reaches_the_hand(domain: u16, style: CommandStyle, style_name: &
     assert_eq!(s["commands_rejected"].as_u64(), Some(0), "{s}");
 }
 
-/// `hand-daemon run --profile PROFILE --hand ros2 --config CONFIG --duration S --json --quiet`
-/// from the repository root, as the child `name`.
+/// `hand-daemon run … --hand ros2 --json --quiet` (dds_support::run_on_ros2) as the child `name`.
 fn run_on_ros2(profile: &str, config: &std::path::Path, duration_s: f64, name: &str) -> ChildGuard {
-    let args: Vec<String> = [
-        "run",
-        "--profile",
-        profile,
-        "--hand",
-        "ros2",
-        "--config",
-        config.to_str().unwrap(),
-        "--duration",
-        &duration_s.to_string(),
-        "--json",
-        "--quiet",
-    ]
-    .iter()
-    .map(|s| s.to_string())
-    .collect();
-    ChildGuard::spawn(&PathBuf::from(env!("CARGO_BIN_EXE_hand-daemon")), &args, &repo_root(), name)
+    dds_support::run_on_ros2(&binary(), profile, config, duration_s, &["--quiet"], name)
 }
 
 /// `hand-daemon fake-hand --effort` for `duration_s`.

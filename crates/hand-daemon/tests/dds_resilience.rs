@@ -14,7 +14,7 @@ mod dds_support;
 use std::path::PathBuf;
 use std::time::Duration;
 
-use dds_support::{fake_hand, repo_root, ChildGuard};
+use dds_support::{fake_hand, ChildGuard};
 use vm_grasp::ShadowHand;
 
 fn binary() -> PathBuf {
@@ -26,25 +26,15 @@ fn binary() -> PathBuf {
 fn daemon(domain: u16, duration_s: f64, quiet: bool, dir: &std::path::Path) -> ChildGuard {
     let config = dir.join("daemon.toml");
     std::fs::write(&config, format!("[ros2]\ndomain_id = {domain}\n")).unwrap();
-    let mut args: Vec<String> = [
-        "run",
-        "--profile",
+    let extra: &[&str] = if quiet { &["--quiet"] } else { &[] };
+    dds_support::run_on_ros2(
+        &binary(),
         "configs/object-centric_power-sphere.toml",
-        "--hand",
-        "ros2",
-        "--config",
-        config.to_str().unwrap(),
-        "--duration",
-        &duration_s.to_string(),
-        "--json",
-    ]
-    .iter()
-    .map(|s| s.to_string())
-    .collect();
-    if quiet {
-        args.push("--quiet".into());
-    }
-    ChildGuard::spawn(&binary(), &args, &repo_root(), "hand-daemon run")
+        &config,
+        duration_s,
+        extra,
+        "hand-daemon run",
+    )
 }
 
 fn signal(child: &ChildGuard, sig: libc::c_int) {

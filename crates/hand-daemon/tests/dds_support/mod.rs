@@ -37,6 +37,28 @@ pub fn fake_hand_with(program: &Path, domain: u16, extra: &[&str], duration_s: f
     ChildGuard::spawn(program, &args, &repo_root(), "fake-hand")
 }
 
+/// `hand-daemon run --profile PROFILE --hand ros2 --config CONFIG --duration S --json` and the
+/// `extra` flags (the binary `program`), from the repository root, as the child `name`.
+pub fn run_on_ros2(program: &Path, profile: &str, config: &Path, duration_s: f64, extra: &[&str], name: &str) -> ChildGuard {
+    let mut args: Vec<String> = [
+        "run",
+        "--profile",
+        profile,
+        "--hand",
+        "ros2",
+        "--config",
+        config.to_str().unwrap(),
+        "--duration",
+        &duration_s.to_string(),
+        "--json",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    args.extend(extra.iter().map(|s| s.to_string()));
+    ChildGuard::spawn(program, &args, &repo_root(), name)
+}
+
 /// A child process that is killed (and reaped) when dropped, e.g. when a test fails.
 pub struct ChildGuard {
     child: Option<Child>,
