@@ -152,22 +152,30 @@ fn run_counted(control: &mut ControlLoop, shared: &Arc<Shared>, mut port: impl H
     counted
 }
 
+/// The simulated hand (driven as `control`'s controller commands) with the controller's object
+/// as an obstacle, at `rate` Hz, behind a [`FaultyPort`] whose 40 ms gap starts `gap_after_s`
+/// from now.
+fn faulty_obstacle_port(hand: &vm_grasp::ShadowHand, control: &ControlLoop, rate: f64, gap_after_s: f64) -> FaultyPort {
+    let (spec, pose) = control.controller().object().unwrap();
+    let sim = SimHand::new(hand, [0.0; 24], SimHandParams::default())
+        .driven_by(control.controller().actuation())
+        .with_obstacle(spec, pose)
+        .unwrap();
+    let t0 = hand_daemon::rt::now_s();
+    FaultyPort {
+        inner: SimPort::new(sim, rate),
+        polls: 0,
+        gap: (t0 + gap_after_s, t0 + gap_after_s + 0.04),
+    }
+}
+
 #[test]
 fn the_control_loop_does_not_allocate_over_10000_ticks() {
     const TICKS: u64 = 10_000;
     const RATE: f64 = 4000.0;
     let (profile, _, shared, mut control) = fast_loop(RATE, 0.25, 2);
     let hand = profile.hand().unwrap();
-    let (spec, pose) = control.controller().object().unwrap();
-    let sim = SimHand::new(&hand, [0.0; 24], SimHandParams::default())
-        .with_obstacle(spec, pose)
-        .unwrap();
-    let t0 = hand_daemon::rt::now_s();
-    let port = FaultyPort {
-        inner: SimPort::new(sim, RATE),
-        polls: 0,
-        gap: (t0 + 1.5, t0 + 1.54),
-    };
+    let port = faulty_obstacle_port(&hand, &control, RATE, 1.5);
     let (n, ticks) = run_counted(&mut control, &shared, port, RATE, TICKS);
     assert_eq!(ticks, TICKS);
     assert_eq!(n, 0, "the control loop allocated or freed {n} times in {TICKS} ticks");
@@ -191,17 +199,7 @@ fn the_effort_control_loop_does_not_allocate() {
     let (profile, _, shared, mut control) = fast_loop_in(vm_grasp::Actuation::Effort, RATE, 0.25, 2);
     assert_eq!(control.supervisor().actuation(), vm_grasp::Actuation::Effort);
     let hand = profile.hand().unwrap();
-    let (spec, pose) = control.controller().object().unwrap();
-    let sim = SimHand::new(&hand, [0.0; 24], SimHandParams::default())
-        .driven_by(vm_grasp::Actuation::Effort)
-        .with_obstacle(spec, pose)
-        .unwrap();
-    let t0 = hand_daemon::rt::now_s();
-    let port = FaultyPort {
-        inner: SimPort::new(sim, RATE),
-        polls: 0,
-        gap: (t0 + 0.9, t0 + 0.94),
-    };
+    let port = faulty_obstacle_port(&hand, &control, RATE, 0.9);
     let (n, ticks) = run_counted(&mut control, &shared, port, RATE, TICKS);
     assert_eq!(ticks, TICKS);
     assert_eq!(n, 0, "the effort control loop allocated or freed {n} times in {TICKS} ticks");
