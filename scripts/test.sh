@@ -33,7 +33,12 @@ cargo clippy --workspace --all-targets --locked -- -D warnings || clippy=FAILED
 # The API docs: every intra-doc link resolves (rustdoc's warnings are errors).
 doc=ok
 RUSTDOCFLAGS="-D warnings" cargo doc --no-deps --workspace --locked --quiet || doc=FAILED
-if [ "$fmt$clippy$doc" != okokok ] && [ "$status" -eq 0 ]; then status=1; fi
+# The layers: no crate's modules use each other in a circle (scripts/module_graph.py; ARCHITECTURE.md
+# "Crates and layers"). The one cycle kept on purpose: vm-core's `Data::new` runs the forward
+# kinematics once so that a new workspace is consistent, and the kinematics writes `Data`.
+layers=ok
+"$PYTHON" scripts/module_graph.py --check crates/*/src --allow vm-core:data,kinematics || layers=FAILED
+if [ "$fmt$clippy$doc$layers" != okokokok ] && [ "$status" -eq 0 ]; then status=1; fi
 # One closing line for the whole run: cargo prints one `test result:` line per test binary
 # (the last often a doc-test binary with nothing in it), pytest one summary line.
 awk '/^test result:/ { for (i = 1; i <= NF; i++) { if ($(i) ~ /^passed;?$/) p += $(i-1); if ($(i) ~ /^failed;?$/) f += $(i-1) } }
@@ -47,6 +52,6 @@ pe=$(echo "$pyline" | grep -oE '[0-9]+ errors?' | grep -oE '[0-9]+' || echo 0)
 # A pytest run that failed without a summary line (it crashed) counts as one failure.
 if [ "$pystatus" -ne 0 ] && [ $((pf + pe)) -eq 0 ]; then pe=1; fi
 echo "cargo: $cp passed, $cf failed; pytest: $pp passed, $((pf + pe)) failed"
-echo "lint: cargo fmt --check $fmt, cargo clippy -D warnings $clippy, cargo doc -D warnings $doc"
+echo "lint: cargo fmt --check $fmt, cargo clippy -D warnings $clippy, cargo doc -D warnings $doc, module layers $layers"
 echo "tests: $((cp + pp)) passed, $((cf + pf + pe)) failed"
 exit "$status"

@@ -34,10 +34,9 @@ pub enum ControlCommand {
     Grasp(GraspCommand),
     /// Replace the controller's object (already checked against the running controller).
     SetObject(ObjectSpec, vm_core::Pose),
-    /// Swap in this controller (built on the command thread) and hold the new profile's
-    /// disabled actuators (held value per actuator, `None` = active); the old controller comes
-    /// back through [`Mailboxes::retired`].
-    Switch(Box<Controller>, [Option<f64>; vm_grasp::N_ACTUATORS]),
+    /// Swap in this controller (built on the command thread; the supervisor then holds its
+    /// disabled actuators); the old controller comes back through [`Mailboxes::retired`].
+    Switch(Box<Controller>),
 }
 
 /// Capacity of [`Mailboxes::commands`].
@@ -271,14 +270,13 @@ impl CommandHandler {
                 {
                     return Err(Rejection::HandDiffers);
                 }
-                crate::control::require_actuation(&profile, self.profile.actuation(), "the running profile")?;
-                let held = crate::safety::Supervisor::held_actuators(&hand, &profile.config.disabled)?;
+                profile.require_actuation(self.profile.actuation(), "the running profile")?;
                 let controller = profile.controller(&hand)?;
                 let probe = profile.controller(&hand)?;
                 self.profile = profile;
                 self.probe = probe;
                 self.switches_in_flight += 1;
-                Ok(ControlCommand::Switch(Box::new(controller), held))
+                Ok(ControlCommand::Switch(Box::new(controller)))
             }
             RuntimeCommand::SetObject(placement) => {
                 match self.probe.object() {

@@ -79,7 +79,7 @@ pub struct Supervisor {
     period_s: f64,
     lower: Commands,
     upper: Commands,
-    disabled: [Option<f64>; N_ACTUATORS],
+    disabled: DisabledActuators,
     last: Option<Commands>,
     latched: u32,
     input_totals: [u64; 4],
@@ -99,21 +99,9 @@ pub struct Supervisor {
 }
 
 impl Supervisor {
-    /// The held value of each actuator (`None`: not disabled) for `disabled` = (actuator name,
-    /// held value); an unknown actuator or a value outside its range is an error naming it.
-    pub fn held_actuators(hand: &ShadowHand, disabled: &[(String, f64)]) -> vm_grasp::Result<[Option<f64>; N_ACTUATORS]> {
-        let mut held = [None; N_ACTUATORS];
-        let mut check = DisabledActuators::default();
-        for (name, value) in disabled {
-            check.hold(hand, name, *value)?;
-            held[hand.actuator_index(name).expect("checked")] = Some(*value);
-        }
-        Ok(held)
-    }
-
-    /// Replaces the disabled actuators (a profile switch). Allocation-free.
-    pub fn set_held_actuators(&mut self, held: [Option<f64>; N_ACTUATORS]) {
-        self.disabled = held;
+    /// Replaces the disabled actuators (a profile switch: the new controller's). Allocation-free.
+    pub fn set_disabled(&mut self, disabled: &DisabledActuators) {
+        self.disabled = disabled.clone();
     }
 
     /// A supervisor for `hand` running at `period_s`; `disabled` = (actuator name, held value).
@@ -124,7 +112,7 @@ impl Supervisor {
             lower[k] = a.lower;
             upper[k] = a.upper;
         }
-        let held = Self::held_actuators(hand, disabled)?;
+        let held = DisabledActuators::from_list(hand, disabled)?;
         let actuator_joints = std::array::from_fn(|k| {
             let joints = &hand.actuators()[k].joints;
             (joints[0], joints.get(1).copied())
@@ -182,7 +170,7 @@ impl Supervisor {
             return [0.0; N_ACTUATORS];
         };
         std::array::from_fn(|k| {
-            if self.disabled[k].is_some() {
+            if self.disabled.is_disabled(k) {
                 return 0.0;
             }
             (-self.damping[k] * v[k]).clamp(-self.effort_limit[k], self.effort_limit[k])
@@ -357,7 +345,7 @@ impl Supervisor {
         let effort = self.actuation == Actuation::Effort;
         let mut out = *target;
         for k in 0..N_ACTUATORS {
-            if let Some(v) = self.disabled[k] {
+            if let Some(v) = self.disabled.held(k) {
                 out[k] = if effort { 0.0 } else { v };
             }
             let (lo, hi) = if effort { (-lower[k], upper[k]) } else { (lower[k], upper[k]) };

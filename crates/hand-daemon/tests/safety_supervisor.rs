@@ -9,7 +9,7 @@
 use hand_daemon::config::SafetyConfig;
 use hand_daemon::io::{fault, MeasuredState};
 use hand_daemon::safety::{StartUp, Supervisor};
-use vm_grasp::{ShadowHand, N_ACTUATORS, N_JOINTS};
+use vm_grasp::{DisabledActuators, ShadowHand, N_ACTUATORS, N_JOINTS};
 
 /// Control period (s).
 const PERIOD: f64 = 0.008;
@@ -73,7 +73,7 @@ fn the_link_is_lost_just_past_link_lost_periods() {
     assert!(!s.link_lost());
 }
 
-/// A profile switch's held actuators (`set_held_actuators`) hold from the next filtered command
+/// A profile switch's held actuators (`set_disabled`) hold from the next filtered command
 /// whatever the controller asks, and the old profile's are freed.
 #[test]
 fn switched_held_actuators_hold_whatever_the_target() {
@@ -92,7 +92,7 @@ fn switched_held_actuators_hold_whatever_the_target() {
     let (ff0, rf0) = (hand.actuator_index("FFJ0").unwrap(), hand.actuator_index("RFJ0").unwrap());
     let target = [0.2; N_ACTUATORS];
     assert_eq!(s.filter(&target, 0).unwrap().0[ff0], 0.3);
-    s.set_held_actuators(Supervisor::held_actuators(&hand, &[("rh_RFJ0".into(), 0.25)]).unwrap());
+    s.set_disabled(&DisabledActuators::from_list(&hand, &[("rh_RFJ0".into(), 0.25)]).unwrap());
     let (out, _) = s.filter(&target, 0).unwrap();
     assert_eq!((out[ff0], out[rf0]), (0.2, 0.25));
 }

@@ -5,138 +5,14 @@ use vm_core::{
 };
 
 use crate::actuation::{self, Actuation, ActuationParams, EffortSource};
-use crate::controllers::{self, Built, ContactPlan, Definition, HandParams, ObjectModel};
+use crate::controllers::{Built, ContactPlan, HandParams, ObjectModel, Schedule};
 use crate::error::{GraspError, Result};
 use crate::grip::{self, Grip};
 use crate::hand::{Commands, DisabledActuators, ShadowHand, JOINT_NAMES, N_JOINTS};
 use crate::object::ObjectSpec;
 
-/// Hand-centric (trajectory planning), object-centric (behaviour shaping), or the medium wrap
-/// with position feedback.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum Strategy {
-    /// Thesis chapter 4: scheduled hand motions, no object model.
-    HandCentric,
-    /// Thesis chapter 5: an object model shapes the motion; no schedule.
-    ObjectCentric,
-    /// Thesis chapter 6: the hand-centric medium wrap coupled to the measured hand.
-    Feedback,
-}
-
-/// The grasp type (Feix taxonomy names used by the thesis).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum Grasp {
-    /// Fingers wrap a cylinder, thumb opposed.
-    MediumWrap,
-    /// Fingers spread around a sphere.
-    PowerSphere,
-    /// Thumb presses a flat object against the index side.
-    LateralPinch,
-}
-
-impl Strategy {
-    /// Profile spelling.
-    pub fn as_str(&self) -> &'static str {
-        match self {
-            Strategy::HandCentric => "hand-centric",
-            Strategy::ObjectCentric => "object-centric",
-            Strategy::Feedback => "feedback",
-        }
-    }
-}
-
-impl Grasp {
-    /// Profile spelling.
-    pub fn as_str(&self) -> &'static str {
-        match self {
-            Grasp::MediumWrap => "medium-wrap",
-            Grasp::PowerSphere => "power-sphere",
-            Grasp::LateralPinch => "lateral-pinch",
-        }
-    }
-}
-
-/// Which of the seven controllers.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub struct ControllerKind {
-    /// The strategy.
-    pub strategy: Strategy,
-    /// The grasp.
-    pub grasp: Grasp,
-}
-
-impl std::fmt::Display for ControllerKind {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "{} {}", self.strategy.as_str(), self.grasp.as_str())
-    }
-}
-
-/// The parameters of one of the seven controllers.
-#[derive(Clone, Debug, PartialEq)]
-pub enum ControllerParams {
-    /// Hand-centric medium wrap.
-    TpMediumWrap(controllers::hand_centric::medium_wrap::Params),
-    /// Hand-centric power sphere.
-    TpPowerSphere(controllers::hand_centric::power_sphere::Params),
-    /// Hand-centric lateral pinch.
-    TpLateralPinch(controllers::hand_centric::lateral_pinch::Params),
-    /// Object-centric medium wrap.
-    OcMediumWrap(controllers::object_centric::medium_wrap::Params),
-    /// Object-centric power sphere.
-    OcPowerSphere(controllers::object_centric::power_sphere::Params),
-    /// Object-centric lateral pinch.
-    OcLateralPinch(controllers::object_centric::lateral_pinch::Params),
-    /// Medium wrap with position feedback.
-    FeedbackMediumWrap(controllers::feedback::medium_wrap::Params),
-}
-
-impl ControllerParams {
-    /// What the controller module defines about these parameters' controller: every question
-    /// about one of the seven goes through this one dispatch.
-    pub(crate) fn definition(&self) -> &dyn Definition {
-        match self {
-            ControllerParams::TpMediumWrap(p) => p,
-            ControllerParams::TpPowerSphere(p) => p,
-            ControllerParams::TpLateralPinch(p) => p,
-            ControllerParams::OcMediumWrap(p) => p,
-            ControllerParams::OcPowerSphere(p) => p,
-            ControllerParams::OcLateralPinch(p) => p,
-            ControllerParams::FeedbackMediumWrap(p) => p,
-        }
-    }
-
-    /// Which controller these parameters belong to.
-    pub fn kind(&self) -> ControllerKind {
-        self.definition().kind()
-    }
-
-    /// The grip of an object-centric controller (`None` for the others).
-    pub fn grip(&self) -> Option<&Grip> {
-        self.definition().grip()
-    }
-
-    /// The thesis' defaults for a controller kind. The one place a kind becomes its
-    /// parameters' type: a match over (strategy, grasp), so that the compiler sees every pair
-    /// answered (`ControllerParams::definition` is the way back, each module's `kind`).
-    pub fn defaults(kind: ControllerKind) -> Result<Self> {
-        use Grasp::*;
-        use Strategy::*;
-        Ok(match (kind.strategy, kind.grasp) {
-            (HandCentric, MediumWrap) => ControllerParams::TpMediumWrap(Default::default()),
-            (HandCentric, PowerSphere) => ControllerParams::TpPowerSphere(Default::default()),
-            (HandCentric, LateralPinch) => ControllerParams::TpLateralPinch(Default::default()),
-            (ObjectCentric, MediumWrap) => ControllerParams::OcMediumWrap(Default::default()),
-            (ObjectCentric, PowerSphere) => ControllerParams::OcPowerSphere(Default::default()),
-            (ObjectCentric, LateralPinch) => ControllerParams::OcLateralPinch(Default::default()),
-            (Feedback, MediumWrap) => ControllerParams::FeedbackMediumWrap(Default::default()),
-            (Feedback, grasp) => {
-                return Err(GraspError::Object {
-                    message: format!("no feedback controller for {}", grasp.as_str()),
-                })
-            }
-        })
-    }
-}
+pub use crate::controllers::ControllerParams;
+pub use crate::kind::{ControllerKind, Grasp, Strategy};
 
 /// What a controller is built from.
 #[derive(Clone, Debug)]
@@ -156,50 +32,6 @@ pub struct ControllerConfig {
     /// Position targets (the default) or effort commands, and the effort mode's coupling
     /// (`[actuation]`, [`crate::actuation`]).
     pub actuation: ActuationParams,
-}
-
-/// The schedule of a controller, resolved to run-time handles.
-pub(crate) enum Schedule {
-    None,
-    TpMediumWrap(controllers::hand_centric::medium_wrap::Schedule),
-    TpPowerSphere(controllers::hand_centric::power_sphere::Schedule),
-    TpLateralPinch(controllers::hand_centric::lateral_pinch::Schedule),
-}
-
-/// A schedule before compilation (parameters only).
-pub(crate) enum ScheduleSpec {
-    None,
-    TpMediumWrap(controllers::hand_centric::medium_wrap::ScheduleParams),
-    TpPowerSphere(controllers::hand_centric::power_sphere::Params),
-    TpLateralPinch(controllers::hand_centric::lateral_pinch::Params),
-}
-
-impl ScheduleSpec {
-    /// The schedule with its run-time handles in `model`.
-    fn resolve(&self, model: &Model) -> Result<Schedule> {
-        Ok(match self {
-            ScheduleSpec::None => Schedule::None,
-            ScheduleSpec::TpMediumWrap(p) => Schedule::TpMediumWrap(controllers::hand_centric::medium_wrap::Schedule::resolve(model, p)?),
-            ScheduleSpec::TpPowerSphere(p) => {
-                Schedule::TpPowerSphere(controllers::hand_centric::power_sphere::Schedule::resolve(model, p)?)
-            }
-            ScheduleSpec::TpLateralPinch(p) => {
-                Schedule::TpLateralPinch(controllers::hand_centric::lateral_pinch::Schedule::resolve(model, p)?)
-            }
-        })
-    }
-}
-
-impl Schedule {
-    /// Sets the schedule's targets at time `t` (s); called at every sub-step. Allocation-free.
-    fn apply(&self, data: &mut Data, t: f64) {
-        match self {
-            Schedule::None => {}
-            Schedule::TpMediumWrap(s) => s.apply(data, t),
-            Schedule::TpPowerSphere(s) => s.apply(data, t),
-            Schedule::TpLateralPinch(s) => s.apply(data, t),
-        }
-    }
 }
 
 struct ObjectRuntime {
@@ -366,10 +198,7 @@ impl Controller {
             .params
             .definition()
             .build(hand, &config.hand, object.as_ref(), config.object_pose)?;
-        let mut disabled = DisabledActuators::default();
-        for (name, value) in &config.disabled {
-            disabled.hold(hand, name, *value)?;
-        }
+        let disabled = DisabledActuators::from_list(hand, &config.disabled)?;
         let mode = config.actuation.mode;
         if mode == Actuation::Effort {
             actuation::couple(&mut built.system, hand, &config.actuation, &disabled);
@@ -582,6 +411,11 @@ impl Controller {
     /// disabled actuators held).
     pub fn commands(&self, out: &mut Commands) {
         self.hand.commands(&self.virtual_posture(), &self.disabled, out);
+    }
+
+    /// The actuators held at a fixed command (`[hand] disabled_actuators`).
+    pub fn disabled(&self) -> &DisabledActuators {
+        &self.disabled
     }
 
     /// Energy of the virtual mechanism and couplings at the start of the last sub-step.

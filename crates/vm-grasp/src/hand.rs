@@ -284,6 +284,16 @@ pub struct DisabledActuators {
 }
 
 impl DisabledActuators {
+    /// The actuators `disabled` = (actuator name, held command in rad) names; an unknown name
+    /// or a value outside the actuator's range is an error naming it.
+    pub fn from_list(hand: &ShadowHand, disabled: &[(String, f64)]) -> Result<Self> {
+        let mut held = DisabledActuators::default();
+        for (name, value) in disabled {
+            held.hold(hand, name, *value)?;
+        }
+        Ok(held)
+    }
+
     /// Holds actuator `name` at `value` (rad); errors on an unknown name.
     pub fn hold(&mut self, hand: &ShadowHand, name: &str, value: f64) -> Result<()> {
         let k = hand.actuator_index(name).ok_or_else(|| GraspError::Hand {
@@ -305,6 +315,11 @@ impl DisabledActuators {
     /// Whether actuator `k` is held.
     pub fn is_disabled(&self, k: usize) -> bool {
         self.hold[k].is_some()
+    }
+
+    /// The held command of actuator `k` (rad); `None` when the controller drives it.
+    pub fn held(&self, k: usize) -> Option<f64> {
+        self.hold[k]
     }
 }
 

@@ -21,6 +21,7 @@ mod decode;
 pub mod error;
 pub mod grip;
 pub mod hand;
+pub mod kind;
 pub mod object;
 pub mod profile;
 pub mod quantity;

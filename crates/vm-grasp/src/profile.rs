@@ -228,6 +228,21 @@ impl Profile {
         self.config.actuation.mode
     }
 
+    /// Refuses this profile unless its `[actuation] mode` is `expected`, naming the file and
+    /// `actuation.mode`; `why` says what requires the mode (a command style, the running
+    /// profile).
+    pub fn require_actuation(&self, expected: Actuation, why: &str) -> Result<()> {
+        let mode = self.actuation();
+        if mode == expected {
+            return Ok(());
+        }
+        Err(GraspError::Profile {
+            file: self.path.clone(),
+            key: "actuation.mode".into(),
+            message: format!("\"{}\": {why} needs \"{}\"", mode.as_str(), expected.as_str()),
+        })
+    }
+
     /// The object and its pose override, if the profile has an object.
     pub fn placement(&self) -> Option<ObjectPlacement> {
         self.object.map(|spec| ObjectPlacement {

@@ -88,6 +88,25 @@ pub fn load(request: &RunRequest) -> Result<(DaemonConfig, Profile)> {
     Ok((config, profile))
 }
 
+/// `hand-daemon run`: [`run`] until the duration or SIGINT/SIGTERM/SIGHUP, then the summary as
+/// JSON or a table; a lost link or lost outputs set the exit status
+/// ([`crate::summary::EXIT_LINK_LOST`] before [`crate::summary::EXIT_OUTPUT_LOST`]).
+pub fn cli(request: &RunRequest, json: bool) -> Result<super::Printed> {
+    let summary = run(request, rt::install_stop_signals())?;
+    let ending = if summary.link_lost() {
+        let why = "the link to the hand was lost: no joint state at the end of the run".to_owned();
+        Some((crate::summary::EXIT_LINK_LOST, why))
+    } else {
+        summary
+            .outputs_lost()
+            .map(|what| (crate::summary::EXIT_OUTPUT_LOST, format!("outputs lost: {what}")))
+    };
+    Ok(super::Printed {
+        text: super::summary_text(&summary, json),
+        ending,
+    })
+}
+
 /// Runs the daemon until the `--duration` ticks are done or `stop` is set; returns the summary.
 /// Build (the loop through [`ControlLoop::from_profile`], the port, the recorder, shared
 /// memory, the command thread), start the I/O and control threads, report progress until the
@@ -98,7 +117,7 @@ pub fn run(request: &RunRequest, stop: &AtomicBool) -> Result<RunSummary> {
         // Position profiles go out in position styles, effort profiles in effort styles.
         let style = ports::ros2_config(&config)?.command_style;
         let why = format!("ros2.command_style = \"{}\"", style.as_str());
-        crate::control::require_actuation(&profile, style.actuation(), &why)?;
+        profile.require_actuation(style.actuation(), &why)?;
     }
     let period_s = profile.tick_s;
     let shared = Arc::new(Shared::default());

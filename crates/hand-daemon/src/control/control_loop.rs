@@ -452,9 +452,9 @@ impl ControlLoop {
                         mail.object_failures.fetch_add(1, Ordering::Relaxed);
                     }
                 }
-                ControlCommand::Switch(mut next, held) => {
+                ControlCommand::Switch(mut next) => {
                     std::mem::swap(&mut self.controller, &mut *next);
-                    self.supervisor.set_held_actuators(held);
+                    self.supervisor.set_disabled(self.controller.disabled());
                     self.supervisor.set_damping(coupling_damping(&self.controller));
                     if self.retired.is_none() {
                         self.retired = mail.retired.push(next).err();
@@ -638,18 +638,4 @@ pub(crate) mod tests;
 /// safe torque in effort mode.
 fn coupling_damping(controller: &Controller) -> Commands {
     controller.coupling().map(|(_, damping)| damping)
-}
-
-/// Refuses a profile whose `[actuation] mode` is not `expected`, naming the file and
-/// `actuation.mode`; `why` says what requires it (a command style, the running profile).
-pub fn require_actuation(profile: &vm_grasp::Profile, expected: Actuation, why: &str) -> vm_grasp::Result<()> {
-    let mode = profile.actuation();
-    if mode == expected {
-        return Ok(());
-    }
-    Err(vm_grasp::GraspError::Profile {
-        file: profile.path.clone(),
-        key: "actuation.mode".into(),
-        message: format!("\"{}\": {why} needs \"{}\"", mode.as_str(), expected.as_str()),
-    })
 }

@@ -44,7 +44,7 @@ pub mod shared;
 pub mod wait;
 
 pub use bits::{Faults, Status};
-pub use control_loop::{require_actuation, ControlLoop};
+pub use control_loop::ControlLoop;
 pub use io_loop::{io_loop, io_loop_tapped, poll_timeout};
 pub use phase::Phase;
 pub use shared::{InputFaultCounters, Shared};

@@ -1,15 +1,16 @@
 //! What each controller module defines about its controller, in one place per controller: its
 //! kind, the checks and decoding of its parameters, its build, its run length, its grip and its
 //! object placement. Each module implements [`Definition`] on its `Params`;
-//! [`crate::controller::ControllerParams::definition`] is the one dispatch over the seven.
+//! [`super::ControllerParams::definition`] is the one dispatch over the seven.
 
 use vm_core::Pose;
 
+use super::ControllerParams;
 use super::{Built, HandParams};
-use crate::controller::{ControllerKind, ControllerParams};
 use crate::error::Result;
 use crate::grip::Grip;
 use crate::hand::ShadowHand;
+use crate::kind::ControllerKind;
 use crate::object::ObjectSpec;
 use crate::rules::{Bad, Checked, Rules};
 

@@ -5,6 +5,7 @@ pub(crate) mod definition;
 pub mod feedback;
 pub mod hand_centric;
 pub mod object_centric;
+mod registry;
 
 // The flat paths from before the controllers were grouped by strategy: other crates, the tests
 // and the profiles' comments (`vm_grasp::controllers::oc_power_sphere::Params`) name them.
@@ -16,6 +17,8 @@ use serde::{Deserialize, Serialize};
 use vm_core::{virtual_mechanism as vm, Component, Coordinate, Data, Gain, Mechanism, Pose, Shape, System, Vec3};
 
 pub(crate) use definition::Definition;
+pub use registry::ControllerParams;
+pub(crate) use registry::{Schedule, ScheduleSpec};
 
 use crate::error::Result;
 use crate::hand::{ShadowHand, JOINT_NAMES};
@@ -29,7 +32,7 @@ pub(crate) struct Built {
     /// Initial positions of other virtual-mechanism joints (the contact sub-mechanisms), by
     /// joint name (rad or m); every joint not listed starts at 0.
     pub contact_start: Vec<(String, f64)>,
-    pub schedule: crate::controller::ScheduleSpec,
+    pub schedule: ScheduleSpec,
     pub object: Option<ObjectModel>,
 }
 

@@ -5,12 +5,13 @@
 use serde::{Deserialize, Serialize};
 use vm_core::{robot, virtual_mechanism as vm, Coordinate, Pose};
 
-use crate::controller::{ControllerKind, ControllerParams, Grasp, ScheduleSpec, Strategy};
 use crate::controllers::definition::{Definition, SETTLE_AFTER_SCHEDULE_S};
 use crate::controllers::{hand_centric, Built, HandParams};
+use crate::controllers::{ControllerParams, ScheduleSpec};
 use crate::decode::decode_section;
 use crate::error::Result;
 use crate::hand::ShadowHand;
+use crate::kind::{ControllerKind, Grasp, Strategy};
 use crate::object::ObjectSpec;
 use crate::quantity::ANGLE;
 use crate::rules::{Bad, Checked, Rules, NM_RAD};

@@ -4,12 +4,13 @@
 use serde::{Deserialize, Serialize};
 use vm_core::{virtual_mechanism as vm, Component, Coordinate, Data, GainHandle, Model, Pose, Vec3};
 
-use crate::controller::{ControllerKind, ControllerParams, Grasp, ScheduleSpec, Strategy};
 use crate::controllers::definition::{Definition, SETTLE_AFTER_SCHEDULE_S};
 use crate::controllers::{finish, hand_pair, joint_spring, joint_target, posture, Built, HandParams};
+use crate::controllers::{ControllerParams, ScheduleSpec};
 use crate::decode::decode_section;
 use crate::error::Result;
 use crate::hand::ShadowHand;
+use crate::kind::{ControllerKind, Grasp, Strategy};
 use crate::object::ObjectSpec;
 use crate::quantity::{ANGLE, COORDINATE};
 use crate::rules::{Bad, Checked, Rules, NM_RAD, NS_M, N_M, S};

@@ -6,12 +6,13 @@ use vm_core::{
     virtual_mechanism as vm, Component, ConstantHandle, Coordinate, CubicSpline, Data, GainHandle, Joint, JointKind, Model, Pose, Vec3,
 };
 
-use crate::controller::{ControllerKind, ControllerParams, Grasp, ScheduleSpec, Strategy};
 use crate::controllers::definition::{Definition, SETTLE_AFTER_SCHEDULE_S};
 use crate::controllers::{finish, hand_pair, joint_spring, Built, HandParams, PostureKinematics};
+use crate::controllers::{ControllerParams, ScheduleSpec};
 use crate::decode::decode_section;
 use crate::error::Result;
 use crate::hand::ShadowHand;
+use crate::kind::{ControllerKind, Grasp, Strategy};
 use crate::object::ObjectSpec;
 use crate::quantity::{ANGLE, COORDINATE, FORCE, MASS};
 use crate::rules::{Bad, Checked, Rules, M, NMS_RAD, NM_RAD, NS_M, N_M, S};

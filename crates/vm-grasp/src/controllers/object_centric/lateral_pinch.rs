@@ -12,16 +12,17 @@
 use serde::{Deserialize, Serialize};
 use vm_core::{virtual_mechanism as vm, Component, Coordinate, Gain, Joint, JointKind, Mechanism, Pose, System, Vec3};
 
-use crate::controller::{ControllerKind, ControllerParams, Grasp, ScheduleSpec, Strategy};
 use crate::controllers::definition::{Definition, OBJECT_CENTRIC_RUN_S, OBJECT_CHECKED};
 use crate::controllers::{
     add_contact_springs, add_object_barriers, finish, hand_pair, posture, Barrier, BarrierNames, BoxContactNames, Built, ContactPlan,
     HandParams,
 };
+use crate::controllers::{ControllerParams, ScheduleSpec};
 use crate::decode::decode_section;
 use crate::error::{GraspError, Result};
 use crate::grip::Grip;
 use crate::hand::ShadowHand;
+use crate::kind::{ControllerKind, Grasp, Strategy};
 use crate::object::ObjectSpec;
 use crate::quantity::{COORDINATE, DECAY, MASS, RATIO};
 use crate::rules::{Bad, Checked, Rules, M, NM_RAD, NS_M, N_M};

@@ -3,16 +3,17 @@
 use serde::{Deserialize, Serialize};
 use vm_core::{Component, Coordinate, Joint, JointKind, Mechanism, Pose, Vec3};
 
-use crate::controller::{ControllerKind, ControllerParams, Grasp, ScheduleSpec, Strategy};
 use crate::controllers::definition::{Definition, OBJECT_CENTRIC_RUN_S, OBJECT_CHECKED};
 use crate::controllers::{
     add_contact_springs, add_object_barriers, finish, grid_contacts, hand_pair, joint_spring, posture, wrap_points, Barrier, Built,
     ContactStart, HandParams, PostureKinematics, ATTRACTED_14,
 };
+use crate::controllers::{ControllerParams, ScheduleSpec};
 use crate::decode::decode_section;
 use crate::error::{GraspError, Result};
 use crate::grip::Grip;
 use crate::hand::ShadowHand;
+use crate::kind::{ControllerKind, Grasp, Strategy};
 use crate::object::{circle_center_tangent_to_lines, ObjectSpec};
 use crate::quantity::{COORDINATE, DECAY, MASS, RATIO};
 use crate::rules::{Bad, Checked, Rules, M, NM_RAD, NS_M, N_M};

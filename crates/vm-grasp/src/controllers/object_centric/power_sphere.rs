@@ -3,16 +3,17 @@
 use serde::{Deserialize, Serialize};
 use vm_core::{virtual_mechanism as vm, Component, Coordinate, Joint, JointKind, Mat3, Mechanism, Pose, Vec3};
 
-use crate::controller::{ControllerKind, ControllerParams, Grasp, ScheduleSpec, Strategy};
 use crate::controllers::definition::{Definition, OBJECT_CENTRIC_RUN_S, OBJECT_CHECKED};
 use crate::controllers::{
     add_contact_springs, add_finger_spacing, add_object_barriers, finish, grid_contacts, hand_pair, joint_spring, posture, wrap_points,
     Barrier, Built, ContactStart, HandParams, PostureKinematics, ATTRACTED_14,
 };
+use crate::controllers::{ControllerParams, ScheduleSpec};
 use crate::decode::decode_section;
 use crate::error::{GraspError, Result};
 use crate::grip::Grip;
 use crate::hand::ShadowHand;
+use crate::kind::{ControllerKind, Grasp, Strategy};
 use crate::object::ObjectSpec;
 use crate::quantity::{ANGLE, COORDINATE, DECAY, MASS, RATIO};
 use crate::rules::{Bad, Checked, Rules, M, NMS_RAD, NM_RAD, NS_M, N_M};
