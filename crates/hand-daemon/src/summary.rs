@@ -236,8 +236,9 @@ pub fn summary(
     }
 }
 
-impl fmt::Display for RunSummary {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+impl RunSummary {
+    /// The controller, profile, configuration, loop and real-time settings.
+    fn write_setup(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         writeln!(f, "controller        {}", self.controller)?;
         writeln!(f, "profile           {}", self.profile)?;
         writeln!(f, "config            {}", self.config)?;
@@ -261,6 +262,11 @@ impl fmt::Display for RunSummary {
         for note in self.realtime.notes.iter().chain(&self.io_realtime.notes) {
             writeln!(f, "                  {note}")?;
         }
+        Ok(())
+    }
+
+    /// How the run stopped, its ticks and the timing percentiles.
+    fn write_timing(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         writeln!(
             f,
             "stopped by        {} after {:.3} s solver time ({:.3} s wall), phase {}",
@@ -290,6 +296,11 @@ impl fmt::Display for RunSummary {
         if let Some(s) = self.startup_s {
             writeln!(f, "start-up          {s:.3} s from the measured posture to the pre-shape")?;
         }
+        Ok(())
+    }
+
+    /// Messages, faults, run-time commands, shared memory, energy and what the outputs lost.
+    fn write_traffic(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         writeln!(
             f,
             "messages          {} joint states in, {} outputs published, {} sent{}",
@@ -357,6 +368,11 @@ impl fmt::Display for RunSummary {
         if self.dds_publish_failures > 0 {
             writeln!(f, "DDS               {} publish calls failed", self.dds_publish_failures)?;
         }
+        Ok(())
+    }
+
+    /// The last measured joint positions beside the last commands.
+    fn write_joints(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         let commanded_header = match self.actuation {
             "effort" => "cmd (N·m)",
             _ => "commanded",
@@ -378,6 +394,15 @@ impl fmt::Display for RunSummary {
             writeln!(f, "{left}   {right}")?;
         }
         Ok(())
+    }
+}
+
+impl fmt::Display for RunSummary {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        self.write_setup(f)?;
+        self.write_timing(f)?;
+        self.write_traffic(f)?;
+        self.write_joints(f)
     }
 }
 

@@ -190,6 +190,18 @@ pub fn control_loop(rec: &Recording, profile_override: Option<&std::path::Path>)
     Ok((control, profile))
 }
 
+/// `hand-daemon replay`: [`replay`], the summary as JSON or text; with `verify`, commands
+/// that differ from the recording are an error ([`Error::ReplayDiffers`], with the summary).
+pub fn cli(request: &ReplayRequest, json: bool) -> Result<String, Error> {
+    let summary = replay(request)?;
+    let text = super::summary_text(&summary, json);
+    if summary.identical || !request.verify {
+        Ok(text)
+    } else {
+        Err(Error::ReplayDiffers(text))
+    }
+}
+
 /// Replays a recording (see the module documentation).
 pub fn replay(request: &ReplayRequest) -> Result<ReplaySummary, Error> {
     let rec = Recording::read(&request.file).map_err(|e| Error::Recording(e.to_string()))?;
