@@ -64,10 +64,21 @@ def functions(path):
         text = text[:cut]
     code = code_mask(text)
     for m in FN.finditer(code):
-        open_at = code.find("{", m.end())
-        semi = code.find(";", m.end())
-        if open_at < 0 or (0 <= semi < open_at):
-            continue  # a declaration without a body (trait item, extern)
+        # The signature ends at the first `{` (a body) or `;` (a declaration without one: a
+        # trait item, extern) outside parentheses and brackets (`[u64; 4]` is a type).
+        open_at, depth, k = -1, 0, m.end()
+        while k < len(code):
+            ch = code[k]
+            if ch in "([":
+                depth += 1
+            elif ch in ")]":
+                depth -= 1
+            elif depth == 0 and ch in "{;":
+                open_at = k if ch == "{" else -1
+                break
+            k += 1
+        if open_at < 0:
+            continue
         depth, k = 0, open_at
         while k < len(code):
             if code[k] == "{":
