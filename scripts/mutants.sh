@@ -70,10 +70,13 @@ case "$scope" in
             -- --lib --test safety_supervisor || status=$?
         ;;&
     vm-core | all)
+        # vm-core's unit and integration tests (2 s a run here); its one doc example adds a
+        # doc-test build per mutant and checks nothing these tests do not.
         run vm-core -p vm-core \
             --file crates/vm-core/src/kinematics.rs \
             --file crates/vm-core/src/dynamics.rs \
-            --file crates/vm-core/src/coordinate.rs "$@" || status=$?
+            --file crates/vm-core/src/coordinate.rs "$@" \
+            -- --lib --tests || status=$?
         ;;
     safety) ;;
     *)

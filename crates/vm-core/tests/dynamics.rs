@@ -105,6 +105,9 @@ fn add_dampers(m: &mut Mechanism) {
     m.add_component("d3", Component::rectified_damper("j2 q", 0.2, (-0.5, 0.5), true, false));
     m.add_component("d4", Component::exponential_damper("cart to anchor", 0.4, 3.0));
     m.add_component("d5", Component::rectified_damper("p1 norm", 0.3, (0.1, 0.5), false, true));
+    // plain scalar dampers on a 1-D and a 3-D coordinate (their own loops in the step)
+    m.add_component("d6", Component::linear_damper("j2 q", 0.25));
+    m.add_component("d7", Component::linear_damper("p2 to cart", 0.2));
 }
 
 fn random_state(model: &Model, data: &mut Data, seed: u64) {
@@ -232,6 +235,77 @@ fn zero_crossing_period(model: &Model, data: &mut Data, dof: usize, duration: f6
     }
     assert!(crossings.len() >= 3, "too few oscillations");
     (crossings[crossings.len() - 1] - crossings[0]) / (crossings.len() - 1) as f64
+}
+
+/// The linear dampers' generalized forces are −c·JᵀJ·q̇, with J from central differences of
+/// the coordinate's value: the dampers' part of τ (τ with them − τ without, same state) on a
+/// 1-D and a 3-D coordinate with scalar, diagonal and full damping (each kind its own loop).
+#[test]
+fn linear_damper_forces_are_minus_c_jt_j_qd() {
+    let gains = [
+        ("j2 q", Gain::Scalar(0.25)),
+        ("p2 to cart", Gain::Scalar(0.2)),
+        ("cart to anchor", Gain::Diagonal(Vec3::new(0.3, 0.1, 0.2))),
+        ("p2", Gain::Matrix(Mat3::new(0.3, 0.1, 0.0, 0.1, 0.2, 0.05, 0.0, 0.05, 0.1))),
+    ];
+    for (coord, gain) in gains {
+        let build = |with_damper: bool| {
+            let mut m = conservative_mechanism();
+            m.add_coordinate("j2 q", Coordinate::joint_subspace("j2"));
+            if with_damper {
+                m.add_component("damper", Component::linear_damper(coord, gain));
+            }
+            System::virtual_only("d", m).compile().unwrap()
+        };
+        let (with, without) = (build(true), build(false));
+        let id = with.coordinate_id(coord).unwrap();
+        let c = match &gain {
+            Gain::Scalar(k) => Mat3::identity() * *k,
+            Gain::Diagonal(d) => Mat3::from_diagonal(d),
+            Gain::Matrix(m) => *m,
+        };
+        for seed in 1..4 {
+            let (mut a, mut b) = (Data::new(&with), Data::new(&without));
+            random_state(&with, &mut a, seed);
+            random_state(&without, &mut b, seed);
+            forward_dynamics(&with, &mut a).unwrap();
+            forward_dynamics(&without, &mut b).unwrap();
+            let tau: Vec<f64> = a
+                .generalized_forces()
+                .iter()
+                .zip(b.generalized_forces())
+                .map(|(x, y)| x - y)
+                .collect();
+            // J by central differences of the coordinate's value
+            let (q0, n) = (a.q().to_vec(), a.q().len());
+            let len = a.coordinate_value(&with, id).len();
+            let h = 1e-6;
+            let mut jac = vec![vec![0.0; n]; len];
+            for d in 0..n {
+                let mut value = |offset: f64| {
+                    a.q_mut().copy_from_slice(&q0);
+                    a.q_mut()[d] += offset;
+                    update_all(&with, &mut a);
+                    a.coordinate_value(&with, id).to_vec()
+                };
+                let (plus, minus) = (value(h), value(-h));
+                for (row, (p, m)) in jac.iter_mut().zip(plus.iter().zip(&minus)) {
+                    row[d] = (p - m) / (2.0 * h);
+                }
+            }
+            let qd = a.qd().to_vec();
+            let zd: Vec<f64> = (0..len).map(|r| (0..n).map(|d| jac[r][d] * qd[d]).sum()).collect();
+            let f: Vec<f64> = (0..len).map(|r| (0..len).map(|k| c[(r, k)] * zd[k]).sum()).collect();
+            for d in 0..n {
+                let expected: f64 = -(0..len).map(|r| jac[r][d] * f[r]).sum::<f64>();
+                assert!(
+                    (tau[d] - expected).abs() < 1e-6 * (1.0 + expected.abs()),
+                    "{coord}, seed {seed}, dof {d}: τ {} vs −JᵀCJq̇ {expected}",
+                    tau[d]
+                );
+            }
+        }
+    }
 }
 
 #[test]
@@ -393,6 +467,72 @@ fn sparse_factorisation_equals_dense() {
             assert!(vm_core::sparse::dense_cholesky(&mut l, nv).is_ok(), "M not positive definite");
         }
     }
+}
+
+/// The step evaluates only what its components need (the per-kind loops, Jacobians only where
+/// an inertance needs them) and must accelerate as the full evaluation does: here also an
+/// inerter on a coordinate computed from two others, whose Jacobians the step must compute
+/// although no inertance acts on them directly (a mutation run found this unchecked).
+#[test]
+fn the_step_accelerates_as_the_full_evaluation() {
+    let dt = 1e-4;
+    let mut tree = branched_tree(false);
+    // points no other component uses: only the inerter on their difference needs their Jacobians
+    tree.add_coordinate("tip a", Coordinate::frame_point("b1_2", Vec3::new(0.05, 0.0, 0.1)));
+    tree.add_coordinate("tip b", Coordinate::frame_point("b3_4", Vec3::new(0.0, -0.04, 0.12)));
+    tree.add_coordinate("tips", Coordinate::difference("tip a", "tip b"));
+    tree.add_component("tips inerter", Component::linear_inerter("tips", 0.3));
+    let model = System::virtual_only("t", tree)
+        .compile_with(settings(Integrator::ExplicitEuler, dt))
+        .unwrap();
+    for seed in 1..4 {
+        let mut full = Data::new(&model);
+        let mut stepped = Data::new(&model);
+        random_state(&model, &mut full, seed);
+        random_state(&model, &mut stepped, seed);
+        // the full evaluation: every coordinate and Jacobian at this state, then the dynamics
+        // (`forward_dynamics` itself evaluates what the step does)
+        update_all(&model, &mut full);
+        forward_dynamics(&model, &mut full).unwrap();
+        let qd_before = stepped.qd().to_vec();
+        step(&model, &mut stepped).unwrap();
+        let scale = full.qdd_virtual().iter().map(|v| v.abs()).fold(1.0, f64::max);
+        for (i, reference) in full.qdd_virtual().iter().enumerate() {
+            // explicit Euler: q̇ ← q̇ + dt·q̈(start)
+            let from_step = (stepped.qd()[i] - qd_before[i]) / dt;
+            assert!(
+                (from_step - reference).abs() < 1e-9 * scale,
+                "seed {seed}, dof {i}: step {from_step} vs full {reference}"
+            );
+        }
+    }
+}
+
+/// `generalized_forces` alone (no solve) writes the forces of every component: −k·q for a
+/// spring on a joint and −m·g·(lever) for a mass, as `forward_dynamics` leaves them.
+#[test]
+fn generalized_forces_alone_are_the_forces_of_forward_dynamics() {
+    let mut m = pendulum(0.4, 1.5);
+    m.add_coordinate("hinge q", Coordinate::joint_subspace("hinge"));
+    m.add_component("spring", Component::linear_spring("hinge q", 2.0));
+    let model = System::virtual_only("p", m).compile().unwrap();
+    let (mut alone, mut full) = (Data::new(&model), Data::new(&model));
+    for data in [&mut alone, &mut full] {
+        data.q_mut()[0] = 0.3;
+        data.qd_mut()[0] = 0.0;
+    }
+    // "coordinates must be current": the kinematics and every coordinate, then the forces
+    update_all(&model, &mut alone);
+    generalized_forces(&model, &mut alone);
+    forward_dynamics(&model, &mut full).unwrap();
+    assert_eq!(alone.generalized_forces(), full.generalized_forces());
+    // the spring and the bob's weight (g = 9.81 m/s² along −z; the bob 0.4 m below the axis)
+    let expected = -2.0 * 0.3 - 1.5 * 9.81 * 0.4 * 0.3f64.sin();
+    assert!(
+        (alone.generalized_forces()[0] - expected).abs() < 1e-9,
+        "{} vs {expected}",
+        alone.generalized_forces()[0]
+    );
 }
 
 #[test]
@@ -688,6 +828,11 @@ fn scaled_impedance_keeps_free_motion_and_scales_forces() {
             system.add_coordinate("error", Coordinate::difference(robot("q"), virtual_mechanism("j1 q")));
             system.add_component("coupling", Component::linear_spring("error", coupling));
             system.add_component("coupling damper", Component::linear_damper("error", 0.15 * coupling));
+            // a coupling through a system-level coordinate that reads a robot joint itself
+            // (not through another coordinate's name): a coupling too, never scaled
+            system.add_coordinate("robot j1", Coordinate::joint_subspace(robot("j1")));
+            system.add_coordinate("error via joint", Coordinate::difference("robot j1", virtual_mechanism("j1 q")));
+            system.add_component("coupling via joint", Component::linear_spring("error via joint", 0.5 * coupling));
         };
         if couple_first {
             couple(&mut system);

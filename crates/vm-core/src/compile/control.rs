@@ -103,3 +103,62 @@ fn component_rank(c: &ActiveComponent) -> (u8, bool) {
     };
     (kind, c.weightless)
 }
+
+#[cfg(test)]
+mod tests {
+    use crate::coordinate::CoordKernel;
+    use crate::{Component, Coordinate, JointKind, Mechanism, Pose, Shape, System, Vec3};
+
+    /// Each coordinate kind the controllers use runs in its own specialised loop in the step
+    /// (the per-kind loops BENCHMARKS.md times), a coordinate whose Jacobian an inertance
+    /// needs in the generic evaluation; a mutation run found nothing checking the choice (a
+    /// coordinate falling back to the generic loop computes the same numbers, slower).
+    #[test]
+    fn each_kind_runs_in_its_own_loop() {
+        let mut m = Mechanism::new("kinds", "world");
+        m.add_frame("link");
+        m.add_joint("hinge", crate::Joint::new("world", "link", JointKind::revolute(Vec3::x())));
+        let coordinates = [
+            ("origin", Coordinate::frame_origin("link"), CoordKernel::FrameOrigin),
+            (
+                "point",
+                Coordinate::frame_point("link", Vec3::new(0.0, 0.0, -0.2)),
+                CoordKernel::FramePoint,
+            ),
+            (
+                "spin",
+                Coordinate::frame_angular_velocity("link"),
+                CoordKernel::FrameAngularVelocity,
+            ),
+            ("angle", Coordinate::joint_subspace("hinge"), CoordKernel::JointSubspace),
+            ("rest", Coordinate::constant(0.1), CoordKernel::Constant1),
+            ("angle error", Coordinate::difference("angle", "rest"), CoordKernel::Difference1),
+            ("anchor", Coordinate::constant_vec3(Vec3::new(0.0, 0.1, -0.2)), CoordKernel::Generic),
+            ("reach", Coordinate::difference("point", "anchor"), CoordKernel::Difference3),
+            (
+                "clearance",
+                Coordinate::shape_distance("point", Shape::ball(0.05), Pose::from_xyz_rpy([0.0, 0.0, -0.3], [0.0; 3])),
+                CoordKernel::ShapeDistance,
+            ),
+        ];
+        for (name, coordinate, _) in &coordinates {
+            m.add_coordinate(*name, coordinate.clone());
+            m.add_component(format!("{name} damper"), Component::linear_damper(*name, 0.1));
+        }
+        // an inertance on a coordinate computed from another: both need Jacobians
+        m.add_coordinate("tip", Coordinate::frame_point("link", Vec3::new(0.0, 0.05, -0.1)));
+        m.add_coordinate("tip reach", Coordinate::difference("tip", "anchor"));
+        m.add_component("tip inerter", Component::linear_inerter("tip reach", 0.2));
+        let model = System::virtual_only("kinds", m).compile().unwrap();
+        let kernel_of = |name: &str| {
+            let id = model.coordinate_id(name).unwrap();
+            let run = model.coord_runs.iter().find(|r| (r.start..r.end).contains(&id));
+            run.unwrap_or_else(|| panic!("{name} is not active")).kernel
+        };
+        for (name, _, kernel) in &coordinates {
+            assert_eq!(kernel_of(name), *kernel, "{name}");
+        }
+        assert_eq!(kernel_of("tip"), CoordKernel::Generic, "an inertance's input needs its Jacobian");
+        assert_eq!(kernel_of("tip reach"), CoordKernel::Generic);
+    }
+}
