@@ -237,34 +237,104 @@ fn zero_crossing_period(model: &Model, data: &mut Data, dof: usize, duration: f6
     (crossings[crossings.len() - 1] - crossings[0]) / (crossings.len() - 1) as f64
 }
 
-/// The linear dampers' generalized forces are −c·JᵀJ·q̇, with J from central differences of
-/// the coordinate's value: the dampers' part of τ (τ with them − τ without, same state) on a
-/// 1-D and a 3-D coordinate with scalar, diagonal and full damping (each kind its own loop).
+/// Every damper's generalized forces are −Jᵀ·F(z, ż) with F its documented law
+/// (`component.rs`) and ż = J·q̇, J from central differences of the coordinate's value: the
+/// dampers' part of τ (τ with the damper − τ without it, same state), for each damper kind and
+/// gain on 1-D and 3-D coordinates (most have loops of their own in the step; a mutation run
+/// found several of those unchecked).
 #[test]
-fn linear_damper_forces_are_minus_c_jt_j_qd() {
-    let gains = [
-        ("j2 q", Gain::Scalar(0.25)),
-        ("p2 to cart", Gain::Scalar(0.2)),
-        ("cart to anchor", Gain::Diagonal(Vec3::new(0.3, 0.1, 0.2))),
-        ("p2", Gain::Matrix(Mat3::new(0.3, 0.1, 0.0, 0.1, 0.2, 0.05, 0.0, 0.05, 0.1))),
+fn damper_forces_follow_their_laws() {
+    type Law = Box<dyn Fn(&[f64], &[f64]) -> Vec<f64>>;
+    let matrix = Mat3::new(0.3, 0.1, 0.0, 0.1, 0.2, 0.05, 0.0, 0.05, 0.1);
+    let times = |c: Mat3, v: &[f64]| (c * Vec3::new(v[0], v[1], v[2])).as_slice().to_vec();
+    let norm = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
+    let rectified = |damping: f64, (lower, upper): (f64, f64), flipped: bool, diodic: bool| -> Law {
+        Box::new(move |z: &[f64], zd: &[f64]| {
+            let s = ((z[0] - lower) / (upper - lower)).clamp(0.0, 1.0);
+            let f = damping * if flipped { 1.0 - s } else { s } * zd[0];
+            vec![match (diodic, flipped) {
+                (false, _) => f,
+                (true, false) => f.max(0.0),
+                (true, true) => f.min(0.0),
+            }]
+        })
+    };
+    let cases: Vec<(&str, Component, Law)> = vec![
+        (
+            "j2 q",
+            Component::linear_damper("j2 q", 0.25),
+            Box::new(|_: &[f64], zd: &[f64]| vec![0.25 * zd[0]]),
+        ),
+        (
+            "p2 to cart",
+            Component::linear_damper("p2 to cart", 0.2),
+            Box::new(|_: &[f64], zd: &[f64]| zd.iter().map(|v| 0.2 * v).collect()),
+        ),
+        (
+            "cart to anchor",
+            Component::linear_damper("cart to anchor", Gain::Diagonal(Vec3::new(0.3, 0.1, 0.2))),
+            Box::new(move |_: &[f64], zd: &[f64]| times(Mat3::from_diagonal(&Vec3::new(0.3, 0.1, 0.2)), zd)),
+        ),
+        (
+            "p2",
+            Component::linear_damper("p2", Gain::Matrix(matrix)),
+            Box::new(move |_: &[f64], zd: &[f64]| times(matrix, zd)),
+        ),
+        (
+            "p2 to cart",
+            Component::tanh_damper("p2 to cart", 0.4, 0.3),
+            Box::new(move |_: &[f64], zd: &[f64]| {
+                let speed = norm(zd);
+                zd.iter().map(|v| 0.4 * (speed / 0.3).tanh() * v / speed).collect()
+            }),
+        ),
+        (
+            "j2 q",
+            Component::rectified_damper("j2 q", 0.3, (-0.2, 0.3), false, false),
+            rectified(0.3, (-0.2, 0.3), false, false),
+        ),
+        (
+            "j2 q",
+            Component::rectified_damper("j2 q", 0.3, (-0.2, 0.3), true, false),
+            rectified(0.3, (-0.2, 0.3), true, false),
+        ),
+        (
+            "j2 q",
+            Component::rectified_damper("j2 q", 0.3, (-0.2, 0.3), false, true),
+            rectified(0.3, (-0.2, 0.3), false, true),
+        ),
+        (
+            "j2 q",
+            Component::rectified_damper("j2 q", 0.3, (-0.2, 0.3), true, true),
+            rectified(0.3, (-0.2, 0.3), true, true),
+        ),
+        (
+            "p2 to cart",
+            Component::exponential_damper("p2 to cart", 0.4, 3.0),
+            Box::new(move |z: &[f64], zd: &[f64]| {
+                let fade = (-3.0 * norm(z)).exp();
+                zd.iter().map(|v| 0.4 * fade * v).collect()
+            }),
+        ),
+        (
+            "p2 to cart",
+            Component::exponential_damper("p2 to cart", Gain::Matrix(matrix), 2.0),
+            Box::new(move |z: &[f64], zd: &[f64]| times(matrix * (-2.0 * norm(z)).exp(), zd)),
+        ),
     ];
-    for (coord, gain) in gains {
-        let build = |with_damper: bool| {
+    for (case, (coord, damper, law)) in cases.into_iter().enumerate() {
+        let build = |damper: Option<Component>| {
             let mut m = conservative_mechanism();
             m.add_coordinate("j2 q", Coordinate::joint_subspace("j2"));
-            if with_damper {
-                m.add_component("damper", Component::linear_damper(coord, gain));
+            if let Some(damper) = damper {
+                m.add_component("damper", damper);
             }
             System::virtual_only("d", m).compile().unwrap()
         };
-        let (with, without) = (build(true), build(false));
+        let (with, without) = (build(Some(damper)), build(None));
         let id = with.coordinate_id(coord).unwrap();
-        let c = match &gain {
-            Gain::Scalar(k) => Mat3::identity() * *k,
-            Gain::Diagonal(d) => Mat3::from_diagonal(d),
-            Gain::Matrix(m) => *m,
-        };
-        for seed in 1..4 {
+        let mut gated = [false; 2]; // a rectified damper's ramp: seen inside and outside
+        for seed in 1..7 {
             let (mut a, mut b) = (Data::new(&with), Data::new(&without));
             random_state(&with, &mut a, seed);
             random_state(&without, &mut b, seed);
@@ -276,11 +346,12 @@ fn linear_damper_forces_are_minus_c_jt_j_qd() {
                 .zip(b.generalized_forces())
                 .map(|(x, y)| x - y)
                 .collect();
+            let z = a.coordinate_value(&with, id).to_vec();
+            gated[usize::from((-0.2..0.3).contains(&z[0]))] = true;
             // J by central differences of the coordinate's value
             let (q0, n) = (a.q().to_vec(), a.q().len());
-            let len = a.coordinate_value(&with, id).len();
             let h = 1e-6;
-            let mut jac = vec![vec![0.0; n]; len];
+            let mut jac = vec![vec![0.0; n]; z.len()];
             for d in 0..n {
                 let mut value = |offset: f64| {
                     a.q_mut().copy_from_slice(&q0);
@@ -294,17 +365,18 @@ fn linear_damper_forces_are_minus_c_jt_j_qd() {
                 }
             }
             let qd = a.qd().to_vec();
-            let zd: Vec<f64> = (0..len).map(|r| (0..n).map(|d| jac[r][d] * qd[d]).sum()).collect();
-            let f: Vec<f64> = (0..len).map(|r| (0..len).map(|k| c[(r, k)] * zd[k]).sum()).collect();
+            let zd: Vec<f64> = jac.iter().map(|row| row.iter().zip(&qd).map(|(j, v)| j * v).sum()).collect();
+            let f = law(&z, &zd);
             for d in 0..n {
-                let expected: f64 = -(0..len).map(|r| jac[r][d] * f[r]).sum::<f64>();
+                let expected: f64 = -jac.iter().zip(&f).map(|(row, f)| row[d] * f).sum::<f64>();
                 assert!(
                     (tau[d] - expected).abs() < 1e-6 * (1.0 + expected.abs()),
-                    "{coord}, seed {seed}, dof {d}: τ {} vs −JᵀCJq̇ {expected}",
+                    "case {case} on {coord}, seed {seed}, dof {d}: τ {} vs −JᵀF {expected}",
                     tau[d]
                 );
             }
         }
+        assert!(coord != "j2 q" || gated == [true, true], "case {case}: the ramp was not crossed");
     }
 }
 
