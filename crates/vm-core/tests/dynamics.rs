@@ -554,6 +554,23 @@ fn the_step_accelerates_as_the_full_evaluation() {
     tree.add_coordinate("tip b", Coordinate::frame_point("b3_4", Vec3::new(0.0, -0.04, 0.12)));
     tree.add_coordinate("tips", Coordinate::difference("tip a", "tip b"));
     tree.add_component("tips inerter", Component::linear_inerter("tips", 0.3));
+    // and on coordinates computed from one other each: a norm, a slice, a rotation, a distance
+    for (k, frame) in ["b0_1", "b2_3", "b1_1", "b3_2"].into_iter().enumerate() {
+        tree.add_coordinate(
+            format!("spot {k}"),
+            Coordinate::frame_point(frame, Vec3::new(0.03, 0.02 * k as f64, 0.1)),
+        );
+    }
+    tree.add_coordinate("spot norm", Coordinate::norm("spot 0"));
+    tree.add_coordinate("spot slice", Coordinate::slice("spot 1", &[0, 2]));
+    tree.add_coordinate("spot rotated", Coordinate::rotated("spot 2", "b0_0"));
+    tree.add_coordinate(
+        "spot clearance",
+        Coordinate::shape_distance("spot 3", Shape::ball(0.05), Pose::from_xyz_rpy([0.1, 0.3, 0.2], [0.0; 3])),
+    );
+    for name in ["spot norm", "spot slice", "spot rotated", "spot clearance"] {
+        tree.add_component(format!("{name} inerter"), Component::linear_inerter(name, 0.2));
+    }
     let model = System::virtual_only("t", tree)
         .compile_with(settings(Integrator::ExplicitEuler, dt))
         .unwrap();
@@ -905,6 +922,10 @@ fn scaled_impedance_keeps_free_motion_and_scales_forces() {
             system.add_coordinate("robot j1", Coordinate::joint_subspace(robot("j1")));
             system.add_coordinate("error via joint", Coordinate::difference("robot j1", virtual_mechanism("j1 q")));
             system.add_component("coupling via joint", Component::linear_spring("error via joint", 0.5 * coupling));
+            // and one that reads a robot frame itself
+            system.add_coordinate("robot tip", Coordinate::frame_point(robot("link"), Vec3::new(0.0, 0.0, -0.3)));
+            system.add_coordinate("error via frame", Coordinate::difference("robot tip", virtual_mechanism("p1")));
+            system.add_component("coupling via frame", Component::linear_spring("error via frame", 0.3 * coupling));
         };
         if couple_first {
             couple(&mut system);
