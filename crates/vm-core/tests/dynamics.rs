@@ -124,7 +124,12 @@ fn random_state(model: &Model, data: &mut Data, seed: u64) {
 
 #[test]
 fn energy_is_conserved_without_dissipation() {
-    let model = System::virtual_only("c", conservative_mechanism())
+    let mut mech = conservative_mechanism();
+    // a gravity-compensated (weightless) point mass: its kinetic energy counts too
+    mech.add_coordinate("p2 again", Coordinate::frame_point("l2", Vec3::new(-0.03, 0.02, -0.1)));
+    mech.add_component("m4", Component::point_mass("p2 again", 0.4));
+    mech.add_component("m4 comp", Component::gravity_compensator("p2 again", 0.4));
+    let model = System::virtual_only("c", mech)
         .compile_with(settings(Integrator::Rk4, 1e-4))
         .unwrap();
     for seed in 1..4 {
@@ -378,6 +383,43 @@ fn damper_forces_follow_their_laws() {
         }
         assert!(coord != "j2 q" || gated == [true, true], "case {case}: the ramp was not crossed");
     }
+}
+
+/// A free rigid body (three revolute joints meeting at its centre, no gravity torque on an
+/// inertia) follows Euler's equations: its world angular momentum I·ω stays constant. The
+/// gyroscopic term ω × Iω does no work, so the energy tests cannot see its sign.
+#[test]
+fn a_free_rigid_body_keeps_its_angular_momentum() {
+    let mut m = Mechanism::new("gimbal", "world");
+    for f in ["a", "b", "body"] {
+        m.add_frame(f);
+    }
+    m.add_joint("rx", Joint::new("world", "a", JointKind::revolute(Vec3::x())));
+    m.add_joint("ry", Joint::new("a", "b", JointKind::revolute(Vec3::y())));
+    m.add_joint("rz", Joint::new("b", "body", JointKind::revolute(Vec3::z())));
+    m.add_coordinate("w", Coordinate::frame_angular_velocity("body"));
+    let body_inertia = Mat3::new(0.01, 0.002, 0.0, 0.002, 0.02, 0.001, 0.0, 0.001, 0.03);
+    m.add_component("inertia", Component::inertia("w", body_inertia));
+    let model = System::virtual_only("g", m).compile_with(settings(Integrator::Rk4, 1e-4)).unwrap();
+    let body = model.frame_id("body").unwrap();
+    let mut data = Data::new(&model);
+    data.q_mut().copy_from_slice(&[0.2, 0.3, -0.1]);
+    data.qd_mut().copy_from_slice(&[1.0, -0.7, 2.5]);
+    let momentum = |data: &mut Data| {
+        update_all(&model, data);
+        let (rotation, _) = data.frame_pose(body);
+        let (omega, _) = data.frame_twist(body);
+        rotation * body_inertia * rotation.transpose() * omega
+    };
+    let start = momentum(&mut data);
+    let mut turned = 0.0f64;
+    for _ in 0..3000 {
+        step(&model, &mut data).unwrap();
+        turned = turned.max(data.q()[2].abs());
+    }
+    let end = momentum(&mut data);
+    assert!(turned > 0.5, "the body turned only {turned} rad");
+    assert!((end - start).norm() < 1e-8 * start.norm(), "L {start:?} → {end:?}");
 }
 
 #[test]
