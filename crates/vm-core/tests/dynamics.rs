@@ -839,6 +839,12 @@ fn generalized_forces_are_the_energy_gradient() {
         Component::linear_spring("p1 in l2", Gain::Diagonal(Vec3::new(3.0, 1.0, 2.0))),
     );
     m.add_component("stack spring", Component::linear_spring("stacked", 4.0));
+    // a stack whose second part has more than one row (the reverse pass's offsets into it)
+    m.add_coordinate("stacked after", Coordinate::stack("slide q", "p1 in l2 yz"));
+    m.add_component(
+        "stack after spring",
+        Component::linear_spring("stacked after", Gain::Diagonal(Vec3::new(1.5, 3.0, 0.5))),
+    );
     m.add_component("norm spring", Component::linear_spring("summed norm", 2.5));
     for (i, shape) in [
         Shape::ball(0.3),
