@@ -6,7 +6,8 @@
 #   scripts/mutants.sh [safety]   hand-daemon's safety supervisor (crates/hand-daemon/src/safety.rs),
 #                                 against hand-daemon's unit tests and tests/safety_supervisor.rs
 #   scripts/mutants.sh vm-core    vm-core's kinematics, dynamics and coordinates
-#                                 (kinematics.rs, dynamics.rs, coordinate.rs), against vm-core's tests
+#                                 (kinematics.rs, dynamics.rs, coordinate.rs), against vm-core's
+#                                 unit and integration tests (add e.g. --shard 0/8 to sample)
 #   scripts/mutants.sh all        both
 #
 # Environment: MUTANTS_JOBS (default 1: the project's machines have 2 cores), MUTANTS_TIMEOUT
@@ -24,6 +25,17 @@
 # age, a lost link's stale count, the port's running totals, no clamp count within limits).
 # The 4 left (and `|` → `^` in hold_for_shutdown) are equivalent: `|` → `^` on fault bits that
 # never overlap, and `>` → `>=` against an age with 1 ns of slack.
+#
+# vm-core (2026-12-24, fifth session; 1171 mutants in its three files, ≈ 5 s each here, so
+# sampled with cargo-mutants' --shard): `scripts/mutants.sh vm-core --shard 0/8`, 147 mutants
+# in 13 min: first 100 caught, 33 missed, 14 unviable; after the tests added then
+# (tests/dynamics.rs: the step against the full evaluation with inerters on derived
+# coordinates, every damper kind's law by finite differences, generalized_forces alone, a free
+# body's angular momentum, a compensated mass's kinetic energy, a multi-row stack, couplings
+# that read robot items; compile/control.rs: each coordinate kind's loop) 133 caught, 0
+# missed. A second sample (`--iterate` over the first run's output, which shards what is left
+# and so draws other mutants: 133 more) left 9, killed by the same tests. Not run: the other
+# seven shards (`--shard K/8`, K = 1..7, ≈ 13 min each).
 #
 # The results are in $MUTANTS_OUT/<scope>/mutants.out/ (missed.txt: the survivors, caught.txt,
 # timeout.txt, unviable.txt). The exit status is cargo-mutants': 0 when every viable mutant
