@@ -13,18 +13,31 @@ try:
 except ImportError:  # Python 3.10
     import tomli as tomllib  # type: ignore[no-redef]
 
+import pytest
+
 import vmgrasp
 
 ROOT = Path(__file__).resolve().parents[3]
 
 
-def test_the_robust_power_sphere_profile_is_the_studys_best_point(tmp_path):
-    committed = ROOT / "configs" / "robust-worst" / "object-centric_power-sphere.toml"
-    results = ROOT / "studies" / "results" / "robust-worst_power-sphere"
+# The grasps whose robust-worst optimisation has run to its budget (the others' study files
+# are in studies/, not yet run: REPORT.md "Robust optimisation").
+DONE = ["power-sphere", "medium-wrap"]
+
+
+@pytest.mark.parametrize("grasp", DONE)
+def test_the_robust_profile_is_the_studys_best_point(tmp_path, grasp):
+    committed = ROOT / "configs" / "robust-worst" / f"object-centric_{grasp}.toml"
+    results = ROOT / "studies" / "results" / f"robust-worst_{grasp}"
     out = tmp_path / "exported.toml"
     subprocess.run([sys.executable, "-m", "vmgrasp.study", "export", str(results), "--out", str(out)], check=True, capture_output=True)
     assert tomllib.loads(committed.read_text()) == tomllib.loads(out.read_text())
     header = [line for line in committed.read_text().splitlines() if line.startswith("#")][:5]
-    assert "robust-worst_power-sphere" in header[0] and "worst score" in header[1]
+    assert f"robust-worst_{grasp}" in header[0] and "worst score" in header[1]
     profile = vmgrasp.Profile.load(committed)
-    assert profile.controller_kind == "object-centric power-sphere"
+    assert profile.controller_kind == f"object-centric {grasp}"
+
+
+def test_every_committed_robust_profile_is_checked():
+    committed = sorted(p.stem for p in (ROOT / "configs" / "robust-worst").glob("*.toml"))
+    assert committed == sorted(f"object-centric_{g}" for g in DONE)
