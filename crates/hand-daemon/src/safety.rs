@@ -35,7 +35,7 @@ use serde::Serialize;
 use vm_grasp::{Actuation, Commands, DisabledActuators, ShadowHand, N_ACTUATORS, N_JOINTS};
 
 use crate::config::SafetyConfig;
-use crate::io::{fault, InputFault, MeasuredState};
+use crate::io::{fault, MeasuredState};
 
 /// What the supervisor has counted.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
@@ -248,7 +248,7 @@ impl Supervisor {
         Ok(state)
     }
 
-    /// Takes the port's running totals of dropped messages by [`InputFault::kind_index`];
+    /// Takes the port's running totals of dropped messages by [`crate::io::InputFault::kind_index`];
     /// returns [`fault::INPUT`] if any were dropped since the previous call, else 0.
     pub fn note_input_faults(&mut self, totals: [u64; 4]) -> u32 {
         let mut new = false;
@@ -270,13 +270,6 @@ impl Supervisor {
         } else {
             0
         }
-    }
-
-    /// Counts one dropped message directly (for ports driven in the control thread).
-    pub fn note_input_fault(&mut self, f: InputFault) -> u32 {
-        let mut totals = self.input_totals;
-        totals[f.kind_index()] += 1;
-        self.note_input_faults(totals)
     }
 
     /// Latches [`fault::ENERGY`] if `total_j` exceeds the bound (or is not finite); returns the
@@ -614,8 +607,9 @@ mod tests {
         // Running totals: only what is new since the last call is counted.
         assert_eq!(s.note_input_faults([3, 2, 0, 0]), fault::INPUT);
         assert_eq!((s.counts().non_finite, s.counts().missing_joint), (3, 2));
-        assert_eq!(s.note_input_fault(InputFault::Unknown), fault::INPUT);
-        assert_eq!(s.note_input_fault(InputFault::Malformed), fault::INPUT);
+        assert_eq!(s.note_input_faults([3, 2, 1, 0]), fault::INPUT, "an unknown joint");
+        assert_eq!(s.note_input_faults([3, 2, 1, 1]), fault::INPUT, "a malformed message");
+        assert_eq!((s.counts().unknown_joint, s.counts().malformed), (1, 1));
         // A state with NaN that reached the supervisor anyway is rejected too.
         let mut bad = state(1.0);
         bad.position[3] = f64::NAN;
