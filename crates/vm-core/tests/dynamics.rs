@@ -285,6 +285,12 @@ fn damper_forces_follow_their_laws() {
             Component::linear_damper("p2", Gain::Matrix(matrix)),
             Box::new(move |_: &[f64], zd: &[f64]| times(matrix, zd)),
         ),
+        // a 2-D coordinate: no loop of its own, the generic evaluation's scalar gain
+        (
+            "p2 yz",
+            Component::linear_damper("p2 yz", 0.3),
+            Box::new(|_: &[f64], zd: &[f64]| zd.iter().map(|v| 0.3 * v).collect()),
+        ),
         (
             "p2 to cart",
             Component::tanh_damper("p2 to cart", 0.4, 0.3),
@@ -331,6 +337,7 @@ fn damper_forces_follow_their_laws() {
         let build = |damper: Option<Component>| {
             let mut m = conservative_mechanism();
             m.add_coordinate("j2 q", Coordinate::joint_subspace("j2"));
+            m.add_coordinate("p2 yz", Coordinate::slice("p2", &[1, 2]));
             if let Some(damper) = damper {
                 m.add_component("damper", damper);
             }
@@ -382,6 +389,78 @@ fn damper_forces_follow_their_laws() {
             }
         }
         assert!(coord != "j2 q" || gated == [true, true], "case {case}: the ramp was not crossed");
+    }
+}
+
+/// Every spring's stored energy is its documented closed form (`component.rs`) of the
+/// coordinate's value: the potential with the spring − without it, same state. The dynamics
+/// tests see only energy differences and gradients, not a constant offset, which the daemon's
+/// energy bound and the reported energy would carry.
+#[test]
+fn spring_energies_are_their_closed_forms() {
+    type Stored = Box<dyn Fn(&[f64]) -> f64>;
+    let norm = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
+    let cases: Vec<(&str, Component, Stored)> = vec![
+        (
+            "p2 to cart",
+            Component::linear_spring("p2 to cart", 3.0),
+            Box::new(|z: &[f64]| 1.5 * z.iter().map(|x| x * x).sum::<f64>()),
+        ),
+        (
+            "p2 yz",
+            Component::linear_spring("p2 yz", 2.0),
+            Box::new(|z: &[f64]| z.iter().map(|x| x * x).sum::<f64>()),
+        ),
+        (
+            "p2 to cart",
+            Component::tanh_spring("p2 to cart", 20.0, 0.05),
+            Box::new(move |z: &[f64]| 20.0 * 0.05 * 0.05 * (norm(z) / 0.05).cosh().ln()),
+        ),
+        (
+            "p2 to cart",
+            Component::gaussian_spring("p2 to cart", 2.0, 0.1),
+            // the constructor takes the peak force: k = F_max·√e / σ
+            Box::new(move |z: &[f64]| 2.0 * 0.5f64.exp() / 0.1 * 0.01 * (1.0 - (-norm(z).powi(2) / 0.02).exp())),
+        ),
+        (
+            "p2 to cart",
+            Component::gaussian_spring("p2 to cart", -2.0, 0.1),
+            Box::new(move |z: &[f64]| 2.0 * 0.5f64.exp() / 0.1 * 0.01 * (-norm(z).powi(2) / 0.02).exp()),
+        ),
+        (
+            "j2 q",
+            Component::relu_spring("j2 q", 5.0, false),
+            Box::new(|z: &[f64]| 2.5 * z[0].max(0.0).powi(2)),
+        ),
+        (
+            "j2 q",
+            Component::relu_spring("j2 q", 5.0, true),
+            Box::new(|z: &[f64]| 2.5 * z[0].min(0.0).powi(2)),
+        ),
+    ];
+    for (case, (coord, spring, closed_form)) in cases.into_iter().enumerate() {
+        let build = |spring: Option<Component>| {
+            let mut m = conservative_mechanism();
+            m.add_coordinate("j2 q", Coordinate::joint_subspace("j2"));
+            m.add_coordinate("p2 yz", Coordinate::slice("p2", &[1, 2]));
+            if let Some(spring) = spring {
+                m.add_component("spring", spring);
+            }
+            System::virtual_only("e", m).compile().unwrap()
+        };
+        let (with, without) = (build(Some(spring)), build(None));
+        let id = with.coordinate_id(coord).unwrap();
+        for seed in 1..5 {
+            let (mut a, mut b) = (Data::new(&with), Data::new(&without));
+            random_state(&with, &mut a, seed);
+            random_state(&without, &mut b, seed);
+            let stored = energy(&with, &mut a).potential - energy(&without, &mut b).potential;
+            let expected = closed_form(a.coordinate_value(&with, id));
+            assert!(
+                (stored - expected).abs() < 1e-9 * (1.0 + expected.abs()),
+                "case {case} on {coord}, seed {seed}: E {stored} vs {expected}"
+            );
+        }
     }
 }
 
