@@ -34,8 +34,10 @@
 # body's angular momentum, a compensated mass's kinetic energy, a multi-row stack, couplings
 # that read robot items; compile/control.rs: each coordinate kind's loop) 133 caught, 0
 # missed. A second sample (`--iterate` over the first run's output, which shards what is left
-# and so draws other mutants: 133 more) left 9, killed by the same tests. Not run: the other
-# seven shards (`--shard K/8`, K = 1..7, ≈ 13 min each).
+# and so draws other mutants: 133 more) left 9, killed by the same tests. Shard 1/8 after
+# those: 147 mutants, 137 caught, 3 missed, 7 unviable; the 3 (a scalar gain on a 2-D
+# coordinate, a constant in the tanh spring's energy) killed since (generic scalar damper,
+# spring_energies_are_their_closed_forms). Not run: shards 2/8 to 7/8 (≈ 13 min each).
 #
 # The results are in $MUTANTS_OUT/<scope>/mutants.out/ (missed.txt: the survivors, caught.txt,
 # timeout.txt, unviable.txt). The exit status is cargo-mutants': 0 when every viable mutant
