@@ -670,3 +670,93 @@ fn singular(model: &Model, local_dof: usize) -> Error {
         ),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{Component, Coordinate, Gain, Joint, JointKind, Mechanism, System};
+
+    /// Each specialised loop of `component_forces` computes what the generic evaluation
+    /// (`component_force`, one component at a time) computes, force and energy, for every
+    /// component kind that has a loop of its own (and some that do not): the loops are an
+    /// optimisation and must not be a second definition of the physics. (The generic arms of
+    /// the kinds with loops are reached only here; a mutation run found them unchecked.)
+    #[test]
+    fn every_kernel_computes_the_generic_force() {
+        let mut m = Mechanism::new("kernels", "world");
+        for f in ["l1", "l2"] {
+            m.add_frame(f);
+        }
+        m.add_joint("j1", Joint::new("world", "l1", JointKind::revolute(Vec3::new(1.0, 0.3, 0.0))));
+        m.add_joint(
+            "j2",
+            Joint::new("l1", "l2", JointKind::revolute(Vec3::y())).with_translation(Vec3::new(0.0, 0.1, -0.3)),
+        );
+        m.add_coordinate("q1", Coordinate::joint_subspace("j1"));
+        m.add_coordinate("p1", Coordinate::frame_point("l1", Vec3::new(0.0, 0.02, -0.3)));
+        m.add_coordinate("p2", Coordinate::frame_point("l2", Vec3::new(0.05, 0.0, -0.2)));
+        m.add_coordinate("w2", Coordinate::frame_angular_velocity("l2"));
+        m.add_coordinate("rest", Coordinate::constant(0.2));
+        m.add_coordinate("q1 error", Coordinate::difference("q1", "rest")); // folded: an offset spring
+        m.add_coordinate("p2 to p1", Coordinate::difference("p2", "p1"));
+        let components = [
+            ("q1", Component::linear_spring("q1", 3.0)),
+            ("p2 to p1", Component::linear_spring("p2 to p1", 2.0)),
+            (
+                "p2 to p1",
+                Component::linear_spring("p2 to p1", Gain::Diagonal(Vec3::new(1.0, 2.0, 3.0))),
+            ),
+            ("q1 error", Component::linear_spring("q1 error", 4.0)),
+            ("q1", Component::relu_spring("q1", 5.0, false)),
+            ("q1", Component::relu_spring("q1", 5.0, true)),
+            ("q1", Component::linear_damper("q1", 0.3)),
+            ("p2 to p1", Component::linear_damper("p2 to p1", 0.2)),
+            ("q1", Component::rectified_damper("q1", 0.4, (-0.2, 0.3), false, false)),
+            ("q1", Component::rectified_damper("q1", 0.4, (-0.2, 0.3), true, true)),
+            ("p2 to p1", Component::exponential_damper("p2 to p1", 0.4, 3.0)),
+            ("p2 to p1", Component::tanh_spring("p2 to p1", 20.0, 0.05)),
+            ("p1", Component::point_mass("p1", 0.5)),
+            ("p2", Component::point_mass("p2", 0.3)),
+            ("p2", Component::gravity_compensator("p2", 0.3)),
+            (
+                "w2",
+                Component::inertia("w2", Mat3::new(0.01, 0.001, 0.0, 0.001, 0.02, 0.0, 0.0, 0.0, 0.015)),
+            ),
+        ];
+        for (i, (_, c)) in components.iter().enumerate() {
+            m.add_component(format!("c{i}"), c.clone());
+        }
+        let model = System::virtual_only("kernels", m).compile().unwrap();
+        let specialised = model.component_runs.iter().filter(|r| r.kernel != Kernel::Generic).count();
+        assert!(specialised >= 10, "only {specialised} runs have their own loop");
+        for (q, qd) in [([0.3, -0.4], [1.2, -0.7]), ([-0.1, 0.6], [-0.5, 2.0])] {
+            let mut data = Data::new(&model);
+            data.q_mut().copy_from_slice(&q);
+            data.qd_mut().copy_from_slice(&qd);
+            forward_dynamics(&model, &mut data).unwrap(); // every coordinate current, z̈'s velocity part too
+            data.coord_force.fill(0.0);
+            let kernels_energy = component_forces::<true>(&model, &mut data);
+            let kernels = data.coord_force[..model.z_active_len].to_vec();
+            let mut generic = vec![0.0; model.z_active_len];
+            let mut generic_energy = Energy::default();
+            for hot in &model.hot_components {
+                let mut force = [0.0; MAX_COORDINATE_LEN];
+                let d = &data;
+                component_force(&model, &d.z, &d.zd, &d.za, &d.params, &d.rot, hot, &mut force, &mut generic_energy);
+                for (k, f) in force[..hot.len as usize].iter().enumerate() {
+                    generic[hot.z as usize + k] += f;
+                }
+            }
+            for (k, (a, b)) in kernels.iter().zip(&generic).enumerate() {
+                assert!((a - b).abs() <= 1e-12 * (1.0 + b.abs()), "z[{k}]: loops {a} vs generic {b}");
+            }
+            for (a, b, what) in [
+                (kernels_energy.kinetic, generic_energy.kinetic, "kinetic"),
+                (kernels_energy.potential, generic_energy.potential, "potential"),
+                (kernels_energy.dissipated_power, generic_energy.dissipated_power, "dissipated power"),
+            ] {
+                assert!((a - b).abs() <= 1e-12 * (1.0 + b.abs()), "{what}: loops {a} vs generic {b}");
+            }
+        }
+    }
+}
