@@ -437,6 +437,12 @@ fn spring_energies_are_their_closed_forms() {
             Component::relu_spring("j2 q", 5.0, true),
             Box::new(|z: &[f64]| 2.5 * z[0].min(0.0).powi(2)),
         ),
+        // a compensator alone (no point mass of its own to fold into): E = m gᵀz, g = −9.81 ẑ
+        (
+            "pc",
+            Component::gravity_compensator("pc", 0.3),
+            Box::new(|z: &[f64]| 0.3 * -9.81 * z[2]),
+        ),
     ];
     for (case, (coord, spring, closed_form)) in cases.into_iter().enumerate() {
         let build = |spring: Option<Component>| {
