@@ -709,6 +709,7 @@ mod tests {
             ("q1 error", Component::linear_spring("q1 error", 4.0)),
             ("q1", Component::relu_spring("q1", 5.0, false)),
             ("q1", Component::relu_spring("q1", 5.0, true)),
+            ("q1 error", Component::relu_spring("q1 error", 5.0, false)), // folded: an offset ReLU
             ("q1", Component::linear_damper("q1", 0.3)),
             ("p2 to p1", Component::linear_damper("p2 to p1", 0.2)),
             ("q1", Component::rectified_damper("q1", 0.4, (-0.2, 0.3), false, false)),

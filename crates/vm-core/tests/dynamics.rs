@@ -437,6 +437,12 @@ fn spring_energies_are_their_closed_forms() {
             Component::relu_spring("j2 q", 5.0, true),
             Box::new(|z: &[f64]| 2.5 * z[0].min(0.0).powi(2)),
         ),
+        // elementwise one-sided on a 3-D coordinate (no loop of its own)
+        (
+            "p2 to cart",
+            Component::relu_spring("p2 to cart", 5.0, false),
+            Box::new(|z: &[f64]| 2.5 * z.iter().map(|x| x.max(0.0).powi(2)).sum::<f64>()),
+        ),
         // a compensator alone (no point mass of its own to fold into): E = m gᵀz, g = −9.81 ẑ
         (
             "pc",
@@ -466,6 +472,29 @@ fn spring_energies_are_their_closed_forms() {
                 (stored - expected).abs() < 1e-9 * (1.0 + expected.abs()),
                 "case {case} on {coord}, seed {seed}: E {stored} vs {expected}"
             );
+            // and its force: τ = −∂E/∂q of the closed form (central differences)
+            let tau: Vec<f64> = a
+                .generalized_forces()
+                .iter()
+                .zip(b.generalized_forces())
+                .map(|(x, y)| x - y)
+                .collect();
+            let q0 = a.q().to_vec();
+            let h = 1e-6;
+            for (d, tau_d) in tau.iter().enumerate() {
+                let mut at = |offset: f64| {
+                    a.q_mut().copy_from_slice(&q0);
+                    a.q_mut()[d] += offset;
+                    update_all(&with, &mut a);
+                    closed_form(a.coordinate_value(&with, id))
+                };
+                let gradient = (at(h) - at(-h)) / (2.0 * h);
+                assert!(
+                    (tau_d + gradient).abs() < 1e-5 * (1.0 + gradient.abs()),
+                    "case {case} on {coord}, seed {seed}, dof {d}: τ {tau_d} vs −∂E/∂q {}",
+                    -gradient
+                );
+            }
         }
     }
 }
