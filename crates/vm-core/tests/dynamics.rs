@@ -418,14 +418,16 @@ fn spring_energies_are_their_closed_forms() {
         ),
         (
             "p2 to cart",
-            Component::gaussian_spring("p2 to cart", 2.0, 0.1),
-            // the constructor takes the peak force: k = F_max·√e / σ
-            Box::new(move |z: &[f64]| 2.0 * 0.5f64.exp() / 0.1 * 0.01 * (1.0 - (-norm(z).powi(2) / 0.02).exp())),
+            // σ = 0.5 m, as wide as the random states' stretch, so the bump is not ≈ 0 there;
+            // the constructor takes the peak force: k = F_max·√e / σ, E = kσ²(1 − g)
+            Component::gaussian_spring("p2 to cart", 2.0, 0.5),
+            Box::new(move |z: &[f64]| 2.0 * 0.5f64.exp() / 0.5 * 0.25 * (1.0 - (-norm(z).powi(2) / 0.5).exp())),
         ),
         (
             "p2 to cart",
-            Component::gaussian_spring("p2 to cart", -2.0, 0.1),
-            Box::new(move |z: &[f64]| 2.0 * 0.5f64.exp() / 0.1 * 0.01 * (-norm(z).powi(2) / 0.02).exp()),
+            // repelling (k < 0): E = −kσ² g
+            Component::gaussian_spring("p2 to cart", -2.0, 0.5),
+            Box::new(move |z: &[f64]| 2.0 * 0.5f64.exp() / 0.5 * 0.25 * (-norm(z).powi(2) / 0.5).exp()),
         ),
         (
             "j2 q",
