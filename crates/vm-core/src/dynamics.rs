@@ -713,7 +713,8 @@ mod tests {
             ("q1", Component::linear_damper("q1", 0.3)),
             ("p2 to p1", Component::linear_damper("p2 to p1", 0.2)),
             ("q1", Component::rectified_damper("q1", 0.4, (-0.2, 0.3), false, false)),
-            ("q1", Component::rectified_damper("q1", 0.4, (-0.2, 0.3), true, true)),
+            // other bounds and damping than the first: their sum must not hide the ramp
+            ("q1", Component::rectified_damper("q1", 0.25, (-0.3, 0.1), true, true)),
             ("p2 to p1", Component::exponential_damper("p2 to p1", 0.4, 3.0)),
             ("p2 to p1", Component::tanh_spring("p2 to p1", 20.0, 0.05)),
             ("p1", Component::point_mass("p1", 0.5)),
@@ -730,7 +731,13 @@ mod tests {
         let model = System::virtual_only("kernels", m).compile().unwrap();
         let specialised = model.component_runs.iter().filter(|r| r.kernel != Kernel::Generic).count();
         assert!(specialised >= 10, "only {specialised} runs have their own loop");
-        for (q, qd) in [([0.3, -0.4], [1.2, -0.7]), ([-0.1, 0.6], [-0.5, 2.0])] {
+        // q1 above, inside and below the dampers' ramps, moving both ways
+        for (q, qd) in [
+            ([0.3, -0.4], [1.2, -0.7]),
+            ([-0.1, 0.6], [-0.5, 2.0]),
+            ([0.05, 0.2], [0.8, 0.4]),
+            ([-0.25, -0.3], [-0.9, 1.1]),
+        ] {
             let mut data = Data::new(&model);
             data.q_mut().copy_from_slice(&q);
             data.qd_mut().copy_from_slice(&qd);
