@@ -37,7 +37,14 @@
 # and so draws other mutants: 133 more) left 9, killed by the same tests. Shard 1/8 after
 # those: 147 mutants, 137 caught, 3 missed, 7 unviable; the 3 (a scalar gain on a 2-D
 # coordinate, a constant in the tanh spring's energy) killed since (generic scalar damper,
-# spring_energies_are_their_closed_forms). Not run: shards 2/8 to 7/8 (≈ 13 min each).
+# spring_energies_are_their_closed_forms). Shard 2/8 (mostly the generic force arms, which the
+# kinds with loops of their own never reach in the step): 77 caught, 68 missed, 2 unviable;
+# after dynamics.rs's every_kernel_computes_the_generic_force (the loops against the generic
+# evaluation) and the closed-form spring energies and forces: 137 caught, 8 missed; of those,
+# 4 killed since by hand (the gaussian spring's energy at a width the states reach, the
+# rectified damper's ramp with two dampers that do not sum to a constant) and 4 equivalent
+# (`>` → `>=` against 1e-300, twice; the tanh damper's ż = 0 branch, whose force is 0 · scale).
+# Not run: shards 3/8 to 7/8 (≈ 13 min each).
 #
 # The results are in $MUTANTS_OUT/<scope>/mutants.out/ (missed.txt: the survivors, caught.txt,
 # timeout.txt, unviable.txt). The exit status is cargo-mutants': 0 when every viable mutant
