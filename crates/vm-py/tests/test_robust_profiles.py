@@ -1,6 +1,6 @@
 """configs/robust-worst/ (issue 17, deliverable 5): each exported profile is what
 `python -m vmgrasp.study export` writes from the committed study results (every key; the header's
-date aside), and it loads."""
+date aside; `--validated` where the results hold a validation), and it loads."""
 
 from __future__ import annotations
 
@@ -30,7 +30,9 @@ def test_the_robust_profile_is_the_studys_best_point(tmp_path, grasp):
     committed = ROOT / "configs" / "robust-worst" / f"object-centric_{grasp}.toml"
     results = ROOT / "studies" / "results" / f"robust-worst_{grasp}"
     out = tmp_path / "exported.toml"
-    subprocess.run([sys.executable, "-m", "vmgrasp.study", "export", str(results), "--out", str(out)], check=True, capture_output=True)
+    # a study validated on fresh draws (`validate`) is exported by those scores
+    validated = ["--validated"] if (results / "validation.csv").is_file() else []
+    subprocess.run([sys.executable, "-m", "vmgrasp.study", "export", str(results), "--out", str(out), *validated], check=True, capture_output=True)
     assert tomllib.loads(committed.read_text()) == tomllib.loads(out.read_text())
     header = [line for line in committed.read_text().splitlines() if line.startswith("#")][:5]
     assert f"robust-worst_{grasp}" in header[0] and "worst score" in header[1]

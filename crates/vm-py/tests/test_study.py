@@ -5,6 +5,7 @@ study files. The trials are real testbed trials of the compiled object-centric c
 import io
 import math
 import os
+import shutil
 import subprocess
 import sys
 import time
@@ -18,7 +19,9 @@ try:
 except ImportError:  # Python 3.10
     import tomli as tomllib
 
-from vmgrasp.study import StudyError, export_best, load_study, point_objective, read_rows, run_study, trial_seed, write_report  # noqa: E402
+from vmgrasp.study import (  # noqa: E402
+    StudyError, export_best, load_study, point_objective, read_rows, run_study, trial_seed, validate_study, validation_seed, write_report,
+)
 from vmgrasp.study.__main__ import main as study_main  # noqa: E402
 from vmgrasp.study.report import load_results  # noqa: E402
 from vmgrasp.study.runner import Progress  # noqa: E402
@@ -276,6 +279,68 @@ def test_cli_report_and_export(serial_run, tmp_path, capsys):
     # a point that does not exist: exit status 2, the error on stderr
     assert study_main(["export", str(out), "--point", "99", "--out", str(tmp_path / "q.toml")]) == 2
     assert "no point 99" in capsys.readouterr().err
+
+
+def _ranked(points):
+    """Point numbers best first by the worst score (the tiny study's objective, no slip or
+    grip term), ties to the higher mean score, the lower mean slip, the lower number."""
+    def key(p):
+        rs = points[p]
+        slips = [r["max_slip_mm"] for r in rs if r["max_slip_mm"] is not None]
+        return (-min(r["score"] for r in rs), -sum(r["score"] for r in rs) / len(rs),
+                sum(slips) / len(slips) if slips else math.inf, p)
+    return sorted(points, key=key)
+
+
+def test_validate_rescores_the_best_points_and_the_base_profile_on_common_fresh_draws(serial_run, tmp_path, capsys):
+    _, study, out, rows, _ = serial_run
+    vout = tmp_path / "results"
+    shutil.copytree(out, vout)  # the fixture's folder stays as the other tests read it
+    md = validate_study(study, vout, top=2, draws=1, workers=1, progress=False)
+    _, vrows = read_rows(vout / "validation.csv")
+    study_points = {}
+    for r in rows:
+        study_points.setdefault(r["point"], []).append(r)
+    best_two = _ranked(study_points)[:2]
+    # the two best points and the base profile (point -1), on each object once
+    assert len(vrows) == 3 * 2 and {r["point"] for r in vrows} == {-1, *best_two}
+    # each candidate ran its study values; the base profile its own
+    for r in vrows:
+        ran = study_points[r["point"]][0] if r["point"] >= 0 else {
+            k: read_value(BASE.read_text(), k) for k in ("parameters.base_stiffness", "parameters.phalanx_ratio")}
+        assert (r["parameters.base_stiffness"], r["parameters.phalanx_ratio"]) == (ran["parameters.base_stiffness"], ran["parameters.phalanx_ratio"])
+    # common draws: one seed and one drawn object per (object, draw), whatever the point ...
+    by_draw = {}
+    for r in vrows:
+        by_draw.setdefault((r["object"], r["trial"]), set()).add((r["seed"], r["size_factor"], r["mass_kg"], r["friction"], r["position_offset_mm"]))
+    assert all(len(v) == 1 for v in by_draw.values()), by_draw
+    assert {next(iter(v))[0] for v in by_draw.values()} == {validation_seed(7, o, 0) for o in ("medicine_tube", "printed_cylinder")}
+    # ... and fresh: none of them is a study trial's
+    assert not {r["seed"] for r in vrows} & {r["seed"] for r in rows}
+    # a second run has nothing to do
+    before = (vout / "validation.csv").read_text()
+    assert study_main(["validate", str(study.path), "--out", str(vout), "--top", "2", "--draws", "1", "--workers", "1", "--quiet"]) == 0
+    assert (vout / "validation.csv").read_text() == before
+    assert f"validation: {md}" in capsys.readouterr().out
+    text = md.read_text()
+    assert "base profile" in text and "validation objective" in text and "medicine_tube" in text
+    # export --validated: the candidate best on the validation draws, said in the header
+    validated = {p: [r for r in vrows if r["point"] == p] for p in best_two}
+    winner = _ranked(validated)[0]
+    dest = export_best(vout, tmp_path / "validated.toml", validated=True, date="2026-12-24 12:00 UTC")
+    doc = tomllib.loads(dest.read_text())
+    assert (doc["parameters"]["base_stiffness"], doc["parameters"]["phalanx_ratio"]) == (
+        study_points[winner][0]["parameters.base_stiffness"], study_points[winner][0]["parameters.phalanx_ratio"])
+    header = "".join(dest.read_text().splitlines(keepends=True)[:7])
+    assert f"point {winner}." in header and "Validated on 1 fresh draw per object" in header
+    line = next(h for h in header.splitlines() if h.startswith("# Validated"))
+    assert f"= {min(r['score'] for r in validated[winner]):.4g} " in line and "the base profile on the same draws" in line
+
+
+def test_export_validated_needs_a_validation(serial_run, tmp_path, capsys):
+    _, _, out, _, _ = serial_run
+    assert study_main(["export", str(out), "--validated", "--out", str(tmp_path / "p.toml")]) == 2
+    assert "no validation" in capsys.readouterr().err and not (tmp_path / "p.toml").exists()
 
 
 def test_a_raising_trial_is_recorded_and_the_study_goes_on(tmp_path):

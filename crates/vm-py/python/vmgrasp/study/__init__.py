@@ -1,6 +1,7 @@
 """Parameter studies of grasp profiles on the MuJoCo testbed, in parallel on Ray (issue 17).
 
     python -m vmgrasp.study run studies/f-p_medium-wrap.toml [--workers N] [--address ADDR]
+    python -m vmgrasp.study validate studies/f-p_medium-wrap.toml [--top 3] [--draws 3]
     python -m vmgrasp.study report target/studies/f-p_medium-wrap
     python -m vmgrasp.study export target/studies/f-p_medium-wrap --out configs/my.toml
 
@@ -11,7 +12,9 @@ objective (``mean`` or ``worst`` score, optional slip / grip terms) and a budget
 with the values set, :mod:`.profile_edit`) on one object drawn from its seed (study seed,
 point, object, trial); :mod:`.runner` runs them serially or as Ray tasks and appends each to
 ``trials.csv`` as it finishes (a rerun skips the finished ones); :mod:`.report` plots them and
-exports the best point as a profile.
+exports the best point as a profile; :mod:`.validate` re-scores the best few points and the
+base profile on fresh draws common to them (the best of many points on the same draws is
+partly their luck), and ``export --validated`` picks by those scores.
 
 From Python::
 
@@ -25,6 +28,7 @@ from .results import ResultsError, point_objective, read_rows
 from .runner import run_study
 from .spec import Parameter, Study, StudyError, load_study, parse_study
 from .trial import TrialSpec, run_trial_spec, trial_seed
+from .validate import load_validation, validate_study, validation_seed
 
 __all__ = [
     "Parameter",
@@ -36,11 +40,14 @@ __all__ = [
     "export_best",
     "load_results",
     "load_study",
+    "load_validation",
     "parse_study",
     "point_objective",
     "read_rows",
     "run_study",
     "run_trial_spec",
     "trial_seed",
+    "validate_study",
+    "validation_seed",
     "write_report",
 ]

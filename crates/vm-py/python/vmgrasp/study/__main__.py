@@ -1,4 +1,4 @@
-"""``python -m vmgrasp.study run|report|export``: see :mod:`vmgrasp.study`."""
+"""``python -m vmgrasp.study run|validate|report|export``: see :mod:`vmgrasp.study`."""
 
 from __future__ import annotations
 
@@ -9,8 +9,9 @@ from typing import Optional, Sequence
 
 from .report import ReportError, export_best, write_report
 from .results import ResultsError
-from .runner import run_study
+from .runner import default_out, run_study
 from .spec import StudyError, load_study
+from .validate import validate_study
 
 
 def _positive_int(text: str) -> int:
@@ -34,6 +35,14 @@ def parse_args(argv: Optional[Sequence[str]] = None) -> argparse.Namespace:
     r.add_argument("--max-trials", type=_positive_int, default=None, help="start at most this many trials, then stop (a rerun goes on)")
     r.add_argument("--quiet", action="store_true", help="no progress bar")
     r.add_argument("--report", action="store_true", help="write the report when done")
+    va = sub.add_parser("validate", help="re-score a finished study's best points and its base profile on fresh random draws")
+    va.add_argument("study", help="study TOML (the one that ran)")
+    va.add_argument("--out", default=None, help="its results folder (default: <repo>/target/studies/<name>); validation.csv and validation.md go there")
+    va.add_argument("--top", type=_positive_int, default=3, help="how many of the study's best points (default: 3)")
+    va.add_argument("--draws", type=_positive_int, default=3, help="fresh draws per object, the same for every point and the base profile (default: 3)")
+    va.add_argument("--workers", type=_positive_int, default=None, help="trials in parallel, as for run")
+    va.add_argument("--address", default=None, help="an existing Ray cluster, as for run")
+    va.add_argument("--quiet", action="store_true", help="no progress bar")
     rep = sub.add_parser("report", help="markdown and PNG plots of a results folder")
     rep.add_argument("results", help="results folder (or its trials.csv)")
     rep.add_argument("--out", default=None, help="folder for report.md and the PNGs (default: the results folder)")
@@ -44,6 +53,7 @@ def parse_args(argv: Optional[Sequence[str]] = None) -> argparse.Namespace:
     ex.add_argument("--out", default=None, help="profile to write (default: <results>/best_profile.toml)")
     ex.add_argument("--objective", choices=("mean", "worst"), default=None, help="instead of the study's")
     ex.add_argument("--point", type=int, default=None, help="this point instead of the best")
+    ex.add_argument("--validated", action="store_true", help="the best on the validation draws (run validate first) instead of the best in the study")
     return p.parse_args(argv)
 
 
@@ -57,10 +67,15 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
             print(f"results: {out / 'trials.csv'}")
             if a.report:
                 print(f"report: {write_report(out)}")
+        elif a.command == "validate":
+            study = load_study(a.study)
+            md = validate_study(study, Path(a.out) if a.out else default_out(study), top=a.top, draws=a.draws,
+                                workers=a.workers, address=a.address, progress=not a.quiet)
+            print(f"validation: {md}")
         elif a.command == "report":
             print(f"report: {write_report(a.results, Path(a.out) if a.out else None, a.objective, tuple(a.axes) if a.axes else None)}")
         else:
-            print(f"profile: {export_best(a.results, Path(a.out) if a.out else None, a.objective, a.point)}")
+            print(f"profile: {export_best(a.results, Path(a.out) if a.out else None, a.objective, a.point, validated=a.validated)}")
     except (StudyError, ResultsError, ReportError) as e:
         print(f"study: {e}", file=sys.stderr)
         return 2

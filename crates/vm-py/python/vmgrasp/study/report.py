@@ -20,7 +20,7 @@ except ImportError:  # Python 3.10
     import tomli as tomllib  # type: ignore[no-redef]
 
 from .profile_edit import set_values
-from .results import by_point, is_result_column, point_objective, read_rows
+from .results import VALIDATION_CSV, by_point, is_result_column, point_objective, read_rows
 from .trial import GRIP_COLUMNS
 
 
@@ -348,14 +348,33 @@ def write_report(path, out: Optional[Path] = None, aggregate: Optional[str] = No
     return md
 
 
-def export_best(path, out: Optional[Path] = None, aggregate: Optional[str] = None, point: Optional[int] = None, date: Optional[str] = None) -> Path:
+def export_best(path, out: Optional[Path] = None, aggregate: Optional[str] = None, point: Optional[int] = None,
+                date: Optional[str] = None, validated: bool = False) -> Path:
     """Writes the best point (or ``point``) as a profile TOML: a header comment (study,
     objective, value, date, the values set) above the base profile's text with the varied
-    lines set, exactly the text the point's trials ran. Checked with vmgrasp.Profile.parse."""
+    lines set, exactly the text the point's trials ran. Checked with vmgrasp.Profile.parse.
+    ``validated``: the best of the points ``validate`` re-scored, by their scores on its
+    fresh draws (:mod:`.validate`), which the header then states too."""
     res = load_results(path, aggregate)
     if res.base_profile is None:
         raise ReportError(f"{res.folder}: no base_profile.toml (written by `run`)")
     pts = {p.point: p for p in res.points()}
+    validation_line = None
+    if validated:
+        from .validate import load_validation
+
+        v = load_validation(path, aggregate)
+        scored = {p.point: p for p in v.points}
+        if point is not None and point not in scored:
+            raise ReportError(f"{v.draws.csv}: point {point} was not validated")
+        on_draws = v.best() if point is None else scored[point]
+        point = on_draws.point
+        n_draws = v.draws.per_point // max(1, len(v.draws.objects))
+        validation_line = (
+            f"Validated on {n_draws} fresh draw{'s' if n_draws != 1 else ''} per object (`validate`, {VALIDATION_CSV}): {v.draws.aggregate} = {on_draws.objective:.4g} "
+            f"(mean score {on_draws.mean_score:.3g}, worst {on_draws.worst_score:g})"
+            + (f"; the base profile on the same draws {v.base.objective:.4g} (mean {v.base.mean_score:.3g})." if v.base and v.base.objective is not None else ".")
+        )
     if point is None:
         chosen = res.best()
     elif point not in pts:
@@ -374,8 +393,10 @@ def export_best(path, out: Optional[Path] = None, aggregate: Optional[str] = Non
         f"Objects: {', '.join(res.objects)}.",
         f"Date: {when}. Results: {res.csv}.",
         "Set from the base profile: " + ", ".join(f"{k} = {_fmt(v)}" for k, v in chosen.params.items()) + ".",
-        "",
     ]
+    if validation_line:
+        header.append(validation_line)
+    header.append("")
     text = "".join(f"# {h}".rstrip() + "\n" for h in header) + text
     import vmgrasp
 

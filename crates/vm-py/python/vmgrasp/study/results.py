@@ -20,6 +20,8 @@ from typing import Any, Dict, Iterable, List, Optional, Sequence, Tuple
 from .trial import RESULT_COLUMNS
 
 ID_COLUMNS = ("study", "point", "object", "trial", "seed")
+#: The file ``validate`` writes beside ``trials.csv`` (the same columns; :mod:`.validate`).
+VALIDATION_CSV = "validation.csv"
 #: Result columns of earlier versions, read (not written) so that their reports still work:
 #: ``grip_force_n`` was always empty (replaced by the two ``grip_*_total_N`` columns).
 LEGACY_COLUMNS = ("grip_force_n",)

@@ -210,17 +210,22 @@ class _Run:
         self.ran = 0
         self.stopped: Optional[str] = None
         self.objects = [o.name for o in resolve_objects(study)]
+        #: Draws per point and object (the study's ``trials``; a validation's own count).
+        self.trials = study.trials
         self.base_text = study.profile.read_text()
         self.objects_file = str(study.objects_file) if study.objects_file else None
 
-    def specs(self, point: int, params: Dict[str, Any]) -> List[TrialSpec]:
+    def specs(self, point: int, params: Dict[str, Any], seed_of: Optional[Callable[[str, int], int]] = None) -> List[TrialSpec]:
+        """The point's trials: every object × ``self.trials`` draws, the profile text with
+        ``params`` set; draw k of object o seeded ``seed_of(o, k)`` (default: the study's
+        stream, :func:`.trial.trial_seed` of (study seed, point, o, k))."""
         text = set_values(self.base_text, params)
         out = []
         for obj in self.objects:
-            for k in range(self.study.trials):
+            for k in range(self.trials):
                 out.append(TrialSpec(
                     study=self.study.name, point=point, object=obj, trial=k,
-                    seed=trial_seed(self.study.seed, point, obj, k),
+                    seed=seed_of(obj, k) if seed_of else trial_seed(self.study.seed, point, obj, k),
                     params=tuple(params.items()), profile_text=text,
                     profile_name=f"{self.study.profile.name} (point {point})",
                     objects_file=self.objects_file,
@@ -281,7 +286,7 @@ class _Run:
 
     def objective(self, point: int) -> Optional[float]:
         rows = [r for (p, _, _), r in self.done.items() if p == point]
-        if len(rows) < len(self.objects) * self.study.trials:
+        if len(rows) < len(self.objects) * self.trials:
             return None
         s = self.study
         return point_objective(rows, s.aggregate, s.slip_weight, s.grip_weight)
@@ -301,6 +306,14 @@ def _typed(row: Dict[str, Any]) -> Dict[str, Any]:
     return out
 
 
+def check_base_profile(study: Study, out: Path) -> None:
+    """The results in ``out`` ran the study's base profile as it is now (``run`` copies it
+    there as ``base_profile.toml``)."""
+    base_copy = out / "base_profile.toml"
+    if base_copy.is_file() and base_copy.read_text() != study.profile.read_text():
+        raise ResultsError(f"{out}: the base profile {study.profile} changed since these results were started (see {base_copy}); use another --out")
+
+
 def run_study(
     study: Study,
     out: Optional[Path] = None,
@@ -316,11 +329,8 @@ def run_study(
     interruption on purpose; the next run goes on)."""
     out = Path(out) if out else default_out(study)
     out.mkdir(parents=True, exist_ok=True)
-    base_copy = out / "base_profile.toml"
-    base_text = study.profile.read_text()
-    if base_copy.is_file() and base_copy.read_text() != base_text:
-        raise ResultsError(f"{out}: the base profile {study.profile} changed since these results were started (see {base_copy}); use another --out")
-    base_copy.write_text(base_text)
+    check_base_profile(study, out)
+    (out / "base_profile.toml").write_text(study.profile.read_text())
     (out / "study.toml").write_text(study.path.read_text())
     results = out / "trials.csv"
     _, rows = read_rows(results)
