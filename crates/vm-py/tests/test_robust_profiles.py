@@ -22,7 +22,7 @@ ROOT = Path(__file__).resolve().parents[3]
 
 # The grasps whose robust-worst optimisation has run to its budget (the others' study files
 # are in studies/, not yet run: REPORT.md "Robust optimisation").
-DONE = ["power-sphere", "medium-wrap"]
+DONE = ["power-sphere", "medium-wrap", "lateral-pinch"]
 
 
 @pytest.mark.parametrize("grasp", DONE)
