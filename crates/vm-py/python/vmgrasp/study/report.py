@@ -12,7 +12,7 @@ import datetime as _dt
 import math
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Dict, List, Optional, Sequence, Tuple
+from typing import Any, Dict, Iterable, List, Optional, Sequence, Tuple
 
 try:
     import tomllib
@@ -76,10 +76,15 @@ class Results:
         return out
 
     def best(self) -> PointSummary:
-        complete = [p for p in self.points() if p.complete and p.objective is not None]
-        if not complete:
+        ranking = ranked(self.points())
+        if not ranking:
             raise ReportError(f"{self.csv}: no point has all its {self.per_point} trials yet")
-        return sorted(complete, key=PointSummary.sort_key)[0]
+        return ranking[0]
+
+
+def ranked(points: Iterable[PointSummary]) -> List[PointSummary]:
+    """The complete points that have an objective, best first (ties as the module says)."""
+    return sorted((p for p in points if p.complete and p.objective is not None), key=PointSummary.sort_key)
 
 
 def load_results(path, aggregate: Optional[str] = None) -> Results:

@@ -284,6 +284,18 @@ class _Run:
             else:
                 self.progress.draw()
 
+    def run_to_end(self, body: Callable[[], None]) -> None:
+        """Runs ``body`` (which submits the trials), then closes the executor, the results
+        file and the progress line whatever happened; Ctrl-C is saved as ``stopped``."""
+        try:
+            body()
+        except KeyboardInterrupt:
+            self.stopped = "interrupted (the finished trials are saved; run again to go on)"
+        finally:
+            self.ex.close()
+            self.writer.close()
+            self.progress.draw(final=True)
+
     def objective(self, point: int) -> Optional[float]:
         rows = [r for (p, _, _), r in self.done.items() if p == point]
         if len(rows) < len(self.objects) * self.trials:
@@ -347,33 +359,30 @@ def run_study(
     for p, prows in by_point(rows).items():
         if len(prows) >= per_point:
             prog.point_done(p, run.objective(p))
-    try:
+
+    def design() -> None:
         if pts is not None:
             specs: List[TrialSpec] = []
             for i, params in enumerate(pts):
                 run.check_params(i, params)
                 specs += run.specs(i, params)
             run.run_specs(specs, run.point_complete)
-        else:
-            opt = Optimiser(study)
-            for batch in batches(n_points, study.batch):
-                asked = {i: opt.ask() for i in batch}
-                specs = []
-                for i, params in asked.items():
-                    run.check_params(i, params)
-                    specs += run.specs(i, params)
-                run.run_specs(specs, run.point_complete)
-                values = {i: run.objective(i) for i in batch}
-                if any(v is None for v in values.values()):
-                    break  # stopped (budget, max_trials): the next run replays up to here
-                for i in batch:  # in point order: the sampler's history is the same serially and on Ray
-                    opt.tell(i, values[i])
-    except KeyboardInterrupt:
-        run.stopped = "interrupted (the finished trials are saved; run again to go on)"
-    finally:
-        executor.close()
-        writer.close()
-        prog.draw(final=True)
+            return
+        opt = Optimiser(study)
+        for batch in batches(n_points, study.batch):
+            asked = {i: opt.ask() for i in batch}
+            specs = []
+            for i, params in asked.items():
+                run.check_params(i, params)
+                specs += run.specs(i, params)
+            run.run_specs(specs, run.point_complete)
+            values = {i: run.objective(i) for i in batch}
+            if any(v is None for v in values.values()):
+                return  # stopped (budget, max_trials): the next run replays up to here
+            for i in batch:  # in point order: the sampler's history is the same serially and on Ray
+                opt.tell(i, values[i])
+
+    run.run_to_end(design)
     if run.stopped and progress:
         print(f"study {study.name}: {run.stopped}", file=stream or sys.stderr)
     return out

@@ -28,7 +28,7 @@ from pathlib import Path
 from typing import Any, Dict, List, Optional, Sequence
 
 from .profile_edit import has_key, read_value
-from .report import PointSummary, ReportError, Results, _fmt, _md_table, _short, load_results
+from .report import PointSummary, ReportError, Results, _fmt, _md_table, _short, load_results, ranked
 from .results import VALIDATION_CSV, ResultsWriter, by_point, read_rows
 from .runner import Progress, _Run, check_base_profile, make_executor
 from .spec import Study
@@ -49,10 +49,10 @@ def validation_seed(study_seed: int, obj: str, draw: int) -> int:
 
 def candidates(res: Results, top: int) -> List[PointSummary]:
     """The study's ``top`` best complete points, best first (``report``'s order)."""
-    complete = [p for p in res.points() if p.complete and p.objective is not None]
-    if not complete:
+    ranking = ranked(res.points())
+    if not ranking:
         raise ReportError(f"{res.csv}: no point has all its {res.per_point} trials yet")
-    return sorted(complete, key=PointSummary.sort_key)[:top]
+    return ranking[:top]
 
 
 def validate_study(
@@ -95,14 +95,7 @@ def validate_study(
     specs = run.specs(BASE_POINT, base_params, seed_of)
     for p in chosen:
         specs += run.specs(p.point, p.params, seed_of)
-    try:
-        run.run_specs(specs, run.point_complete)
-    except KeyboardInterrupt:
-        run.stopped = "interrupted (the finished trials are saved; run again to go on)"
-    finally:
-        executor.close()
-        writer.close()
-        prog.draw(final=True)
+    run.run_to_end(lambda: run.run_specs(specs, run.point_complete))
     if run.stopped:
         print(f"study {study.name}: validation {run.stopped}", file=stream or sys.stderr)
     return write_validation_report(out)
@@ -118,10 +111,10 @@ class Validation:
     points: List[PointSummary]
 
     def best(self) -> PointSummary:
-        complete = [p for p in self.points if p.complete and p.objective is not None]
-        if not complete:
+        ranking = ranked(self.points)
+        if not ranking:
             raise ReportError(f"{self.draws.csv}: no validated point has all its {self.draws.per_point} trials yet")
-        return sorted(complete, key=PointSummary.sort_key)[0]
+        return ranking[0]
 
 
 def load_validation(path, aggregate: Optional[str] = None) -> Validation:
