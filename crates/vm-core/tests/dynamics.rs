@@ -86,6 +86,22 @@ fn conservative_mechanism() -> Mechanism {
     m
 }
 
+/// The conservative mechanism with two more coordinates for the per-component law checks (a
+/// joint's own and a 2-D slice of a point), compiled with `component` (as `name`) and without
+/// it, so that the difference of the two is the component's alone.
+fn with_and_without(name: &str, component: Component) -> (Model, Model) {
+    let build = |component: Option<Component>| {
+        let mut m = conservative_mechanism();
+        m.add_coordinate("j2 q", Coordinate::joint_subspace("j2"));
+        m.add_coordinate("p2 yz", Coordinate::slice("p2", &[1, 2]));
+        if let Some(component) = component {
+            m.add_component(name, component);
+        }
+        System::virtual_only(name, m).compile().unwrap()
+    };
+    (build(Some(component)), build(None))
+}
+
 /// The same with a deadzone pair on the slider: ReLU springs have a kink in their force, which
 /// costs RK4 its fourth order at every crossing.
 fn conservative_mechanism_with_deadzone() -> Mechanism {
@@ -334,16 +350,7 @@ fn damper_forces_follow_their_laws() {
         ),
     ];
     for (case, (coord, damper, law)) in cases.into_iter().enumerate() {
-        let build = |damper: Option<Component>| {
-            let mut m = conservative_mechanism();
-            m.add_coordinate("j2 q", Coordinate::joint_subspace("j2"));
-            m.add_coordinate("p2 yz", Coordinate::slice("p2", &[1, 2]));
-            if let Some(damper) = damper {
-                m.add_component("damper", damper);
-            }
-            System::virtual_only("d", m).compile().unwrap()
-        };
-        let (with, without) = (build(Some(damper)), build(None));
+        let (with, without) = with_and_without("damper", damper);
         let id = with.coordinate_id(coord).unwrap();
         let mut gated = [false; 2]; // a rectified damper's ramp: seen inside and outside
         for seed in 1..7 {
@@ -453,16 +460,7 @@ fn spring_energies_are_their_closed_forms() {
         ),
     ];
     for (case, (coord, spring, closed_form)) in cases.into_iter().enumerate() {
-        let build = |spring: Option<Component>| {
-            let mut m = conservative_mechanism();
-            m.add_coordinate("j2 q", Coordinate::joint_subspace("j2"));
-            m.add_coordinate("p2 yz", Coordinate::slice("p2", &[1, 2]));
-            if let Some(spring) = spring {
-                m.add_component("spring", spring);
-            }
-            System::virtual_only("e", m).compile().unwrap()
-        };
-        let (with, without) = (build(Some(spring)), build(None));
+        let (with, without) = with_and_without("spring", spring);
         let id = with.coordinate_id(coord).unwrap();
         for seed in 1..5 {
             let (mut a, mut b) = (Data::new(&with), Data::new(&without));
