@@ -420,6 +420,7 @@ BAD = [
     ('aggregate = "worst"', 'aggregate = "worst"\n[budget]\nseconds = 0', "budget.seconds"),
     ('names = ["medicine_tube", "printed_cylinder"]', 'file = "nonexistent_objects.toml"', "objects.file"),
     ("[objects]", '[design]\nkind = "optimise"\nsampler = "cmaes"\n[objects]', "vary[0] (parameters.base_stiffness).values"),
+    ("[objects]", '[design]\nwarm_start = "."\n[objects]', "design.warm_start"),
 ]
 
 
@@ -454,6 +455,72 @@ def test_optimise_design_replays_on_resume(tmp_path):
     a, b = read_rows(full / "trials.csv")[1], read_rows(part / "trials.csv")[1]
     assert len(a) == 3 and _comparable(a) == _comparable(b)
     assert len({r["parameters.base_stiffness"] for r in a}) == 3
+
+
+def _warm_pair(tmp_path):
+    """A `worst` TPE study of 2 points on one object, and a `mean` study of 3 points that
+    warm-starts from its results."""
+    text = TINY.replace('names = ["medicine_tube", "printed_cylinder"]', 'names = ["medicine_tube"]')
+    text = text.replace("values = [0.1, 0.6]", "range = [0.05, 0.6]\nlog = true").replace("steps = 2\n", "")
+    worst = text + '\n[design]\nkind = "optimise"\nbatch = 2\n\n[budget]\npoints = 2\n'
+    mean = (text.replace('name = "tiny"', 'name = "tiny-mean"').replace('aggregate = "worst"', 'aggregate = "mean"')
+            + '\n[design]\nkind = "optimise"\nbatch = 2\nwarm_start = "worst-results"\n\n[budget]\npoints = 3\n')
+    return load_study(_write(tmp_path / "worst.toml", worst)), mean
+
+
+def test_warm_start_copies_the_other_studys_points_and_runs_only_new_ones(tmp_path):
+    """The `mean` study begins with the `worst` study's 2 points: their rows copied as they ran
+    (the same seeds, the same wall times: not rerun), its sampler told them, and only its third
+    point run (max_trials = 1 suffices), not one of the source's again (its sampler, seeded
+    alike, would repeat them); a rerun adds nothing; the report says so."""
+    from vmgrasp.study.design import Optimiser
+
+    worst, mean_text = _warm_pair(tmp_path)
+    w_out = run_study(worst, tmp_path / "worst-results", workers=1, progress=False)
+    mean = load_study(_write(tmp_path / "mean.toml", mean_text))
+    assert mean.warm_start == (tmp_path / "worst-results").resolve()
+    m_out = run_study(mean, tmp_path / "mean-results", workers=1, progress=False, max_trials=1)
+    w_rows, m_rows = read_rows(w_out / "trials.csv")[1], read_rows(m_out / "trials.csv")[1]
+    assert len(w_rows) == 2 and len(m_rows) == 3
+    copied = sorted((r for r in m_rows if r["point"] < 2), key=_trial_key)
+    assert [dict(r, study="tiny") for r in copied] == sorted(w_rows, key=_trial_key)
+    assert {r["study"] for r in m_rows} == {"tiny-mean"}
+    assert all(r["seed"] == trial_seed(7, r["point"], r["object"], r["trial"]) for r in m_rows)
+    new = [r for r in m_rows if r["point"] == 2]
+    assert len(new) == 1 and new[0]["error"] is None
+    assert new[0]["parameters.base_stiffness"] not in {r["parameters.base_stiffness"] for r in w_rows}
+
+    run_study(mean, m_out, workers=1, progress=False)
+    assert len(read_rows(m_out / "trials.csv")[1]) == 3
+    md = write_report(m_out).read_text()
+    assert "Warm-started" in md and "points 0–1" in md and "worst-results" in md
+
+    # the sampler is told the copied points before it asks: the next is Optuna's trial 2
+    opt = Optimiser(mean, warm_points=len(w_rows))
+    for r in w_rows:
+        opt.add({k: r[k] for k in mean.keys}, float(r["score"]))
+    assert [t.value for t in opt.study.trials] == [float(r["score"]) for r in w_rows]
+    opt.ask()
+    assert opt.study.trials[-1].number == 2
+
+
+@pytest.mark.parametrize("old,new,what", [
+    ("randomise = true", "randomise = false", "[uncertainty]"),
+    ("seed = 7", "seed = 8", "study.seed"),
+    ("trials = 1", "trials = 2", "study.trials"),
+    ("range = [0.25, 4.0]", "range = [0.25, 3.0]", "[vary]"),
+    ('warm_start = "worst-results"', 'warm_start = "no-such-results"', "no trials.csv"),
+])
+def test_warm_start_from_other_trials_is_rejected_before_anything_runs(tmp_path, old, new, what):
+    worst, mean_text = _warm_pair(tmp_path)
+    run_study(worst, tmp_path / "worst-results", workers=1, progress=False, max_trials=0)
+    (tmp_path / "worst-results" / "trials.csv").write_text("")  # a results folder (no trial needed)
+    assert old in mean_text
+    path = _write(tmp_path / "mean.toml", mean_text.replace(old, new, 1))
+    with pytest.raises(StudyError) as e:
+        run_study(load_study(path), tmp_path / "mean-results", workers=1, progress=False)
+    assert f"{path}: design.warm_start" in str(e.value) and what in str(e.value)
+    assert not read_rows(tmp_path / "mean-results" / "trials.csv")[1]
 
 
 def _optimise_study(tmp_path, sampler):

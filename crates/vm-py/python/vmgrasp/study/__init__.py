@@ -14,7 +14,8 @@ point, object, trial); :mod:`.runner` runs them serially or as Ray tasks and app
 ``trials.csv`` as it finishes (a rerun skips the finished ones); :mod:`.report` plots them and
 exports the best point as a profile; :mod:`.validate` re-scores the best few points and the
 base profile on fresh draws common to them (the best of many points on the same draws is
-partly their luck), and ``export --validated`` picks by those scores.
+partly their luck), and ``export --validated`` picks by those scores; :mod:`.warm_start`
+begins an optimise study with another study's points on the same trials (copied, not rerun).
 
 From Python::
 

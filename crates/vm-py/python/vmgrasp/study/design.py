@@ -19,6 +19,10 @@ from .spec import Parameter, Study
 
 #: Mixed into the random design's seeds (so that they differ from the trials' seeds).
 _RANDOM_STREAM = 0x52414E44
+#: Mixed into a warm-started optimiser's seed: the source study has the same seed (its trials
+#: must be this study's), and a sampler seeded alike would ask the source's own first points
+#: again while it still samples at random (TPE's first 10 trials).
+_WARM_START_STREAM = 0x5741524D
 
 
 def grid_points(params: Sequence[Parameter]) -> List[Dict[str, Any]]:
@@ -48,14 +52,19 @@ def random_point(params: Sequence[Parameter], seed: int, index: int) -> Dict[str
 class Optimiser:
     """Optuna ask/tell in memory: ``ask()`` the next point, ``tell(point, value)`` (maximised)."""
 
-    def __init__(self, study: Study):
+    def __init__(self, study: Study, warm_points: int = 0):
+        """``warm_points``: how many points :meth:`add` will tell before the first ask (they
+        change the sampler's seed: :data:`_WARM_START_STREAM`)."""
         import optuna
 
         optuna.logging.set_verbosity(optuna.logging.WARNING)
+        seed = study.seed
+        if warm_points:
+            seed = int(np.random.SeedSequence([study.seed, _WARM_START_STREAM, warm_points]).generate_state(1)[0])
         if study.sampler == "cmaes":
-            sampler = optuna.samplers.CmaEsSampler(seed=study.seed)
+            sampler = optuna.samplers.CmaEsSampler(seed=seed)
         else:
-            sampler = optuna.samplers.TPESampler(seed=study.seed)
+            sampler = optuna.samplers.TPESampler(seed=seed)
         self._optuna = optuna
         self.study = optuna.create_study(direction="maximize", sampler=sampler)
         self.distributions = {}
@@ -72,6 +81,18 @@ class Optimiser:
         t = self.study.ask(self.distributions)
         self._pending[t.number] = t
         return {k: (float(f"{v:.12g}") if isinstance(v, float) else v) for k, v in t.params.items()}
+
+    def add(self, params: Dict[str, Any], value: Optional[float]) -> None:
+        """A point evaluated before this optimiser asked any (a warm start, :mod:`.warm_start`):
+        told as finished with ``value`` (None or not finite: failed). Add every such point
+        before the first :meth:`ask`, so that point i stays Optuna's trial i."""
+        assert not self._pending, "add the warm start's points before asking"
+        trial = self._optuna.trial
+        if value is None or not math.isfinite(value):
+            t = trial.create_trial(params=params, distributions=self.distributions, state=trial.TrialState.FAIL)
+        else:
+            t = trial.create_trial(params=params, distributions=self.distributions, value=value)
+        self.study.add_trial(t)
 
     def tell(self, point: int, value: Optional[float]) -> None:
         """``value`` None: the point failed as a whole (no trial ran)."""

@@ -22,6 +22,7 @@ except ImportError:  # Python 3.10
 from .profile_edit import set_values
 from .results import VALIDATION_CSV, by_point, is_result_column, point_objective, read_rows
 from .trial import GRIP_COLUMNS
+from .warm_start import read_warm_start
 
 
 class ReportError(ValueError):
@@ -278,6 +279,9 @@ def plot_history(res: Results, png: Path) -> None:
         best.append(run)
     ax.plot(xs, ys, "o", alpha=0.6, label="point")
     ax.step(xs, best, where="post", color="tab:red", label="best so far")
+    ws = read_warm_start(res.folder)
+    if ws is not None:
+        ax.axvline(ws[1] - 0.5, color="grey", linestyle="--", label=f"warm start ({ws[1]} points) ends")
     ax.set_xlabel(f"point ({res.design} design order)")
     ax.set_ylabel(f"objective ({res.aggregate})")
     ax.legend()
@@ -285,6 +289,15 @@ def plot_history(res: Results, png: Path) -> None:
     fig.tight_layout()
     fig.savefig(png, dpi=100)
     plt.close(fig)
+
+
+def _warm_start_lines(res: Results) -> List[str]:
+    ws = read_warm_start(res.folder)
+    if ws is None:
+        return []
+    source, n = ws
+    return [f"Warm-started (`design.warm_start`): points 0–{n - 1} are `{source}`'s, copied with their trials "
+            f"(the same seeds), not rerun; the sampler asked points {n} on.\n"]
 
 
 def write_report(path, out: Optional[Path] = None, aggregate: Optional[str] = None, axes: Optional[Tuple[str, str]] = None) -> Path:
@@ -303,6 +316,7 @@ def write_report(path, out: Optional[Path] = None, aggregate: Optional[str] = No
         + (f" − {res.slip_weight:g}/mm mean slip" if res.slip_weight else "")
         + (f" − {res.grip_weight:g}/N mean held grip force" if res.grip_weight else "")
         + f". Results: `{res.csv.name if res.csv.parent.resolve() == out.resolve() else res.csv}`.\n",
+        *_warm_start_lines(res),
         f"**Best point {best.point}** (objective {best.objective:.3f}, mean score {best.mean_score:.2f}, worst {best.worst_score:g}): "
         + ", ".join(f"`{k}` = {_fmt(v)}" for k, v in best.params.items()) + ".\n",
     ]

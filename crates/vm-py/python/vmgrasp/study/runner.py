@@ -26,6 +26,7 @@ from .profile_edit import set_values
 from .results import ResultsError, ResultsWriter, by_point, point_objective, read_rows
 from .spec import Study, resolve_objects
 from .trial import TrialSpec, run_trial_spec, trial_seed
+from .warm_start import copy_prior_points
 
 #: Local Ray's object store (bytes): trials pass a few kB; Ray's default (30 % of RAM) is
 #: far more than a shared machine should lock in /dev/shm.
@@ -352,11 +353,16 @@ def run_study(
     per_point = len(objects) * study.trials
     pts = points_of(study)
     n_points = len(pts) if pts is not None else int(study.budget_points or 0)
+    try:
+        prior = copy_prior_points(study, writer, done, n_points) if study.warm_start else {}
+    except BaseException:
+        writer.close()
+        raise
     prog = Progress(study.name, n_points * per_point, min(len(done), n_points * per_point), stream=stream, enabled=progress)
     deadline = time.perf_counter() + study.budget_seconds if study.budget_seconds else None
     executor = make_executor(workers, address)
     run = _Run(study, out, executor, prog, writer, done, deadline, max_trials)
-    for p, prows in by_point(rows).items():
+    for p, prows in by_point(done.values()).items():
         if len(prows) >= per_point:
             prog.point_done(p, run.objective(p))
 
@@ -368,9 +374,11 @@ def run_study(
                 specs += run.specs(i, params)
             run.run_specs(specs, run.point_complete)
             return
-        opt = Optimiser(study)
+        opt = Optimiser(study, warm_points=len(prior))
+        for i, params in prior.items():
+            opt.add(params, run.objective(i))
         for batch in batches(n_points, study.batch):
-            asked = {i: opt.ask() for i in batch}
+            asked = {i: prior[i] if i in prior else opt.ask() for i in batch}
             specs = []
             for i, params in asked.items():
                 run.check_params(i, params)
@@ -380,7 +388,8 @@ def run_study(
             if any(v is None for v in values.values()):
                 return  # stopped (budget, max_trials): the next run replays up to here
             for i in batch:  # in point order: the sampler's history is the same serially and on Ray
-                opt.tell(i, values[i])
+                if i not in prior:
+                    opt.tell(i, values[i])
 
     run.run_to_end(design)
     if run.stopped and progress:

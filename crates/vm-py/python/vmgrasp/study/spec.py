@@ -20,6 +20,9 @@ log = true
 kind = "grid"                                 # "grid" | "random" | "optimise"
 sampler = "tpe"                               # optimise: "tpe" | "cmaes"
 batch = 2                                     # optimise: points asked and told together
+warm_start = "results/robust-worst_medium-wrap"  # optimise: another study's results (relative:
+                                              # to this file) on the same trials, its points
+                                              # this study's first (:mod:`.warm_start`)
 
 [objects]
 grasp = "medium-wrap"                         # and/or names = [...]; file = "objects.toml"
@@ -115,6 +118,9 @@ class Study:
     design: str = "grid"
     sampler: str = "tpe"
     batch: int = 2
+    #: Results folder of a study on the same trials whose points become this one's first
+    #: (copied, not rerun; :mod:`.warm_start`). Optimise designs only.
+    warm_start: Optional[Path] = None
     object_names: Optional[List[str]] = None
     object_grasp: Optional[str] = None
     objects_file: Optional[Path] = None
@@ -376,12 +382,20 @@ def parse_study(doc: dict, path) -> Study:
     seed = _int(path, "study.seed", st.get("seed", 0), minimum=0)
     trials = _int(path, "study.trials", st.get("trials", 1), minimum=1)
 
-    de = _table(path, doc, "design", ("kind", "sampler", "batch"))
+    de = _table(path, doc, "design", ("kind", "sampler", "batch", "warm_start"))
     design = _str(path, "design.kind", de.get("kind", "grid"), DESIGNS)
     sampler = _str(path, "design.sampler", de.get("sampler", "tpe"), SAMPLERS)
     if "sampler" in de and design != "optimise":
         raise _err(path, "design.sampler", "only with kind = \"optimise\"")
     batch = _int(path, "design.batch", de.get("batch", 2), minimum=1)
+    warm_start = None
+    if "warm_start" in de:
+        if design != "optimise":
+            raise _err(path, "design.warm_start", "only with kind = \"optimise\"")
+        warm_start = Path(_str(path, "design.warm_start", de["warm_start"]))
+        warm_start = (warm_start if warm_start.is_absolute() else base / warm_start).resolve()
+        if not (warm_start / "trials.csv").is_file():
+            raise _err(path, "design.warm_start", f"{warm_start} has no trials.csv (a study's results folder)")
 
     vary = doc.get("vary")
     if not isinstance(vary, list) or not vary:
@@ -445,7 +459,7 @@ def parse_study(doc: dict, path) -> Study:
 
     study = Study(
         path=path.resolve(), name=name, profile=profile, seed=seed, trials=trials, parameters=params,
-        design=design, sampler=sampler, batch=batch, object_names=names, object_grasp=grasp,
+        design=design, sampler=sampler, batch=batch, warm_start=warm_start, object_names=names, object_grasp=grasp,
         objects_file=objects_file, uncertainty=uncertainty, protocol=protocol, testbed=testbed,
         aggregate=aggregate, slip_weight=slip_w, grip_weight=grip_w, budget_points=points, budget_seconds=seconds,
     )
