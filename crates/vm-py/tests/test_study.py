@@ -504,6 +504,27 @@ def test_warm_start_copies_the_other_studys_points_and_runs_only_new_ones(tmp_pa
     assert opt.study.trials[-1].number == 2
 
 
+def test_validating_a_warm_started_study_copies_the_sources_validation_of_its_points(tmp_path):
+    """The source's validation rows of the base profile and of a candidate taken from the source
+    are copied (as they ran: the validation draws do not depend on the study's points); a new
+    point is run."""
+    worst, mean_text = _warm_pair(tmp_path)
+    w_out = run_study(worst, tmp_path / "worst-results", workers=1, progress=False)
+    validate_study(worst, w_out, top=2, draws=1, workers=1, progress=False)
+    w_val = {_trial_key(r): r for r in read_rows(w_out / "validation.csv")[1]}
+    assert sorted(p for p, _, _ in w_val) == [-1, 0, 1]
+    mean = load_study(_write(tmp_path / "mean.toml", mean_text))
+    m_out = run_study(mean, tmp_path / "mean-results", workers=1, progress=False)
+    validate_study(mean, m_out, top=3, draws=1, workers=1, progress=False)
+    m_val = read_rows(m_out / "validation.csv")[1]
+    assert sorted(r["point"] for r in m_val) == [-1, 0, 1, 2]
+    for r in m_val:
+        if r["point"] < 2:
+            assert dict(r, study="tiny") == w_val[_trial_key(r)]  # wall time too: copied, not rerun
+        else:
+            assert r["study"] == "tiny-mean" and r["seed"] == validation_seed(7, r["object"], 0) and r["error"] is None
+
+
 @pytest.mark.parametrize("old,new,what", [
     ("randomise = true", "randomise = false", "[uncertainty]"),
     ("seed = 7", "seed = 8", "study.seed"),

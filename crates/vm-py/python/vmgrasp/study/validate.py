@@ -33,6 +33,7 @@ from .results import VALIDATION_CSV, ResultsWriter, by_point, read_rows
 from .runner import Progress, _Run, check_base_profile, make_executor
 from .spec import Study
 from .trial import trial_seed
+from .warm_start import copy_prior_validation
 
 #: The point number of the base profile's rows in ``validation.csv``.
 BASE_POINT = -1
@@ -82,15 +83,18 @@ def validate_study(
     _, rows = read_rows(csv)
     done = {(int(r["point"]), str(r["object"]), int(r["trial"])): r for r in rows}
     writer = ResultsWriter(csv, study.keys)
+
+    def seed_of(obj: str, k: int) -> int:
+        return validation_seed(study.seed, obj, k)
+
+    # a warm-started study's candidates from its source, validated there on the same draws
+    copy_prior_validation(study, out, writer, done, {BASE_POINT} | {p.point for p in chosen}, draws, seed_of)
     executor = make_executor(workers, address)
     n_objects = len(res.objects)
     total = (len(chosen) + 1) * n_objects * draws
     prog = Progress(f"{study.name} (validation)", total, min(len(done), total), stream=stream, enabled=progress)
     run = _Run(study, out, executor, prog, writer, done, None, None)
     run.trials = draws
-
-    def seed_of(obj: str, k: int) -> int:
-        return validation_seed(study.seed, obj, k)
 
     specs = run.specs(BASE_POINT, base_params, seed_of)
     for p in chosen:

@@ -15,7 +15,9 @@ is checked against this study's.
 
 Only the other study's leading complete points (0 … n−1, every object × trial present) are
 taken, so that the point numbers stay contiguous; ``warm_start.toml`` beside ``trials.csv``
-records the source and n (the report says so).
+records the source and n (the report says so). ``validate`` likewise copies the source's
+validation rows (:data:`.results.VALIDATION_CSV`) of the candidates it took from the source and
+of the base profile: the validation draws' seeds depend on (seed, object, draw) only.
 """
 
 from __future__ import annotations
@@ -23,9 +25,9 @@ from __future__ import annotations
 import json
 import os
 from pathlib import Path
-from typing import Any, Dict, List, MutableMapping, Optional, Tuple
+from typing import Any, Callable, Collection, Dict, List, MutableMapping, Optional, Tuple
 
-from .results import ResultsError, ResultsWriter, by_point, read_rows
+from .results import VALIDATION_CSV, ResultsError, ResultsWriter, by_point, read_rows
 from .spec import Study, StudyError, resolve_objects, tomllib
 from .trial import trial_seed
 
@@ -120,3 +122,39 @@ def read_warm_start(folder: Path) -> Optional[Tuple[str, int]]:
     with open(f, "rb") as fh:
         doc = tomllib.load(fh)
     return str(doc["source"]), int(doc["points"])
+
+
+def copy_prior_validation(
+    study: Study,
+    out: Path,
+    writer: ResultsWriter,
+    done: MutableMapping[Tuple[int, str, int], Dict[str, Any]],
+    points: Collection[int],
+    draws: int,
+    seed_of: Callable[[str, int], int],
+) -> int:
+    """Copies into ``writer`` and ``done`` the rows of the warm start's validation of those
+    ``points`` (the base profile's number included) that are the source's own (the base
+    profile, points below the warm start's count), of draws below ``draws``, not there yet.
+    Returns how many."""
+    ws = read_warm_start(out)
+    if study.warm_start is None or ws is None:
+        return 0
+    csv = study.warm_start / VALIDATION_CSV
+    if not csv.is_file():
+        return 0
+    check_same_trials(study, study.warm_start)
+    n_prior = ws[1]
+    copied = 0
+    for r in read_rows(csv)[1]:
+        key = (int(r["point"]), str(r["object"]), int(r["trial"]))
+        if key[0] not in points or key[0] >= n_prior or key[2] >= draws or key in done:
+            continue
+        if r["seed"] != seed_of(key[1], key[2]):
+            raise ResultsError(f"{csv}: point {key[0]} {key[1]} draw {key[2]} ran seed {r['seed']}, this study's is "
+                               f"{seed_of(key[1], key[2])} (the file does not match its study.toml)")
+        row = dict(r, study=study.name)
+        writer.write(row)
+        done[key] = row
+        copied += 1
+    return copied
