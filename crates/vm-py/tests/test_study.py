@@ -20,7 +20,7 @@ except ImportError:  # Python 3.10
     import tomli as tomllib
 
 from vmgrasp.study import (  # noqa: E402
-    StudyError, export_best, load_study, point_objective, read_rows, run_study, trial_seed, validate_study, validation_seed, write_report,
+    ResultsError, StudyError, export_best, load_study, point_objective, read_rows, run_study, trial_seed, validate_study, validation_seed, write_report,
 )
 from vmgrasp.study.__main__ import main as study_main  # noqa: E402
 from vmgrasp.study.report import load_results  # noqa: E402
@@ -539,8 +539,19 @@ def test_warm_start_from_other_trials_is_rejected_before_anything_runs(tmp_path,
     assert old in mean_text
     path = _write(tmp_path / "mean.toml", mean_text.replace(old, new, 1))
     with pytest.raises(StudyError) as e:
-        run_study(load_study(path), tmp_path / "mean-results", workers=1, progress=False)
+        load_study(path)
     assert f"{path}: design.warm_start" in str(e.value) and what in str(e.value)
+
+
+def test_a_warm_start_whose_rows_are_not_their_studys_is_refused_leaving_the_results_as_they_were(tmp_path):
+    worst, mean_text = _warm_pair(tmp_path)
+    w_out = run_study(worst, tmp_path / "worst-results", workers=1, progress=False)
+    mean = load_study(_write(tmp_path / "mean.toml", mean_text))
+    csv_text = (w_out / "trials.csv").read_text()
+    seed = str(read_rows(w_out / "trials.csv")[1][-1]["seed"])
+    (w_out / "trials.csv").write_text(csv_text.replace(f",{seed},", ",12345,"))  # the last point's row edited
+    with pytest.raises(ResultsError, match="ran seed 12345"):
+        run_study(mean, tmp_path / "mean-results", workers=1, progress=False)
     assert not read_rows(tmp_path / "mean-results" / "trials.csv")[1]
 
 

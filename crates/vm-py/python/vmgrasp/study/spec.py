@@ -465,6 +465,10 @@ def parse_study(doc: dict, path) -> Study:
     )
     _check_against_profile(study)
     _check_objects(study)
+    if warm_start is not None:
+        from .warm_start import check_same_trials  # it reads Study: imported here, not at the top
+
+        check_same_trials(study, warm_start)
     return study
 
 

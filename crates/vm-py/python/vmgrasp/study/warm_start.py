@@ -93,6 +93,7 @@ def copy_prior_points(
     except (OSError, ValueError) as e:
         raise _error(study, f"{csv}: {e}") from None
     prior: Dict[int, Dict[str, Any]] = {}
+    new_rows: Dict[Tuple[int, str, int], Dict[str, Any]] = {}
     for p, prows in leading_complete_points(study, rows).items():
         if p >= n_points:
             break
@@ -103,9 +104,11 @@ def copy_prior_points(
                 raise ResultsError(f"{csv}: point {p} {key[1]} trial {key[2]} ran seed {r['seed']}, this study's is "
                                    f"{trial_seed(study.seed, *key)} (the file does not match its study.toml)")
             if key not in done:
-                row = dict(r, study=study.name)
-                writer.write(row)
-                done[key] = row
+                new_rows[key] = dict(r, study=study.name)
+    # written only once every row is checked: a refused warm start leaves the results as they were
+    for key, row in new_rows.items():
+        writer.write(row)
+        done[key] = row
     writer.path.with_name(WARM_START_TOML).write_text(
         "# Written by `python -m vmgrasp.study run`: points 0 … points−1 are the source's (copied, not rerun).\n"
         f"source = {json.dumps(os.path.relpath(source, study.path.parent))}  # relative to the study file\n"
@@ -145,7 +148,7 @@ def copy_prior_validation(
         return 0
     check_same_trials(study, study.warm_start)
     n_prior = ws[1]
-    copied = 0
+    new_rows: Dict[Tuple[int, str, int], Dict[str, Any]] = {}
     for r in read_rows(csv)[1]:
         key = (int(r["point"]), str(r["object"]), int(r["trial"]))
         if key[0] not in points or key[0] >= n_prior or key[2] >= draws or key in done:
@@ -153,8 +156,8 @@ def copy_prior_validation(
         if r["seed"] != seed_of(key[1], key[2]):
             raise ResultsError(f"{csv}: point {key[0]} {key[1]} draw {key[2]} ran seed {r['seed']}, this study's is "
                                f"{seed_of(key[1], key[2])} (the file does not match its study.toml)")
-        row = dict(r, study=study.name)
+        new_rows[key] = dict(r, study=study.name)
+    for key, row in new_rows.items():
         writer.write(row)
         done[key] = row
-        copied += 1
-    return copied
+    return len(new_rows)
