@@ -118,14 +118,15 @@ pub struct RunSummary {
     /// write failed (a closed pipe or terminal) or stderr was too slow and its queue full.
     pub stderr_lines_lost: u64,
     /// DDS publish calls that failed (`--hand ros2`; e.g. a reliable send window that stayed
-    /// full): those commands or diagnostics did not go out. 0 for the simulated hand.
+    /// full) and command-result lines dropped because 64 waited: those commands, diagnostics
+    /// or results did not go out. 0 for the simulated hand.
     pub dds_publish_failures: u64,
 }
 
 impl RunSummary {
     /// What the run lost of its outputs, if anything: the recording is incomplete (a write
     /// error such as a full disk, or records dropped), stderr lines were not written, or DDS
-    /// publish calls failed. `hand-daemon run` then exits with [`EXIT_OUTPUT_LOST`].
+    /// publish calls failed (command-result lines dropped unpublished included). `hand-daemon run` then exits with [`EXIT_OUTPUT_LOST`].
     pub fn outputs_lost(&self) -> Option<String> {
         outputs_lost(self.recording.as_ref(), self.stderr_lines_lost, self.dds_publish_failures)
     }

@@ -762,6 +762,19 @@ fn a_waker_interrupts_a_blocked_poll() {
 }
 
 #[test]
+fn command_results_that_cannot_wait_are_dropped_and_counted() {
+    let hand = ShadowHand::project_default().unwrap();
+    let mut port = RosPort::open(&config(48, CommandStyle::Forward), &hand).unwrap();
+    let (_queue, results) = port.command_queue_with_results().unwrap();
+    let before = port.stats().publish_failures;
+    // nobody polls the port meanwhile: 64 lines wait, the next 3 have no room
+    for i in 0..67 {
+        results.send(format!("accepted command {i}"));
+    }
+    assert_eq!(port.stats().publish_failures - before, 3);
+}
+
+#[test]
 fn fake_hand_rejects_bad_arguments() {
     let run = |args: &[&str]| {
         let out = std::process::Command::new(env!("CARGO_BIN_EXE_hand-daemon"))

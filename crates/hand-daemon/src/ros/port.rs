@@ -78,7 +78,8 @@ pub struct PortStats {
     pub dropped_overrun: u64,
     /// Outputs published (commands, and the virtual hand/statistics as decimated).
     pub outputs_published: u64,
-    /// Failed publish calls (e.g. a reliable send window that stayed full).
+    /// Failed publish calls (e.g. a reliable send window that stayed full), and command-result
+    /// lines dropped unpublished because 64 were already waiting ([`ResultSender::send`]).
     pub publish_failures: u64,
     /// Run-time commands accepted and queued.
     pub commands_accepted: u64,
@@ -193,13 +194,17 @@ impl CommandQueue {
 pub struct ResultSender {
     tx: SyncSender<String>,
     waker: Arc<Waker>,
+    counters: Arc<Counters>,
 }
 
 impl ResultSender {
-    /// Queues `line` for the command-result topic (dropped if 64 are already waiting).
+    /// Queues `line` for the command-result topic; if 64 are already waiting it is dropped
+    /// and counted as a publish failure ([`PortStats::publish_failures`]).
     pub fn send(&self, line: String) {
         if self.tx.try_send(line).is_ok() {
             let _ = self.waker.wake();
+        } else {
+            inc(&self.counters.publish_failures);
         }
     }
 }
@@ -394,6 +399,7 @@ impl RosPort {
             ResultSender {
                 tx: self.result_tx.clone(),
                 waker: self.waker.clone(),
+                counters: self.counters.clone(),
             },
         ))
     }
