@@ -25,7 +25,7 @@ from __future__ import annotations
 import json
 import os
 from pathlib import Path
-from typing import Any, Callable, Collection, Dict, List, MutableMapping, Optional, Tuple
+from typing import Any, Callable, Collection, Dict, Iterable, List, MutableMapping, Optional, Tuple
 
 from .results import VALIDATION_CSV, ResultsError, ResultsWriter, by_point, read_rows
 from .spec import Study, StudyError, resolve_objects, tomllib
@@ -79,42 +79,53 @@ def leading_complete_points(study: Study, rows: List[Dict[str, Any]]) -> Dict[in
     return out
 
 
+def _copy_checked(
+    study: Study,
+    csv: Path,
+    rows: Iterable[Dict[str, Any]],
+    seed_of: Callable[[int, str, int], int],
+    writer: ResultsWriter,
+    done: MutableMapping[Tuple[int, str, int], Dict[str, Any]],
+) -> int:
+    """Appends ``rows`` (of ``csv``) not yet in ``done`` to ``writer`` and ``done`` as this
+    study's, once every one's seed is ``seed_of(point, object, trial)``: a refused copy leaves
+    the results as they were. Returns how many were copied."""
+    new_rows: Dict[Tuple[int, str, int], Dict[str, Any]] = {}
+    for r in rows:
+        key = (int(r["point"]), str(r["object"]), int(r["trial"]))
+        if r["seed"] != seed_of(*key):
+            raise ResultsError(f"{csv}: point {key[0]} {key[1]} trial {key[2]} ran seed {r['seed']}, this study's is "
+                               f"{seed_of(*key)} (the file does not match its study.toml)")
+        if key not in done:
+            new_rows[key] = dict(r, study=study.name)
+    for key, row in new_rows.items():
+        writer.write(row)
+        done[key] = row
+    return len(new_rows)
+
+
 def copy_prior_points(
     study: Study, writer: ResultsWriter, done: MutableMapping[Tuple[int, str, int], Dict[str, Any]], n_points: int
 ) -> Dict[int, Dict[str, Any]]:
     """Copies the warm start's points (at most ``n_points``) into ``writer`` and ``done``
-    (those not there yet, as this study's rows) and returns each point's values."""
+    (those not there yet, as this study's rows) and returns each point's values. The source
+    was checked when the study file loaded (:func:`check_same_trials`)."""
     assert study.warm_start is not None
     source = study.warm_start
-    check_same_trials(study, source)
     csv = source / "trials.csv"
     try:
         _, rows = read_rows(csv)
     except (OSError, ValueError) as e:
         raise _error(study, f"{csv}: {e}") from None
-    prior: Dict[int, Dict[str, Any]] = {}
-    new_rows: Dict[Tuple[int, str, int], Dict[str, Any]] = {}
-    for p, prows in leading_complete_points(study, rows).items():
-        if p >= n_points:
-            break
-        prior[p] = {k: prows[0].get(k) for k in study.keys}
-        for r in prows:
-            key = (p, str(r["object"]), int(r["trial"]))
-            if r["seed"] != trial_seed(study.seed, *key):
-                raise ResultsError(f"{csv}: point {p} {key[1]} trial {key[2]} ran seed {r['seed']}, this study's is "
-                                   f"{trial_seed(study.seed, *key)} (the file does not match its study.toml)")
-            if key not in done:
-                new_rows[key] = dict(r, study=study.name)
-    # written only once every row is checked: a refused warm start leaves the results as they were
-    for key, row in new_rows.items():
-        writer.write(row)
-        done[key] = row
+    points = {p: prows for p, prows in leading_complete_points(study, rows).items() if p < n_points}
+    _copy_checked(study, csv, (r for prows in points.values() for r in prows),
+                  lambda p, obj, k: trial_seed(study.seed, p, obj, k), writer, done)
     writer.path.with_name(WARM_START_TOML).write_text(
         "# Written by `python -m vmgrasp.study run`: points 0 … points−1 are the source's (copied, not rerun).\n"
         f"source = {json.dumps(os.path.relpath(source, study.path.parent))}  # relative to the study file\n"
-        f"points = {len(prior)}\n"
+        f"points = {len(points)}\n"
     )
-    return prior
+    return {p: {k: prows[0].get(k) for k in study.keys} for p, prows in points.items()}
 
 
 def read_warm_start(folder: Path) -> Optional[Tuple[str, int]]:
@@ -146,18 +157,7 @@ def copy_prior_validation(
     csv = study.warm_start / VALIDATION_CSV
     if not csv.is_file():
         return 0
-    check_same_trials(study, study.warm_start)
     n_prior = ws[1]
-    new_rows: Dict[Tuple[int, str, int], Dict[str, Any]] = {}
-    for r in read_rows(csv)[1]:
-        key = (int(r["point"]), str(r["object"]), int(r["trial"]))
-        if key[0] not in points or key[0] >= n_prior or key[2] >= draws or key in done:
-            continue
-        if r["seed"] != seed_of(key[1], key[2]):
-            raise ResultsError(f"{csv}: point {key[0]} {key[1]} draw {key[2]} ran seed {r['seed']}, this study's is "
-                               f"{seed_of(key[1], key[2])} (the file does not match its study.toml)")
-        new_rows[key] = dict(r, study=study.name)
-    for key, row in new_rows.items():
-        writer.write(row)
-        done[key] = row
-    return len(new_rows)
+    rows = [r for r in read_rows(csv)[1]
+            if int(r["point"]) in points and int(r["point"]) < n_prior and int(r["trial"]) < draws]
+    return _copy_checked(study, csv, rows, lambda _p, obj, k: seed_of(obj, k), writer, done)
